@@ -10,6 +10,12 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 
+# ccache, when installed, makes rebuilds of several checkouts cheap (CGAL headers dominate).
+find_program(PENUMBRA_CCACHE ccache)
+if(PENUMBRA_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${PENUMBRA_CCACHE})
+endif()
+
 option(PENUMBRA_ASAN "Build with AddressSanitizer and UBSan" OFF)
 option(PENUMBRA_BUILD_BENCH "Build Google Benchmark programs" ON)
 
@@ -55,10 +61,10 @@ find_package(GTest REQUIRED)
 file(GLOB_RECURSE PENUMBRA_TESTS CONFIGURE_DEPENDS tests/*.cpp)
 add_executable(penumbra_tests ${PENUMBRA_TESTS})
 target_link_libraries(penumbra_tests PRIVATE penumbra_lib GTest::gtest GTest::gtest_main penumbra_warnings)
-target_compile_definitions(penumbra_tests PRIVATE
-  PENUMBRA_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
-  PENUMBRA_BINARY="$<TARGET_FILE:penumbra>"
-  PENUMBRA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_include_directories(penumbra_tests PRIVATE tests)
+# Paths go into one file only, so the other test files compile the same in every checkout.
+set_source_files_properties(tests/test_paths.cpp PROPERTIES COMPILE_DEFINITIONS
+  "PENUMBRA_SHARED_DIR=\"${CMAKE_SOURCE_DIR}/../shared\";PENUMBRA_BINARY=\"$<TARGET_FILE:penumbra>\";PENUMBRA_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"")
 add_dependencies(penumbra_tests penumbra)
 include(GoogleTest)
 gtest_discover_tests(penumbra_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)

@@ -8,6 +8,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "test_paths.h"
+
 namespace penumbra::testing {
 
 struct RunResult {
@@ -33,11 +35,11 @@ inline RunResult run_penumbra(const std::string& args, const std::string& scratc
   const std::string out = scratch + "/stdout.txt", err = scratch + "/stderr.txt";
   // PENUMBRA_BIN selects another build of the binary (CI runs these under AddressSanitizer).
   const char* bin = std::getenv("PENUMBRA_BIN");
-  const std::string cmd = std::string(bin && *bin ? bin : PENUMBRA_BINARY) + " " + args + " >" + out + " 2>" + err;
+  const std::string cmd = (bin && *bin ? std::string(bin) : penumbra_binary()) + " " + args + " >" + out + " 2>" + err;
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), slurp(out), slurp(err)};
 }
 
-inline bool shared_scenes_available() { return std::filesystem::exists(std::string(PENUMBRA_SHARED_DIR) + "/scenes"); }
+inline bool shared_scenes_available() { return std::filesystem::exists(shared_dir() + "/scenes"); }
 
 }  // namespace penumbra::testing

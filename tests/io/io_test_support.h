@@ -7,11 +7,12 @@
 #include <gtest/gtest.h>
 
 #include "io/scene_loader.h"
+#include "test_paths.h"
 #include "scene/error.h"
 
 namespace penumbra::io_test {
 
-inline std::string data(const std::string& name) { return std::string(PENUMBRA_SOURCE_DIR) + "/tests/data/" + name; }
+inline std::string data(const std::string& name) { return penumbra::testing::source_dir() + "/tests/data/" + name; }
 
 // Writes `text` to a fresh file `name` in the directory `dir` of the test's temporary directory.
 inline std::string write_in(const std::string& dir, const std::string& name, const std::string& text) {

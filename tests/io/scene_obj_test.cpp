@@ -15,7 +15,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path shared() { return fs::path(PENUMBRA_SHARED_DIR) / "scenes"; }
+fs::path shared() { return fs::path(penumbra::testing::shared_dir()) / "scenes"; }
 using io_test::data;
 using io_test::error_of;
 std::string write(const std::string& name, const std::string& text) { return io_test::write_in("penumbra_obj_test", name, text); }
