@@ -644,10 +644,21 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   std::vector<Vec3> verts;
   std::vector<Label> labels;
   std::vector<std::pair<VertexId, HPoint>> cache;  // shared vertices share their exact values
+  // A blocker vertex within the skip tolerance of the emitter plane is put on it (W = d_P, so it
+  // projects to its own frame coordinates): a blocker hinged on the light shares the light's
+  // vertices, but the exact plane through emitter vertex 0 with the rounded normal misses them by
+  // a rounding error, which would leave slivers of width 1e-17 between the projected hinge and
+  // the emitter edge.
   auto homogeneous = [&](VertexId v) -> const HPoint& {
     for (const auto& c : cache)
       if (c.first == v) return c.second;
-    cache.emplace_back(v, to_homogeneous(fr, scene_.vertices[v]));
+    const Vec3& x = scene_.vertices[v];
+    if (std::abs(em.normal.dot(x) - e_off) <= tol_) {
+      const int i = fr.axes.i, j = fr.axes.j;
+      cache.emplace_back(v, HPoint{Q(x[i]) * fr.dP, Q(x[j]) * fr.dP, fr.dP});
+    } else {
+      cache.emplace_back(v, to_homogeneous(fr, x));
+    }
     return cache.back().second;
   };
   long projected_count = 0;

@@ -61,6 +61,33 @@ std::vector<std::pair<double, double>> clip_segment_to_polygon(const Scene& scen
   return out;
 }
 
+std::vector<std::pair<Vec3, Vec3>> plane_trace_on_polygon(const Scene& scene, PolygonId pid, const Vec3& n, double d, double tol) {
+  const Polygon& p = scene.polygons[pid];
+  double lo = INFINITY, hi = -INFINITY;
+  Vec3 centroid = Vec3::Zero();
+  Bounds3 box;
+  for (VertexId v : p.vertices) {
+    const Vec3& x = scene.vertices[v];
+    const double h = n.dot(x) - d;
+    lo = std::min(lo, h), hi = std::max(hi, h);
+    centroid += x;
+    box.extend(x);
+  }
+  std::vector<std::pair<Vec3, Vec3>> out;
+  if (!(lo < -tol && hi > tol)) return out;
+  centroid /= double(p.vertices.size());
+  const Vec3 u = p.normal.cross(n);
+  if (!(u.squaredNorm() > 0)) return out;
+  // The point of the line nearest the centroid: the centroid moved within p's plane along the
+  // in-plane direction normal to the line until it reaches the cutting plane.
+  const Vec3 w = u.cross(p.normal);  // in p's plane, perpendicular to the line
+  const Vec3 x0 = centroid - ((n.dot(centroid) - d) / n.dot(w)) * w;
+  const Vec3 dir = u.normalized() * (2 * box.extent());
+  const Vec3 a = x0 - dir, b = x0 + dir;
+  for (const auto& [t0, t1] : clip_segment_to_polygon(scene, p, a, b)) out.push_back({a + t0 * (b - a), a + t1 * (b - a)});
+  return out;
+}
+
 std::vector<ContactSegment> d0_contacts(const Scene& scene, const VoxelGrid& grid, double tol) {
   std::vector<ContactSegment> out;
   std::vector<uint32_t> stamp(grid.polygon_count(), 0);

@@ -24,4 +24,9 @@ std::vector<ContactSegment> d0_contacts(const Scene& scene, const VoxelGrid& gri
 // intervals of [0, 1]; exposed for tests.
 std::vector<std::pair<double, double>> clip_segment_to_polygon(const Scene& scene, const Polygon& p, const Vec3& a, const Vec3& b);
 
+// The trace of the plane n.x = d on polygon p: the parts of the line where the two planes meet
+// that lie inside p (its outline included). Empty when the plane does not cut p by more than
+// `tol` on both sides (absolute), or is parallel to it.
+std::vector<std::pair<Vec3, Vec3>> plane_trace_on_polygon(const Scene& scene, PolygonId p, const Vec3& n, double d, double tol);
+
 }  // namespace penumbra

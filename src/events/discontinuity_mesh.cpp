@@ -202,6 +202,18 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const RayTracer& 
       g.ids = {cs.edge, -1, -1};
       insert(cs.receiver, cs.a, cs.b, g);
     }
+    // The emitter's plane where it cuts a receiver: the emitter lights its front side only, so
+    // beyond the trace it is seen from behind and gives nothing (the explicit backprojection is
+    // empty there) — the trace bounds the lit part like a shadow boundary.
+    for (const ReceiverRecord& rec : dm.receivers_) {
+      if (rec.emitter != c.k) continue;
+      Generator g;
+      g.type = SurfaceType::EmitterPlane;
+      g.emitter = c.k;
+      g.ids = {c.k, -1, -1};
+      for (const auto& [a, b] : plane_trace_on_polygon(scene, rec.polygon, em.normal, em.offset, 1e-9 * scale))
+        insert(rec.polygon, a, b, g);
+    }
     for (size_t i = 0; i < c.wedges.size(); ++i)
       for (const EventSegment& ev : c.events[i]) insert(ev.receiver, ev.a, ev.b, c.wedges[i].generator);
     c.t_insert = since(t);
@@ -241,7 +253,8 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const RayTracer& 
           const Vec2 left2(-tan.y(), tan.x());  // the face lies to the left of its half-edges
           const Vec3 left = left2.x() * fr.u + left2.y() * fr.v;
           for (const Generator& g : m.generators(m.edge(h))) {
-            if (g.type == SurfaceType::PolygonBoundary || g.type == SurfaceType::D0Contact) continue;
+            if (g.type == SurfaceType::PolygonBoundary || g.type == SurfaceType::D0Contact || g.type == SurfaceType::EmitterPlane)
+              continue;  // the emitter plane's trace bounds light faces too (umbra beyond it)
             const bool wedge_gen = g.type == SurfaceType::EmitterVertexEdge || g.type == SurfaceType::EmitterEdgeVertex;
             if (!wedge_gen || !g.maximal || g.surface < 0) {
               candidate = false;
@@ -253,7 +266,9 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const RayTracer& 
         }
         const Vec3 x = fr.to_3d(m.interior_point(f));
         FaceClass cls;
-        if (candidate) {
+        if (!(em.normal.dot(x) - em.offset > 0)) {
+          cls = FaceClass::Umbra;  // behind the emitter's plane: the emitter is seen from behind
+        } else if (candidate) {
           cls = classify_explicit(x);
         } else {
           const Vec3 origin = x + 1e-7 * scale * rec.normal;

@@ -29,6 +29,7 @@ std::string_view to_string(SurfaceType t) {
     case SurfaceType::NonEmitterEV: return "NonEmitterEV";
     case SurfaceType::EeEE: return "EeEE";
     case SurfaceType::EEE: return "EEE";
+    case SurfaceType::EmitterPlane: return "EmitterPlane";
     case SurfaceType::PolygonBoundary: return "PolygonBoundary";
   }
   return "?";

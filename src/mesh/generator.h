@@ -20,9 +20,10 @@ enum class SurfaceType : unsigned char {
   NonEmitterEV,       // scene vertex (ids[0]) x scene edge (ids[1]), plane cuts the emitter
   EeEE,               // emitter edge (ids[0]) x scene edges ids[1], ids[2]   (§3.3.1)
   EEE,                // scene edges ids[0..2]                                 (§3.3.2)
+  EmitterPlane,       // the emitter's own plane (ids[0] = emitter): beyond it the emitter is seen from behind
   PolygonBoundary,    // the receiver polygon's own outline (ids[0] = polygon id)
 };
-inline constexpr int kSurfaceTypeCount = 7;
+inline constexpr int kSurfaceTypeCount = 8;
 std::string_view to_string(SurfaceType t);
 
 struct Generator {

@@ -15,6 +15,7 @@ const char* svg_colour(SurfaceType t) {
     case SurfaceType::NonEmitterEV: return "#1a9641";
     case SurfaceType::EeEE: return "#fdae61";
     case SurfaceType::EEE: return "#e7298a";
+    case SurfaceType::EmitterPlane: return "#999999";
     case SurfaceType::PolygonBoundary: return "#000000";
   }
   return "#888888";

@@ -1,0 +1,125 @@
+// Exactness on real models and on the hand-built minimal scenes of each cause found on them: the
+// mesh's stored backprojections against the explicit backprojection (the oracle), by the
+// verifier and at random points of the receivers (not the faces' interior points).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+
+#include "backprojection/explicit.h"
+#include "backprojection/instance.h"
+#include "backprojection/verifier.h"
+#include "face_bp_support.h"
+#include "geometry/irradiance.h"
+#include "io/scene_loader.h"
+#include "test_paths.h"
+
+namespace penumbra {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::mesh_it;
+
+struct Agreement {
+  long points = 0;
+  double worst = 0;  // relative irradiance error, |E_mesh - E_explicit| / max(E_explicit, 1e-9 E_unoccluded)
+  std::string where;
+};
+
+// Uniform random points of every receiver polygon: locate the face, evaluate its stored lists
+// (Eq. 1), compare with the explicit backprojection's irradiance at the same point.
+Agreement mesh_vs_explicit(const testing::MeshedScene& m, const MeshBackprojections& bps, int per_receiver, uint64_t seed) {
+  const Scene& s = m.scene;
+  const ExplicitBackprojector oracle(s, *m.tracer);
+  const BackprojectionEvaluator eval(s);
+  BpScratch scratch;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  Agreement a;
+  for (const ReceiverRecord& rec : m.dm.receivers()) {
+    const Polygon& p = s.polygons[rec.polygon];
+    const Emitter& em = s.emitters[rec.emitter];
+    std::vector<double> cum;  // fan triangles by area
+    double total = 0;
+    for (size_t i = 1; i + 1 < p.vertices.size(); ++i) {
+      total += 0.5 * (s.vertex(p, int(i)) - s.vertex(p, 0)).cross(s.vertex(p, int(i + 1)) - s.vertex(p, 0)).norm();
+      cum.push_back(total);
+    }
+    for (int k = 0; k < per_receiver; ++k) {
+      const size_t t = size_t(std::lower_bound(cum.begin(), cum.end(), U(rng) * total) - cum.begin());
+      double u = U(rng), v = U(rng);
+      if (u + v > 1) u = 1 - u, v = 1 - v;
+      const Vec3 a0 = s.vertex(p, 0), a1 = s.vertex(p, int(t + 1)), a2 = s.vertex(p, int(t + 2));
+      const Vec3 P = a0 + u * (a1 - a0) + v * (a2 - a0);
+      const LocateResult loc = rec.mesh->locate(rec.mesh->frame().to_2d(P));
+      if (loc.kind != LocateResult::Kind::Face || loc.face.i <= 0) continue;
+      const FaceBackprojection* bp = bps.of(*rec.mesh, loc.face);
+      if (!bp) continue;
+      const double e_mesh = eval.irradiance(*bp, P, rec.normal, scratch).mean();
+      const double e_exact = irradiance(oracle.compute(rec.emitter, P), em, P, rec.normal).mean();
+      const double e_free = irradiance_from_emitter(em, P, rec.normal).mean();
+      const double err = std::abs(e_mesh - e_exact) / std::max(e_exact, 1e-9 * e_free + 1e-300);
+      ++a.points;
+      if (err > a.worst) {
+        a.worst = err;
+        a.where = "receiver " + std::to_string(rec.polygon) + " emitter " + std::to_string(rec.emitter) + " face " +
+                  std::to_string(loc.face.i);
+      }
+    }
+  }
+  return a;
+}
+
+// Meshes `scene`, computes the incremental backprojections, and requires the verifier to pass and
+// the mesh irradiance to equal the explicit one at >= `points` random receiver points.
+void expect_exact(Scene scene, long points) {
+  const auto m = mesh_it(std::move(scene));
+  BackprojectionStats st;
+  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, &st);
+  VerifyOptions o;
+  o.points_per_face = 4;
+  o.threads = 1;
+  const VerifyReport r = verify_backprojections(m->dm, bps, *m->tracer, o);
+  EXPECT_TRUE(r.pass()) << m->scene.source << ": " << r.faces_complete << "/" << r.faces_checked << " complete; "
+                        << (r.incomplete.empty() ? "" : r.incomplete[0].stored + " vs " + r.incomplete[0].expected);
+  const int receivers = std::max<int>(1, int(m->dm.receivers().size()));
+  const Agreement a = mesh_vs_explicit(*m, bps, int((points + receivers - 1) / receivers) + 20, 7);
+  EXPECT_GE(a.points, points) << m->scene.source;
+  EXPECT_LE(a.worst, 1e-6) << m->scene.source << " at " << a.where;
+}
+
+// A light tilted so its plane cuts the floor, nothing else: beyond the trace of its plane the
+// floor sees the light from behind (nothing); the trace is a mesh edge and the faces on its two
+// sides are empty and lit.
+TEST(ExactCauses, LightPlaneCutsTheReceiver) {
+  SceneBuilder b("test:light-split");
+  const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
+  b.add_polygon(floor, {{-3, -3, 0}, {3, -3, 0}, {3, 3, 0}, {-3, 3, 0}}, "floor");
+  // Normal (0.6, 0, -0.8): the plane 0.6 x - 0.8 z = -0.8 meets z = 0 at x = -4/3.
+  b.add_emitter("light", {{0, 0, 1}, {0.4, 0.5, 1.3}, {0.4, -0.5, 1.3}}, RGB::Constant(10), "light");
+  Scene s = b.build();
+  const auto m = mesh_it(s);
+  ASSERT_EQ(m->dm.receivers().size(), 1u);
+  const ReceiverMesh& mesh = *m->dm.receivers()[0].mesh;
+  bool trace = false;
+  for (int e = 0; e < mesh.num_edges(); ++e)
+    for (const Generator& g : mesh.generators(EdgeHandle(e))) trace |= g.type == SurfaceType::EmitterPlane;
+  EXPECT_TRUE(trace);
+  EXPECT_EQ(mesh.num_faces(), 3);  // unbounded + the two sides
+  expect_exact(std::move(s), 500);
+}
+
+// The single-blocker models of ../shared/scenes/peer-models.
+TEST(ExactModels, SingleBlockerPeerModels) {
+  const fs::path dir = fs::path(testing::shared_dir()) / "scenes" / "peer-models";
+  if (!fs::exists(dir)) GTEST_SKIP() << dir << " absent";
+  for (const char* name : {"light-split", "backface-light", "contact-shadow", "circle-light"}) {
+    const fs::path f = dir / (std::string(name) + ".obj");
+    if (!fs::exists(f)) continue;
+    SCOPED_TRACE(name);
+    expect_exact(load_scene(f.string()), 500);
+  }
+}
+
+}  // namespace
+}  // namespace penumbra
