@@ -20,6 +20,7 @@
 #include "io/scene_loader.h"
 #include "render/estimator.h"
 #include "render/mesh_estimator.h"
+#include "render/interp_estimator.h"
 #include "backprojection/incremental.h"
 #include "render/renderer.h"
 #include "scene/builtin.h"
@@ -79,13 +80,16 @@ void add_render(CommandLine& cli) {
     std::string spec, out, stats, quantity = "radiance", bp = "incremental";
     double exposure = 0;
     RenderOptions r;
+    InterpolantOptions interp;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
   sub->add_option("--method", o->r.method,
                   "explicit (exact backprojection per pixel), mesh (discontinuity mesh + stored backprojections, exact), "
-                  "mc (Monte Carlo), primary (no shadows)")
-      ->check(CLI::IsMember({"explicit", "mesh", "mc", "primary"}));
+                  "interp (the mesh's polynomial interpolants, paper 5.2), mc (Monte Carlo), primary (no shadows)")
+      ->check(CLI::IsMember({"explicit", "mesh", "interp", "mc", "primary"}));
+  sub->add_option("--tolerance", o->interp.tolerance, "interp: interpolant error at check points, relative to each receiver's peak")
+      ->check(CLI::PositiveNumber);
   sub->add_option("--backprojection", o->bp, "mesh: how the faces' backprojections are computed (incremental or explicit)")
       ->check(CLI::IsMember({"incremental", "explicit"}));
   sub->add_option("--spp", o->r.spp, "mc: emitter samples per pixel per emitter")->check(CLI::PositiveNumber);
@@ -107,7 +111,12 @@ void add_render(CommandLine& cli) {
     o->r.progress = Progress::stderr_is_terminal();
     std::unique_ptr<IrradianceEstimator> est;
     MeshForRendering mesh;
+    InterpForRendering interp;
     if (o->r.method == "mesh") est = mesh.build(scene, tracer, parse_bp_method(o->bp), o->r.threads);
+    else if (o->r.method == "interp") {
+      o->interp.threads = o->r.threads;
+      est = interp.build(scene, tracer, parse_bp_method(o->bp), o->interp);
+    }
     else if (o->r.method != "primary") est = make_estimator(o->r.method, scene, tracer, o->r.spp);
     RenderStats st;
     const Image img = render(scene, tracer, est.get(), o->r, &st);
@@ -115,6 +124,7 @@ void add_render(CommandLine& cli) {
     const double total = seconds_since(t0);
     if (!o->stats.empty()) {
       const double pts = std::max<long>(1, st.counters.points);
+      const MeshForRendering& used = o->r.method == "interp" ? interp.mesh : mesh;
       write_json_file({{"method", o->r.method}, {"scene", scene.source}, {"width", o->r.width}, {"height", o->r.height},
                        {"spp", o->r.method == "mc" ? o->r.spp : 0},
                        {"threads", o->r.threads > 0 ? o->r.threads : tbb::this_task_arena::max_concurrency()},
@@ -123,8 +133,10 @@ void add_render(CommandLine& cli) {
                        {"shadow_rays", st.counters.shadow_rays}, {"rays", st.primary_rays + st.counters.shadow_rays},
                        {"shadow_rays_per_point", st.counters.shadow_rays / pts},
                        {"blockers_tested_per_point", st.counters.blockers_tested / pts},
-                       {"mesh_s", mesh.mesh_s}, {"bp_s", mesh.bp_stats.time_s}, {"bp_method", mesh.bp_stats.method},
-                       {"bp_fallbacks", mesh.bp_stats.fallbacks}},
+                       {"mesh_s", used.mesh_s}, {"bp_s", used.bp_stats.time_s}, {"bp_method", used.bp_stats.method},
+                       {"bp_fallbacks", used.bp_stats.fallbacks},
+                       {"interp_s", interp.stats.time_s}, {"tensor_domains", interp.stats.tensor_domains},
+                       {"quadratic_triangles", interp.stats.quadratic_triangles}},
                       o->stats);
     }
     std::printf("wrote %s (%dx%d, %s, %.2f s render, %.2f s total)\n", o->out.c_str(), o->r.width, o->r.height,
