@@ -223,10 +223,11 @@ ObjData read_obj(const std::string& path) {
 void add_obj(SceneBuilder& builder, const ObjData& data, const std::string& file, const ObjAddOptions& opt) {
   auto at = [&](const std::string& loc) { return file.empty() ? loc : file + ": " + loc; };
   for (const std::string& w : data.warnings) builder.warn(at(w));
+  // Emitter faces of one material, oriented (below) and merged where adjacent and coplanar:
+  // a disc fanned into triangles is one polygonal light, not many (scene/builder.h).
+  struct EmitterFaces { const ObjGroup* group; std::vector<std::vector<Vec3>> faces; std::vector<int> lines; };
+  std::vector<EmitterFaces> emitter_faces;
   std::map<std::string, int> emitter_count;
-  for (const ObjGroup& g : data.groups)
-    if (g.emitter()) emitter_count[g.material] += static_cast<int>(g.faces.size());
-  std::map<std::string, int> emitter_index;
   int flipped = 0;
   for (const ObjGroup& g : data.groups) {
     auto xf = [&](std::vector<Vec3> v) {
@@ -236,6 +237,7 @@ void add_obj(SceneBuilder& builder, const ObjData& data, const std::string& file
       return v;
     };
     if (g.emitter()) {
+      EmitterFaces ef{&g, {}, {}};
       for (const ObjFace& f : g.faces) {
         std::vector<Vec3> v = f.vertices;
         // Orientation: OBJ winding is often inconsistent; when the file's vertex normals all
@@ -251,10 +253,10 @@ void add_obj(SceneBuilder& builder, const ObjData& data, const std::string& file
             ++flipped;
           }
         }
-        const int k = emitter_index[g.material]++;
-        const std::string name = opt.name_prefix + g.material + (emitter_count[g.material] > 1 ? "#" + std::to_string(k) : "");
-        builder.add_emitter(name, xf(v), g.radiance, at(f.line > 0 ? "line " + std::to_string(f.line) : "emitter '" + name + "'"));
+        ef.faces.push_back(xf(v));
+        ef.lines.push_back(f.line);
       }
+      emitter_faces.push_back(std::move(ef));
       continue;
     }
     const RGB refl = opt.reflectance_override ? *opt.reflectance_override : g.reflectance;
@@ -262,6 +264,25 @@ void add_obj(SceneBuilder& builder, const ObjData& data, const std::string& file
     for (const ObjFace& f : g.faces)
       builder.add_polygon_lenient(o, xf(f.vertices),
                           at(f.line > 0 ? "line " + std::to_string(f.line) : "object '" + g.name + "'"));
+  }
+  std::vector<std::vector<MergedFace>> merged;
+  for (const EmitterFaces& ef : emitter_faces) {
+    Bounds3 box;
+    for (const auto& f : ef.faces)
+      for (const Vec3& p : f) box.extend(p);
+    merged.push_back(merge_coplanar_faces(ef.faces, SceneBuilder::kWeldRelTol * box.extent()));
+    emitter_count[ef.group->material] += static_cast<int>(merged.back().size());
+  }
+  std::map<std::string, int> emitter_index;
+  for (size_t i = 0; i < emitter_faces.size(); ++i) {
+    const EmitterFaces& ef = emitter_faces[i];
+    const ObjGroup& g = *ef.group;
+    for (const MergedFace& mf : merged[i]) {
+      const int k = emitter_index[g.material]++;
+      const std::string name = opt.name_prefix + g.material + (emitter_count[g.material] > 1 ? "#" + std::to_string(k) : "");
+      const int line = ef.lines[mf.faces[0]];
+      builder.add_emitter(name, mf.vertices, g.radiance, at(line > 0 ? "line " + std::to_string(line) : "emitter '" + name + "'"));
+    }
   }
   if (flipped > 0)
     builder.warn(at(std::to_string(flipped)) +

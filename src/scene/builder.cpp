@@ -483,9 +483,11 @@ Scene SceneBuilder::build() {
     if (o.polygons.empty()) warn("object '" + o.name + "' has no polygons");
 
   // Emitters that face no receiver: no polygon has a point in front of the emitter while
-  // facing it (or being two-sided). Such a light lights nothing — almost always a reversed
-  // winding — so it is an input error (DEVELOPERS.md lists it with the other bad inputs).
-  for (const Emitter& e : s.emitters) {
+  // facing it (or being two-sided).
+  std::vector<Emitter> facing;
+  std::string first_away;
+  int away = 0;
+  for (Emitter& e : s.emitters) {
     bool faces = false;
     for (const Polygon& p : s.polygons) {
       bool in_front = false;
@@ -497,8 +499,16 @@ Scene SceneBuilder::build() {
         if (p.normal.dot(e.vertices[i]) - p.offset > tol) sees = true;
       if (sees) { faces = true; break; }
     }
-    if (!faces) fail("emitter '" + e.name + "'", "faces no receiver polygon (check its vertex order: it emits on its counter-clockwise side)");
+    if (faces) facing.push_back(std::move(e));
+    else if (away++ == 0) first_away = e.name;
   }
+  // A light that faces no receiver lights nothing: the back faces of a closed light box, or a
+  // reversed winding. Skipped with one warning; a scene left without any light is an error.
+  const std::string away_problem = "faces no receiver polygon (check its vertex order: it emits on its counter-clockwise side)";
+  if (facing.empty()) fail("emitter '" + first_away + "'", away_problem + "; no emitter is left");
+  if (away > 0)
+    warn(std::to_string(away) + " emitter(s) skipped, first: emitter '" + first_away + "' " + away_problem);
+  s.emitters = std::move(facing);
 
   // Emitters lying on a receiver polygon (coplanar and overlapping): the receiver would hide or
   // z-fight with the light. Cheap: vertices and centroids strictly inside the other polygon, and
@@ -717,6 +727,123 @@ std::vector<std::pair<ObjectId, ObjectId>> objects_inside_solids(const Scene& s,
     }
   }
   return result;
+}
+
+std::vector<MergedFace> merge_coplanar_faces(const std::vector<std::vector<Vec3>>& faces, double weld) {
+  const int n = static_cast<int>(faces.size());
+  std::vector<Vec3> pts;
+  Welder welder{weld, 2 * weld, pts, {}, {}, {}};
+  std::vector<std::vector<VertexId>> ids(n);
+  std::vector<Vec3> normal(n);
+  for (int f = 0; f < n; ++f) {
+    for (const Vec3& p : faces[f]) {
+      const VertexId v = welder.insert(0, p);
+      if (ids[f].empty() || ids[f].back() != v) ids[f].push_back(v);
+    }
+    while (ids[f].size() > 1 && ids[f].back() == ids[f].front()) ids[f].pop_back();
+    const Vec3 nw = faces[f].size() >= 3 ? newell(faces[f]) : Vec3::Zero();
+    normal[f] = nw.norm() > 0 ? Vec3(nw / nw.norm()) : Vec3::Zero();
+  }
+  auto key = [](VertexId a, VertexId b) { return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b); };
+  std::unordered_map<uint64_t, int> directed;  // edge a->b -> its face
+  for (int f = 0; f < n; ++f)
+    for (size_t i = 0; i < ids[f].size(); ++i) directed.emplace(key(ids[f][i], ids[f][(i + 1) % ids[f].size()]), f);
+  // Union-find over faces sharing an edge in opposite directions with nearly equal normals (the
+  // planarity of the union is checked on the merged loop).
+  std::vector<int> parent(n);
+  for (int f = 0; f < n; ++f) parent[f] = f;
+  auto root = [&](int f) {
+    while (parent[f] != f) f = parent[f] = parent[parent[f]];
+    return f;
+  };
+  for (int f = 0; f < n; ++f)
+    for (size_t i = 0; i < ids[f].size(); ++i) {
+      auto it = directed.find(key(ids[f][(i + 1) % ids[f].size()], ids[f][i]));
+      if (it == directed.end() || it->second == f || normal[f].dot(normal[it->second]) < 1 - 1e-6) continue;
+      const int a = root(f), b = root(it->second);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  std::vector<MergedFace> out;
+  std::vector<std::vector<int>> members(n);
+  for (int f = 0; f < n; ++f) members[root(f)].push_back(f);
+  for (int r = 0; r < n; ++r) {
+    const std::vector<int>& comp = members[r];
+    if (comp.empty()) continue;
+    auto separate = [&] {
+      for (int f : comp) out.push_back({faces[f], {f}});
+    };
+    if (comp.size() == 1) {
+      separate();
+      continue;
+    }
+    // The boundary: directed edges whose reverse belongs to no face of the component; one
+    // outgoing boundary edge per vertex, chained into a single loop.
+    std::unordered_map<VertexId, VertexId> next;
+    std::vector<char> in_comp(n, 0);
+    for (int f : comp) in_comp[f] = 1;
+    bool ok = true;
+    double area = 0;
+    for (int f : comp) {
+      area += 0.5 * newell(faces[f]).norm();
+      for (size_t i = 0; i < ids[f].size() && ok; ++i) {
+        const VertexId a = ids[f][i], b = ids[f][(i + 1) % ids[f].size()];
+        auto it = directed.find(key(b, a));
+        if (it != directed.end() && in_comp[it->second]) continue;
+        ok = next.emplace(a, b).second;  // two boundary edges leave a: a pinch
+      }
+    }
+    std::vector<VertexId> loop;
+    if (ok && !next.empty()) {
+      VertexId v = next.begin()->first;
+      for (VertexId start = v; loop.size() <= next.size();) {
+        loop.push_back(v);
+        auto it = next.find(v);
+        if (it == next.end()) break;
+        v = it->second;
+        if (v == start) break;
+      }
+      ok = loop.size() == next.size();  // else several loops: a hole, or parts touching at a vertex
+    }
+    if (!ok) {
+      separate();
+      continue;
+    }
+    // Start at the smallest vertex id (deterministic), drop vertices between collinear edges.
+    std::rotate(loop.begin(), std::min_element(loop.begin(), loop.end()), loop.end());
+    std::vector<Vec3> poly;
+    for (size_t i = 0; i < loop.size(); ++i) {
+      const Vec3 &a = pts[loop[(i + loop.size() - 1) % loop.size()]], &b = pts[loop[i]], &c = pts[loop[(i + 1) % loop.size()]];
+      const Vec3 u = b - a, w = c - b;
+      if (u.cross(w).norm() <= 1e-12 * u.norm() * w.norm() && u.dot(w) > 0) continue;
+      poly.push_back(b);
+    }
+    // Faces read from a file with few digits (6 in the usual OBJ exporters) are coplanar only to
+    // their rounding, which for a merged disc can exceed the planarity tolerance: up to 10x that
+    // tolerance, the loop's vertices are put on its Newell plane (moving them by at most that),
+    // so the light is planar to rounding, as the explicit backprojection and the stored
+    // backprojections' evaluation both assume (they place points on the emitter's plane).
+    {
+      const Vec3 nw = newell(poly).normalized();
+      double lo = INFINITY, hi = -INFINITY, mean = 0;
+      for (const Vec3& p : poly) {
+        const double h = nw.dot(p);
+        lo = std::min(lo, h), hi = std::max(hi, h), mean += h;
+      }
+      mean /= static_cast<double>(poly.size());
+      const double size = bounds_of(poly).extent(), dev = 0.5 * (hi - lo);
+      if (dev <= 10 * SceneBuilder::kPlanarRelTol * size)
+        for (Vec3& p : poly) p -= (nw.dot(p) - mean) * nw;
+    }
+    Checked c;
+    // The faces tile the loop exactly when, as 1-chains, their boundaries sum to it and it is
+    // simple with the same area.
+    if (!check_polygon(poly, c).empty() || c.dropped > 0 || std::abs(c.area - area) > 1e-9 * area) {
+      separate();
+      continue;
+    }
+    out.push_back({std::move(poly), comp});
+  }
+  return out;
 }
 
 Camera default_camera(const Scene& s) {

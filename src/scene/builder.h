@@ -78,6 +78,19 @@ class SceneBuilder {
   Scene scene_;
 };
 
+// Lights modelled as several faces (a disc fanned into triangles, a light box): faces that share
+// an edge, traversed in opposite directions (consistently oriented), whose union is planar
+// (every vertex within kPlanarRelTol of its Newell plane) and bounded by one simple loop, become
+// one polygon: that loop, with vertices between collinear edges dropped. Faces whose union would
+// have a hole or a pinch stay as they are. `weld` is the distance under which vertices are the
+// same. Returns the polygons and, for each, the indices of the input faces it covers (in
+// increasing order; output ordered by first face).
+struct MergedFace {
+  std::vector<Vec3> vertices;
+  std::vector<int> faces;
+};
+std::vector<MergedFace> merge_coplanar_faces(const std::vector<std::vector<Vec3>>& faces, double weld);
+
 // The default view of a scene without cameras (also used by tools): inside near a wall when the
 // scene is an enclosed room, else from outside looking at the centre. `up` is inferred from the
 // emitters (opposite to their mean normal, snapped to an axis), +z when unclear.

@@ -11,6 +11,7 @@
 #include "backprojection/verifier.h"
 #include "face_bp_support.h"
 #include "geometry/irradiance.h"
+#include "io/obj_reader.h"
 #include "io/scene_loader.h"
 #include "test_paths.h"
 
@@ -119,6 +120,54 @@ TEST(ExactModels, SingleBlockerPeerModels) {
     SCOPED_TRACE(name);
     expect_exact(load_scene(f.string()), 500);
   }
+}
+
+// circle-light's disc is 6 coplanar triangles in the file; loaded, it is one octagonal light, and
+// its irradiance (explicit, with the blocker) is that of the 6 triangles as separate lights
+// summed, at random points of the floor and of the blocker — to 1e-6 relative: the file's six
+// digits leave each triangle in its own plane, ~1e-7 apart from the octagon's.
+TEST(ExactModels, MergedCircleLightEqualsItsTriangles) {
+  const fs::path f = fs::path(testing::shared_dir()) / "scenes" / "peer-models" / "circle-light.obj";
+  if (!fs::exists(f)) GTEST_SKIP() << f << " absent";
+  const Scene merged = load_scene(f.string());
+  ASSERT_EQ(merged.emitters.size(), 1u);
+  EXPECT_EQ(merged.emitters[0].vertices.size(), 8u);
+  const ObjData data = read_obj(f.string());
+  SceneBuilder b("circle-light as triangles");
+  int triangles = 0;
+  for (const ObjGroup& g : data.groups) {
+    if (g.emitter()) {
+      for (const ObjFace& face : g.faces) {
+        std::vector<Vec3> v = face.vertices;
+        const Vec3 n = (v[1] - v[0]).cross(v[2] - v[0]);
+        if (n.dot(merged.emitters[0].normal) < 0) std::reverse(v.begin(), v.end());
+        b.add_emitter("tri" + std::to_string(triangles++), v, g.radiance, "");
+      }
+      continue;
+    }
+    const ObjectId o = b.add_object(g.name, g.reflectance, true);
+    for (const ObjFace& face : g.faces) b.add_polygon_lenient(o, face.vertices, "");
+  }
+  const Scene split = b.build();
+  ASSERT_EQ(triangles, 6);
+  ASSERT_EQ(split.emitters.size(), 6u);
+  ASSERT_EQ(split.polygons.size(), merged.polygons.size());
+  const RayTracer tm(merged), ts(split);
+  const ExplicitBackprojector em(merged, tm), es(split, ts);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U(0, 1);
+  int compared = 0;
+  for (int k = 0; k < 400; ++k) {
+    const Polygon& p = merged.polygons[k % merged.polygons.size()];
+    double u = U(rng), v = U(rng);
+    if (u + v > 1) u = 1 - u, v = 1 - v;
+    const Vec3 a = merged.vertex(p, 0), P = a + u * (merged.vertex(p, 1) - a) + v * (merged.vertex(p, 2) - a);
+    const Vec3 n = p.normal.dot(merged.emitters[0].vertices[0] - P) >= 0 ? p.normal : Vec3(-p.normal);
+    const double e_merged = em.irradiance(P, n).mean(), e_split = es.irradiance(P, n).mean();
+    EXPECT_NEAR(e_merged, e_split, 1e-6 * std::max(1.0, e_split)) << P.transpose();
+    compared += e_split > 0;
+  }
+  EXPECT_GT(compared, 200);
 }
 
 }  // namespace

@@ -90,6 +90,32 @@ TEST(ObjScene, EmitterWoundAgainstItsNormalsFollowsTheNormals) {
   EXPECT_NE(s.warnings[0].find("reversed to follow the normals"), std::string::npos) << s.warnings[0];
 }
 
+// A light box modelled as a closed solid of 12 triangles (outward winding) over a floor: each
+// pair of coplanar triangles is one quad light, and the top, which faces no receiver, is skipped
+// with one warning (no error).
+TEST(ObjScene, ClosedLightBoxMergesItsTrianglesAndSkipsTheTop) {
+  write("box.mtl", "newmtl floor\nKd 0.5 0.5 0.5\nnewmtl lamp\nKe 3 3 3\n");
+  std::string obj = "mtllib box.mtl\nv -5 -5 0\nv 5 -5 0\nv 5 5 0\nv -5 5 0\ng floor\nusemtl floor\nf 1 2 3 4\n";
+  for (int i = 0; i < 8; ++i)  // corners: bit 0 x, bit 1 y, bit 2 z; the box [0,1]^2 x [2,2.5]
+    obj += "v " + std::to_string(i & 1) + " " + std::to_string((i >> 1) & 1) + " " + ((i & 4) ? "2.5" : "2") + "\n";
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  obj += "g lamp\nusemtl lamp\n";
+  for (const auto& q : quads) {
+    auto v = [&](int k) { return std::to_string(5 + q[k]); };
+    obj += "f " + v(0) + " " + v(1) + " " + v(2) + "\nf " + v(0) + " " + v(2) + " " + v(3) + "\n";
+  }
+  const Scene s = load_scene(write("box.obj", obj));
+  ASSERT_EQ(s.emitters.size(), 5u);  // bottom and four sides face the floor
+  for (const Emitter& e : s.emitters) {
+    EXPECT_EQ(e.vertices.size(), 4u) << e.name;
+    EXPECT_NEAR(e.area, e.normal.z() != 0 ? 1.0 : 0.5, 1e-12) << e.name;
+    EXPECT_LT(e.normal.z(), 0.5) << e.name;  // not the top
+  }
+  int skipped = 0;
+  for (const std::string& w : s.warnings) skipped += w.find("faces no receiver") != std::string::npos;
+  EXPECT_EQ(skipped, 1);
+}
+
 TEST(ObjScene, RealModelQuirksAreWarningsNotErrors) {
   // A slightly non-planar quad (split into triangles) and a zero-area triangle (dropped).
   const std::string p = write("quirks.obj",

@@ -185,14 +185,79 @@ TEST(SceneBuilder, EmptyScenesAreErrors) {
   }
 }
 
-TEST(SceneBuilder, EmitterFacingNothingIsAnError) {
-  SceneBuilder b("up.json");
-  const ObjectId o = b.add_object("floor", RGB::Constant(0.5), false);
-  b.add_polygon(o, {{-5, -5, 0}, {5, -5, 0}, {5, 5, 0}, {-5, 5, 0}}, "");
-  std::vector<Vec3> up(kLight.rbegin(), kLight.rend());  // faces +z, away from the floor
-  b.add_emitter("lamp", up, RGB::Constant(1), "");
-  const std::string e = error_of([&] { b.build(); });
-  EXPECT_NE(e.find("up.json: emitter 'lamp': faces no receiver"), std::string::npos) << e;
+TEST(SceneBuilder, EmitterFacingNothingIsSkippedWithAWarning) {
+  {
+    SceneBuilder b("up.json");
+    const ObjectId o = b.add_object("floor", RGB::Constant(0.5), false);
+    b.add_polygon(o, {{-5, -5, 0}, {5, -5, 0}, {5, 5, 0}, {-5, 5, 0}}, "");
+    std::vector<Vec3> up(kLight.rbegin(), kLight.rend());  // faces +z, away from the floor
+    b.add_emitter("lamp", up, RGB::Constant(1), "");
+    b.add_emitter("lamp2", up, RGB::Constant(1), "");
+    b.add_emitter("down", kLight, RGB::Constant(1), "");
+    const Scene s = b.build();
+    ASSERT_EQ(s.emitters.size(), 1u);
+    EXPECT_EQ(s.emitters[0].name, "down");
+    int n = 0;
+    for (const std::string& w : s.warnings) n += w.find("emitter 'lamp' faces no receiver") != std::string::npos;
+    EXPECT_EQ(n, 1);
+    EXPECT_NE(s.warnings.back().find("2 emitter(s) skipped"), std::string::npos) << s.warnings.back();
+  }
+  {  // nothing left to light the scene: an error naming the first light
+    SceneBuilder b("up.json");
+    const ObjectId o = b.add_object("floor", RGB::Constant(0.5), false);
+    b.add_polygon(o, {{-5, -5, 0}, {5, -5, 0}, {5, 5, 0}, {-5, 5, 0}}, "");
+    std::vector<Vec3> up(kLight.rbegin(), kLight.rend());
+    b.add_emitter("lamp", up, RGB::Constant(1), "");
+    const std::string e = error_of([&] { b.build(); });
+    EXPECT_NE(e.find("up.json: emitter 'lamp': faces no receiver"), std::string::npos) << e;
+  }
+}
+
+// Faces as merge_coplanar_faces gets them from a file: corners of a unit grid at height z,
+// counter-clockwise about -z (lights facing down).
+std::vector<Vec3> down_square(double x, double y, double z) { return {{x, y, z}, {x, y + 1, z}, {x + 1, y + 1, z}, {x + 1, y, z}}; }
+
+TEST(MergeCoplanarFaces, FanDiscSquareAndLShapeBecomeOnePolygon) {
+  {  // an octagon fanned from vertex 0 into 6 triangles
+    std::vector<Vec3> o;
+    for (int i = 0; i < 8; ++i) o.emplace_back(std::cos(-M_PI * i / 4), std::sin(-M_PI * i / 4), 2.0);
+    std::vector<std::vector<Vec3>> fan;
+    for (int i = 1; i + 1 < 8; ++i) fan.push_back({o[0], o[i], o[i + 1]});
+    const auto m = merge_coplanar_faces(fan, 1e-9);
+    ASSERT_EQ(m.size(), 1u);
+    EXPECT_EQ(m[0].vertices.size(), 8u);
+    EXPECT_EQ(m[0].faces, (std::vector<int>{0, 1, 2, 3, 4, 5}));
+    std::set<std::pair<double, double>> want, got;
+    for (const Vec3& p : o) want.insert({p.x(), p.y()});
+    for (const Vec3& p : m[0].vertices) got.insert({p.x(), p.y()});
+    EXPECT_EQ(got, want);
+  }
+  {  // a square as two triangles, and an L of three squares (its collinear midpoints dropped)
+    const auto q = down_square(0, 0, 1);
+    const auto m = merge_coplanar_faces({{q[0], q[1], q[2]}, {q[0], q[2], q[3]}}, 1e-9);
+    ASSERT_EQ(m.size(), 1u);
+    EXPECT_EQ(m[0].vertices.size(), 4u);
+    const auto l = merge_coplanar_faces({down_square(0, 0, 1), down_square(1, 0, 1), down_square(0, 1, 1)}, 1e-9);
+    ASSERT_EQ(l.size(), 1u);
+    EXPECT_EQ(l[0].vertices.size(), 6u);  // non-convex hexagon
+  }
+}
+
+TEST(MergeCoplanarFaces, HolesPinchesFoldsAndOppositeWindingsStayApart) {
+  std::vector<std::vector<Vec3>> ring;  // 8 squares around a missing centre: a hole
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (i != 1 || j != 1) ring.push_back(down_square(i, j, 1));
+  EXPECT_EQ(merge_coplanar_faces(ring, 1e-9).size(), 8u);
+  // Two squares touching at one corner.
+  EXPECT_EQ(merge_coplanar_faces({down_square(0, 0, 1), down_square(1, 1, 1)}, 1e-9).size(), 2u);
+  // Folded along the shared edge x = 1 (a light box's bottom and side).
+  const std::vector<Vec3> side = {{1, 0, 1}, {1, 1, 1}, {1, 1, 2}, {1, 0, 2}};
+  EXPECT_EQ(merge_coplanar_faces({down_square(0, 0, 1), side}, 1e-9).size(), 2u);
+  // Same plane, opposite windings (one faces up): not one light.
+  auto up = down_square(1, 0, 1);
+  std::reverse(up.begin(), up.end());
+  EXPECT_EQ(merge_coplanar_faces({down_square(0, 0, 1), up}, 1e-9).size(), 2u);
 }
 
 TEST(SceneBuilder, EmitterOnAReceiverWarns) {
