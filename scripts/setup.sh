@@ -4,7 +4,8 @@
 set -euo pipefail
 PKGS=(build-essential cmake g++ libembree-dev libtbb-dev libcgal-dev libgmp-dev libmpfr-dev
       libeigen3-dev libtinyobjloader-dev nlohmann-json3-dev libcli11-dev libopenexr-dev
-      libstb-dev libtinygltf-dev libgtest-dev googletest libbenchmark-dev)
+      libstb-dev libtinygltf-dev libgtest-dev googletest libbenchmark-dev
+      clang libclang-rt-14-dev)  # clang + its runtimes: the libFuzzer targets in fuzz/
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set-up, build and the whole test suite (what CI runs). The bad-input tests run a second time
-# against an AddressSanitizer/UBSan build of the binary: bad input must never crash.
+# against an AddressSanitizer/UBSan build of the binary: bad input must never crash. Then each
+# libFuzzer target (fuzz/, ASan + UBSan) runs for 60 s from seeds made of the test scenes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -12,3 +13,4 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O0 -D
 cmake --build build-asan -j"$(nproc)" --target penumbra
 PENUMBRA_BIN="$PWD/build-asan/penumbra" ASAN_OPTIONS=detect_leaks=1 \
   build/penumbra_tests --gtest_filter='Cli/BadInput.*' --gtest_brief=1
+scripts/fuzz.sh all "${PENUMBRA_FUZZ_SECONDS:-60}"

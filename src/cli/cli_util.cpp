@@ -5,6 +5,7 @@
 #include <sstream>
 #include <vector>
 
+#include "io/output_file.h"
 #include "io/scene_loader.h"
 #include "scene/error.h"
 
@@ -17,9 +18,7 @@ Scene load_and_warn(const std::string& spec) {
 }
 
 void write_json_file(const nlohmann::json& j, const std::string& path) {
-  std::ofstream f(path);
-  if (!f) throw InputError(path + ": cannot write");
-  f << j.dump(2) << "\n";
+  write_output_text(path, j.dump(2) + "\n");
 }
 
 Vec3 parse_point(const std::string& text, const std::string& option) {

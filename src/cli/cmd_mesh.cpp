@@ -13,6 +13,7 @@
 #include "backprojection/incremental.h"
 #include "events/discontinuity_mesh.h"
 #include "io/mesh_json.h"
+#include "io/output_file.h"
 #include "mesh/svg.h"
 #include "scene/error.h"
 #include "util/progress.h"
@@ -45,6 +46,8 @@ void add_mesh_command(CommandLine& cli) {
       else if (item == "emitter-ev") mo.emitter_ev = true;
       else throw InputError("--events: unknown event type '" + item + "' (known: d0, emitter-ev)");
     }
+    for (const std::string* p : {&o->out, &o->stats})  // fail before meshing, not after
+      if (!p->empty()) check_output_path(*p);
     const Scene scene = load_and_warn(o->spec);
     const RayTracer tracer(scene);
     MeshingStats st;
@@ -70,9 +73,7 @@ void add_mesh_command(CommandLine& cli) {
       for (const ReceiverRecord& r : dm.receivers()) {
         if (r.mesh->num_faces() <= 2) continue;  // the outline only
         const std::string path = o->svg + "/receiver-" + std::to_string(r.polygon) + "-emitter-" + std::to_string(r.emitter) + ".svg";
-        std::ofstream f(path);
-        if (!f) throw InputError(path + ": cannot write");
-        f << mesh_to_svg(*r.mesh);
+        write_output_text(path, mesh_to_svg(*r.mesh));
         ++written;
       }
       std::printf("wrote %d SVG files to %s\n", written, o->svg.c_str());

@@ -10,6 +10,7 @@
 #include "cli/cli_util.h"
 #include "cli/commands.h"
 #include "io/mesh_json.h"
+#include "io/output_file.h"
 #include "util/progress.h"
 
 namespace penumbra::cli {
@@ -32,6 +33,7 @@ void add_verify_command(CommandLine& cli) {
     const auto t0 = Clock::now();
     const Scene scene = load_and_warn(o->spec);
     const RayTracer tracer(scene);
+    if (!o->json.empty()) check_output_path(o->json);  // fail before meshing, not after
     MeshingOptions mo;
     mo.threads = o->threads;
     mo.progress = Progress::stderr_is_terminal();

@@ -17,6 +17,7 @@
 #include "cli/csv.h"
 #include "cli/cli_util.h"
 #include "io/image.h"
+#include "io/output_file.h"
 #include "io/scene_loader.h"
 #include "render/estimator.h"
 #include "render/mesh_estimator.h"
@@ -105,6 +106,8 @@ void add_render(CommandLine& cli) {
   cli.add(sub, [o] {
     const auto t0 = Clock::now();
     check_image_path(o->out);  // fail before rendering, not after
+    check_output_path(o->out);
+    if (!o->stats.empty()) check_output_path(o->stats);
     const Scene scene = load_and_warn(o->spec);
     const RayTracer tracer(scene);
     o->r.quantity = o->quantity == "irradiance" ? Quantity::Irradiance : Quantity::Radiance;
@@ -159,6 +162,7 @@ void add_irradiance(CommandLine& cli) {
   sub->add_option("--threads", o->threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
   sub->add_option("-o,--output", o->out, "output CSV: the input columns, irradiance, stderr (and per channel)")->required();
   cli.add(sub, [o] {
+    check_output_path(o->out);  // fail before computing, not after
     const Scene scene = load_and_warn(o->spec);
     const std::vector<ShadingPoint> pts = read_points_csv(o->in);
     const RayTracer tracer(scene);

@@ -1,11 +1,13 @@
 #include "cli/csv.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
 
+#include "io/output_file.h"
 #include "scene/error.h"
 
 namespace penumbra {
@@ -66,23 +68,25 @@ void write_irradiance_csv(const std::string& path, const std::vector<ShadingPoin
   bool colour = false;
   for (const Estimate& e : vals)
     colour |= e.value[0] != e.value[1] || e.value[1] != e.value[2];
-  FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw InputError(path + ": cannot write");
-  std::fprintf(f, "x,y,z,nx,ny,nz,irradiance,stderr%s\n",
-               colour ? ",irradiance_r,irradiance_g,irradiance_b,stderr_r,stderr_g,stderr_b" : "");
+  // Formatted in memory, then written whole (io/output_file.h).
+  std::string text;
+  char buf[512];
+  auto out = [&](int n) { text.append(buf, size_t(std::max(0, std::min<int>(n, sizeof buf - 1)))); };
+  out(std::snprintf(buf, sizeof buf, "x,y,z,nx,ny,nz,irradiance,stderr%s\n",
+               colour ? ",irradiance_r,irradiance_g,irradiance_b,stderr_r,stderr_g,stderr_b" : ""));
   for (size_t i = 0; i < pts.size(); ++i) {
     const ShadingPoint& p = pts[i];
     const Estimate& e = vals[i];
     // A mean of channels has the standard error of the mean of (correlated) channels: bound it
     // by the mean of the channel errors.
-    std::fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", p.p.x(), p.p.y(), p.p.z(), p.n.x(), p.n.y(), p.n.z(),
-                 e.value.mean(), e.stderr_.mean());
+    out(std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", p.p.x(), p.p.y(), p.p.z(), p.n.x(),
+                      p.n.y(), p.n.z(), e.value.mean(), e.stderr_.mean()));
     if (colour)
-      std::fprintf(f, ",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", e.value[0], e.value[1], e.value[2], e.stderr_[0], e.stderr_[1],
-                   e.stderr_[2]);
-    std::fprintf(f, "\n");
+      out(std::snprintf(buf, sizeof buf, ",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", e.value[0], e.value[1], e.value[2],
+                        e.stderr_[0], e.stderr_[1], e.stderr_[2]));
+    text += '\n';
   }
-  if (std::fclose(f) != 0) throw InputError(path + ": write failed");
+  write_output_text(path, text);
 }
 
 }  // namespace penumbra

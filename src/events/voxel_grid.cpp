@@ -20,7 +20,7 @@ VoxelGrid::VoxelGrid(const Scene& scene) : n_polygons_(scene.polygons.size()) {
     for (VertexId v : p.vertices) bounds_.extend(scene.vertices[v]);
   if (bounds_.empty()) bounds_.extend(Vec3::Zero());
   // Pad so that geometry on the bounds is strictly inside, and no axis is flat.
-  const double pad = 1e-6 * std::max(1.0, bounds_.extent());
+  const double pad = 1e-6 * (bounds_.extent() > 0 ? bounds_.extent() : 1.0);  // relative: scale-free grid
   bounds_.lo -= Vec3::Constant(pad);
   bounds_.hi += Vec3::Constant(pad);
   const Vec3 ext = bounds_.diagonal();

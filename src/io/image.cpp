@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "io/output_file.h"
 #include "scene/error.h"
 
 #pragma GCC diagnostic push
@@ -68,13 +69,15 @@ void check_image_path(const std::string& path) {
 void write_image(const Image& image, const std::string& path, double exposure) {
   check_image_path(path);
   const std::string ext = extension(path);
-  if (ext == ".exr") return write_exr(image, path);
+  if (ext == ".exr") return write_output_file(path, [&](const std::string& target) { write_exr(image, target); });
   std::vector<unsigned char> bytes(size_t(image.width()) * image.height() * 3);
   for (size_t i = 0; i < image.pixels().size(); ++i)
     for (int c = 0; c < 3; ++c)
       bytes[3 * i + c] = (unsigned char)std::lround(255.0 * srgb_encode(exposure * image.pixels()[i][c]));
-  if (!stbi_write_png(path.c_str(), image.width(), image.height(), 3, bytes.data(), image.width() * 3))
-    throw InputError(path + ": cannot write PNG");
+  write_output_file(path, [&](const std::string& target) {
+    if (!stbi_write_png(target.c_str(), image.width(), image.height(), 3, bytes.data(), image.width() * 3))
+      throw InputError(target + ": cannot write PNG");
+  });
 }
 
 Image read_exr(const std::string& path) {

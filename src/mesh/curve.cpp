@@ -43,8 +43,11 @@ void proots(const Poly& p, int deg, double lo, double hi, std::vector<double>& o
   std::vector<double> crit;
   proots(pderiv(p, deg), deg - 1, lo, hi, crit);
   std::sort(crit.begin(), crit.end());
+  // The size of p's terms over [lo, hi]: relative to the interval's own magnitude (an absolute
+  // 1 here made every extremum of a conic smaller than ~1e-5 "touch zero": invented vertical
+  // tangents, found by fuzz/fuzz_mesh at scale 1e-6).
   double scale = 0;
-  const double xm = std::max(std::abs(lo), std::abs(hi)) + 1.0;
+  const double xm = std::max({std::abs(lo), std::abs(hi), hi - lo, 1e-300});
   for (int i = 0; i <= deg; ++i) scale += std::abs(p[i]) * std::pow(xm, i);
   std::vector<double> pts{lo};
   for (double c : crit) pts.push_back(c);
@@ -415,10 +418,14 @@ double Curve::integral_y_dx() const {
     return s * (w1 - w0) * dx;
   };
   const double scale = std::abs(dx) * (std::abs(s_.y()) + std::abs(t_.y()) + (t_ - s_).norm()) + 1e-300;
+  // A budget of panels bounds the work where y itself is noisy (a conic so thin that y_at_x has
+  // lost most digits, e.g. aspect 1e-8): there no refinement converges, and without the budget
+  // every area call would evaluate 2^14 panels (seconds per face, found by fuzz/fuzz_mesh).
+  int budget = 512;
   auto adapt = [&](auto&& self, double w0, double w1, double whole, int depth) -> double {
     const double m = 0.5 * (w0 + w1);
     const double l = panel(w0, m), r = panel(m, w1);
-    if (depth >= 14 || std::abs(l + r - whole) <= 1e-15 * scale) return l + r;
+    if (depth >= 14 || --budget <= 0 || std::abs(l + r - whole) <= 1e-15 * scale) return l + r;
     return self(self, w0, m, l, depth + 1) + self(self, m, w1, r, depth + 1);
   };
   return adapt(adapt, 0.0, 1.0, panel(0.0, 1.0), 0);

@@ -1,0 +1,74 @@
+// Shared by the fuzz targets: findings, a private scratch directory per fuzzing process (the
+// scene readers take paths, as the command line does), and the bad-input contract checked on
+// every scene input: a loader either returns a scene whose invariants hold or throws one InputError whose
+// message is one line naming the file; anything else (another exception, a sanitizer report, a
+// hang) is a finding.
+#pragma once
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <unistd.h>
+
+#include "scene/error.h"
+#include "scene/scene.h"
+#include "scene/validate.h"
+
+namespace penumbra::fuzz {
+
+inline const std::string& scratch_dir() {
+  static const std::string dir = [] {
+    // tmpfs when there is one: on ext4 each rewrite of a truncated file flushes it to disk on
+    // close, which costs more than parsing it.
+    std::error_code ec;
+    const std::filesystem::path base =
+        std::filesystem::is_directory("/dev/shm", ec) ? std::filesystem::path("/dev/shm") : std::filesystem::temp_directory_path();
+    std::string t = (base / "penumbra-fuzz-XXXXXX").string();
+    if (!mkdtemp(t.data())) std::abort();
+    return t;
+  }();
+  return dir;
+}
+
+inline std::string write_file(const std::string& name, std::string_view text) {
+  const std::string p = scratch_dir() + "/" + name;
+  std::ofstream(p, std::ios::binary | std::ios::trunc).write(text.data(), std::streamsize(text.size()));
+  return p;
+}
+
+// A broken contract. Under libFuzzer it aborts (the input is saved as an artifact); when the
+// regression test replays saved inputs (PENUMBRA_FUZZ_REPLAY) it throws, so the test fails.
+struct Finding : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+[[noreturn]] inline void finding(const std::string& what) {
+#ifdef PENUMBRA_FUZZ_REPLAY
+  throw Finding(what);
+#else
+  std::fprintf(stderr, "FUZZ FINDING: %s\n", what.c_str());
+  std::abort();
+#endif
+}
+
+// Runs `load` (returning a Scene) under the contract.
+template <class Load>
+void check_contract(Load&& load) {
+  try {
+    const Scene s = load();
+    const auto bad = scene_invariant_violations(s, 1);
+    if (!bad.empty()) finding("loaded scene violates an invariant: " + bad[0]);
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    if (m.empty() || m.find('\n') != std::string::npos) finding("error message is not one line: " + m);
+    if (m.rfind(scratch_dir(), 0) != 0) finding("error message does not start with the file: " + m);
+  } catch (const Finding&) {
+    throw;
+  } catch (const std::exception& e) {
+    finding(std::string("exception other than InputError: ") + e.what());
+  }
+}
+
+}  // namespace penumbra::fuzz

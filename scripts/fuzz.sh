@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (fuzz/, clang, ASan + UBSan) in build-fuzz/ and runs one of them,
+# or each in turn, for SECONDS each:
+#   scripts/fuzz.sh fuzz_obj|fuzz_json|fuzz_mesh|all SECONDS [extra libFuzzer flags]
+# Seed corpora are made at run time from ../shared/scenes, ../shared/references, tests/data and
+# the JSON examples in docs/SCENES.md (never committed); the growing corpus is kept in
+# build-fuzz/corpus/TARGET between runs. A crash, leak, timeout or sanitizer report leaves its
+# input in build-fuzz/artifacts/ and makes the script exit non-zero: turn it into a test.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+target="${1:?usage: scripts/fuzz.sh fuzz_obj|fuzz_json|fuzz_mesh|all SECONDS}"
+seconds="${2:?usage: scripts/fuzz.sh TARGET SECONDS}"
+shift 2
+B=build-fuzz
+cmake -S fuzz -B $B -DCMAKE_CXX_COMPILER=clang++ >/dev/null
+cmake --build $B -j"$(nproc)" >/dev/null
+shared=../shared
+
+seed_obj() {  # OBJ text, then "%%MTL" and the MTL text when there is one
+  local d="$1"; mkdir -p "$d"
+  for obj in "$shared"/scenes/*/*.obj "$shared"/references/*.obj tests/data/*.obj; do
+    [ -f "$obj" ] || continue
+    [ "$(stat -c %s "$obj")" -le 16384 ] || continue
+    local mtl="${obj%.obj}.mtl" out="$d/$(basename "$(dirname "$obj")")-$(basename "$obj")"
+    sed 's/^mtllib .*/mtllib scene.mtl/' "$obj" >"$out"
+    if [ -f "$mtl" ]; then printf '\n%%%%MTL\n' >>"$out"; cat "$mtl" >>"$out"; fi
+  done
+}
+seed_json() {  # JSON scene, then "%%OBJ" and the OBJ it names (renamed part.obj)
+  local d="$1"; mkdir -p "$d"
+  local i=0
+  for js in "$shared"/references/*.json tests/data/*.json; do
+    [ -f "$js" ] || continue
+    local obj; obj=$(grep -o '"obj": *"[^"]*"' "$js" | head -1 | sed 's/.*"\([^"]*\)"$/\1/') || true
+    local out="$d/$(basename "$js")"
+    sed 's/"obj": *"[^"]*"/"obj": "part.obj"/' "$js" >"$out"
+    if [ -n "$obj" ] && [ -f "$(dirname "$js")/$obj" ]; then
+      printf '\n%%%%OBJ\n' >>"$out"; sed '/^mtllib/d' "$(dirname "$js")/$obj" >>"$out"
+    fi
+  done
+  # every ```json block of docs/SCENES.md
+  awk -v d="$d" '/^```json/{f=1; n++; next} /^```/{f=0} f{print > (d "/doc-" n ".json")}' docs/SCENES.md
+}
+seed_mesh() {  # a few byte strings: each outline and scale with segments, ellipses, conics
+  local d="$1"; mkdir -p "$d"
+  for k in 0 1 2 3 4; do
+    printf "\\x$(printf %02x $k)\\x06\\x00\\x00\\x00\\x11\\x00\\xee\\x01\\x00\\x1f\\x00\\xf1\\x03\\x00\\x55\\x40\\x00\\x40\\x00\\x04\\x00\\x66\\x80\\x00\\x05\\x00\\x77\\x40\\x00\\x30\\x00\\x10\\x00\\x70\\x00\\x02\\x00\\x03\\x05" >"$d/seed-$k"
+  done
+}
+
+run() {
+  local t="$1" seeds="$B/seeds/$1" corpus="$B/corpus/$1"; shift
+  rm -rf "$seeds"; mkdir -p "$corpus" "$B/artifacts"
+  case "$t" in
+    fuzz_obj) seed_obj "$seeds" ;;
+    fuzz_json) seed_json "$seeds" ;;
+    fuzz_mesh) seed_mesh "$seeds" ;;
+    *) echo "fuzz.sh: unknown target '$t'" >&2; exit 2 ;;
+  esac
+  echo "fuzz.sh: $t for ${seconds}s ($(ls "$seeds" | wc -l) seeds, $(ls "$corpus" | wc -l) in corpus)" >&2
+  local log="$B/logs/$t.log" rc=0
+  mkdir -p "$B/logs"
+  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    "$B/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=16384 \
+    -print_final_stats=1 -artifact_prefix="$B/artifacts/$t-" "$@" "$corpus" "$seeds" 2>"$log" || rc=$?
+  if [ $rc -ne 0 ]; then
+    tail -n 60 "$log" >&2
+    echo "fuzz.sh: $t FAILED (exit $rc); full log $log, input in $B/artifacts/" >&2
+    return $rc
+  fi
+  echo "fuzz.sh: $t ok: $(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$') executions, corpus $(ls "$corpus" | wc -l) (log $log)" >&2
+}
+
+if [ "$target" = all ]; then
+  status=0
+  for t in fuzz_obj fuzz_json fuzz_mesh; do run "$t" "$@" || status=1; done
+  exit $status
+else
+  run "$target" "$@"
+fi

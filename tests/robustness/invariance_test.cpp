@@ -1,0 +1,131 @@
+// Invariance of the discontinuity mesh under similarities (docs/ARCHITECTURE.md, "Robustness
+// policy: tolerances"): the same scene scaled by 1e-6 .. 1e6, translated by up to 1e4 times its
+// size and rotated by multiples of 90 degrees must mesh to the same faces — per receiver the same
+// number, the same classes and the same backprojection lists (bp-elements name scene features by
+// id, and the moved scene keeps every id) — and give the same irradiance to 1e-9 relative at the
+// moved points (Eq. 1 is invariant under similarities at fixed radiance). The oracle is the
+// unmoved scene; the irradiance also comes from the explicit backprojection (exact predicates).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "backprojection/explicit.h"
+#include "io/scene_loader.h"
+#include "robustness/robustness_support.h"
+#include "scene/builtin.h"
+#include "test_paths.h"
+
+namespace penumbra::testing {
+namespace {
+
+// A closed box floating over a tilted plate, both rotated so that no edge is parallel to a light
+// edge, under a square light; the box's footprint holds the light's, so no face plane cuts the
+// light and the mesh's events (D0, emitter EV) are all there are: every face is complete.
+Scene box_over_tilted_plate() {
+  SceneBuilder b("test:box-over-tilted-plate");
+  b.add_emitter("light", {{0, 0, 2}, {0, 1, 2}, {1, 1, 2}, {1, 0, 2}}, RGB::Constant(10), "light");
+  const ObjectId plate = b.add_object("plate", RGB::Constant(0.8), false);
+  const double t = std::tan(12.0 * M_PI / 180.0);
+  std::vector<Vec3> q;
+  for (int i = 0; i < 4; ++i) {
+    const double a = 0.4 + M_PI / 2 * i, x = 0.5 + 3.5 * std::cos(a), y = 0.5 + 3.5 * std::sin(a);
+    q.push_back({x, y, t * (0.6 * (x - 0.5) - 0.8 * (y - 0.5))});
+  }
+  b.add_polygon(plate, q, "plate");
+  const ObjectId box = b.add_object("box", RGB::Constant(0.5), false);
+  Vec3 c[8];
+  const double ang = 25.0 * M_PI / 180.0;
+  for (int i = 0; i < 8; ++i) {
+    const double x = (i & 1) ? 0.8 : -0.8, y = (i & 2) ? 0.7 : -0.7;
+    c[i] = {0.5 + std::cos(ang) * x - std::sin(ang) * y, 0.5 + std::sin(ang) * x + std::cos(ang) * y, (i & 4) ? 1.1 : 0.8};
+  }
+  b.add_hexahedron(box, c, "box");
+  return b.build();
+}
+
+struct Similarity {
+  std::string name;
+  Eigen::Affine3d xf;
+};
+
+// The transformations of the invariance requirement, for a scene of size `size` centred at c.
+std::vector<Similarity> similarities(double size) {
+  using namespace Eigen;
+  auto rot = [](double deg, const Vec3& axis) { return Affine3d(AngleAxisd(deg * M_PI / 180.0, axis)); };
+  return {
+      {"scale 1e-6", Affine3d(Scaling(1e-6))},
+      {"scale 1e-4", Affine3d(Scaling(1e-4))},
+      {"scale 1e4", Affine3d(Scaling(1e4))},
+      {"scale 1e6", Affine3d(Scaling(1e6))},
+      {"translate (1000,-2000,500)", Affine3d(Translation3d(1000, -2000, 500))},
+      {"translate 1e5 each axis", Affine3d(Translation3d(1e5, 1e5, 1e5))},
+      {"translate 1e4 sizes", Affine3d(Translation3d(Vec3(0.6, -0.48, 0.64) * 1e4 * size))},
+      {"rotate 90 x", rot(90, Vec3::UnitX())},
+      {"rotate 180 y", rot(180, Vec3::UnitY())},
+      {"rotate 270 z", rot(270, Vec3::UnitZ())},
+      {"rotate 90 x, 90 z, scale 1e-3, translate 1e3 sizes",
+       Affine3d(Translation3d(Vec3(-0.3, 0.07, 1.0) * 1e3 * size * 1e-3)) * rot(90, Vec3::UnitZ()) * rot(90, Vec3::UnitX()) *
+           Affine3d(Scaling(1e-3))},
+  };
+}
+
+// Points where irradiance is compared: each bounded face's interior point on its receiver.
+struct Probe { Vec3 p, n; };
+std::vector<Probe> probes(const Meshed& m, size_t limit) {
+  std::vector<Probe> out;
+  for (const ReceiverRecord& r : m.dm.receivers())
+    for (FaceHandle f : r.mesh->bounded_faces()) {
+      if (out.size() >= limit) return out;
+      out.push_back({r.mesh->frame().to_3d(r.mesh->interior_point(f)), r.normal});
+    }
+  return out;
+}
+
+void expect_invariant(const Scene& base, bool complete, size_t max_probes = 60) {
+  const auto ref = mesh_with_backprojections(base);
+  const VerifyReport ref_report = verify_mesh(*ref);
+  const MeshSummary want = summarize(*ref, ref_report, complete);
+  if (complete) EXPECT_TRUE(ref_report.pass()) << ref_report.faces_complete << " of " << ref_report.faces_checked;
+  const double size = ref->scene.bounds().extent();
+  const ExplicitBackprojector ex0(ref->scene, *ref->tracer);
+  const std::vector<Probe> pr = probes(*ref, max_probes);
+  for (const Similarity& s : similarities(size)) {
+    SCOPED_TRACE(base.source + ", " + s.name);
+    const auto moved = mesh_with_backprojections(transformed_scene(ref->scene, s.xf));
+    ASSERT_EQ(moved->scene.vertices.size(), ref->scene.vertices.size());
+    ASSERT_EQ(moved->scene.edges.size(), ref->scene.edges.size());
+    const VerifyReport report = verify_mesh(*moved);
+    if (complete) EXPECT_TRUE(report.pass()) << report.faces_complete << " of " << report.faces_checked;
+    const MeshSummary got = summarize(*moved, report, complete);
+    EXPECT_EQ(face_count(got), face_count(want));
+    EXPECT_EQ(summary_difference(want, got), "");
+    const ExplicitBackprojector ex1(moved->scene, *moved->tracer);
+    const Eigen::Matrix3d R = s.xf.linear() / std::cbrt(s.xf.linear().determinant());
+    double worst = 0;
+    for (const Probe& q : pr) {
+      const double e0 = ex0.irradiance(q.p, q.n).mean(), e1 = ex1.irradiance(s.xf * q.p, R * q.n).mean();
+      worst = std::max(worst, std::abs(e1 - e0) / std::max(e0, 1e-3 * ref->scene.emitters[0].radiance.mean()));
+    }
+    EXPECT_LE(worst, 1e-9);
+  }
+}
+
+TEST(Invariance, BoxOverTiltedPlate) { expect_invariant(box_over_tilted_plate(), true); }
+TEST(Invariance, BuiltinSimple) { expect_invariant(make_builtin_scene("simple"), true); }
+// The blocks' face planes cut the light: non-emitter EV events are missing, some faces are
+// incomplete, and their lists depend on where the sample points fall; face counts and classes
+// must still be invariant.
+TEST(Invariance, BuiltinCornell) { expect_invariant(make_builtin_scene("cornell"), false); }
+
+// Real scenes from ../shared/scenes/peer-models whose meshes are complete.
+class InvarianceShared : public ::testing::TestWithParam<const char*> {};
+TEST_P(InvarianceShared, MeshAndIrradiance) {
+  const std::string path = shared_dir() + "/scenes/peer-models/" + GetParam() + ".obj";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " absent";
+  expect_invariant(load_scene(path), true);
+}
+INSTANTIATE_TEST_SUITE_P(PeerModels, InvarianceShared, ::testing::Values("contact-shadow", "circle-light", "backface-light"));
+
+}  // namespace
+}  // namespace penumbra::testing

@@ -1,0 +1,119 @@
+// The bad-input contract for outputs (io/output_file.h): a command that fails leaves no output
+// file behind — neither a partial one nor its temporary — and never clobbers an existing file.
+// Unwritable destinations are found before the work; a write that fails half-way (the file-size
+// limit of `ulimit -f`, standing in for a full disk) is removed. Exit code 2, one line naming
+// the destination.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "cli/test_support.h"
+
+namespace penumbra::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string bin() {
+  const char* b = std::getenv("PENUMBRA_BIN");
+  return b && *b ? std::string(b) : penumbra_binary();
+}
+
+// Runs `penumbra ARGS` in /bin/sh with a file-size limit of `blocks` (0: none); SIGXFSZ is
+// ignored so an over-long write fails with EFBIG instead of killing the process.
+RunResult run_limited(const std::string& args, const std::string& dir, int blocks) {
+  const std::string out = dir + "/stdout.txt", err = dir + "/stderr.txt";
+  std::string cmd = "trap '' XFSZ; ";
+  if (blocks > 0) cmd += "ulimit -f " + std::to_string(blocks) + "; ";
+  cmd += "exec " + bin() + " " + args + " >" + out + " 2>" + err;
+  const int status = std::system(("/bin/sh -c \"" + cmd + "\"").c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), slurp(out), slurp(err)};
+}
+
+// Files in dir other than the captured stdout/stderr and those listed in `keep`.
+std::vector<std::string> stray_files(const std::string& dir, std::vector<std::string> keep = {}) {
+  keep.push_back("stdout.txt");
+  keep.push_back("stderr.txt");
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (std::find(keep.begin(), keep.end(), e.path().filename().string()) == keep.end()) out.push_back(e.path().filename().string());
+  return out;
+}
+
+void expect_one_line_naming(const RunResult& r, const std::string& name) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(name), std::string::npos) << r.err;
+}
+
+std::string fresh_dir(const std::string& name) {
+  const std::string d = temp_dir("output-" + name);
+  for (const auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
+  return d;
+}
+
+TEST(OutputContract, UnwritableDestinationsFailBeforeTheWork) {
+  const std::string d = fresh_dir("unwritable");
+  fs::create_directories(d + "/dir.png");
+  for (const std::string& args : {
+           "render builtin:simple --method primary --width 8 --height 8 -o " + d + "/no/such/dir/out.png",
+           "render builtin:simple --method primary --width 8 --height 8 -o " + d + "/dir.png",
+           "mesh builtin:simple -o " + d + "/no/such/dir/mesh.json",
+           "verify builtin:simple --json " + d + "/no/such/dir/report.json",
+       }) {
+    SCOPED_TRACE(args);
+    const RunResult r = run_limited(args, d, 0);
+    expect_one_line_naming(r, "cannot write");
+    EXPECT_EQ(stray_files(d, {"dir.png"}), std::vector<std::string>{});
+  }
+}
+
+TEST(OutputContract, ABadStatsPathLeavesNoImage) {
+  const std::string d = fresh_dir("stats");
+  const RunResult r = run_limited("render builtin:simple --method primary --width 8 --height 8 -o " + d +
+                                      "/out.png --stats " + d + "/missing/stats.json",
+                                  d, 0);
+  expect_one_line_naming(r, "stats.json");
+  EXPECT_EQ(stray_files(d), std::vector<std::string>{});
+}
+
+TEST(OutputContract, AWriteFailingHalfWayLeavesNothing) {
+  const std::string d = fresh_dir("halfway");
+  std::string pts = "x,y,z,nx,ny,nz\n";
+  for (int i = 0; i < 400; ++i) pts += std::to_string(-1 + 0.005 * i) + ",0.25,0,0,0,1\n";
+  write_file(d + "/points.csv", pts);
+  // Each output is well over the 16 blocks (8-16 KiB) the limit allows.
+  for (const auto& [args, name] : std::vector<std::pair<std::string, std::string>>{
+           {"render builtin:simple --method primary --width 256 --height 256 -o " + d + "/out.exr", "out.exr"},
+           {"mesh builtin:simple -o " + d + "/mesh.json", "mesh.json"},
+           {"irradiance builtin:simple --points " + d + "/points.csv -o " + d + "/out.csv", "out.csv"},
+       }) {
+    SCOPED_TRACE(args);
+    const RunResult r = run_limited(args, d, 16);
+    expect_one_line_naming(r, name);
+    EXPECT_EQ(stray_files(d, {"points.csv"}), std::vector<std::string>{});
+    // The same command without the limit writes the file: the failure was the write itself.
+    const RunResult ok = run_limited(args, d, 0);
+    EXPECT_EQ(ok.exit_code, 0) << ok.err;
+    EXPECT_TRUE(fs::exists(d + "/" + name));
+    EXPECT_GT(fs::file_size(d + "/" + name), 16u * 1024) << "output too small to exceed the limit";
+    // A failing rewrite keeps the old file as it was.
+    const auto before = slurp(d + "/" + name);
+    const RunResult again = run_limited(args, d, 16);
+    EXPECT_EQ(again.exit_code, 2) << again.err;
+    EXPECT_EQ(slurp(d + "/" + name), before);
+    EXPECT_EQ(stray_files(d, {"points.csv", name}), std::vector<std::string>{});
+    fs::remove(d + "/" + name);
+  }
+}
+
+TEST(OutputContract, DevicesAreWrittenInPlace) {
+  const std::string d = fresh_dir("device");
+  const RunResult r = run_limited("mesh builtin:simple --stats /dev/null", d, 0);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+}
+
+}  // namespace
+}  // namespace penumbra::testing
