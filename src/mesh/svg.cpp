@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "io/output_file.h"
+
 namespace penumbra {
 
 const char* svg_colour(SurfaceType t) {
@@ -85,10 +87,7 @@ std::string mesh_to_svg(const ReceiverMesh& m, const SvgOptions& opt) {
 }
 
 void write_mesh_svg(const ReceiverMesh& m, const std::string& path, const SvgOptions& opt) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write " + path);
-  f << mesh_to_svg(m, opt);
-  if (!f) throw std::runtime_error("error writing " + path);
+  write_output_text(path, mesh_to_svg(m, opt));  // whole or not at all (io/output_file.h)
 }
 
 }  // namespace penumbra
