@@ -56,6 +56,20 @@ target_compile_options(penumbra_lib PUBLIC -frounding-math)
 add_executable(penumbra src/cli/main.cpp)
 target_link_libraries(penumbra PRIVATE penumbra_lib penumbra_warnings)
 
+# The HTML viewer's script (viewer/: three.js bundled by esbuild), next to the binary where
+# `bake --html` looks for it. Needs node and `npm ci` in viewer/ (scripts/setup.sh); without them
+# the rest builds and `bake --html` says what is missing.
+find_program(PENUMBRA_NODE node)
+set(PENUMBRA_VIEWER_READY OFF)
+if(PENUMBRA_NODE AND EXISTS ${CMAKE_SOURCE_DIR}/viewer/node_modules/esbuild AND EXISTS ${CMAKE_SOURCE_DIR}/viewer/node_modules/three)
+  set(PENUMBRA_VIEWER_READY ON)
+  add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/viewer/penumbra-viewer.js
+    COMMAND ${PENUMBRA_NODE} ${CMAKE_SOURCE_DIR}/viewer/build.mjs ${CMAKE_BINARY_DIR}/viewer/penumbra-viewer.js
+    DEPENDS ${CMAKE_SOURCE_DIR}/viewer/src/viewer.js ${CMAKE_SOURCE_DIR}/viewer/build.mjs ${CMAKE_SOURCE_DIR}/viewer/package-lock.json
+    COMMENT "bundling the viewer (three.js) with esbuild")
+  add_custom_target(penumbra_viewer ALL DEPENDS ${CMAKE_BINARY_DIR}/viewer/penumbra-viewer.js)
+endif()
+
 enable_testing()
 find_package(GTest REQUIRED)
 file(GLOB_RECURSE PENUMBRA_TESTS CONFIGURE_DEPENDS tests/*.cpp)
@@ -66,6 +80,19 @@ target_include_directories(penumbra_tests PRIVATE tests)
 set_source_files_properties(tests/test_paths.cpp PROPERTIES COMPILE_DEFINITIONS
   "PENUMBRA_SHARED_DIR=\"${CMAKE_SOURCE_DIR}/../shared\";PENUMBRA_BINARY=\"$<TARGET_FILE:penumbra>\";PENUMBRA_SOURCE_DIR=\"${CMAKE_SOURCE_DIR}\"")
 add_dependencies(penumbra_tests penumbra)
+# The bake read by the Khronos glTF validator and the viewer's screenshot in headless Chromium
+# (viewer/test/): they skip (code 77, with the reason) where node, the npm packages or chromium
+# are missing.
+if(PENUMBRA_VIEWER_READY)
+  foreach(t gltf_validator viewer_screenshot)
+    add_test(NAME viewer/${t} COMMAND ${PENUMBRA_NODE} ${CMAKE_SOURCE_DIR}/viewer/test/${t}.test.mjs)
+    set_tests_properties(viewer/${t} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
+      ENVIRONMENT "PENUMBRA_BINARY=$<TARGET_FILE:penumbra>;PENUMBRA_VIEWER=${CMAKE_BINARY_DIR}/viewer/penumbra-viewer.js")
+  endforeach()
+else()
+  add_test(NAME viewer/skipped COMMAND sh -c "echo 'SKIP: viewer tests need node and npm ci in viewer/ (scripts/setup.sh)'; exit 77")
+  set_tests_properties(viewer/skipped PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 include(GoogleTest)
 gtest_discover_tests(penumbra_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
 

@@ -6,6 +6,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 scripts/build.sh
+# The viewer tests (glTF validator, headless Chromium) skip with exit code 77 where their tools
+# are missing; say so here, since ctest only lists skipped tests.
+command -v node >/dev/null || echo "test.sh: node is missing: the viewer tests (glTF validator, screenshot) are skipped" >&2
+[ -x /usr/bin/chromium ] || echo "test.sh: /usr/bin/chromium is missing: the viewer screenshot test is skipped" >&2
 ctest --test-dir build --output-on-failure -j"$(nproc)"
 # -O0 without debug info: the sanitized binary only has to run the bad-input cases, and CGAL's
 # headers compile several times faster this way.

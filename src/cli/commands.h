@@ -30,5 +30,6 @@ class CommandLine {
 // Commands defined in their own files (cli/cmd_*.cpp).
 void add_mesh_command(CommandLine& cli);
 void add_verify_command(CommandLine& cli);
+void add_bake_command(CommandLine& cli);
 
 }  // namespace penumbra::cli
