@@ -18,6 +18,7 @@
 #include "io/gltf.h"
 #include "io/html_viewer.h"
 #include "io/image.h"
+#include "io/output_file.h"
 #include "render/interp_estimator.h"
 #include "render/renderer.h"
 #include "scene/error.h"
@@ -126,6 +127,9 @@ void add_bake_command(CommandLine& cli) {
   cli.add(sub, [o] {
     const auto t0 = Clock::now();
     check_gltf_path(o->out);
+    check_output_path(o->out);
+    if (!o->html.empty()) check_output_path(o->html);
+    if (!o->stats.empty()) check_output_path(o->stats);
     const std::string bundle = o->html.empty() ? "" : viewer_bundle_path();  // fail before the work
     const Scene scene = load_and_warn(o->spec);
     const RayTracer tracer(scene);

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "io/output_file.h"
 #include "scene/error.h"
 
 namespace penumbra {
@@ -195,10 +196,7 @@ std::string to_gltf(const BakedScene& baked, bool binary) {
 
 void write_gltf(const BakedScene& baked, const std::string& path) {
   check_gltf_path(path);
-  const std::string bytes = to_gltf(baked, ends_with(path, ".glb"));
-  std::ofstream f(path, std::ios::binary);
-  f.write(bytes.data(), std::streamsize(bytes.size()));
-  if (!f) throw InputError(path + ": cannot write glTF");
+  write_output_text(path, to_gltf(baked, ends_with(path, ".glb")));  // whole or not at all
 }
 
 bool read_gltf(const std::string& path, tinygltf::Model* model, std::string* err) {

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "io/output_file.h"
 #include "scene/error.h"
 
 namespace penumbra {
@@ -62,13 +63,13 @@ void write_viewer_html(const std::string& path, const std::string& title, const 
   std::string code = js.str();
   // An inline script ends at the first "</script": escape it (valid in JS strings and regexes).
   for (size_t at = 0; (at = code.find("</script", at)) != std::string::npos; at += 2) code.replace(at, 2, "<\\/");
-  std::ofstream f(path, std::ios::binary);
+  std::ostringstream f;
   f << "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>penumbra: " << html_escape(title)
     << "</title>\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
        "<style>html,body{margin:0;height:100%;overflow:hidden;background:#000}canvas{display:block}</style>\n"
        "</head><body>\n<script id=\"penumbra-glb\" type=\"application/octet-stream\">"
     << base64(glb) << "</script>\n<script>\n" << code << "\n</script>\n<script>PenumbraViewer.start(document.getElementById('penumbra-glb').textContent);</script>\n</body></html>\n";
-  if (!f) throw InputError(path + ": cannot write HTML");
+  write_output_text(path, f.str());  // whole or not at all
 }
 
 }  // namespace penumbra
