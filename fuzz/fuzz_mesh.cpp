@@ -1,7 +1,7 @@
 // libFuzzer target: insertion into the receiver mesh (mesh/receiver_mesh.cpp, mesh/curve.cpp)
 // of random, often degenerate, segments and conic arcs, with validate() after every insertion
 // (§3.1). The bytes choose a receiver outline, its scale (1e-6 .. 1e6) and offset (up to 1e4
-// times its size from the origin), then up to 48 curves: segments between lattice points (so
+// times its size from the origin; conics only within 10 sizes), then up to 48 curves: segments between lattice points (so
 // collinear, coincident, T-junction and through-vertex cases are common), existing vertices,
 // points a hair off the lattice, pieces of existing edges' supports; ellipses, parabolas and
 // hyperbolas split into x-monotone arcs; conic arcs between two points of an ellipse.
@@ -89,7 +89,12 @@ int fuzz_mesh_one(const uint8_t* data, size_t size) {
   for (int step = 0; step < 48 && !in.empty(); ++step) {
     curves.clear();
     const uint8_t op = in.u8();
-    switch (op % 6) {
+    // Conics are kept as coefficients in the mesh's coordinates, so far from the origin they are
+    // ill-conditioned (at 1e4 sizes a coefficient's rounding moves the curve by ~1e-8 of the
+    // size); the pipeline puts each receiver's frame origin at one of its vertices. Far
+    // receivers get segments only, whose predicates are exact anywhere.
+    const bool far = offset.norm() > 10 * scale;
+    switch (far && op % 6 >= 3 ? 0 : op % 6) {
       case 0:
       case 1: {
         const Vec2 a = point(), b = point();

@@ -607,6 +607,10 @@ int ReceiverMesh::walk_face(const Vec2& q, int start, int* steps) const {
   const Vec2 p0 = verts_[start].p;
   if ((q - p0).norm() <= eps_) return -1;
   const Curve s = Curve::segment(p0, q);
+  // Hits within the snap radius of the start are the edges through the start vertex itself
+  // (their shared end point, ua ~ 1e-17 after rounding), not crossings: taking one walked into
+  // the wrong face (found by fuzz_mesh).
+  const double u_start = eps_ / (q - p0).norm(), u_again = tan_eps_ / (q - p0).norm();
   int f = ccbs_[hes_[find_pred(start, dir_key(s))].ccb].face;
   double u_from = 0;
   int crossed = -1;
@@ -626,11 +630,15 @@ int ReceiverMesh::walk_face(const Vec2& q, int start, int* steps) const {
         const int v = hes_[h].origin;
         double u;
         if (v != start && s.distance(verts_[v].p, &u) <= eps_ && u > u_from) return false;  // through a vertex
-        if (e != crossed) {
+        // The edge just crossed is crossed again only if it is an arc (a segment meets the walk
+        // once: a second hit would be rounding), and then further along than the snap radius
+        // (skipping it altogether left walks inside a bulging arc's lens: found by fuzz_mesh).
+        const bool again = e == crossed;
+        if (!again || edges_[e].curve.is_arc()) {
           hits.clear();
           intersect(s, edges_[e].curve, hits);
           for (const auto& hit : hits)
-            if (hit.ua > u_from && hit.ua < bu) { bu = hit.ua; bh = h; }
+            if (hit.ua > std::max(u_start, u_from + (again ? u_again : 0.0)) && hit.ua < bu) { bu = hit.ua; bh = h; }
         }
         h = hes_[h].next;
       } while (h != h0);

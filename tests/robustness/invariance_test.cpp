@@ -86,7 +86,9 @@ void expect_invariant(const Scene& base, bool complete, size_t max_probes = 60) 
   const auto ref = mesh_with_backprojections(base);
   const VerifyReport ref_report = verify_mesh(*ref);
   const MeshSummary want = summarize(*ref, ref_report, complete);
-  if (complete) EXPECT_TRUE(ref_report.pass()) << ref_report.faces_complete << " of " << ref_report.faces_checked;
+  if (complete) {
+    EXPECT_TRUE(ref_report.pass()) << ref_report.faces_complete << " of " << ref_report.faces_checked;
+  }
   const double size = ref->scene.bounds().extent();
   const ExplicitBackprojector ex0(ref->scene, *ref->tracer);
   const std::vector<Probe> pr = probes(*ref, max_probes);
@@ -96,7 +98,9 @@ void expect_invariant(const Scene& base, bool complete, size_t max_probes = 60) 
     ASSERT_EQ(moved->scene.vertices.size(), ref->scene.vertices.size());
     ASSERT_EQ(moved->scene.edges.size(), ref->scene.edges.size());
     const VerifyReport report = verify_mesh(*moved);
-    if (complete) EXPECT_TRUE(report.pass()) << report.faces_complete << " of " << report.faces_checked;
+    if (complete) {
+      EXPECT_TRUE(report.pass()) << report.faces_complete << " of " << report.faces_checked;
+    }
     const MeshSummary got = summarize(*moved, report, complete);
     EXPECT_EQ(face_count(got), face_count(want));
     EXPECT_EQ(summary_difference(want, got), "");
