@@ -108,7 +108,12 @@ Scene make_desks(const std::string& name, int desks, int chairs) {
     builtin::add_ceiling_light(b, "ceiling-light", 1.9, 2.9, 2.3, 2.8, h - 0.01, RGB::Constant(15.0));
   else
     builtin::add_ceiling_light(b, "ceiling-light", 2.9, 4.1, 2.3, 2.9, h - 0.01, RGB::Constant(15.0));
-  b.add_camera(camera("default", {w / 2, 0.15, 1.7}, {w / 2, 2.9, 0.6}, Vec3::UnitZ(), 60));
+  // Both desks, both chairs and their shadows in view (tests/scene/builtin_camera_test.cpp): two
+  // desks along the back wall fit a moderate field of view only from a high front corner.
+  if (desks == 1)
+    b.add_camera(camera("default", {w / 2, 0.15, 1.7}, {w / 2, 2.9, 0.6}, Vec3::UnitZ(), 60));
+  else
+    b.add_camera(camera("default", {0.1, 0.1, h - 0.15}, {3.2, 3.3, -0.3}, Vec3::UnitZ(), 58));
   return b.build();
 }
 
@@ -193,7 +198,9 @@ Scene make_office(int n) {
       builtin::add_ceiling_light(b, "light-" + std::to_string(i / 2) + "-" + std::to_string(j / 2), cx - 0.6, cx + 0.6,
                                  cy - 0.3, cy + 0.3, h - 0.01, RGB::Constant(12.0));
     }
-  b.add_camera(camera("default", {w / 2, 0.2, 1.7}, {w / 2, std::min(d, 12.0), 0.5}, Vec3::UnitZ(), 60));
+  // From high in a front corner, looking down the diagonal: the front row's desks and their
+  // shadows are seen from above instead of cut by the image edge.
+  b.add_camera(camera("default", {0.1, 0.1, h - 0.15}, {0.6 * std::min(w, 12.0), 0.6 * std::min(d, 12.0), 0.0}, Vec3::UnitZ(), 76));
   return b.build();
 }
 
