@@ -65,6 +65,21 @@ int add_indices(tinygltf::Model& m, const std::vector<uint32_t>& idx) {
   return int(m.accessors.size()) - 1;
 }
 
+// A mesh of one triangle primitive and its node under root.
+void add_mesh_node(tinygltf::Model& m, tinygltf::Node& root, const std::string& mesh_name, const std::string& node_name,
+                   tinygltf::Primitive p) {
+  p.mode = TINYGLTF_MODE_TRIANGLES;
+  tinygltf::Mesh mesh;
+  mesh.name = mesh_name;
+  mesh.primitives.push_back(std::move(p));
+  m.meshes.push_back(std::move(mesh));
+  tinygltf::Node n;
+  n.name = node_name;
+  n.mesh = int(m.meshes.size()) - 1;
+  m.nodes.push_back(std::move(n));
+  root.children.push_back(int(m.nodes.size()) - 1);
+}
+
 Value vec3_value(const Vec3& v) { return Value(Value::Array{Value(v.x()), Value(v.y()), Value(v.z())}); }
 
 // Rotation taking `up` onto +Y (the shortest one; a half turn about X when up is -Y).
@@ -115,16 +130,7 @@ std::string to_gltf(const BakedScene& baked, bool binary) {
     p.attributes["COLOR_0"] = add_vec3(m, colours, false);
     p.indices = add_indices(m, bm.indices);
     p.material = 0;
-    p.mode = TINYGLTF_MODE_TRIANGLES;
-    tinygltf::Mesh mesh;
-    mesh.name = bm.name;
-    mesh.primitives.push_back(p);
-    m.meshes.push_back(mesh);
-    tinygltf::Node n;
-    n.name = bm.name;
-    n.mesh = int(m.meshes.size()) - 1;
-    m.nodes.push_back(n);
-    root.children.push_back(int(m.nodes.size()) - 1);
+    add_mesh_node(m, root, bm.name, bm.name, p);
   }
   for (const BakedEmitter& e : baked.emitters) {
     if (e.positions.empty()) continue;
@@ -143,16 +149,7 @@ std::string to_gltf(const BakedScene& baked, bool binary) {
     p.attributes["POSITION"] = add_vec3(m, e.positions, true);
     p.attributes["NORMAL"] = add_vec3(m, std::vector<std::array<float, 3>>(e.positions.size(), {float(e.normal.x()), float(e.normal.y()), float(e.normal.z())}), false);
     p.material = int(m.materials.size()) - 1;
-    p.mode = TINYGLTF_MODE_TRIANGLES;
-    tinygltf::Mesh mesh;
-    mesh.name = e.name;
-    mesh.primitives.push_back(p);
-    m.meshes.push_back(mesh);
-    tinygltf::Node n;
-    n.name = "emitter:" + e.name;
-    n.mesh = int(m.meshes.size()) - 1;
-    m.nodes.push_back(n);
-    root.children.push_back(int(m.nodes.size()) - 1);
+    add_mesh_node(m, root, e.name, "emitter:" + e.name, p);
   }
   for (const Camera& c : baked.cameras) {
     tinygltf::Camera cam;
