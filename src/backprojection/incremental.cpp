@@ -61,7 +61,9 @@
 #include <optional>
 
 #include "accel/ray_tracer.h"
+#include "backprojection/classify.h"
 #include "backprojection/explicit.h"
+#include "geometry/polygon.h"
 #include "scene/error.h"
 
 namespace penumbra {
@@ -571,7 +573,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
 
 // ---- drivers ----------------------------------------------------------------------------
 
-MeshBackprojections compute_backprojections(const DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method,
+MeshBackprojections compute_backprojections(DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method,
                                             int threads, BackprojectionStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
   MeshBackprojections out;
@@ -587,8 +589,20 @@ MeshBackprojections compute_backprojections(const DiscontinuityMesh& dm, const R
   const SceneAdjacency adj(scene);
   const IncrementalUpdater updater(scene, adj);
   const auto& recs = dm.receivers();
+  const double scale = std::max(1e-300, scene.bounds().extent());
   std::vector<std::vector<FaceBackprojection>> lists(recs.size());
   std::vector<BackprojectionStats> per(recs.size());
+  // Shadow-ray probes of each emitter: points strictly inside it (the centroids of its
+  // triangles, and their corners pulled a little towards them).
+  std::vector<std::vector<Vec3>> probes(scene.emitters.size());
+  for (EmitterId k = 0; k < EmitterId(scene.emitters.size()); ++k) {
+    const Emitter& em = scene.emitters[k];
+    for (const auto& t : triangulate_polygon(em.vertices, em.normal)) {
+      const Vec3 c = (em.vertices[t[0]] + em.vertices[t[1]] + em.vertices[t[2]]) / 3.0;
+      probes[k].push_back(c);
+      for (int i : t) probes[k].push_back(em.vertices[i] + 1e-3 * (c - em.vertices[i]));
+    }
+  }
 
   auto run_receiver = [&](size_t ri) {
     const ReceiverRecord& rec = recs[ri];
@@ -610,24 +624,48 @@ MeshBackprojections compute_backprojections(const DiscontinuityMesh& dm, const R
       return;
     }
     const FaceBackprojection full = full_lists(rec.emitter, em);
+    // Every crossing's result is checked with shadow rays from the face's point to the probes
+    // above the receiver's horizon: all of them seen if it claims the whole emitter, none if it
+    // claims nothing, and at least one if it claims a part (a sliver between the probes is
+    // possible; it costs one explicit computation). Where an event is missing from the mesh, an
+    // update carries the error on; this stops it where it changes the class (the face is then
+    // computed explicitly, a fallback).
+    auto probes_agree = [&](int f) {
+      const bool is_full = L[f] == full, is_empty = L[f].empty();
+      const Vec3 origin = q[f] + 1e-7 * scale * rec.normal;
+      bool any_seen = false;
+      for (const Vec3& p : probes[rec.emitter]) {
+        if (!(rec.normal.dot(p - origin) > 0)) continue;
+        const bool seen = !tracer.occluded(origin, p - origin, 0.0, 1.0 - 1e-9);
+        if ((is_full && !seen) || (is_empty && seen)) return false;
+        if (seen && !is_full && !is_empty) return true;
+        any_seen |= seen;
+      }
+      return is_full || is_empty || any_seen;
+    };
     std::vector<char> done(n, 0);
     std::deque<int> queue;
+    // Neighbours across edges other than the emitter plane's trace: no update rule crosses it
+    // (on its far side the emitter is seen from behind).
+    auto crossable = [&](HalfedgeHandle h) {
+      for (const Generator& g : m.generators(m.edge(h)))
+        if (g.type == SurfaceType::EmitterPlane) return false;
+      return true;
+    };
     auto push_neighbours = [&](int f) {
       for (HalfedgeHandle h : m.boundary_halfedges(FaceHandle(f))) {
         const int g = m.neighbour(h).i;
-        if (g > 0 && !done[g]) queue.push_back(g);
+        if (g > 0 && !done[g] && crossable(h)) queue.push_back(g);
       }
     };
-    for (int f = 1; f < n; ++f) {
-      const FaceClass cls = m.face_class(FaceHandle(f));
-      if (cls == FaceClass::Light) L[f] = full_lists(rec.emitter, em);
-      else if (cls == FaceClass::Umbra) L[f] = empty_lists(rec.emitter);
-      else continue;
-      done[f] = 1;
-      ++s.seeded;
-    }
+    // Faces behind the emitter's plane see nothing of it (exactly what the explicit computation
+    // returns there).
     for (int f = 1; f < n; ++f)
-      if (done[f]) push_neighbours(f);
+      if (!(em.normal.dot(q[f] - em.vertices[0]) > 0)) {
+        L[f] = empty_lists(rec.emitter);
+        done[f] = 1;
+        ++s.seeded;
+      }
     std::vector<IncrementalUpdater::Result> last(n, IncrementalUpdater::Result::NoRule);
     for (;;) {
       while (!queue.empty()) {
@@ -636,15 +674,13 @@ MeshBackprojections compute_backprojections(const DiscontinuityMesh& dm, const R
         if (done[f]) continue;
         for (HalfedgeHandle h : m.boundary_halfedges(FaceHandle(f))) {
           const int g = m.neighbour(h).i;
-          if (g <= 0 || !done[g]) continue;
+          if (g <= 0 || !done[g] || !crossable(h)) continue;
           const GeneratorList& gens = m.generators(m.edge(h));
           auto r = updater.cross(L[g], gens, q[g], q[f], L[f]);
-          // A penumbral face (classified by the meshing stage with shadow rays or the oracle)
-          // sees part of the emitter, not all or none: a result that says otherwise carries an
-          // error from an incomplete neighbour (a missing event) and is not propagated.
-          if (r == IncrementalUpdater::Result::Ok && m.face_class(FaceHandle(f)) == FaceClass::Penumbra &&
-              (L[f].empty() || L[f] == full))
+          if (r == IncrementalUpdater::Result::Ok && !probes_agree(f)) {
             r = IncrementalUpdater::Result::Check;
+            ++s.probe_rejections;
+          }
           last[f] = r;
           if (r == IncrementalUpdater::Result::Ok) {
             done[f] = 1;
@@ -658,7 +694,8 @@ MeshBackprojections compute_backprojections(const DiscontinuityMesh& dm, const R
         if (done[f]) push_neighbours(f);
       }
       // Every face reachable by updates is done; compute one more explicitly, preferring a
-      // face next to a known one (a fallback) over a fresh start.
+      // face next to a known one (a fallback) over a fresh start (one per receiver, or per
+      // part of it beyond the emitter plane's trace).
       int pick = -1;
       bool adjacent = false;
       for (int f = 1; f < n && !adjacent; ++f) {
@@ -666,7 +703,7 @@ MeshBackprojections compute_backprojections(const DiscontinuityMesh& dm, const R
         bool nb = false;
         for (HalfedgeHandle h : m.boundary_halfedges(FaceHandle(f))) {
           const int g = m.neighbour(h).i;
-          if (g > 0 && done[g]) nb = true;
+          if (g > 0 && done[g] && crossable(h)) nb = true;
         }
         if (nb) pick = f, adjacent = true;
         else if (pick < 0) pick = f;
@@ -704,9 +741,17 @@ MeshBackprojections compute_backprojections(const DiscontinuityMesh& dm, const R
     st.multi_generator += s.multi_generator, st.seeded += s.seeded, st.explicit_starts += s.explicit_starts;
     st.fallbacks += s.fallbacks, st.fallback_d0 += s.fallback_d0, st.fallback_no_rule += s.fallback_no_rule;
     st.fallback_check += s.fallback_check, st.fallback_multi += s.fallback_multi;
+    st.probe_rejections += s.probe_rejections;
   }
   st.distinct = out.store.size();
   st.stored_elements = out.store.stored_elements();
+  // The classes are a reading of the lists (classify.h).
+  const auto t_classify = std::chrono::steady_clock::now();
+  ClassificationStats cs;
+  classify_faces(dm, out, &cs);
+  st.faces_light = cs.light, st.faces_penumbra = cs.penumbra, st.faces_umbra = cs.umbra;
+  st.penumbral_groups = cs.penumbral_groups;
+  st.time_classify_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_classify).count();
   st.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (stats) *stats = st;
   return out;

@@ -4,13 +4,14 @@
 // Explicit (the paper's "Explicit" column): ExplicitBackprojector at the face's interior point,
 // converted to the face's lists (face_backprojection.h).
 //
-// Incremental (§4.1): light faces get the whole emitter and umbra faces nothing (the classes
-// come from the meshing stage); then a traversal crosses mesh edges from faces already known
-// into their neighbours, updating the lists from the crossed edge's generators. When no
-// neighbour's crossing succeeds (D0 edges, edges with several generators that cannot be
-// ordered, a configuration no rule matches, a result that fails the geometric check) the face
-// is computed explicitly and counted in `fallbacks`; a receiver with no light or umbra face
-// starts from one explicit face (`explicit_starts`).
+// Incremental (§4.1): each receiver starts from one face computed explicitly (`explicit_starts`;
+// faces behind the emitter's plane are known to be empty); then a traversal crosses mesh edges
+// from faces already known into their neighbours, updating the lists from the crossed edge's
+// generators. When no neighbour's crossing succeeds (D0 edges, edges with several generators
+// that cannot be ordered, a configuration no rule matches, a result that fails the geometric
+// check or, when it claims all or none of the emitter, the shadow-ray probes) the face is
+// computed explicitly and counted in `fallbacks`. The face classes are then read from the
+// lists (classify.h).
 //
 // The update rule (NOTES §2, derived in incremental.cpp): every event is three lines on the
 // emitter plane becoming concurrent — two lines L1, L2 meeting at a "corner" c12 (an emitter
@@ -44,12 +45,16 @@ struct BackprojectionStats {
   long explicit_faces = 0;      // explicit computations (all faces for "explicit")
   long crossings = 0;           // faces obtained by an incremental update
   long multi_generator = 0;     // ... of those, across an edge with several generators
-  long seeded = 0;              // light and umbra faces set from their class
-  long explicit_starts = 0;     // receivers with no light/umbra face: one explicit start face
+  long seeded = 0;              // faces behind the emitter's plane (empty, no computation)
+  long explicit_starts = 0;     // explicit start faces (one per receiver, or part beyond the emitter plane)
   long fallbacks = 0;           // faces computed explicitly because no crossing succeeded
   long fallback_d0 = 0, fallback_no_rule = 0, fallback_check = 0, fallback_multi = 0;  // last reason seen
+  long probe_rejections = 0;    // crossings to all / none of the emitter refused by shadow rays
   long distinct = 0;            // entries of the shared store
   long stored_elements = 0;
+  // The classes read from the lists (classify.h) and that stage's time (included in time_s).
+  long faces_light = 0, faces_penumbra = 0, faces_umbra = 0, penumbral_groups = 0;
+  double time_classify_s = 0;
 };
 
 // The backprojections of every face of a DiscontinuityMesh: the shared store the faces'
@@ -65,8 +70,9 @@ struct MeshBackprojections {
 };
 
 // Fills every bounded face's backprojection slot of `dm` (the meshes are owned by `dm`; the
-// slots index the returned store). threads: 0 all cores.
-MeshBackprojections compute_backprojections(const DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method,
+// slots index the returned store), then the faces' classes and penumbral groups from them.
+// threads: 0 all cores.
+MeshBackprojections compute_backprojections(DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method,
                                             int threads, BackprojectionStats* stats);
 
 // One crossing (exposed for the tests): the lists of the face on the other side of an edge with

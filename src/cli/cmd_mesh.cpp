@@ -51,7 +51,7 @@ void add_mesh_command(CommandLine& cli) {
     const Scene scene = load_and_warn(o->spec);
     const RayTracer tracer(scene);
     MeshingStats st;
-    const DiscontinuityMesh dm = build_discontinuity_mesh(scene, tracer, mo, &st);
+    DiscontinuityMesh dm = build_discontinuity_mesh(scene, mo, &st);
     BackprojectionStats bst;
     const MeshBackprojections bps = compute_backprojections(dm, tracer, parse_bp_method(o->bp), o->threads, &bst);
     auto bp_json = [&](nlohmann::json& j) {
@@ -60,10 +60,14 @@ void add_mesh_command(CommandLine& cli) {
       j["bp_fallbacks"] = bst.fallbacks;
       j["bp"] = {{"faces", bst.faces}, {"explicit_faces", bst.explicit_faces}, {"crossings", bst.crossings},
                  {"multi_generator_crossings", bst.multi_generator}, {"seeded_light_umbra", bst.seeded},
-                 {"explicit_starts", bst.explicit_starts},
+                 {"explicit_starts", bst.explicit_starts}, {"probe_rejections", bst.probe_rejections},
                  {"fallback_reasons", {{"d0", bst.fallback_d0}, {"no_rule", bst.fallback_no_rule},
                                        {"check", bst.fallback_check}, {"multi", bst.fallback_multi}}},
-                 {"distinct_backprojections", bst.distinct}, {"stored_elements", bst.stored_elements}};
+                 {"distinct_backprojections", bst.distinct}, {"stored_elements", bst.stored_elements},
+                 {"classify_time_s", bst.time_classify_s}};
+      // The classes are read from the backprojections (none without them).
+      j["faces"] = {{"light", bst.faces_light}, {"penumbra", bst.faces_penumbra}, {"umbra", bst.faces_umbra}};
+      j["penumbral_groups"] = bst.penumbral_groups;
     };
     if (!o->svg.empty()) {
       std::error_code ec;
@@ -94,8 +98,8 @@ void add_mesh_command(CommandLine& cli) {
     }
     std::printf("%s: n=%ld polygons, %ld receivers, s=%ld faces (%ld light, %ld penumbra, %ld umbra), %ld penumbral groups, "
                 "m=%.2f (max %ld), l=%.2f, p=%.2f, %.3f s; backprojection %s %.3f s (%ld fallbacks)\n",
-                scene.source.c_str(), st.n, st.receivers, st.s, st.faces_light, st.faces_penumbra, st.faces_umbra,
-                st.penumbral_groups, st.m_avg, st.m_max, st.l_avg, st.p_avg, st.time_s, bst.method.c_str(), bst.time_s,
+                scene.source.c_str(), st.n, st.receivers, st.s, bst.faces_light, bst.faces_penumbra, bst.faces_umbra,
+                bst.penumbral_groups, st.m_avg, st.m_max, st.l_avg, st.p_avg, st.time_s, bst.method.c_str(), bst.time_s,
                 bst.fallbacks);
     return 0;
   });

@@ -38,7 +38,7 @@ void add_verify_command(CommandLine& cli) {
     mo.threads = o->threads;
     mo.progress = Progress::stderr_is_terminal();
     MeshingStats ms;
-    const DiscontinuityMesh dm = build_discontinuity_mesh(scene, tracer, mo, &ms);
+    DiscontinuityMesh dm = build_discontinuity_mesh(scene, mo, &ms);
     BackprojectionStats bst;
     const MeshBackprojections bps = compute_backprojections(dm, tracer, parse_bp_method(o->bp), o->threads, &bst);
     VerifyOptions vo;

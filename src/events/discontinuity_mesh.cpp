@@ -9,8 +9,6 @@
 #include <cmath>
 #include <deque>
 
-#include "accel/ray_tracer.h"
-#include "backprojection/explicit.h"
 #include "events/contacts.h"
 #include "events/voxel_grid.h"
 #include "events/wedge_cast.h"
@@ -28,58 +26,9 @@ struct EmitterContext {
   std::vector<std::vector<EventSegment>> events;  // per wedge
   CastCounters cast;
   WedgeCounts counts;
-  double t_wedges = 0, t_cast = 0, t_insert = 0, t_classify = 0;
-  long insertions = 0, faces_crossed = 0, classify_explicit = 0, classify_covered = 0;
+  double t_wedges = 0, t_cast = 0, t_insert = 0;
+  long insertions = 0, faces_crossed = 0;
 };
-
-// A cheap, conservative umbra proof: one convex blocker, lying strictly between x and the
-// emitter plane, whose central projection through x contains every emitter vertex with a
-// margin. False means "not proven" (the caller then asks the exact explicit backprojection).
-bool covered_by_one_blocker(const Scene& scene, const RayTracer& tracer, const Emitter& em, const Vec3& x,
-                            std::vector<PolygonId>& blockers) {
-  const double H = em.normal.dot(x) - em.offset;  // height of x above the emitter plane
-  if (!(H > 0)) return false;
-  tracer.polygons_in_pyramid(x, em.vertices, blockers);
-  const Vec3 u = (em.vertices[1] - em.vertices[0]).normalized(), v = em.normal.cross(u);
-  std::vector<Vec2> proj;
-  for (PolygonId b : blockers) {
-    const Polygon& p = scene.polygons[b];
-    proj.clear();
-    bool ok = true;
-    for (VertexId vid : p.vertices) {
-      const Vec3& q = scene.vertices[vid];
-      const double h = em.normal.dot(q) - em.offset;
-      if (!(h > 1e-9 * H && h < (1 - 1e-9) * H)) { ok = false; break; }
-      const Vec3 pq = x + (q - x) * (H / (H - h)) - em.vertices[0];
-      proj.emplace_back(pq.dot(u), pq.dot(v));
-    }
-    if (!ok) continue;
-    // Orientation of the projected loop, then every emitter vertex strictly inside every edge
-    // (a convex loop: all turns of one sign).
-    double area2 = 0;
-    for (size_t i = 0; i < proj.size(); ++i) {
-      const Vec2 &a = proj[i], &c = proj[(i + 1) % proj.size()];
-      area2 += a.x() * c.y() - a.y() * c.x();
-    }
-    if (area2 == 0) continue;
-    const double sgn = area2 > 0 ? 1.0 : -1.0;
-    double size = 0;
-    for (const Vec2& a : proj) size = std::max(size, a.norm());
-    const double margin = 1e-9 * size * size;
-    for (size_t i = 0; ok && i < proj.size(); ++i) {
-      const Vec2 &a = proj[i], &c = proj[(i + 1) % proj.size()], &d = proj[(i + 2) % proj.size()];
-      const Vec2 e = c - a, f = d - c;
-      if (sgn * (e.x() * f.y() - e.y() * f.x()) < -margin) ok = false;  // reflex: not convex
-      for (const Vec3& s3 : em.vertices) {
-        const Vec3 ds = s3 - em.vertices[0];
-        const Vec2 s(ds.dot(u), ds.dot(v));
-        if (sgn * (e.x() * (s.y() - a.y()) - e.y() * (s.x() - a.x())) <= margin) { ok = false; break; }
-      }
-    }
-    if (ok) return true;
-  }
-  return false;
-}
 
 }  // namespace
 
@@ -110,8 +59,7 @@ bool receives_from(const Scene& scene, PolygonId pid, EmitterId k, double tol, V
   return true;
 }
 
-DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const RayTracer& tracer, const MeshingOptions& opt,
-                                           MeshingStats* stats) {
+DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOptions& opt, MeshingStats* stats) {
   const auto t_start = Clock::now();
   MeshingStats st;
   st.n = long(scene.polygons.size());
@@ -152,11 +100,10 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const RayTracer& 
   st.grid_resolution = std::to_string(grid.resolution().x()) + "x" + std::to_string(grid.resolution().y()) + "x" +
                        std::to_string(grid.resolution().z());
   const WedgeCaster caster(scene, adj, opt.use_grid ? &grid : nullptr);
-  const ExplicitBackprojector explicit_bp(scene, tracer);
 
   std::deque<EmitterContext> ctx;
   for (EmitterId k = 0; k < EmitterId(scene.emitters.size()); ++k) ctx.push_back(EmitterContext{k, {}, {}, {}, {}});
-  Progress progress("mesh", long(scene.emitters.size()) * 3, opt.progress);
+  Progress progress("mesh", long(scene.emitters.size()) * 2, opt.progress);
 
   auto mesh_emitter = [&](EmitterContext& c) {
     const Emitter& em = scene.emitters[c.k];
@@ -218,94 +165,6 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const RayTracer& 
       for (const EventSegment& ev : c.events[i]) insert(ev.receiver, ev.a, ev.b, c.wedges[i].generator);
     c.t_insert = since(t);
     progress.advance();
-    // 4. Classify faces (§3.2.1). The boundary of the light region is made of maximal EV
-    // surfaces only (a plane separating the emitter from a blocker), so a face with an event
-    // edge that is not maximal, or a maximal edge seen from its dark side, cannot be light;
-    // faces whose event edges are all maximal and lit (or D0, or none) are light candidates —
-    // candidates only, since a blocker whose penumbra covers the whole receiver leaves no edge on
-    // it. One exact explicit backprojection at the face's interior point settles a candidate, and
-    // an unoccluded shadow ray from that point to the emitter proves a non-candidate penumbral;
-    // the explicit computation separates umbra from penumbra only where every probe is blocked.
-    t = Clock::now();
-    std::vector<Vec3> probes;
-    std::vector<PolygonId> blockers;
-    {
-      Vec3 centroid = Vec3::Zero();
-      for (const Vec3& v : em.vertices) centroid += v;
-      centroid /= double(em.vertices.size());
-      probes.push_back(centroid);
-      for (const Vec3& v : em.vertices) probes.push_back(v + 1e-3 * (centroid - v));
-    }
-    auto classify_explicit = [&](const Vec3& x) {
-      ++c.classify_explicit;
-      const BackprojectionInstance inst = explicit_bp.compute(c.k, x);
-      return inst.empty() ? FaceClass::Umbra : (inst.full(em) ? FaceClass::Light : FaceClass::Penumbra);
-    };
-    for (ReceiverRecord& rec : dm.receivers_) {
-      if (rec.emitter != c.k) continue;
-      ReceiverMesh& m = *rec.mesh;
-      const ReceiverFrame& fr = m.frame();
-      for (int fi = 1; fi < m.num_faces(); ++fi) {
-        const FaceHandle f(fi);
-        bool candidate = true;
-        for (HalfedgeHandle h : m.boundary_halfedges(f)) {
-          const Vec2 tan = m.curve(h).tangent_out(true);
-          const Vec2 left2(-tan.y(), tan.x());  // the face lies to the left of its half-edges
-          const Vec3 left = left2.x() * fr.u + left2.y() * fr.v;
-          for (const Generator& g : m.generators(m.edge(h))) {
-            if (g.type == SurfaceType::PolygonBoundary || g.type == SurfaceType::D0Contact || g.type == SurfaceType::EmitterPlane)
-              continue;  // the emitter plane's trace bounds light faces too (umbra beyond it)
-            const bool wedge_gen = g.type == SurfaceType::EmitterVertexEdge || g.type == SurfaceType::EmitterEdgeVertex;
-            if (!wedge_gen || !g.maximal || g.surface < 0) {
-              candidate = false;
-              continue;
-            }
-            const double side = c.wedges[g.surface].normal.dot(left);
-            if (!(side != 0 && (side > 0 ? 1 : -1) == c.wedges[g.surface].emitter_side)) candidate = false;
-          }
-        }
-        const Vec3 x = fr.to_3d(m.interior_point(f));
-        FaceClass cls;
-        if (!(em.normal.dot(x) - em.offset > 0)) {
-          cls = FaceClass::Umbra;  // behind the emitter's plane: the emitter is seen from behind
-        } else if (candidate) {
-          cls = classify_explicit(x);
-        } else {
-          const Vec3 origin = x + 1e-7 * scale * rec.normal;
-          bool seen = false;
-          for (const Vec3& q : probes)
-            if (rec.normal.dot(q - origin) > 0 && !tracer.occluded(origin, q - origin, 0.0, 1.0 - 1e-9)) {
-              seen = true;
-              break;
-            }
-          if (seen) cls = FaceClass::Penumbra;
-          else if (covered_by_one_blocker(scene, tracer, em, x, blockers)) cls = FaceClass::Umbra, ++c.classify_covered;
-          else cls = classify_explicit(x);
-        }
-        m.set_face_class(f, cls);
-      }
-      // Penumbral groups: connected penumbra faces across event edges.
-      rec.penumbral_group.assign(m.num_faces(), -1);
-      int groups = 0;
-      for (int fi = 1; fi < m.num_faces(); ++fi) {
-        if (m.face_class(FaceHandle(fi)) != FaceClass::Penumbra || rec.penumbral_group[fi] >= 0) continue;
-        std::vector<int> stack{fi};
-        rec.penumbral_group[fi] = groups;
-        while (!stack.empty()) {
-          const int g = stack.back();
-          stack.pop_back();
-          for (HalfedgeHandle h : m.boundary_halfedges(FaceHandle(g))) {
-            const int nb = m.neighbour(h).i;
-            if (nb <= 0 || rec.penumbral_group[nb] >= 0 || m.face_class(FaceHandle(nb)) != FaceClass::Penumbra) continue;
-            rec.penumbral_group[nb] = groups;
-            stack.push_back(nb);
-          }
-        }
-        ++groups;
-      }
-    }
-    c.t_classify = since(t);
-    progress.advance();
   };
 
   tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
@@ -329,12 +188,9 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const RayTracer& 
     st.wedge_candidates += c.counts.candidates;
     insertions += c.insertions;
     crossed += c.faces_crossed;
-    st.classify_explicit += c.classify_explicit;
-    st.classify_covered += c.classify_covered;
     st.time_wedges_s += c.t_wedges;
     st.time_cast_s += c.t_cast;
     st.time_insert_s += c.t_insert;
-    st.time_classify_s += c.t_classify;
   }
   for (EmitterContext& c : ctx) dm.wedges_.push_back(std::move(c.wedges));
   st.d0_segments = long(contacts.size());
@@ -342,18 +198,7 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const RayTracer& 
   st.l_avg = wedges ? tested / double(wedges) : 0;
   st.insertions = insertions;
   st.p_avg = insertions ? double(crossed) / double(insertions) : 0;
-  for (const ReceiverRecord& r : dm.receivers_) {
-    st.s += r.mesh->num_faces() - 1;
-    for (int fi = 1; fi < r.mesh->num_faces(); ++fi) {
-      const FaceClass cls = r.mesh->face_class(FaceHandle(fi));
-      st.faces_light += cls == FaceClass::Light;
-      st.faces_penumbra += cls == FaceClass::Penumbra;
-      st.faces_umbra += cls == FaceClass::Umbra;
-    }
-    int g = -1;
-    for (int id : r.penumbral_group) g = std::max(g, id);
-    st.penumbral_groups += g + 1;
-  }
+  for (const ReceiverRecord& r : dm.receivers_) st.s += r.mesh->num_faces() - 1;
   st.time_s = since(t_start);
   if (stats) *stats = st;
   return dm;

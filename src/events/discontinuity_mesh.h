@@ -1,13 +1,12 @@
 // The discontinuity-meshing pipeline (paper §3): for every emitter, every receiver polygon gets
-// a ReceiverMesh into which the D0 contact lines and the visible parts of every discontinuity
-// surface are inserted, then every face is classified light / penumbra / umbra and the
-// penumbral faces are grouped (Fig. 10a). Emitters are independent (a mesh per receiver per
+// a ReceiverMesh into which the D0 contact lines, the emitter plane's trace and the visible parts
+// of every discontinuity surface are inserted. Faces are classified light / penumbra / umbra
+// later, from their backprojections (backprojection/classify.h). Emitters are independent (a mesh per receiver per
 // emitter) and are processed in parallel; within one emitter wedges are cast in parallel and
 // inserted in a fixed order, so the result is the same for any thread count.
 //
 // Event types plug into one path: each produces (receiver, segment or arc, Generator) items in a
-// deterministic order, and insertion, classification and statistics do not care which type made
-// them.
+// deterministic order, and insertion and statistics do not care which type made them.
 #pragma once
 #include <memory>
 #include <string>
@@ -18,8 +17,6 @@
 #include "scene/scene.h"
 
 namespace penumbra {
-
-class RayTracer;
 
 struct MeshingOptions {
   bool use_grid = true;    // voxel grid for wedge casting (false: the paper's NoGrid)
@@ -36,6 +33,7 @@ struct ReceiverRecord {
   Vec3 normal;  // of the receiving side (the side facing the emitter for two-sided polygons)
   std::unique_ptr<ReceiverMesh> mesh;
   std::vector<int> penumbral_group;  // per face: group id within this receiver, -1 if not penumbra
+                                     // (filled with the classes, backprojection/classify.h)
 };
 
 struct MeshingStats {
@@ -52,10 +50,7 @@ struct MeshingStats {
   long wedge_candidates = 0, d0_segments = 0, event_segments = 0;
   bool grid = true;
   std::string grid_resolution;
-  long faces_light = 0, faces_penumbra = 0, faces_umbra = 0, penumbral_groups = 0;
-  long classify_explicit = 0;  // faces whose class needed the explicit backprojection
-  long classify_covered = 0;   // umbra faces proven by one blocker covering the emitter
-  double time_s = 0, time_grid_s = 0, time_wedges_s = 0, time_cast_s = 0, time_insert_s = 0, time_classify_s = 0;
+  double time_s = 0, time_grid_s = 0, time_wedges_s = 0, time_cast_s = 0, time_insert_s = 0;
 };
 
 class DiscontinuityMesh {
@@ -69,7 +64,7 @@ class DiscontinuityMesh {
   const std::vector<Wedge>& wedges(EmitterId k) const { return wedges_[k]; }
 
  private:
-  friend DiscontinuityMesh build_discontinuity_mesh(const Scene&, const RayTracer&, const MeshingOptions&, MeshingStats*);
+  friend DiscontinuityMesh build_discontinuity_mesh(const Scene&, const MeshingOptions&, MeshingStats*);
   const Scene* scene_ = nullptr;
   std::vector<ReceiverRecord> receivers_;  // ordered by (emitter, polygon)
   std::vector<int> index_;                 // emitter * n_polygons + polygon -> record, -1 none
@@ -81,7 +76,6 @@ class DiscontinuityMesh {
 // distance `tol`.
 bool receives_from(const Scene& scene, PolygonId p, EmitterId k, double tol, Vec3* receiving_normal);
 
-DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const RayTracer& tracer, const MeshingOptions& options,
-                                           MeshingStats* stats);
+DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOptions& options, MeshingStats* stats);
 
 }  // namespace penumbra

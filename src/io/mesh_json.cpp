@@ -112,11 +112,9 @@ nlohmann::json stats_to_json(const MeshingStats& s) {
                       {"maximal", s.wedges_maximal}, {"candidate_pairs", s.wedge_candidates}}},
           {"d0_segments", s.d0_segments}, {"event_segments", s.event_segments}, {"grid", s.grid},
           {"grid_resolution", s.grid_resolution},
-          {"faces", {{"light", s.faces_light}, {"penumbra", s.faces_penumbra}, {"umbra", s.faces_umbra}}},
-          {"penumbral_groups", s.penumbral_groups}, {"classified_by_explicit", s.classify_explicit}, {"umbra_by_one_blocker", s.classify_covered},
           {"time_s", s.time_s},
           {"time_breakdown_s", {{"grid_and_d0", s.time_grid_s}, {"wedges", s.time_wedges_s}, {"cast", s.time_cast_s},
-                                {"insert", s.time_insert_s}, {"classify", s.time_classify_s}}}};
+                                {"insert", s.time_insert_s}}}};
 }
 
 }  // namespace penumbra

@@ -165,7 +165,7 @@ std::unique_ptr<IrradianceEstimator> MeshForRendering::build(const Scene& scene,
   const auto t0 = std::chrono::steady_clock::now();
   MeshingOptions mo;
   mo.threads = threads;
-  dm = build_discontinuity_mesh(scene, tracer, mo, &mesh_stats);
+  dm = build_discontinuity_mesh(scene, mo, &mesh_stats);
   mesh_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   bps = compute_backprojections(dm, tracer, method, threads, &bp_stats);
   return make_mesh_estimator(scene, dm, bps);

@@ -130,7 +130,7 @@ TEST(IncrementalRules, CrossingsOfBoxAndTiltedPlateAgree) {
 }
 
 // Incremental == explicit in every face.
-void expect_incremental_equals_explicit(const testing::MeshedScene& m, long* fallbacks) {
+void expect_incremental_equals_explicit(testing::MeshedScene& m, long* fallbacks) {
   BackprojectionStats si, se;
   const MeshBackprojections inc = compute_backprojections(m.dm, *m.tracer, BpMethod::Incremental, 1, &si);
   std::vector<std::vector<std::string>> texts;

@@ -83,7 +83,7 @@ inline std::unique_ptr<MeshedScene> mesh_it(Scene scene) {
   m->tracer = std::make_unique<RayTracer>(m->scene);
   MeshingOptions o;
   o.threads = 1;
-  m->dm = build_discontinuity_mesh(m->scene, *m->tracer, o, &m->mesh_stats);
+  m->dm = build_discontinuity_mesh(m->scene, o, &m->mesh_stats);
   return m;
 }
 

@@ -1,7 +1,7 @@
-// Discontinuity meshing I (issue 4): D0 contact lines and emitter EV surfaces cast through the
-// voxel grid, light/penumbra/umbra classification. Oracles: hand-derived face counts, the
-// wedge planes themselves, the exact explicit backprojection at random points of every face,
-// and the NoGrid path.
+// Discontinuity meshing: D0 contact lines, the emitter plane's trace and emitter EV surfaces cast
+// through the voxel grid; the light/penumbra/umbra classes read from the (incremental)
+// backprojections. Oracles: hand-derived face counts, the wedge planes themselves, the exact
+// explicit backprojection at random points of every face, and the NoGrid path.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +9,7 @@
 
 #include "accel/ray_tracer.h"
 #include "backprojection/explicit.h"
+#include "backprojection/incremental.h"
 #include "events/discontinuity_mesh.h"
 #include "scene/builder.h"
 #include "scene/builtin.h"
@@ -36,6 +37,8 @@ struct Meshed {
   std::unique_ptr<RayTracer> tracer;
   DiscontinuityMesh mesh;
   MeshingStats stats;
+  BackprojectionStats bp_stats;  // and the classes
+  MeshBackprojections bps;
 };
 
 std::unique_ptr<Meshed> mesh_scene(Scene scene, bool grid = true) {
@@ -44,7 +47,8 @@ std::unique_ptr<Meshed> mesh_scene(Scene scene, bool grid = true) {
   m->tracer = std::make_unique<RayTracer>(m->scene);
   MeshingOptions o;
   o.use_grid = grid;
-  m->mesh = build_discontinuity_mesh(m->scene, *m->tracer, o, &m->stats);
+  m->mesh = build_discontinuity_mesh(m->scene, o, &m->stats);
+  m->bps = compute_backprojections(m->mesh, *m->tracer, BpMethod::Incremental, 0, &m->bp_stats);
   return m;
 }
 
@@ -165,15 +169,17 @@ bool may_vanish_at_later_event(const BackprojectionInstance& inst) {
 
 struct Disagreements {
   long checked = 0;
-  long light = 0;      // light vs not light: must be zero (its boundary is emitter EV only)
-  long umbra = 0;      // umbra vs penumbra that this issue's events should have decided
+  long light = 0;      // light vs not light that emitter EV events decide
+  long umbra = 0;      // umbra vs penumbra that emitter EV events decide
   long umbra_eee = 0;  // umbra vs penumbra at a later event type (may_vanish_at_later_event)
+  long light_eee = 0;  // light vs penumbra at a later event type
 };
 
 // Random points strictly inside every face, classified by the exact explicit backprojection:
 // light faces see the whole emitter, umbra faces none of it, penumbra faces part of it.
 Disagreements classification_disagreements(const Meshed& m, int per_face) {
   const ExplicitBackprojector bp(m.scene, *m.tracer);
+  const BackprojectionEvaluator eval(m.scene);
   Pcg32 rng(99, 1);
   Disagreements d;
   for (const ReceiverRecord& r : m.mesh.receivers()) {
@@ -198,8 +204,13 @@ Disagreements classification_disagreements(const Meshed& m, int per_face) {
         ++d.checked;
         if (truth == cls) continue;
         const bool light_wrong = truth == FaceClass::Light || cls == FaceClass::Light;
-        const bool blamed = !light_wrong && (may_vanish_at_later_event(inst) || may_vanish_at_later_event(at_face));
-        (light_wrong ? d.light : (blamed ? d.umbra_eee : d.umbra))++;
+        // The classes are read from the incremental backprojections: where the mesh lacks a
+        // later event type, a face's lists (and so its class) can miss, or keep, a shadow piece
+        // that such an event bounds, light or not.
+        const FaceBackprojection* stored = m.bps.of(mesh, f);
+        const bool blamed = may_vanish_at_later_event(inst) || may_vanish_at_later_event(at_face) ||
+                            (stored && may_vanish_at_later_event(eval.instance(*stored, mesh.frame().to_3d(q))));
+        (blamed ? (light_wrong ? d.light_eee : d.umbra_eee) : (light_wrong ? d.light : d.umbra))++;
         if (!blamed && d.light + d.umbra <= 5)
           ADD_FAILURE() << m.scene.source << ": receiver " << r.polygon << " face " << fi << " classified "
                         << int(cls) << " but the point " << mesh.frame().to_3d(q).transpose() << " is " << int(truth) << " ("
@@ -223,7 +234,7 @@ TEST(Meshing, ClassificationAgreesWithExplicitOnHandScenes) {
     }
     const auto m = mesh_scene(b.build());
     const Disagreements d = classification_disagreements(*m, 4);
-    EXPECT_EQ(d.light + d.umbra + d.umbra_eee, 0);
+    EXPECT_EQ(d.light + d.umbra + d.umbra_eee + d.light_eee, 0);
     EXPECT_GT(d.checked, 10);
     expect_edges_on_wedge_planes(*m);
     expect_valid(*m);
@@ -236,20 +247,20 @@ TEST_P(BuiltinMeshing, ValidClassifiedAndOnWedgePlanes) {
   const auto m = mesh_scene(make_builtin_scene(GetParam()));
   expect_valid(*m);
   expect_edges_on_wedge_planes(*m);
-  // Light / not light is exact with emitter EV events alone (the light region is bounded by
-  // maximal emitter EV surfaces); umbra / penumbra is exact too except where the last visible
-  // piece of the emitter vanishes at an E_eEE, EEE or non-emitter EV event (a later issue):
-  // those are counted and reported, never hidden.
+  // The classes are exact where the face's lists are, i.e. except where the mesh lacks an
+  // E_eEE, EEE or non-emitter EV event that bounds a piece of the visible region (not computed
+  // yet): those are counted and reported, never hidden.
   const Disagreements d = classification_disagreements(*m, 2);
   EXPECT_EQ(d.light, 0);
   EXPECT_EQ(d.umbra, 0);
   if (GetParam() == "simple") {
-    EXPECT_EQ(d.umbra_eee, 0);  // all its events are emitter EV
+    EXPECT_EQ(d.umbra_eee + d.light_eee, 0);  // all its events are emitter EV
   }
-  EXPECT_GT(m->stats.faces_penumbra, 0);
-  std::printf("%s: n=%ld s=%ld light=%ld penumbra=%ld umbra=%ld; %ld points checked, %ld umbra/penumbra "
-              "disagreements due to later event types; %.3f s\n", GetParam().c_str(), m->stats.n, m->stats.s,
-              m->stats.faces_light, m->stats.faces_penumbra, m->stats.faces_umbra, d.checked, d.umbra_eee, m->stats.time_s);
+  EXPECT_GT(m->bp_stats.faces_penumbra, 0);
+  std::printf("%s: n=%ld s=%ld light=%ld penumbra=%ld umbra=%ld; %ld points checked, %ld umbra/penumbra and %ld "
+              "light/penumbra disagreements due to later event types; %.3f s\n", GetParam().c_str(), m->stats.n, m->stats.s,
+              m->bp_stats.faces_light, m->bp_stats.faces_penumbra, m->bp_stats.faces_umbra, d.checked, d.umbra_eee,
+              d.light_eee, m->stats.time_s);
 }
 
 TEST_P(BuiltinMeshing, GridAndNoGridGiveIdenticalMeshes) {
