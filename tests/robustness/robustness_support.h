@@ -55,7 +55,7 @@ inline std::unique_ptr<Meshed> mesh_with_backprojections(Scene scene, BpMethod m
   m->tracer = std::make_unique<RayTracer>(m->scene);
   MeshingOptions o;
   o.threads = 1;
-  m->dm = build_discontinuity_mesh(m->scene, *m->tracer, o, &m->stats);
+  m->dm = build_discontinuity_mesh(m->scene, o, &m->stats);
   BackprojectionStats bst;
   m->bps = compute_backprojections(m->dm, *m->tracer, method, 1, &bst);
   return m;
