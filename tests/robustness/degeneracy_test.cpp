@@ -192,7 +192,7 @@ TEST_P(Degeneracy, MeshValidAndVerified) {
     for (const ReceiverRecord& r : m->dm.receivers()) EXPECT_EQ(r.mesh->validate(), "") << "receiver " << r.polygon;
     const VerifyReport rep = verify_mesh(*m, 4);
     std::printf("[ report   ] %s (%s): %ld faces (%ld light, %ld penumbra, %ld umbra), %ld of %ld complete, worst error %.3g\n",
-                c.name, mname, m->stats.s, m->stats.faces_light, m->stats.faces_penumbra, m->stats.faces_umbra,
+                c.name, mname, m->stats.s, m->bp_stats.faces_light, m->bp_stats.faces_penumbra, m->bp_stats.faces_umbra,
                 rep.faces_complete, rep.faces_checked, rep.worst_relative_error);
     for (const IncompleteFace& f : rep.incomplete)
       std::printf("[ report   ]   incomplete: receiver %d face %d: %s\n", f.polygon, f.face, f.likely_missing.c_str());

@@ -47,6 +47,7 @@ struct Meshed {
   DiscontinuityMesh dm;
   MeshBackprojections bps;
   MeshingStats stats;
+  BackprojectionStats bp_stats;  // with the face classes read from the backprojections
 };
 
 inline std::unique_ptr<Meshed> mesh_with_backprojections(Scene scene, BpMethod method = BpMethod::Explicit) {
@@ -56,8 +57,7 @@ inline std::unique_ptr<Meshed> mesh_with_backprojections(Scene scene, BpMethod m
   MeshingOptions o;
   o.threads = 1;
   m->dm = build_discontinuity_mesh(m->scene, o, &m->stats);
-  BackprojectionStats bst;
-  m->bps = compute_backprojections(m->dm, *m->tracer, method, 1, &bst);
+  m->bps = compute_backprojections(m->dm, *m->tracer, method, 1, &m->bp_stats);
   return m;
 }
 
