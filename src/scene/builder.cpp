@@ -582,7 +582,9 @@ std::vector<std::pair<ObjectId, ObjectId>> interpenetrating_objects(const Scene&
   std::array<int, 3> dims;
   for (int k = 0; k < 3; ++k) dims[k] = std::clamp(static_cast<int>(std::ceil(ext[k] / cell)), 1, 200);
   auto cell_of = [&](const Vec3& p, int k) {
-    return std::clamp(static_cast<int>(std::floor((p[k] - sb.lo[k]) / ext[k] * dims[k])), 0, dims[k] - 1);
+    // Clamped before the conversion: on a flat axis (ext ~1e-12 of the size) a tolerance-padded
+    // box maps far outside the int range (UB, found by fuzz_obj).
+    return static_cast<int>(std::clamp(std::floor((p[k] - sb.lo[k]) / ext[k] * dims[k]), 0.0, double(dims[k] - 1)));
   };
   std::vector<std::vector<PolygonId>> grid(static_cast<size_t>(dims[0]) * dims[1] * dims[2]);
   auto index = [&](int x, int y, int z) { return (static_cast<size_t>(z) * dims[1] + y) * dims[0] + x; };

@@ -112,12 +112,18 @@ Scene coincident_boxes() {
   return b.build();
 }
 
-// Objects touching at a single point: two plates corner to corner, and a plate standing on the
-// floor on one vertex (its plane rises away from the light, so it cuts nothing).
+// Objects touching at a single point: two coplanar plates corner to corner.
 Scene touching_at_a_vertex() {
   SceneBuilder b = base("touching-at-a-vertex");
   add_plate(b, "low", {{0.1, 0.1, 1.0}, {0.5, 0.1, 1.0}, {0.5, 0.5, 1.0}, {0.1, 0.5, 1.0}});
   add_plate(b, "high", {{0.5, 0.5, 1.0}, {0.9, 0.5, 1.0}, {0.9, 0.9, 1.0}, {0.5, 0.9, 1.0}});
+  return b.build();
+}
+
+// A plate standing on the floor on one vertex (its plane rises away from the light, so it cuts
+// nothing): a point contact with the receiver.
+Scene standing_on_a_vertex() {
+  SceneBuilder b = base("standing-on-a-vertex");
   add_plate(b, "leaning", {{1.5, 0.5, 0.0}, {2.0, 0.3, 0.5}, {2.0, 0.7, 0.5}}, true);
   return b.build();
 }
@@ -168,9 +174,8 @@ const Case kCases[] = {
     // Side planes cut the light (non-emitter EV, not computed); the shared faces lie inside the
     // contact, where the oracle, skipping the coplanar face, sees light the mesh has no events for.
     {"coincident_boxes", coincident_boxes, Expect::Reported},
-    // One face of the floor is incomplete (~2 % irradiance error): an event through the point
-    // where the two plates touch is missing.
-    {"touching_at_a_vertex", touching_at_a_vertex, Expect::Reported},
+    {"touching_at_a_vertex", touching_at_a_vertex, Expect::ExplicitVerified},
+    {"standing_on_a_vertex", standing_on_a_vertex, Expect::Verified},
     {"thin_slivers", thin_slivers, Expect::Verified},
     {"tiny_receiver", tiny_receiver, Expect::ExplicitVerified},
 };
