@@ -19,6 +19,7 @@
 #include "io/image.h"
 #include "io/output_file.h"
 #include "io/scene_loader.h"
+#include "render/compare.h"
 #include "render/estimator.h"
 #include "render/mesh_estimator.h"
 #include "render/interp_estimator.h"
@@ -78,8 +79,10 @@ void add_info(CommandLine& cli) {
 void add_render(CommandLine& cli) {
   auto* sub = cli.app().add_subcommand("render", "render an image of direct light with exact (or Monte Carlo) soft shadows");
   struct Opts {
-    std::string spec, out, stats, quantity = "radiance", bp = "incremental";
-    double exposure = 0;
+    std::string spec, out, stats, quantity = "radiance", bp = "incremental", filter = "box";
+    double exposure = 0, filter_radius = 0, filter_alpha = 2;
+    bool no_adaptive = false;
+    std::vector<int> crop;
     RenderOptions r;
     InterpolantOptions interp;
   };
@@ -93,7 +96,19 @@ void add_render(CommandLine& cli) {
       ->check(CLI::PositiveNumber);
   sub->add_option("--backprojection", o->bp, "mesh: how the faces' backprojections are computed (incremental or explicit)")
       ->check(CLI::IsMember({"incremental", "explicit"}));
-  sub->add_option("--spp", o->r.spp, "mc: emitter samples per pixel per emitter")->check(CLI::PositiveNumber);
+  sub->add_option("--spp", o->r.spp,
+                  "samples per pixel, stratified over its area (mc: one light sample per emitter with each)")
+      ->check(CLI::Range(1, 1 << 24));
+  sub->add_option("--filter", o->filter, "pixel filter as in pbrt-v3: box (default) or gaussian")
+      ->check(CLI::IsMember({"box", "gaussian"}));
+  sub->add_option("--filter-radius", o->filter_radius, "filter radius in pixels (default: box 0.5, gaussian 2)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--filter-alpha", o->filter_alpha, "gaussian falloff alpha (default 2)")->check(CLI::PositiveNumber);
+  sub->add_option("--crop", o->crop, "X,Y,W,H: render only that window of the image (same pixels as the full render)")
+      ->delimiter(',')->expected(4);
+  sub->add_flag("--no-adaptive", o->no_adaptive,
+                "exact methods: take all spp samples in every pixel (default: stop after 4 where they share a mesh face "
+                "or backprojection signature)");
   sub->add_option("--width", o->r.width, "image width")->check(CLI::Range(1, 65536));
   sub->add_option("--height", o->r.height, "image height")->check(CLI::Range(1, 65536));
   sub->add_option("--camera", o->r.camera, "camera name (default: the scene's first)");
@@ -112,6 +127,9 @@ void add_render(CommandLine& cli) {
     const RayTracer tracer(scene);
     o->r.quantity = o->quantity == "irradiance" ? Quantity::Irradiance : Quantity::Radiance;
     o->r.progress = Progress::stderr_is_terminal();
+    o->r.filter = PixelFilter::make(o->filter, o->filter_radius, o->filter_alpha);
+    o->r.adaptive = !o->no_adaptive;
+    if (!o->crop.empty()) o->r.crop = {o->crop[0], o->crop[1], o->crop[2], o->crop[3]};
     std::unique_ptr<IrradianceEstimator> est;
     MeshForRendering mesh;
     InterpForRendering interp;
@@ -129,7 +147,9 @@ void add_render(CommandLine& cli) {
       const double pts = std::max<long>(1, st.counters.points);
       const MeshForRendering& used = o->r.method == "interp" ? interp.mesh : mesh;
       write_json_file({{"method", o->r.method}, {"scene", scene.source}, {"width", o->r.width}, {"height", o->r.height},
-                       {"spp", o->r.method == "mc" ? o->r.spp : 0},
+                       {"spp", o->r.spp}, {"samples_taken", st.samples_per_pixel()},
+                       {"filter", o->r.filter.name()}, {"filter_radius", o->r.filter.radius},
+                       {"adaptive", o->r.adaptive}, {"pixels_refined", st.pixels_refined},
                        {"threads", o->r.threads > 0 ? o->r.threads : tbb::this_task_arena::max_concurrency()},
                        {"seed", o->r.seed}, {"time_s", total}, {"render_s", st.render_s},
                        {"primary_rays", st.primary_rays}, {"hits", st.hits}, {"shaded_points", st.counters.points},
@@ -235,25 +255,32 @@ void add_backprojection(CommandLine& cli) {
 // ---- compare ----------------------------------------------------------------------------------
 void add_compare(CommandLine& cli) {
   auto* sub = cli.app().add_subcommand("compare", "RMSE and mean difference between two EXR images (e.g. mc against explicit)");
-  struct Opts { std::string a, b; };
+  struct Opts { std::string a, b, scene, camera; int downsample = 1; };
   auto o = std::make_shared<Opts>();
   sub->add_option("TEST", o->a, "image to judge (.exr)")->required();
   sub->add_option("REFERENCE", o->b, "reference image (.exr)")->required();
+  sub->add_option("--exclude-emitters", o->scene,
+                  "SCENE: leave out the pixels that may see one of its emitters, and their neighbours");
+  sub->add_option("--camera", o->camera, "with --exclude-emitters: the camera (default: the scene's first)");
+  sub->add_option("--downsample", o->downsample, "average the reference over K x K blocks first (box filter)")
+      ->check(CLI::PositiveNumber);
   cli.add(sub, [o] {
-    const Image a = read_exr(o->a), b = read_exr(o->b);
+    const Image a = read_exr(o->a);
+    Image b = read_exr(o->b);
+    if (o->downsample > 1) b = box_downsample(b, o->downsample);
     if (a.width() != b.width() || a.height() != b.height()) throw InputError(o->a + ": size differs from " + o->b);
-    double mean_a = 0, mean_b = 0, max_abs = 0;
-    for (size_t i = 0; i < a.pixels().size(); ++i) {
-      mean_a += a.pixels()[i].mean();
-      mean_b += b.pixels()[i].mean();
-      max_abs = std::max(max_abs, (a.pixels()[i] - b.pixels()[i]).abs().maxCoeff());
+    std::vector<bool> mask;
+    if (!o->scene.empty()) {
+      const Scene scene = load_and_warn(o->scene);
+      const Camera* cam = o->camera.empty() ? &scene.cameras.front() : scene.camera(o->camera);
+      if (!cam) throw InputError(scene.source + ": no camera named '" + o->camera + "'");
+      mask = emitter_pixel_mask(scene, *cam, a.width(), a.height(), 1);
     }
-    mean_a /= double(a.pixels().size());
-    mean_b /= double(b.pixels().size());
-    const double e = rmse(a, b);
-    std::printf("%s\n", nlohmann::json({{"test", o->a}, {"reference", o->b}, {"rmse", e},
-                                        {"relative_rmse", mean_b > 0 ? e / mean_b : 0.0}, {"max_abs_diff", max_abs},
-                                        {"mean_test", mean_a}, {"mean_reference", mean_b}}).dump().c_str());
+    const ImageDifference d = compare_images(a, b, mask.empty() ? nullptr : &mask);
+    std::printf("%s\n", nlohmann::json({{"test", o->a}, {"reference", o->b}, {"rmse", d.rmse},
+                                        {"relative_rmse", d.relative_rmse}, {"max_abs_diff", d.max_abs_diff},
+                                        {"mean_test", d.mean_test}, {"mean_reference", d.mean_reference},
+                                        {"pixels", d.pixels}}).dump().c_str());
     return 0;
   });
 }

@@ -21,4 +21,13 @@ Ray PinholeCamera::ray(double x, double y) const {
   return {eye_, (forward_ + sx * right_ + sy * up_).normalized()};
 }
 
+bool PinholeCamera::project(const Vec3& p, Vec2& raster) const {
+  const Vec3 d = p - eye_;
+  const double z = d.dot(forward_);
+  if (!(z > 0)) return false;
+  const double sx = d.dot(right_) / z, sy = d.dot(up_) / z;
+  raster = {(sx / half_w_ + 1.0) * 0.5 * width_, (1.0 - sy / half_h_) * 0.5 * height_};
+  return true;
+}
+
 }  // namespace penumbra

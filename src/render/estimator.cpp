@@ -6,6 +6,8 @@
 #include "render/mc.h"
 #include "scene/error.h"
 
+#include <functional>
+
 namespace penumbra {
 namespace {
 
@@ -17,6 +19,20 @@ class ExplicitEstimator final : public IrradianceEstimator {
   std::string name() const override { return "explicit"; }
   bool exact() const override { return true; }
   Estimate estimate(const ShadingPoint& x, Pcg32&, EstimatorCounters& counters) const override {
+    return shade(x, counters, nullptr);
+  }
+  // Region: the backprojection signatures of all emitters, hashed (same polygon + same
+  // signatures = same combinatorics of the visible part: no discontinuity edge was told apart).
+  SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample&, Pcg32&, EstimatorCounters& counters) const override {
+    SampleEstimate s;
+    uint64_t region = 0x9e3779b97f4a7c15ULL;
+    s.estimate = shade(x, counters, &region);
+    s.region = region == kNoRegion ? region - 1 : region;
+    return s;
+  }
+
+ private:
+  Estimate shade(const ShadingPoint& x, EstimatorCounters& counters, uint64_t* region) const {
     Estimate est;
     ++counters.points;
     for (EmitterId k = 0; k < EmitterId(scene_.emitters.size()); ++k) {
@@ -28,11 +44,11 @@ class ExplicitEstimator final : public IrradianceEstimator {
       const BackprojectionInstance inst = bp_.compute(k, x.p, &st);
       counters.blockers_tested += st.blockers_tested;
       est.value += irradiance(inst, e, x.p, x.n);
+      if (region) *region = (*region ^ (std::hash<std::string>()(inst.signature()) + uint64_t(k))) * 0x100000001b3ULL;
     }
     return est;
   }
 
- private:
   const Scene& scene_;
   ExplicitBackprojector bp_;
 };

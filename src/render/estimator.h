@@ -3,7 +3,9 @@
 // (paper §2/§4), stratified Monte Carlo, and later the mesh's stored backprojections (§5.1).
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <memory>
+#include <span>
 #include <string>
 
 #include "geometry/vec.h"
@@ -34,6 +36,24 @@ struct EstimatorCounters {
   long blockers_tested = 0;
 };
 
+// What the pixel loop (render/renderer) hands an estimator with one sample of a pixel: for each
+// emitter k, light_uv[k] in [0, 1)^2, drawn jointly with the sample's position in the pixel
+// (render/pixel_sampler), so a method taking one light sample per pixel sample is stratified
+// over pixel and light together.
+struct PixelSample {
+  std::span<const Vec2> light_uv;
+};
+
+// Region of smooth irradiance a point lies in, for adaptive pixel sampling: points of one
+// receiver polygon with equal ids lie in one face of the discontinuity mesh (or have the same
+// backprojection signature), where irradiance is smooth. kNoRegion: the method cannot tell.
+inline constexpr uint64_t kNoRegion = std::numeric_limits<uint64_t>::max();
+
+struct SampleEstimate {
+  Estimate estimate;
+  uint64_t region = kNoRegion;
+};
+
 class IrradianceEstimator {
  public:
   virtual ~IrradianceEstimator() = default;
@@ -41,6 +61,13 @@ class IrradianceEstimator {
   virtual bool exact() const = 0;
   // `rng` is a per-point stream (deterministic for a seed); exact methods ignore it.
   virtual Estimate estimate(const ShadingPoint& x, Pcg32& rng, EstimatorCounters& counters) const = 0;
+  // One pixel sample. The default ignores the light samples and reports no region (so the
+  // pixel takes all its samples): estimate() as for a free point.
+  virtual SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample& sample, Pcg32& rng,
+                                         EstimatorCounters& counters) const {
+    (void)sample;
+    return {estimate(x, rng, counters), kNoRegion};
+  }
 };
 
 // method: "explicit" or "mc" (spp samples per emitter per point).

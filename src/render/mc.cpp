@@ -38,6 +38,31 @@ MonteCarloEstimator::MonteCarloEstimator(const Scene& scene, const RayTracer& tr
   for (const Emitter& e : scene.emitters) samplers_.emplace_back(e);
 }
 
+double MonteCarloEstimator::sample_emitter(size_t k, const Vec3& origin, const Vec3& n, double u, double v,
+                                           EstimatorCounters& counters) const {
+  const EmitterSampler& s = samplers_[k];
+  const Vec3 d = s.sample(u, v) - origin;
+  const double r2 = d.squaredNorm();
+  const double cos_r = n.dot(d), cos_e = -scene_.emitters[k].normal.dot(d);
+  if (cos_r <= 0 || cos_e <= 0 || r2 <= 0) return 0;
+  ++counters.shadow_rays;
+  if (tracer_.occluded(origin, d, 0.0, 1.0 - 1e-9)) return 0;
+  return s.area() * cos_r * cos_e / (r2 * r2);
+}
+
+SampleEstimate MonteCarloEstimator::estimate_sample(const ShadingPoint& x, const PixelSample& sample, Pcg32&,
+                                                    EstimatorCounters& counters) const {
+  SampleEstimate out;
+  ++counters.points;
+  const Vec3 origin = x.p + ray_eps_ * x.n;
+  for (size_t k = 0; k < scene_.emitters.size() && k < sample.light_uv.size(); ++k) {
+    if (samplers_[k].area() <= 0) continue;
+    const Vec2& uv = sample.light_uv[k];
+    out.estimate.value += scene_.emitters[k].radiance * sample_emitter(k, origin, x.n, uv.x(), uv.y(), counters);
+  }
+  return out;
+}
+
 Estimate MonteCarloEstimator::estimate(const ShadingPoint& x, Pcg32& rng, EstimatorCounters& counters) const {
   // Replicates: independent stratified sub-estimates whose spread gives an honest standard
   // error (the per-sample variance would overstate the error of a stratified estimate).
@@ -57,14 +82,7 @@ Estimate MonteCarloEstimator::estimate(const ShadingPoint& x, Pcg32& rng, Estima
       double rsum = 0;
       for (int j = 0; j < n; ++j) {
         const double u = ((j % gx) + rng.uniform()) / gx, v = ((j / gx) + rng.uniform()) / gy;
-        const Vec3 q = s.sample(u, v);
-        const Vec3 d = q - origin;
-        const double r2 = d.squaredNorm();
-        const double cos_r = x.n.dot(d), cos_e = -e.normal.dot(d);
-        if (cos_r <= 0 || cos_e <= 0 || r2 <= 0) continue;
-        ++counters.shadow_rays;
-        if (tracer_.occluded(origin, d, 0.0, 1.0 - 1e-9)) continue;
-        const double f = s.area() * cos_r * cos_e / (r2 * r2);
+        const double f = sample_emitter(k, origin, x.n, u, v, counters);
         rsum += f;
         if (replicates == 1) sum_sq += f * f;
       }

@@ -31,6 +31,10 @@ class MonteCarloEstimator final : public IrradianceEstimator {
   // multiple of the replicate count). The standard error comes from kReplicates independent
   // stratified sub-estimates, so it is honest for the stratified estimator.
   Estimate estimate(const ShadingPoint& x, Pcg32& rng, EstimatorCounters& counters) const override;
+  // One pixel sample (render/renderer): one light sample per emitter at sample.light_uv[k],
+  // stratified with the pixel position; the pixel's mean over its samples is the estimate.
+  SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample& sample, Pcg32& rng,
+                                 EstimatorCounters& counters) const override;
   static constexpr int kReplicates = 4;
 
  private:
@@ -39,6 +43,9 @@ class MonteCarloEstimator final : public IrradianceEstimator {
   int spp_;
   double ray_eps_;
   std::vector<EmitterSampler> samplers_;
+  // Eq. 1's integrand for the light point (u, v) of emitter k, divided by its density: A cos cos / r^2
+  // (0 when facing away or occluded).
+  double sample_emitter(size_t k, const Vec3& origin, const Vec3& n, double u, double v, EstimatorCounters& counters) const;
 };
 
 }  // namespace penumbra

@@ -63,6 +63,20 @@ class MeshEstimator final : public IrradianceEstimator {
   std::string name() const override { return "mesh"; }
   bool exact() const override { return true; }
   Estimate estimate(const ShadingPoint& x, Pcg32&, EstimatorCounters& counters) const override {
+    return shade(x, counters, nullptr);
+  }
+  // Region: the face found on each emitter's receiver mesh (paper §5.1: irradiance is smooth
+  // inside a face of the discontinuity mesh).
+  SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample&, Pcg32&, EstimatorCounters& counters) const override {
+    SampleEstimate s;
+    uint64_t region = 0x9e3779b97f4a7c15ULL;
+    s.estimate = shade(x, counters, &region);
+    s.region = region == kNoRegion ? region - 1 : region;
+    return s;
+  }
+
+ private:
+  Estimate shade(const ShadingPoint& x, EstimatorCounters& counters, uint64_t* region) const {
     Estimate est;
     ++counters.points;
     Local& l = local_.local();
@@ -75,10 +89,12 @@ class MeshEstimator final : public IrradianceEstimator {
       const Emitter& e = scene_.emitters[k];
       if (e.normal.dot(x.p) <= e.offset) continue;
       const ReceiverMesh& m = *rec->mesh;
-      int& hint = l.hint[size_t(rec - dm_.receivers().data())];
-      const FaceHandle f = find_face(size_t(rec - dm_.receivers().data()), m, m.frame().to_2d(x.p), hint);
+      const size_t ri = size_t(rec - dm_.receivers().data());
+      int& hint = l.hint[ri];
+      const FaceHandle f = find_face(ri, m, m.frame().to_2d(x.p), hint);
       if (!f || f == m.unbounded_face()) continue;
       hint = f.i;
+      if (region) *region = (*region ^ (uint64_t(ri) << 32 | uint32_t(f.i))) * 0x100000001b3ULL;
       const FaceBackprojection* bp = bps_.of(m, f);
       if (!bp) continue;
       est.value += eval_.irradiance(*bp, x.p, x.n, l.scratch);
@@ -86,7 +102,6 @@ class MeshEstimator final : public IrradianceEstimator {
     return est;
   }
 
- private:
   struct FaceGeom {
     std::vector<std::vector<Vec2>> loops;
     Box2 box;

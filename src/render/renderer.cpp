@@ -6,9 +6,14 @@
 #include <tbb/task_arena.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
+#include <vector>
+
+#include <Eigen/QR>
 
 #include "accel/ray_tracer.h"
+#include "geometry/polygon.h"
 #include "render/camera.h"
 #include "scene/error.h"
 #include "util/progress.h"
@@ -55,55 +60,268 @@ RGB emitter_seen(const Scene& scene, const Vec3& origin, const Vec3& dir, double
   return best;
 }
 
+namespace {
+
+uint64_t mix_region(uint64_t a, uint64_t b) { return (a ^ (b + 0x9e3779b97f4a7c15ULL + (a << 6) + (a >> 2))) * 0x100000001b3ULL; }
+
+// Regions of samples that see no receiver: they are constant over any pixel they fill.
+constexpr uint64_t kRegionMiss = 0x51ed27a1ULL, kRegionBack = 0x7f4a7c15ULL, kRegionEmitter = 0x2545f491ULL;
+
+struct Sample {
+  Vec2 pos;  // image coordinates
+  RGB value;
+  uint64_t region;
+};
+
+// Least-squares plane through the first kAdaptiveStart samples' values over their positions,
+// per channel; false when the positions are (nearly) collinear.
+// Whether the estimator tells regions of smooth irradiance apart (the exact methods); without
+// an estimator ("primary"), the receiver polygon is the region.
+bool estimator_regions(const IrradianceEstimator* e) {
+  if (!e) return true;
+  return e->exact();
+}
+
+bool fit_plane(const std::vector<Sample>& s, Eigen::Matrix<double, 3, 3>& coef) {
+  Eigen::Matrix<double, kAdaptiveStart, 3> a, b;
+  const Vec2 c = s[0].pos;
+  for (int i = 0; i < kAdaptiveStart; ++i) {
+    a.row(i) << 1.0, s[i].pos.x() - c.x(), s[i].pos.y() - c.y();
+    b.row(i) = s[i].value.matrix().transpose();
+  }
+  const auto qr = a.colPivHouseholderQr();
+  if (qr.rank() < 3) return false;
+  coef = qr.solve(b);
+  return true;
+}
+
+}  // namespace
+
+std::vector<bool> emitter_pixel_mask(const Scene& scene, const Camera& cam, int width, int height, int grow) {
+  const PinholeCamera camera(cam, width, height);
+  std::vector<bool> mask(size_t(width) * size_t(height), false);
+  const double near = 1e-9 * std::max(1e-300, scene.bounds().extent());
+  for (const Emitter& e : scene.emitters) {
+    const std::vector<Vec3> front =
+        clip_polygon_to_halfspace(e.vertices, camera.forward(), camera.forward().dot(camera.eye()) + near);
+    if (front.empty()) continue;
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (const Vec3& v : front) {
+      Vec2 r;
+      if (!camera.project(v, r)) continue;
+      lo[0] = std::min(lo[0], r.x()), hi[0] = std::max(hi[0], r.x());
+      lo[1] = std::min(lo[1], r.y()), hi[1] = std::max(hi[1], r.y());
+    }
+    if (!(lo[0] <= hi[0])) continue;
+    const auto clampi = [](double v, int n) { return int(std::clamp(v, -1.0, double(n))); };
+    const int x0 = std::max(0, clampi(std::floor(lo[0]), width) - grow), x1 = std::min(width - 1, clampi(std::floor(hi[0]), width) + grow);
+    const int y0 = std::max(0, clampi(std::floor(lo[1]), height) - grow), y1 = std::min(height - 1, clampi(std::floor(hi[1]), height) + grow);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) mask[size_t(y) * width + x] = true;
+  }
+  return mask;
+}
+
 Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* estimator,
              const RenderOptions& o, RenderStats* stats) {
   if (o.width <= 0 || o.height <= 0) throw InputError("render: width and height must be positive");
   const Camera* cam = o.camera.empty() ? &scene.cameras.front() : scene.camera(o.camera);
   if (!cam) throw InputError(scene.source + ": no camera named '" + o.camera + "'");
   const PinholeCamera camera(*cam, o.width, o.height);
-  Image image(o.width, o.height);
-  struct Local { long primary = 0, hits = 0; EstimatorCounters c; };
+  // The crop window (pbrt's cropwindow): pixels (ox, oy) .. (ox + W, oy + H) of the full frame;
+  // sample positions are keyed by full-frame pixel, so a crop equals that part of the full image.
+  const bool cropped = o.crop.width != 0 || o.crop.height != 0;
+  const int ox = cropped ? o.crop.x : 0, oy = cropped ? o.crop.y : 0;
+  const int W = cropped ? o.crop.width : o.width, H = cropped ? o.crop.height : o.height;
+  if (cropped && (ox < 0 || oy < 0 || W <= 0 || H <= 0 || ox + W > o.width || oy + H > o.height))
+    throw InputError("render: crop window " + std::to_string(W) + "x" + std::to_string(H) + " at " + std::to_string(ox) + "," +
+                     std::to_string(oy) + " is not inside the " + std::to_string(o.width) + "x" + std::to_string(o.height) +
+                     " image");
+  const PixelSampler sampler(o.spp, o.seed);
+  const PixelFilter& filter = o.filter;
+  const int n = sampler.count(), reach = filter.reach(), span = 2 * reach + 1;
+  const int rows = H + 2 * reach, cols = W + 2 * reach;  // sampled pixels, from (-reach, -reach)
+  const int start = std::min(n, kAdaptiveStart);
+  const size_t emitters = scene.emitters.size();
+  Image image(W, H);
+  // With a filter wider than a pixel, samples of one row reach 2 reach + 1 image rows: each
+  // sampled row accumulates into its own band (float: memory), summed in a fixed order at the
+  // end, so the result does not depend on scheduling.
+  std::vector<std::vector<float>> bands(reach > 0 ? size_t(rows) : 0);
+  struct Local {
+    long primary = 0, hits = 0, samples = 0, refined = 0;
+    EstimatorCounters c;
+    std::vector<Sample> samples_buf;
+    std::vector<Vec2> light_uv;
+    std::vector<double> acc;  // span x span targets x (r, g, b, weight) for one sampled pixel
+  };
   tbb::enumerable_thread_specific<Local> locals;
-  Progress progress("render", o.height, o.progress);
+  Progress progress("render", rows, o.progress);
+
+  // One pixel sample i of sampled pixel (px, py).
+  auto shade = [&](Local& local, int px, int py, int i) -> Sample {
+    const Vec2 off = sampler.position(px + ox, py + oy, i);
+    Sample out{Vec2(px + off.x(), py + off.y()), RGB::Zero(), kRegionMiss};
+    const Ray ray = camera.ray(out.pos.x() + ox, out.pos.y() + oy);
+    ++local.primary, ++local.samples;
+    const Hit hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
+    const RGB light = emitter_seen(scene, ray.origin, ray.dir, hit.hit ? hit.t : INFINITY);
+    if ((light > 0).any()) {
+      out.value = o.quantity == Quantity::Radiance ? light : RGB::Zero();
+      out.region = mix_region(kRegionEmitter, uint64_t(light.sum() * 1e6));
+      return out;
+    }
+    if (!hit.hit) return out;
+    ++local.hits;
+    ShadingPoint sp;
+    if (!shading_point_from_hit(scene, hit.polygon, hit.point, ray.dir, sp)) {
+      out.region = mix_region(kRegionBack, uint64_t(hit.polygon));
+      return out;
+    }
+    const uint64_t side = uint64_t(hit.polygon) * 2 + (sp.n.dot(scene.polygons[hit.polygon].normal) < 0);
+    const RGB& rho = scene.objects[scene.polygons[hit.polygon].object].reflectance;
+    if (!estimator) {  // "primary": the floor every renderer pays, shaded by reflectance
+      out.value = rho * std::abs(sp.n.dot(ray.dir));
+      out.region = side;
+      return out;
+    }
+    local.light_uv.resize(emitters);
+    for (size_t k = 0; k < emitters; ++k) local.light_uv[k] = sampler.light(px + ox, py + oy, i, int(k));
+    // A stream per (pixel, sample) for estimators that draw their own numbers.
+    Pcg32 rng(o.seed, (uint64_t(uint32_t(py + oy + reach)) << 40 ^ uint64_t(uint32_t(px + ox + reach)) << 20) * uint64_t(n) + uint64_t(i));
+    const SampleEstimate se = estimator->estimate_sample(sp, PixelSample{local.light_uv}, rng, local.c);
+    out.value = o.quantity == Quantity::Radiance ? RGB(rho * se.estimate.value / M_PI) : se.estimate.value;
+    out.region = se.region == kNoRegion ? kNoRegion : mix_region(se.region, side);
+    return out;
+  };
+
+  // Adaptive sampling, pass 1: the first `start` samples of every sampled pixel and of a ring of
+  // pixels around them (so that a crop decides as the full image does), kept (values as float:
+  // memory) so that pass 2 can compare a pixel's regions with its neighbours'. An edge passing
+  // near a pixel's border can slip between its own first samples, but then it separates them
+  // from the neighbour's across that border.
+  const bool adaptive = o.adaptive && estimator_regions(estimator) && start < n;
+  struct FirstSample {
+    Eigen::Array3f value;
+    uint64_t region;
+  };
+  const int ring = reach + 1;
+  std::vector<FirstSample> first(adaptive ? size_t(rows + 2) * size_t(cols + 2) * start : 0);
+  const auto first_of = [&](int px, int py) {
+    return &first[(size_t(py + ring) * size_t(cols + 2) + size_t(px + ring)) * start];
+  };
   const auto t0 = std::chrono::steady_clock::now();
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
   arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, o.height, 1), [&](const tbb::blocked_range<int>& rows) {
+    if (adaptive)
+      tbb::parallel_for(tbb::blocked_range<int>(0, rows + 2, 1), [&](const tbb::blocked_range<int>& range) {
+        Local& local = locals.local();
+        for (int r = range.begin(); r < range.end(); ++r)
+          for (int px = -ring; px < W + ring; ++px) {
+            FirstSample* f = first_of(px, r - ring);
+            for (int i = 0; i < start; ++i) {
+              const Sample q = shade(local, px, r - ring, i);
+              f[i] = {q.value.cast<float>(), q.region};
+            }
+          }
+      });
+    // Pass 2: decide, complete, splat.
+    const auto smooth = [&](int px, int py) {
+      const FirstSample* f = first_of(px, py);
+      const uint64_t region = f[0].region;
+      if (region == kNoRegion) return false;
+      const int nb[5][2] = {{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+      for (const auto& d : nb) {
+        const FirstSample* g = first_of(px + d[0], py + d[1]);
+        for (int i = 0; i < start; ++i)
+          if (g[i].region != region) return false;
+      }
+      return true;
+    };
+    tbb::parallel_for(tbb::blocked_range<int>(0, rows, 1), [&](const tbb::blocked_range<int>& range) {
       Local& local = locals.local();
-      for (int y = rows.begin(); y < rows.end(); ++y) {
-        for (int x = 0; x < o.width; ++x) {
-          // One stream per pixel: identical output for a seed whatever the scheduling.
-          Pcg32 rng(o.seed, uint64_t(y) * uint64_t(o.width) + uint64_t(x));
-          const Ray ray = camera.ray(x + 0.5, y + 0.5);
-          ++local.primary;
-          const Hit hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
-          const RGB light = emitter_seen(scene, ray.origin, ray.dir, hit.hit ? hit.t : INFINITY);
-          if ((light > 0).any()) {
-            image.at(x, y) = o.quantity == Quantity::Radiance ? light : RGB::Zero();
+      local.samples_buf.resize(size_t(n));
+      local.acc.resize(size_t(span) * span * 4);
+      for (int r = range.begin(); r < range.end(); ++r) {
+        const int py = r - reach;
+        if (reach > 0) bands[size_t(r)].assign(size_t(span) * W * 4, 0.0f);
+        for (int px = -reach; px < W + reach; ++px) {
+          std::vector<Sample>& smp = local.samples_buf;
+          int have = 0;
+          if (adaptive) {
+            const FirstSample* f = first_of(px, py);
+            for (; have < start; ++have) {
+              const Vec2 off = sampler.position(px + ox, py + oy, have);
+              smp[size_t(have)] = {Vec2(px + off.x(), py + off.y()), f[have].value.cast<double>(), f[have].region};
+            }
+          }
+          Eigen::Matrix<double, 3, 3> coef;
+          if (adaptive && smooth(px, py) && fit_plane(smp, coef)) {
+            // One smooth region: the remaining samples' values from the plane through the first.
+            const Vec2 c = smp[0].pos;
+            for (int i = start; i < n; ++i) {
+              const Vec2 off = sampler.position(px + ox, py + oy, i);
+              const Vec2 pos(px + off.x(), py + off.y());
+              const Eigen::RowVector3d v = Eigen::RowVector3d(1.0, pos.x() - c.x(), pos.y() - c.y()) * coef;
+              smp[size_t(i)] = {pos, v.transpose().array(), smp[0].region};
+            }
+          } else {
+            for (int i = have; i < n; ++i) smp[size_t(i)] = shade(local, px, py, i);
+            local.refined += adaptive;
+          }
+          // Splat (pbrt-v3 Film::AddSample), first in double for this pixel's samples.
+          std::fill(local.acc.begin(), local.acc.end(), 0.0);
+          for (int i = 0; i < n; ++i) {
+            const Sample& q = smp[size_t(i)];
+            for (int dy = -reach; dy <= reach; ++dy)
+              for (int dx = -reach; dx <= reach; ++dx) {
+                const double w = filter.weight(q.pos.x() - (px + dx + 0.5), q.pos.y() - (py + dy + 0.5));
+                if (w <= 0) continue;
+                double* a = &local.acc[(size_t(dy + reach) * span + size_t(dx + reach)) * 4];
+                a[0] += w * q.value[0], a[1] += w * q.value[1], a[2] += w * q.value[2], a[3] += w;
+              }
+          }
+          if (reach == 0) {
+            if (local.acc[3] > 0) image.at(px, py) = RGB(local.acc[0], local.acc[1], local.acc[2]) / local.acc[3];
             continue;
           }
-          if (!hit.hit) continue;
-          ++local.hits;
-          ShadingPoint sp;
-          if (!shading_point_from_hit(scene, hit.polygon, hit.point, ray.dir, sp)) continue;
-          const RGB& rho = scene.objects[scene.polygons[hit.polygon].object].reflectance;
-          if (!estimator) {  // "primary": the floor every renderer pays, shaded by reflectance
-            image.at(x, y) = rho * std::abs(sp.n.dot(ray.dir));
-            continue;
-          }
-          const RGB e = estimator->estimate(sp, rng, local.c).value;
-          image.at(x, y) = o.quantity == Quantity::Radiance ? RGB(rho * e / M_PI) : e;
+          for (int dy = -reach; dy <= reach; ++dy)
+            for (int dx = -reach; dx <= reach; ++dx) {
+              const int tx = px + dx, ty = py + dy;
+              if (tx < 0 || tx >= W || ty < 0 || ty >= H) continue;
+              const double* a = &local.acc[(size_t(dy + reach) * span + size_t(dx + reach)) * 4];
+              float* b = &bands[size_t(r)][(size_t(dy + reach) * W + size_t(tx)) * 4];
+              for (int ch = 0; ch < 4; ++ch) b[ch] += float(a[ch]);
+            }
         }
         progress.advance();
       }
     });
+    if (reach > 0) {
+      // Image row y receives from sampled rows y - reach .. y + reach, band offset reach - d.
+      tbb::parallel_for(0, H, [&](int y) {
+        for (int x = 0; x < W; ++x) {
+          double a[4] = {0, 0, 0, 0};
+          for (int d = -reach; d <= reach; ++d) {
+            const int r = y + d + reach;  // sampled row y + d
+            if (r < 0 || r >= rows) continue;
+            const float* b = &bands[size_t(r)][(size_t(reach - d) * W + size_t(x)) * 4];
+            for (int ch = 0; ch < 4; ++ch) a[ch] += b[ch];
+          }
+          if (a[3] > 0) image.at(x, y) = RGB(a[0], a[1], a[2]) / a[3];
+        }
+      });
+    }
   });
   progress.finish();
   if (stats) {
     stats->render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->pixels_sampled = long(rows) * long(cols);
     for (const Local& l : locals) {
       stats->primary_rays += l.primary;
       stats->hits += l.hits;
+      stats->samples += l.samples;
+      stats->pixels_refined += l.refined;
       stats->counters.points += l.c.points;
       stats->counters.shadow_rays += l.c.shadow_rays;
       stats->counters.blockers_tested += l.c.blockers_tested;

@@ -1,21 +1,37 @@
-// The image renderers (issue 2 §6): a pinhole camera, Embree primary rays, TBB over pixel rows,
-// and an IrradianceEstimator per hit point. Outgoing radiance of a diffuse receiver is rho*E/pi;
-// `Quantity::Irradiance` stores E instead. Pixels seeing an emitter's front show its radiance.
+// The image renderers: a pinhole camera, Embree primary rays, TBB over pixel rows, and an
+// IrradianceEstimator per pixel sample. Outgoing radiance of a diffuse receiver is rho*E/pi;
+// `Quantity::Irradiance` stores E instead. Samples seeing an emitter's front take its radiance.
+//
+// Pixels are integrals over their area, as in pbrt: `spp` samples per pixel at stratified
+// positions (render/pixel_sampler), each shaded by the method, splatted with the pixel filter
+// (pbrt-v3 Film::AddSample: a pixel is the filter-weighted mean of the samples within the
+// filter's radius of its centre; pixels beyond the image border are sampled too when the
+// filter reaches into the image). Adaptive sampling (exact methods): a pixel first takes
+// kAdaptiveStart samples; if they all lie in one region of smooth irradiance (same receiver
+// polygon and the same mesh face / backprojection signature: SampleEstimate::region) the pixel
+// stops there and its spp sample values are those of the least-squares plane through them
+// (so a pixel over which the irradiance is linear gets exactly the full-sampling value);
+// otherwise it takes all spp samples. Deterministic for a seed whatever the thread count.
 #pragma once
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "io/image.h"
 #include "render/estimator.h"
+#include "render/pixel_sampler.h"
 
 namespace penumbra {
 
 enum class Quantity { Radiance, Irradiance };
 
 struct RenderOptions {
-  std::string method = "explicit";  // explicit | mc | primary
+  std::string method = "explicit";  // explicit | mc | mesh | primary
   int width = 512, height = 512;
-  int spp = 64;
+  int spp = 64;            // samples per pixel, every method
+  PixelFilter filter;      // pbrt's box of radius 0.5 by default
+  bool adaptive = true;    // only where the estimator reports regions
+  struct Crop { int x = 0, y = 0, width = 0, height = 0; } crop;  // width 0: the whole image
   std::string camera;  // empty: the scene's first camera
   int threads = 0;     // 0: all cores
   uint64_t seed = 1;
@@ -27,8 +43,15 @@ struct RenderStats {
   double render_s = 0;  // pixel loop only
   long primary_rays = 0;
   long hits = 0;
+  long samples = 0;          // pixel samples shaded (primary rays)
+  long pixels_sampled = 0;   // image pixels plus the border band the filter reaches
+  long pixels_refined = 0;   // adaptive: pixels that took all spp samples
   EstimatorCounters counters;
+  double samples_per_pixel() const { return pixels_sampled ? double(samples) / double(pixels_sampled) : 0.0; }
 };
+
+// Samples an adaptive pixel takes before deciding whether to stop.
+inline constexpr int kAdaptiveStart = 4;
 
 // The receiving side of a primary hit: the polygon normal facing the ray, or nothing when the
 // ray sees the back of a one-sided polygon (which then stays black).
@@ -36,6 +59,12 @@ bool shading_point_from_hit(const Scene& scene, PolygonId polygon, const Vec3& p
 
 // Radiance of the first emitter front face hit before distance `tmax`, or zero.
 RGB emitter_seen(const Scene& scene, const Vec3& origin, const Vec3& dir, double tmax);
+
+// Pixels of a width x height image from `camera` whose area may meet an emitter's projection
+// (its bounding box in the image, after clipping the emitter to the space in front of the eye),
+// grown by `grow` pixels: comparisons with other renderers leave them out, since a light seen
+// directly is orders brighter than what it lights and its edge pixels dominate any RMSE.
+std::vector<bool> emitter_pixel_mask(const Scene& scene, const Camera& camera, int width, int height, int grow);
 
 Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* estimator,
              const RenderOptions& options, RenderStats* stats);

@@ -18,17 +18,19 @@ TEST(MeshRender, EqualsExplicitRenderOnSimple) {
   const auto est_mesh = mesh.build(scene, tracer, BpMethod::Incremental, 1);
   const auto est_exp = make_estimator("explicit", scene, tracer, 1);
   RenderOptions o;
-  o.width = 256, o.height = 192, o.threads = 2, o.quantity = Quantity::Irradiance;
+  o.width = 256, o.height = 192, o.threads = 2, o.quantity = Quantity::Irradiance, o.spp = 1;
   const Image a = render(scene, tracer, est_mesh.get(), o, nullptr);
   const Image b = render(scene, tracer, est_exp.get(), o, nullptr);
   const PinholeCamera cam(scene.cameras.front(), o.width, o.height);
+  const PixelSampler sampler(o.spp, o.seed);
   int meshed = 0, shadowed = 0;
   double peak = 0;
   for (int y = 0; y < o.height; ++y)
     for (int x = 0; x < o.width; ++x) peak = std::max(peak, b.at(x, y).maxCoeff());
   for (int y = 0; y < o.height; ++y)
     for (int x = 0; x < o.width; ++x) {
-      const Ray ray = cam.ray(x + 0.5, y + 0.5);
+      const Vec2 off = sampler.position(x, y, 0);  // the pixel's one sample
+      const Ray ray = cam.ray(x + off.x(), y + off.y());
       const Hit hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
       if (!hit.hit || !mesh.dm.find(hit.polygon, 0)) continue;
       ++meshed;
