@@ -99,6 +99,7 @@ TEST(ExplicitVsMonteCarlo, CornellImagesAgreeWithinNoise) {
   RenderOptions o;
   o.width = o.height = 48;
   o.quantity = Quantity::Irradiance;
+  o.spp = 16;  // per pixel for both: the mc images are the explicit one plus light-sampling noise
   const auto exact = make_estimator("explicit", scene, tracer, 0);
   const auto mc = make_estimator("mc", scene, tracer, 64);
   const Image ex = render(scene, tracer, exact.get(), o, nullptr);
@@ -121,6 +122,7 @@ TEST(Render, CornellShowsRedAndGreenWalls) {
   const RayTracer tracer(scene);
   RenderOptions o;
   o.width = o.height = 32;
+  o.spp = 1;
   const auto exact = make_estimator("explicit", scene, tracer, 0);
   const Image img = render(scene, tracer, exact.get(), o, nullptr);
   bool red = false, green = false;
