@@ -28,7 +28,7 @@ enum class Quantity { Radiance, Irradiance };
 struct RenderOptions {
   std::string method = "explicit";  // explicit | mc | mesh | primary
   int width = 512, height = 512;
-  int spp = 64;            // samples per pixel, every method
+  int spp = 1;             // samples per pixel, every method (the CLI's default is 64)
   PixelFilter filter;      // pbrt's box of radius 0.5 by default
   bool adaptive = true;    // only where the estimator reports regions
   struct Crop { int x = 0, y = 0, width = 0, height = 0; } crop;  // width 0: the whole image
