@@ -498,6 +498,10 @@ std::string IncrementalUpdater::check(const FaceBackprojection& bp, const Vec3& 
         for (const Line& y : c) n += x == y;
       if (n != 1) return "consecutive elements share no line";
       if (!s.pos[i].allFinite()) return "undefined position";
+      // A scene line through an emitter vertex (a blocker touching the light there) meets both
+      // emitter edges at that vertex: an update may then leave a zero-length edge, which the
+      // explicit computation never has.
+      if ((s.pos[i] - s.pos[j]).norm() <= eps) return "zero-length edge";
       if (bp.elements[i].type == BpElement::Type::EmitterEdgeSceneEdge) {
         const Vec3 v0 = em.vertices[bp.elements[i].a], d = em.vertices[(bp.elements[i].a + 1) % m] - v0;
         const double t = d.dot(s.pos[i] - v0) / d.squaredNorm();

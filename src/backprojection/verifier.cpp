@@ -53,6 +53,68 @@ std::string guess_missing(const Scene& scene, const BackprojectionInstance& got,
   return "emitter EV (a meshing or update-rule error: these events are all in the mesh)";
 }
 
+// The visible region of an instance as loops of points, normalized so that the names of
+// coincident lines do not matter: zero-length edges and vertices between collinear edges are
+// dropped, a loop that passes twice through a point (two pieces touching at a vertex, as an
+// explicit result may give them) is split there, and each loop starts at its smallest point.
+std::vector<std::vector<Vec3>> region_loops(const BackprojectionInstance& inst, double eps) {
+  std::vector<std::vector<Vec3>> raw, out;
+  for (const BpPolygon& p : inst.polygons) {
+    raw.emplace_back();
+    for (const BpVertex& v : p.outer.vertices) raw.back().push_back(v.position);
+    for (const BpLoop& h : p.holes) {
+      raw.emplace_back();
+      for (const BpVertex& v : h.vertices) raw.back().push_back(v.position);
+    }
+  }
+  while (!raw.empty()) {
+    std::vector<Vec3> L = std::move(raw.back());
+    raw.pop_back();
+    for (bool changed = true; changed && L.size() >= 3;) {
+      changed = false;
+      for (size_t i = 0; i < L.size() && L.size() >= 3; ++i) {
+        const Vec3 &a = L[(i + L.size() - 1) % L.size()], &b = L[i], &c = L[(i + 1) % L.size()];
+        const Vec3 u = b - a, w = c - b;
+        if (u.norm() <= eps || (u.cross(w).norm() <= eps * (u.norm() + w.norm()) && u.dot(w) > 0)) {
+          L.erase(L.begin() + long(i));
+          changed = true;
+        }
+      }
+    }
+    if (L.size() < 3) continue;
+    bool split = false;
+    for (size_t i = 0; i < L.size() && !split; ++i)
+      for (size_t j = i + 1; j < L.size() && !split; ++j)
+        if ((L[i] - L[j]).norm() <= eps) {
+          raw.emplace_back(L.begin() + long(i), L.begin() + long(j));
+          std::vector<Vec3> rest(L.begin(), L.begin() + long(i));
+          rest.insert(rest.end(), L.begin() + long(j), L.end());
+          raw.push_back(std::move(rest));
+          split = true;
+        }
+    if (split) continue;
+    auto less = [](const Vec3& x, const Vec3& y) { return std::lexicographical_compare(x.data(), x.data() + 3, y.data(), y.data() + 3); };
+    std::rotate(L.begin(), std::min_element(L.begin(), L.end(), less), L.end());
+    out.push_back(std::move(L));
+  }
+  std::sort(out.begin(), out.end(), [](const auto& x, const auto& y) {
+    return std::lexicographical_compare(x[0].data(), x[0].data() + 3, y[0].data(), y[0].data() + 3);
+  });
+  return out;
+}
+
+// Same visible region at the point, whatever the names of coincident lines.
+bool same_region(const BackprojectionInstance& a, const BackprojectionInstance& b, double eps) {
+  const auto la = region_loops(a, eps), lb = region_loops(b, eps);
+  if (la.size() != lb.size()) return false;
+  for (size_t k = 0; k < la.size(); ++k) {
+    if (la[k].size() != lb[k].size()) return false;
+    for (size_t i = 0; i < la[k].size(); ++i)
+      if ((la[k][i] - lb[k][i]).norm() > eps) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 nlohmann::json VerifyReport::to_json() const {
@@ -83,6 +145,9 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
     const Emitter& em = scene.emitters[rec.emitter];
     VerifyReport& R = per[ri];
     BpScratch scratch;
+    double size = 0;
+    for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
+    const double eps = 1e-9 * size;
     for (int fi = 1; fi < m.num_faces(); ++fi) {
       const FaceHandle f(fi);
       ++R.faces_checked;
@@ -134,7 +199,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
         R.worst_relative_error = std::max(R.worst_relative_error, rel);
         bad.worst_relative_error = std::max(bad.worst_relative_error, rel);
         const std::string sg = got.signature(), sw = want.signature();
-        if (!bp || sg != sw) {
+        if (!bp || (sg != sw && !same_region(got, want, eps))) {
           if (bad.bad_points++ == 0) {
             bad.point = P, bad.stored = bp ? sg : "(no backprojection)", bad.expected = sw;
             bad.likely_missing = bp ? guess_missing(scene, got, want) : "no backprojection computed";

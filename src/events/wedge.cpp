@@ -147,8 +147,11 @@ std::vector<Wedge> emitter_ev_wedges(const Scene& scene, const SceneAdjacency& a
       const double ha = height(a), hb = height(b);
       if (ha <= front_eps && hb <= front_eps) continue;
       // Keep the part of e in front of the emitter: rays from s through the rest light nothing.
-      if (ha <= front_eps) a = a + (b - a) * ((front_eps - ha) / (hb - ha));
-      if (hb <= front_eps) b = b + (a - b) * ((front_eps - hb) / (ha - hb));
+      // It is cut at the emitter plane itself, so the extreme ray lies in that plane and the
+      // event ends on the emitter plane's trace (a blocker hinged on the light, or crossing its
+      // plane), where the mesh has that trace as an edge.
+      if (ha < 0) a = a + (b - a) * (-ha / (hb - ha));
+      if (hb < 0) b = b + (a - b) * (-hb / (ha - hb));
       Vec3 n = (a - s).cross(b - s);
       if (n.norm() <= 1e-12 * (a - s).norm() * (b - s).norm()) continue;  // s on e's line
       n.normalize();

@@ -110,11 +110,33 @@ TEST(ExactCauses, LightPlaneCutsTheReceiver) {
   expect_exact(std::move(s), 500);
 }
 
+// A blocker hinged on an edge of the light (sharing two of its vertices), and one touching it at
+// a vertex: the shared vertices project onto themselves (the explicit computation puts blocker
+// vertices that lie on the emitter plane exactly on it), and the wedges through a blocker edge
+// that starts on the emitter plane end on the plane's trace. The light is tilted so its plane
+// cuts the floor.
+TEST(ExactCauses, BlockerSharingAnEdgeOrAVertexWithTheLight) {
+  const Vec3 a(-0.3, 0.3, 1.0), b(0.3, 0.3, 1.0), c(0.0, -0.2, 1.4);  // normal has -z: faces the floor
+  for (int shared = 1; shared <= 2; ++shared) {
+    SceneBuilder sb("test:hinged-" + std::to_string(shared));
+    const ObjectId floor = sb.add_object("floor", RGB::Constant(0.8), false);
+    sb.add_polygon(floor, {{-4, -4, 0}, {4, -4, 0}, {4, 4, 0}, {-4, 4, 0}}, "floor");
+    sb.add_emitter("light", {a, b, c}, RGB::Constant(10), "light");
+    const ObjectId o = sb.add_object("blocker", RGB::Constant(0.5), true);
+    if (shared == 2) sb.add_polygon(o, {a, b, Vec3(0.05, 0.6, 0.55)}, "hinged");
+    else sb.add_polygon(o, {b, Vec3(0.5, 0.2, 0.6), Vec3(0.1, 0.45, 0.5)}, "corner");
+    Scene s = sb.build();
+    ASSERT_LT(s.emitters[0].normal.z(), 0);
+    SCOPED_TRACE(s.source);
+    expect_exact(std::move(s), 500);
+  }
+}
+
 // The single-blocker models of ../shared/scenes/peer-models.
 TEST(ExactModels, SingleBlockerPeerModels) {
   const fs::path dir = fs::path(testing::shared_dir()) / "scenes" / "peer-models";
   if (!fs::exists(dir)) GTEST_SKIP() << dir << " absent";
-  for (const char* name : {"light-split", "backface-light", "contact-shadow", "circle-light"}) {
+  for (const char* name : {"adjacent", "light-split", "backface-light", "contact-shadow", "circle-light"}) {
     const fs::path f = dir / (std::string(name) + ".obj");
     if (!fs::exists(f)) continue;
     SCOPED_TRACE(name);
