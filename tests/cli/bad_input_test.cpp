@@ -69,6 +69,10 @@ std::vector<BadCase> cases() {
       {"bad_image_format", "", "", "render builtin:simple --width 8 --height 8 -o {D}/x.bmp", ".bmp"},
       {"unknown_option", "", "", "render builtin:simple --frobnicate -o {D}/x.png", "frobnicate"},
       {"bad_method", "", "", "render builtin:simple --method magic -o {D}/x.png", "magic"},
+      {"bad_filter", "", "", "render builtin:simple --filter mitchell -o {D}/x.png", "mitchell"},
+      {"crop_outside", "", "", "render builtin:simple --width 8 --height 8 --crop 4,4,8,2 --spp 1 -o {D}/x.png", "crop"},
+      {"bad_crop", "", "", "render builtin:simple --crop 1,2 -o {D}/x.png", "crop"},
+      {"zero_spp", "", "", "render builtin:simple --spp 0 -o {D}/x.png", "spp"},
   };
 }
 

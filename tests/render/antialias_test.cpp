@@ -19,6 +19,10 @@
 #include "scene/builder.h"
 #include "scene/builtin.h"
 #include "util/random.h"
+
+#include <nlohmann/json.hpp>
+
+#include "../cli/test_support.h"
 #include "scene/error.h"
 
 namespace penumbra {
@@ -317,6 +321,35 @@ TEST(AntiAliasing, DeterministicForASeedAndCropsEqualTheFullImage) {
     o.crop = {30, 5, 20, 11};
     EXPECT_THROW(render(scene, tracer, est, o, nullptr), InputError);
   }
+}
+
+}  // namespace
+}  // namespace penumbra
+
+namespace penumbra {
+namespace {
+
+// `render --stats` keeps its keys and adds spp, samples_taken and filter; `compare
+// --exclude-emitters` leaves the light's pixels out.
+TEST(AntiAliasingCli, StatsReportSamplesAndFilter) {
+  const std::string d = penumbra::testing::temp_dir("aa-stats");
+  const auto r = penumbra::testing::run_penumbra(
+      "render builtin:cornell --method mesh --spp 16 --filter gaussian --width 24 --height 24 --stats " + d + "/s.json -o " + d +
+          "/a.exr",
+      d);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(penumbra::testing::slurp(d + "/s.json"));
+  EXPECT_EQ(j.at("spp"), 16);
+  EXPECT_EQ(j.at("filter"), "gaussian");
+  EXPECT_GT(j.at("samples_taken").get<double>(), 4.0);
+  EXPECT_LT(j.at("samples_taken").get<double>(), 16.0);
+  for (const char* key : {"method", "render_s", "primary_rays", "shaded_points", "mesh_s", "bp_s"}) EXPECT_TRUE(j.contains(key)) << key;
+  const auto c = penumbra::testing::run_penumbra("compare " + d + "/a.exr " + d + "/a.exr --exclude-emitters builtin:cornell", d);
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  const auto cj = nlohmann::json::parse(c.out);
+  EXPECT_EQ(cj.at("rmse"), 0.0);
+  EXPECT_LT(cj.at("pixels").get<long>(), 24 * 24);
+  EXPECT_GT(cj.at("pixels").get<long>(), 24 * 24 / 2);
 }
 
 }  // namespace
