@@ -88,6 +88,36 @@ std::vector<std::pair<Vec3, Vec3>> plane_trace_on_polygon(const Scene& scene, Po
   return out;
 }
 
+std::vector<ContactSegment> interpenetration_contacts(const Scene& scene, const std::vector<std::pair<ObjectId, ObjectId>>& pairs,
+                                                      double tol) {
+  std::vector<ContactSegment> out;
+  for (const auto& [oa, ob] : pairs)
+    for (PolygonId p : scene.objects[oa].polygons)
+      for (PolygonId q : scene.objects[ob].polygons) {
+        const Polygon &P = scene.polygons[p], &Q = scene.polygons[q];
+        const Vec3 u = P.normal.cross(Q.normal);
+        if (!(u.squaredNorm() > 1e-18)) continue;
+        // The line's pieces inside P and inside Q; the crossing is their overlap.
+        const auto in_p = plane_trace_on_polygon(scene, p, Q.normal, Q.offset, tol);
+        if (in_p.empty()) continue;
+        const auto in_q = plane_trace_on_polygon(scene, q, P.normal, P.offset, tol);
+        for (const auto& [a, b] : in_p)
+          for (const auto& [c, d] : in_q) {
+            const double ta = u.dot(a), tb = u.dot(b), tc = u.dot(c), td = u.dot(d);
+            const double lo = std::max(std::min(ta, tb), std::min(tc, td)), hi = std::min(std::max(ta, tb), std::max(tc, td));
+            if (!(hi - lo > tol * u.norm())) continue;
+            // Points of each polygon's own trace (so each lies on that polygon's plane).
+            auto at = [&](const Vec3& x0, const Vec3& x1, double t) {
+              const double t0 = u.dot(x0), t1 = u.dot(x1);
+              return Vec3(x0 + (x1 - x0) * ((t - t0) / (t1 - t0)));
+            };
+            out.push_back({p, -2 - q, at(a, b, lo), at(a, b, hi)});
+            out.push_back({q, -2 - p, at(c, d, lo), at(c, d, hi)});
+          }
+      }
+  return out;
+}
+
 std::vector<ContactSegment> d0_contacts(const Scene& scene, const VoxelGrid& grid, double tol) {
   std::vector<ContactSegment> out;
   std::vector<uint32_t> stamp(grid.polygon_count(), 0);

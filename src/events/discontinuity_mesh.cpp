@@ -10,6 +10,7 @@
 #include <deque>
 
 #include "events/contacts.h"
+#include "scene/builder.h"
 #include "events/voxel_grid.h"
 #include "events/wedge_cast.h"
 #include "util/progress.h"
@@ -95,7 +96,11 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOpti
   const VoxelGrid grid(scene);
   const SceneAdjacency adj(scene);
   std::vector<ContactSegment> contacts;
-  if (opt.d0) contacts = d0_contacts(scene, grid, 1e-7 * scale);
+  if (opt.d0) {
+    contacts = d0_contacts(scene, grid, 1e-7 * scale);
+    const auto crossing = interpenetration_contacts(scene, interpenetrating_objects(scene, 1e-6 * scale), 1e-9 * scale);
+    contacts.insert(contacts.end(), crossing.begin(), crossing.end());
+  }
   st.time_grid_s = since(t0);
   st.grid_resolution = std::to_string(grid.resolution().x()) + "x" + std::to_string(grid.resolution().y()) + "x" +
                        std::to_string(grid.resolution().z());

@@ -550,8 +550,8 @@ Scene SceneBuilder::build() {
     const size_t shown = std::min<size_t>(pairs.size(), 5);
     for (size_t i = 0; i < shown; ++i)
       warn("objects '" + s.objects[pairs[i].first].name + "' and '" + s.objects[pairs[i].second].name +
-           "' interpenetrate (an edge of one crosses a polygon of the other); shadows near the "
-           "intersection will be wrong");
+           "' interpenetrate (an edge of one crosses a polygon of the other), which the paper's method "
+           "does not allow; meshing inserts the lines where their polygons cross as contact edges");
     if (pairs.size() > shown)
       warn("... and " + std::to_string(pairs.size() - shown) + " more interpenetrating object pairs");
     const auto inside = objects_inside_solids(s, std::max(1e-6 * diag, 10 * tol));

@@ -132,11 +132,39 @@ TEST(ExactCauses, BlockerSharingAnEdgeOrAVertexWithTheLight) {
   }
 }
 
+// A box pushed through the floor (interpenetrating; the builder warns): the lines where its
+// sides pass through the floor are contact edges, and the shadow is exact on both sides of them.
+TEST(ExactCauses, BoxThroughTheFloor) {
+  SceneBuilder b("test:box-through-floor");
+  const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
+  b.add_polygon(floor, {{-4, -4, 0}, {6, -4, 0}, {6, 6, 0}, {-4, 6, 0}}, "floor");
+  // A light off to the side (rotated 20 degrees, no edge parallel to the box's), so the floor
+  // around the box is lit or in penumbra, and no plane of a box face cuts it.
+  std::vector<Vec3> light;
+  for (int i = 0; i < 4; ++i) {
+    const double a = 20.0 * M_PI / 180.0 - M_PI / 2 * i;  // clockwise seen from above: faces down
+    light.emplace_back(2.5 + 0.5 * std::cos(a), 2.5 + 0.5 * std::sin(a), 2.5);
+  }
+  b.add_emitter("light", light, RGB::Constant(10), "light");
+  const ObjectId o = b.add_object("box", RGB::Constant(0.5), false);
+  b.add_box(o, Vec3(-0.5, -0.5, -0.3), Vec3(0.5, 0.5, 0.6), "box");
+  Scene s = b.build();
+  bool warned = false;
+  for (const std::string& w : s.warnings) warned |= w.find("interpenetrate") != std::string::npos;
+  EXPECT_TRUE(warned);
+  for (PolygonId p : s.objects[o].polygons) {  // only emitter EV events: no face plane cuts the light
+    int pos = 0, neg = 0;
+    for (const Vec3& v : s.emitters[0].vertices) (s.polygons[p].normal.dot(v) - s.polygons[p].offset > 0 ? pos : neg)++;
+    ASSERT_TRUE(pos == 0 || neg == 0) << "box face " << p;
+  }
+  expect_exact(std::move(s), 500);
+}
+
 // The single-blocker models of ../shared/scenes/peer-models.
 TEST(ExactModels, SingleBlockerPeerModels) {
   const fs::path dir = fs::path(testing::shared_dir()) / "scenes" / "peer-models";
   if (!fs::exists(dir)) GTEST_SKIP() << dir << " absent";
-  for (const char* name : {"adjacent", "light-split", "backface-light", "contact-shadow", "circle-light"}) {
+  for (const char* name : {"adjacent", "light-split", "backface-light", "contact-shadow", "circle-light", "penetrating-cube"}) {
     const fs::path f = dir / (std::string(name) + ".obj");
     if (!fs::exists(f)) continue;
     SCOPED_TRACE(name);
