@@ -2,7 +2,7 @@
 # Installs penumbra's build dependencies from Debian 12 packages (idempotent; run as root).
 # Only missing packages are installed; apt-get update runs once when something is missing.
 set -euo pipefail
-PKGS=(build-essential cmake g++ libembree-dev libtbb-dev libcgal-dev libgmp-dev libmpfr-dev
+PKGS=(build-essential cmake g++ libembree-dev libtbb-dev libcgal-dev libboost-dev libgmp-dev libmpfr-dev
       libeigen3-dev libtinyobjloader-dev nlohmann-json3-dev libcli11-dev libopenexr-dev
       libstb-dev libtinygltf-dev libgtest-dev googletest libbenchmark-dev
       clang libclang-rt-14-dev  # clang + its runtimes: the libFuzzer targets in fuzz/
