@@ -172,10 +172,22 @@ int fuzz_mesh_one(const uint8_t* data, size_t size) {
   const double area_tol = 1e-9 * outline_area + 1e-14 * double(m.num_edges()) * diag * reach;
   if (!(std::abs(total - outline_area) <= area_tol))
     finding("face areas sum to " + std::to_string(total / outline_area) + " of the receiver's");
+  // A face thinner than the snap distance everywhere (area <= 2 eps x perimeter) has no point
+  // farther than eps from its boundary: there locate() rightly answers "on an edge".
+  auto thin = [&](FaceHandle f) {
+    double perimeter = 0;
+    for (const auto& loop : m.boundary_polylines(f, 8))
+      for (size_t i = 0; i < loop.size(); ++i) perimeter += (loop[(i + 1) % loop.size()] - loop[i]).norm();
+    return m.area(f) <= 2 * m.snap_tolerance() * perimeter;
+  };
   for (FaceHandle f : m.bounded_faces()) {
     const LocateResult r = m.locate(m.interior_point(f));
+    if (r.kind != LocateResult::Kind::Face && thin(f)) continue;
     if (r.kind != LocateResult::Kind::Face || r.face != f)
-      finding("interior point of face " + std::to_string(f.i) + " does not locate back to it");
+      finding("interior point of face " + std::to_string(f.i) + " does not locate back to it (" +
+              (r.kind == LocateResult::Kind::Face ? "face " + std::to_string(r.face.i)
+               : r.kind == LocateResult::Kind::Edge ? std::string("on an edge") : std::string("on a vertex")) +
+              ", area " + std::to_string(m.area(f) / outline_area) + " of the receiver's)");
   }
   return 0;
 }

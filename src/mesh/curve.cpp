@@ -24,16 +24,25 @@ Poly pderiv(const Poly& p, int deg) {
   for (int i = 1; i <= deg; ++i) r[i - 1] = i * p[i];
   return r;
 }
-int pdegree(const Poly& p, int deg) {
-  double scale = 0;
-  for (int i = 0; i <= deg; ++i) scale = std::max(scale, std::abs(p[i]));
-  while (deg > 0 && std::abs(p[deg]) <= 1e-14 * scale) --deg;
+// Degree after dropping negligible leading terms: a term is compared by its size over the
+// x-range (|p_i| xm^i), not by its bare coefficient — coefficients of different degrees have
+// different units, and at coordinates ~1e5 a bare comparison dropped x^4 terms that dominate
+// (found by fuzz_mesh: a missed arc-arc crossing).
+int pdegree(const Poly& p, int deg, double xm) {
+  double scale = 0, w = 1;
+  std::array<double, 5> size{};
+  for (int i = 0; i <= deg; ++i, w *= xm) scale = std::max(scale, size[i] = std::abs(p[i]) * w);
+  while (deg > 0 && size[deg] <= 1e-14 * scale) --deg;
   return deg;
 }
 // Real roots of p in [lo, hi] by isolation with the roots of p' (recursively), then bisection.
 // Double roots (tangencies) show as extrema where |p| is tiny relative to the coefficients.
 void proots(const Poly& p, int deg, double lo, double hi, std::vector<double>& out) {
-  deg = pdegree(p, deg);
+  // The magnitude of x over [lo, hi]: terms are sized by it (an absolute 1 here made every
+  // extremum of a conic smaller than ~1e-5 "touch zero": invented vertical tangents, found by
+  // fuzz/fuzz_mesh at scale 1e-6).
+  const double xm = std::max({std::abs(lo), std::abs(hi), hi - lo, 1e-300});
+  deg = pdegree(p, deg, xm);
   if (deg <= 0) return;
   if (deg == 1) {
     const double x = -p[0] / p[1];
@@ -43,11 +52,7 @@ void proots(const Poly& p, int deg, double lo, double hi, std::vector<double>& o
   std::vector<double> crit;
   proots(pderiv(p, deg), deg - 1, lo, hi, crit);
   std::sort(crit.begin(), crit.end());
-  // The size of p's terms over [lo, hi]: relative to the interval's own magnitude (an absolute
-  // 1 here made every extremum of a conic smaller than ~1e-5 "touch zero": invented vertical
-  // tangents, found by fuzz/fuzz_mesh at scale 1e-6).
-  double scale = 0;
-  const double xm = std::max({std::abs(lo), std::abs(hi), hi - lo, 1e-300});
+  double scale = 0;  // the size of p's terms over [lo, hi]
   for (int i = 0; i <= deg; ++i) scale += std::abs(p[i]) * std::pow(xm, i);
   std::vector<double> pts{lo};
   for (double c : crit) pts.push_back(c);

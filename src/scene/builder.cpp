@@ -819,6 +819,10 @@ std::vector<MergedFace> merge_coplanar_faces(const std::vector<std::vector<Vec3>
       if (u.cross(w).norm() <= 1e-12 * u.norm() * w.norm() && u.dot(w) > 0) continue;
       poly.push_back(b);
     }
+    if (poly.size() < 3) {  // every vertex between collinear edges: nothing to merge into (fuzz_obj)
+      separate();
+      continue;
+    }
     // Faces read from a file with few digits (6 in the usual OBJ exporters) are coplanar only to
     // their rounding, which for a merged disc can exceed the planarity tolerance: up to 10x that
     // tolerance, the loop's vertices are put on its Newell plane (moving them by at most that),
