@@ -5,7 +5,7 @@
 #include <chrono>
 #include <cstring>
 #include <functional>
-#include <map>
+#include <unordered_map>
 
 #include "geometry/polygon.h"
 
@@ -16,14 +16,27 @@ using F3 = std::array<float, 3>;
 F3 f3(const Vec3& v) { return {float(v.x()), float(v.y()), float(v.z())}; }
 double luminance(const RGB& c) { return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]; }
 
+using VertexKey = std::array<float, 6>;  // position, colour
+struct VertexKeyHash {
+  size_t operator()(const VertexKey& k) const {
+    uint64_t h = 1469598103934665603ull;  // FNV-1a over the floats' bits
+    for (float f : k) {
+      uint32_t b;
+      std::memcpy(&b, &f, 4);
+      h = (h ^ b) * 1099511628211ull;
+    }
+    return size_t(h);
+  }
+};
+
 // The triangles of one side of one polygon, with their own vertex table (merged per object).
 struct SideMesh {
   std::vector<F3> positions, colours;
   std::vector<uint32_t> indices;
-  std::map<std::array<float, 6>, uint32_t> index;  // (position, colour) -> vertex
+  std::unordered_map<VertexKey, uint32_t, VertexKeyHash> index;  // equal position and colour: one vertex
   long domain_triangles = 0;
   uint32_t vertex(const Vec3& p, const RGB& c) {
-    const std::array<float, 6> key{float(p.x()), float(p.y()), float(p.z()), float(c[0]), float(c[1]), float(c[2])};
+    const VertexKey key{float(p.x()), float(p.y()), float(p.z()), float(c[0]), float(c[1]), float(c[2])};
     const auto [it, added] = index.emplace(key, uint32_t(positions.size()));
     if (added) positions.push_back({key[0], key[1], key[2]}), colours.push_back({key[3], key[4], key[5]});
     return it->second;
