@@ -12,7 +12,7 @@ const chromiumPath = process.env.CHROMIUM ?? '/usr/bin/chromium';
 if (!fs.existsSync(chromiumPath)) skip(`no Chromium at ${chromiumPath} (Debian package chromium; scripts/setup.sh)`);
 const { chromium } = await import('playwright-core');
 
-const W = 256, H = 192;
+const W = 160, H = 120;
 const flags = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
   '--disable-component-update', '--disable-sync', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'];
 
