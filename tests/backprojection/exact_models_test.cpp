@@ -72,17 +72,18 @@ Agreement mesh_vs_explicit(const testing::MeshedScene& m, const MeshBackprojecti
 }
 
 // Meshes `scene`, computes the incremental backprojections, and requires the verifier to pass and
-// the mesh irradiance to equal the explicit one at >= `points` random receiver points.
-void expect_exact(Scene scene, long points) {
+// the mesh irradiance to equal the explicit one at >= `points` random receiver points (none: 0).
+void expect_exact(Scene scene, long points, int points_per_face = 4) {
   const auto m = mesh_it(std::move(scene));
   BackprojectionStats st;
   const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, &st);
   VerifyOptions o;
-  o.points_per_face = 4;
+  o.points_per_face = points_per_face;
   o.threads = 1;
   const VerifyReport r = verify_backprojections(m->dm, bps, *m->tracer, o);
   EXPECT_TRUE(r.pass()) << m->scene.source << ": " << r.faces_complete << "/" << r.faces_checked << " complete; "
                         << (r.incomplete.empty() ? "" : r.incomplete[0].stored + " vs " + r.incomplete[0].expected);
+  if (points == 0) return;
   const int receivers = std::max<int>(1, int(m->dm.receivers().size()));
   const Agreement a = mesh_vs_explicit(*m, bps, int((points + receivers - 1) / receivers) + 20, 7);
   EXPECT_GE(a.points, points) << m->scene.source;
@@ -218,6 +219,99 @@ TEST(ExactModels, MergedCircleLightEqualsItsTriangles) {
     compared += e_split > 0;
   }
   EXPECT_GT(compared, 200);
+}
+
+}  // namespace
+}  // namespace penumbra
+
+namespace penumbra {
+namespace {
+
+// Randomized: one convex prism (random convex base, random rotation; with its quads split into
+// coplanar triangles on odd seeds) over a floor, under a random light (triangle, quad or
+// pentagon; tilted up to 60 degrees, so on some seeds its plane cuts the floor). Seeds where a
+// plane of a prism face cuts the light are skipped (that face-on event is a non-emitter EV
+// event, not computed yet) until 50 seeds are used; each must verify completely.
+Scene random_prism_scene(uint64_t seed, bool* usable) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  SceneBuilder b("test:random-prism-" + std::to_string(seed));
+  const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
+  b.add_polygon(floor, {{-8, -8, 0}, {8, -8, 0}, {8, 8, 0}, {-8, 8, 0}}, "floor");
+  // The light: a regular k-gon of radius 0.3-0.6 at height 2.5-3, tilted, facing down.
+  const int k = 3 + int(U(rng) * 3);
+  const double tilt = U(rng) * 60.0 * M_PI / 180.0, az = U(rng) * 2 * M_PI, r = 0.3 + 0.3 * U(rng);
+  const Vec3 n(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), -std::cos(tilt));
+  const Vec3 u = n.cross(Vec3::UnitX()).normalized(), v = n.cross(u);
+  const Vec3 c(U(rng) - 0.5, U(rng) - 0.5, 2.5 + 0.5 * U(rng));
+  std::vector<Vec3> light;
+  const double phase = U(rng);
+  for (int i = 0; i < k; ++i) {
+    const double a = phase + 2 * M_PI * i / k;
+    light.push_back(c + r * (std::cos(a) * u + std::sin(a) * v));
+  }
+  if ((light[1] - light[0]).cross(light[2] - light[0]).dot(n) < 0) std::reverse(light.begin(), light.end());
+  b.add_emitter("light", light, RGB::Constant(10), "light");
+  // The prism: a convex base of 3-6 vertices at sorted random angles, height 0.2-0.6, rotated.
+  const int m = 3 + int(U(rng) * 4);
+  std::vector<double> ang;
+  for (int i = 0; i < m; ++i) ang.push_back(U(rng) * 2 * M_PI);
+  std::sort(ang.begin(), ang.end());
+  const double h = 0.2 + 0.4 * U(rng);
+  Eigen::Matrix3d R = (Eigen::AngleAxisd(U(rng) * 2 * M_PI, Vec3::UnitZ()) *
+                       Eigen::AngleAxisd(U(rng) * M_PI / 3, Vec3::UnitX()))
+                          .toRotationMatrix();
+  const Vec3 at(U(rng) - 0.5, U(rng) - 0.5, 0.8 + 0.6 * U(rng));
+  std::vector<Vec3> lo, hi;
+  for (double a : ang) {
+    lo.push_back(at + R * Vec3(0.5 * std::cos(a), 0.5 * std::sin(a), 0));
+    hi.push_back(at + R * Vec3(0.5 * std::cos(a), 0.5 * std::sin(a), h));
+  }
+  const ObjectId o = b.add_object("prism", RGB::Constant(0.5), false);
+  const bool tri = seed % 2 == 1;
+  std::vector<std::vector<Vec3>> faces;
+  faces.push_back(std::vector<Vec3>(lo.rbegin(), lo.rend()));  // bottom, outward
+  faces.push_back(hi);
+  for (int i = 0; i < m; ++i) {
+    const int j = (i + 1) % m;
+    if (tri) {
+      faces.push_back({lo[i], lo[j], hi[j]});
+      faces.push_back({lo[i], hi[j], hi[i]});
+    } else {
+      faces.push_back({lo[i], lo[j], hi[j], hi[i]});
+    }
+  }
+  for (const auto& f : faces) b.add_polygon(o, f, "");
+  Scene s = b.build();
+  *usable = !s.emitters.empty();
+  for (PolygonId p : s.objects[o].polygons) {
+    int pos = 0, neg = 0;
+    for (const Vec3& q : s.emitters[0].vertices) (s.polygons[p].normal.dot(q) - s.polygons[p].offset > 0 ? pos : neg)++;
+    if (pos && neg) *usable = false;
+  }
+  return s;
+}
+
+TEST(ExactRandom, ConvexPrismUnderRandomLights) {
+  int used = 0, cut_floor = 0, triangulated = 0;
+  for (uint64_t seed = 1; seed <= 400 && used < 50; ++seed) {
+    bool usable = false;
+    Scene s = random_prism_scene(seed, &usable);
+    if (!usable) continue;
+    ++used;
+    triangulated += seed % 2 == 1;
+    const Emitter& em = s.emitters[0];
+    bool cuts = false;
+    for (VertexId v : s.polygons[0].vertices) cuts |= em.normal.dot(s.vertices[v]) - em.offset < 0;
+    cut_floor += cuts;
+    SCOPED_TRACE(s.source);
+    expect_exact(std::move(s), 0, 3);
+  }
+  std::printf("[ report   ] %d seeds used (%d triangulated, %d with the light's plane cutting the floor)\n", used,
+              triangulated, cut_floor);
+  EXPECT_EQ(used, 50);
+  EXPECT_GT(cut_floor, 0);
+  EXPECT_GT(triangulated, 0);
 }
 
 }  // namespace
