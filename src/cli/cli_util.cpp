@@ -5,6 +5,7 @@
 #include <sstream>
 #include <vector>
 
+#include "events/discontinuity_mesh.h"
 #include "io/output_file.h"
 #include "io/scene_loader.h"
 #include "scene/error.h"
@@ -38,5 +39,17 @@ Vec3 parse_point(const std::string& text, const std::string& option) {
   return {v[0], v[1], v[2]};
 }
 
+
+void parse_events(const std::string& list, MeshingOptions& mo) {
+  mo.d0 = mo.emitter_ev = mo.nonemitter_ev = false;
+  std::stringstream ss(list);
+  for (std::string item; std::getline(ss, item, ',');) {
+    if (item == "d0") mo.d0 = true;
+    else if (item == "emitter-ev") mo.emitter_ev = true;
+    else if (item == "nonemitter-ev") mo.nonemitter_ev = true;
+    else if (item == "all") mo.d0 = mo.emitter_ev = mo.nonemitter_ev = true;
+    else throw InputError("--events: unknown event type '" + item + "' (known: d0, emitter-ev, nonemitter-ev, all)");
+  }
+}
 
 }  // namespace penumbra::cli

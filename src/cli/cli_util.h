@@ -8,6 +8,10 @@
 #include "geometry/vec.h"
 #include "scene/scene.h"
 
+namespace penumbra {
+struct MeshingOptions;
+}
+
 namespace penumbra::cli {
 
 using Clock = std::chrono::steady_clock;
@@ -19,5 +23,10 @@ Scene load_and_warn(const std::string& spec);
 void write_json_file(const nlohmann::json& j, const std::string& path);
 // "X,Y,Z" -> point; InputError naming `option` when malformed or not finite.
 Vec3 parse_point(const std::string& text, const std::string& option);
+
+// --events: "d0,emitter-ev,nonemitter-ev" or "all" sets the event types meshing computes;
+// InputError on an unknown name.
+void parse_events(const std::string& list, MeshingOptions& mo);
+inline constexpr const char* kEventsHelp = "comma-separated event types to compute: d0, emitter-ev, nonemitter-ev, all";
 
 }  // namespace penumbra::cli

@@ -26,7 +26,7 @@ void add_mesh_command(CommandLine& cli) {
   auto o = std::make_shared<Opts>();
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
   sub->add_flag("--no-grid", o->no_grid, "test every polygon against every wedge instead of using the voxel grid");
-  sub->add_option("--events", o->events, "comma-separated event types to compute: d0, emitter-ev");
+  sub->add_option("--events", o->events, kEventsHelp);
   sub->add_option("--backprojection", o->bp, "backprojection of every face after meshing: incremental (§4.1), explicit, none")
       ->check(CLI::IsMember({"incremental", "explicit", "none"}));
   sub->add_option("--threads", o->threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
@@ -39,13 +39,7 @@ void add_mesh_command(CommandLine& cli) {
     mo.use_grid = !o->no_grid;
     mo.threads = o->threads;
     mo.progress = Progress::stderr_is_terminal();
-    mo.d0 = mo.emitter_ev = false;
-    std::stringstream ss(o->events);
-    for (std::string item; std::getline(ss, item, ',');) {
-      if (item == "d0") mo.d0 = true;
-      else if (item == "emitter-ev") mo.emitter_ev = true;
-      else throw InputError("--events: unknown event type '" + item + "' (known: d0, emitter-ev)");
-    }
+    parse_events(o->events, mo);
     for (const std::string* p : {&o->out, &o->stats})  // fail before meshing, not after
       if (!p->empty()) check_output_path(*p);
     const Scene scene = load_and_warn(o->spec);

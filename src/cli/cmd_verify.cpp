@@ -17,12 +17,13 @@ namespace penumbra::cli {
 
 void add_verify_command(CommandLine& cli) {
   auto* sub = cli.app().add_subcommand("verify", "check every mesh face's backprojection against the explicit one at K points");
-  struct Opts { std::string spec, json, bp = "incremental"; int k = 4, threads = 0, show = 10; uint64_t seed = 1; bool report_only = false; double tol = 1e-6; };
+  struct Opts { std::string spec, json, bp = "incremental", events = "d0,emitter-ev"; int k = 4, threads = 0, show = 10; uint64_t seed = 1; bool report_only = false; double tol = 1e-6; };
   auto o = std::make_shared<Opts>();
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
   sub->add_option("--points-per-face", o->k, "points checked per face (the interior point, then random ones)")->check(CLI::PositiveNumber);
   sub->add_option("--backprojection", o->bp, "how the faces' backprojections are computed: incremental or explicit")
       ->check(CLI::IsMember({"incremental", "explicit"}));
+  sub->add_option("--events", o->events, kEventsHelp);
   sub->add_option("--tolerance", o->tol, "worst relative irradiance error allowed")->check(CLI::PositiveNumber);
   sub->add_option("--seed", o->seed, "random points' seed");
   sub->add_option("--threads", o->threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
@@ -35,6 +36,7 @@ void add_verify_command(CommandLine& cli) {
     const RayTracer tracer(scene);
     if (!o->json.empty()) check_output_path(o->json);  // fail before meshing, not after
     MeshingOptions mo;
+    parse_events(o->events, mo);
     mo.threads = o->threads;
     mo.progress = Progress::stderr_is_terminal();
     MeshingStats ms;

@@ -10,6 +10,7 @@
 #include <deque>
 
 #include "events/contacts.h"
+#include "events/nonemitter_ev.h"
 #include "scene/builder.h"
 #include "events/voxel_grid.h"
 #include "events/wedge_cast.h"
@@ -27,6 +28,9 @@ struct EmitterContext {
   std::vector<std::vector<EventSegment>> events;  // per wedge
   CastCounters cast;
   WedgeCounts counts;
+  NonEmitterEvCounts nonemitter{};
+  size_t first_nonemitter = 0;  // wedges from here on are non-emitter EV
+  double t_nonemitter = 0, t_nonemitter_cast = 0;
   double t_wedges = 0, t_cast = 0, t_insert = 0;
   long insertions = 0, faces_crossed = 0;
 };
@@ -116,15 +120,30 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOpti
     auto t = Clock::now();
     if (opt.emitter_ev) c.wedges = emitter_ev_wedges(scene, adj, c.k, 0, &c.counts);
     c.t_wedges = since(t);
+    c.first_nonemitter = c.wedges.size();
+    if (opt.nonemitter_ev) {  // §3.2.2, cast with the same caster after the emitter EV wedges
+      t = Clock::now();
+      std::vector<Wedge> more =
+          nonemitter_ev_wedges(scene, adj, opt.use_grid ? &grid : nullptr, c.k, int(c.wedges.size()), &c.nonemitter);
+      c.wedges.insert(c.wedges.end(), more.begin(), more.end());
+      c.t_nonemitter = since(t);
+    }
     // 2. Cast them (parallel; results per wedge so the insertion order is fixed).
     t = Clock::now();
     c.events.resize(c.wedges.size());
     struct Local { CastScratch scratch; CastCounters counters; };
     tbb::enumerable_thread_specific<Local> locals;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, c.wedges.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
-      Local& l = locals.local();
-      for (size_t i = r.begin(); i < r.end(); ++i) caster.cast(c.wedges[i], l.scratch, l.counters, c.events[i]);
-    });
+    auto cast_range = [&](size_t from, size_t to) {
+      tbb::parallel_for(tbb::blocked_range<size_t>(from, to, 16), [&](const tbb::blocked_range<size_t>& r) {
+        Local& l = locals.local();
+        for (size_t i = r.begin(); i < r.end(); ++i) caster.cast(c.wedges[i], l.scratch, l.counters, c.events[i]);
+      });
+    };
+    cast_range(0, c.first_nonemitter);
+    const auto t_ne = Clock::now();
+    cast_range(c.first_nonemitter, c.wedges.size());
+    c.t_nonemitter_cast = since(t_ne);
+    for (size_t i = c.first_nonemitter; i < c.wedges.size(); ++i) c.nonemitter.segments += long(c.events[i].size());
     for (const Local& l : locals) {
       c.cast.wedges += l.counters.wedges;
       c.cast.polygons_tested += l.counters.polygons_tested;
@@ -191,6 +210,12 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOpti
     st.wedges_emitter_edge_vertex += c.counts.emitter_edge_vertex;
     st.wedges_maximal += c.counts.maximal;
     st.wedge_candidates += c.counts.candidates;
+    st.nonemitter_ev_vertices += c.nonemitter.vertices;
+    st.nonemitter_ev_edges_examined += c.nonemitter.edges_examined;
+    st.wedges_nonemitter_ev += c.nonemitter.surfaces;
+    st.nonemitter_ev_segments += c.nonemitter.segments;
+    st.time_nonemitter_ev_s += c.t_nonemitter;
+    st.time_nonemitter_ev_cast_s += c.t_nonemitter_cast;
     insertions += c.insertions;
     crossed += c.faces_crossed;
     st.time_wedges_s += c.t_wedges;

@@ -22,6 +22,7 @@ struct MeshingOptions {
   bool use_grid = true;    // voxel grid for wedge casting (false: the paper's NoGrid)
   bool d0 = true;          // D0 contact lines
   bool emitter_ev = true;  // emitter EV wedges (vertex x edge, edge x vertex)
+  bool nonemitter_ev = false;  // scene vertex x scene edge wedges whose plane cuts the emitter (§3.2.2)
   int threads = 0;         // 0: all cores
   bool progress = false;   // progress bar on stderr
 };
@@ -50,6 +51,10 @@ struct MeshingStats {
   long wedge_candidates = 0, d0_segments = 0, event_segments = 0;
   bool grid = true;
   std::string grid_resolution;
+  // Non-emitter EV surfaces (Table 2): vertices whose pyramid was traced, edges examined in them
+  // (EV k = edges / vertices), wedges kept (EV Surf.), identification and casting time.
+  long nonemitter_ev_vertices = 0, nonemitter_ev_edges_examined = 0, wedges_nonemitter_ev = 0, nonemitter_ev_segments = 0;
+  double time_nonemitter_ev_s = 0, time_nonemitter_ev_cast_s = 0;
   double time_s = 0, time_grid_s = 0, time_wedges_s = 0, time_cast_s = 0, time_insert_s = 0;
 };
 

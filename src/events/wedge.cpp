@@ -96,7 +96,7 @@ static int support_side_vertex(const Scene& scene, const SceneAdjacency& adj, Ve
 
 // Is v on the outline of its object seen from x: a boundary edge at v, or an edge at v whose
 // two polygons face x oppositely.
-static bool silhouette_vertex_from(const Scene& scene, const SceneAdjacency& adj, VertexId v, const Vec3& x) {
+bool silhouette_vertex_from(const Scene& scene, const SceneAdjacency& adj, VertexId v, const Vec3& x) {
   for (EdgeId e : adj.vertex_edges[v]) {
     const auto& ps = scene.edges[e].polygons;
     if (ps.size() == 1) return true;

@@ -31,7 +31,12 @@ struct Wedge {
   // Side of the plane the emitter lies on (+1 / -1), 0 when the plane cuts it; the lit side of a
   // maximal wedge.
   int emitter_side = 0;
-  bool point_generator() const { return generator.type == SurfaceType::EmitterVertexEdge || generator.type == SurfaceType::NonEmitterEV; }
+  // Non-emitter EV wedges (events/nonemitter_ev.h) take the emitter-edge x vertex form: origins
+  // on the emitter's chord, through the scene vertex; where the vertex lies between the emitter
+  // and the edge, the event starts beyond that far edge.
+  bool far_edge = false;
+  Vec3 far_a = Vec3::Zero(), far_b = Vec3::Zero();
+  bool point_generator() const { return generator.type == SurfaceType::EmitterVertexEdge; }
 
   // The ray family: origin O(t) and feature point F(t) of ray t in [0, 1].
   Vec3 origin(double t) const { return point_generator() ? gen_a : Vec3(gen_a + t * (gen_b - gen_a)); }
@@ -57,6 +62,10 @@ bool plane_supports_edge(const Scene& scene, EdgeId e, const Vec3& n, double off
 // ... at vertex v: every incident edge on one side, and no incident polygon with a reflex corner
 // at v (its sector would straddle any plane but its own).
 bool plane_supports_vertex(const Scene& scene, const SceneAdjacency& adj, VertexId v, const Vec3& n, double offset, double tol);
+
+// Is v on the outline of its object seen from x: a boundary edge at v, or an edge at v whose two
+// polygons face x oppositely.
+bool silhouette_vertex_from(const Scene& scene, const SceneAdjacency& adj, VertexId v, const Vec3& x);
 
 struct WedgeCounts {
   long candidates = 0;                  // (feature, feature) pairs examined

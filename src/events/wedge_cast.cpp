@@ -74,6 +74,11 @@ WedgeCaster::WedgeCaster(const Scene& scene, const SceneAdjacency& adj, const Vo
 }
 
 bool WedgeCaster::incident(const Wedge& w, PolygonId p) const {
+  if (w.generator.type == SurfaceType::NonEmitterEV) {  // the rays touch v and e
+    const auto& l = adj_.vertex_polygons[w.generator.ids[0]];
+    const auto& q = scene_.edges[w.generator.ids[1]].polygons;
+    return std::find(l.begin(), l.end(), p) != l.end() || std::find(q.begin(), q.end(), p) != q.end();
+  }
   if (w.point_generator()) {
     for (PolygonId q : scene_.edges[w.generator.ids[1]].polygons)
       if (q == p) return true;
@@ -219,8 +224,15 @@ void WedgeCaster::cast(const Wedge& w, CastScratch& s, CastCounters& counters, s
       const double lam = cross2(y0 - O, dy) / den;
       if (lam > leps && lam < best_lam) best_lam = lam, best = int(i);
     }
+    // The last feature along the ray: v (lambda = 1), or a non-emitter EV wedge's far edge.
+    double far = 1;
+    if (w.far_edge) {
+      const Vec2 f0 = fr.to2(w.far_a), df = fr.to2(w.far_b) - f0;
+      const double den = cross2(r, df);
+      if (den != 0) far = std::max(1.0, cross2(f0 - O, df) / den);
+    }
     int receiver = -1;
-    if (best >= 0 && best_lam > 1 + leps) receiver = best;  // else: occluded, at the feature, or nothing
+    if (best >= 0 && best_lam > far * (1 + leps)) receiver = best;  // else: occluded, at the feature, or nothing
     // Runs continue across breaks while the same piece stays the first hit.
     if (receiver != current) {
       close_run(ta);

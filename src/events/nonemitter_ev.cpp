@@ -1,0 +1,369 @@
+#include "events/nonemitter_ev.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace penumbra {
+namespace {
+
+constexpr double kTol = 1e-9;  // on unit-vector dot products, as the emitter EV wedges
+
+struct Scratch {
+  std::vector<uint32_t> stamp;
+  uint32_t query = 0;
+  std::vector<PolygonId> polygons, more;
+  std::vector<EdgeId> edges;
+  std::vector<PolygonId> faces_done;  // face planes at the current vertex already given a wedge
+};
+
+class Finder {
+ public:
+  Finder(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid, EmitterId k)
+      : scene_(scene), adj_(adj), grid_(grid), em_(scene.emitters[k]), k_(k) {
+    scale_ = std::max(1e-300, scene.bounds().extent());
+    front_eps_ = 1e-9 * scale_;
+    centroid_ = Vec3::Zero();
+    for (const Vec3& s : em_.vertices) centroid_ += s;
+    centroid_ /= double(em_.vertices.size());
+    const int m = int(em_.vertices.size());
+    convex_ = true;
+    for (int i = 0; i < m; ++i) {
+      const Vec3 &a = em_.vertices[i], &b = em_.vertices[(i + 1) % m], &c = em_.vertices[(i + 2) % m];
+      if ((b - a).cross(c - b).dot(em_.normal) < 0) convex_ = false;
+    }
+  }
+
+  // The wedges of vertex v, appended to `out`; returns the edges examined.
+  long vertex(VertexId v, Scratch& s, std::vector<Wedge>& out) const {
+    const Vec3 pv = scene_.vertices[v];
+    const double hv = height(pv);
+    candidates(pv, hv, s);
+    s.edges.clear();
+    if (embedded(v, pv, s.polygons)) return 0;
+    for (PolygonId p : s.polygons) {
+      if (!in_pyramid(scene_.polygons[p], pv, hv)) continue;
+      for (EdgeId e : scene_.polygons[p].edges)
+        if (scene_.edges[e].v0 != v && scene_.edges[e].v1 != v) s.edges.push_back(e);
+    }
+    std::sort(s.edges.begin(), s.edges.end());
+    s.edges.erase(std::unique(s.edges.begin(), s.edges.end()), s.edges.end());
+    s.faces_done.clear();
+    for (EdgeId e : s.edges) pair(v, pv, hv, e, s, out);
+    return long(s.edges.size());
+  }
+
+ private:
+  double height(const Vec3& x) const { return em_.normal.dot(x) - em_.offset; }
+
+  // Polygons in the voxels of the pyramid (v, emitter) and of its extension beyond v to the
+  // scene bounds: the grid's candidates of the two pyramids' bounding boxes.
+  void candidates(const Vec3& pv, double hv, Scratch& s) const {
+    s.polygons.clear();
+    if (!grid_) {
+      for (PolygonId p = 0; p < PolygonId(scene_.polygons.size()); ++p) s.polygons.push_back(p);
+      return;
+    }
+    if (s.stamp.size() != grid_->polygon_count()) s.stamp.assign(grid_->polygon_count(), 0), s.query = 0;
+    Bounds3 near, far;
+    near.extend(pv), far.extend(pv);
+    const double reach = 4 * scale_;
+    for (const Vec3& q : em_.vertices) {
+      near.extend(q);
+      const Vec3 d = pv - q;
+      // Beyond v the pyramid widens; beyond the scene nothing is met. A ray leaving v away from
+      // the emitter rises (height grows linearly), so `reach` of the scene size passes the box.
+      far.extend(pv + d * (reach / std::max(d.norm(), 1e-300)));
+    }
+    (void)hv;
+    grid_->polygons_in_box(near, s.stamp, s.query, s.polygons);
+    grid_->polygons_in_box(far, s.stamp, s.query, s.more);
+    s.polygons.insert(s.polygons.end(), s.more.begin(), s.more.end());
+    std::sort(s.polygons.begin(), s.polygons.end());
+    s.polygons.erase(std::unique(s.polygons.begin(), s.polygons.end()), s.polygons.end());
+  }
+
+  // Conservative: false only when the polygon lies outside one bounding plane of the pyramid
+  // (apex v, base the convex emitter) and outside one of its reflection through v.
+  bool in_pyramid(const Polygon& p, const Vec3& pv, double hv) const {
+    if (!convex_) return true;
+    const int m = int(em_.vertices.size());
+    const double tol = 1e-9 * scale_;
+    auto outside = [&](double sign) {
+      // sign +1: the pyramid towards the emitter (0 <= height <= hv); -1 its extension beyond v.
+      for (int i = 0; i < m; ++i) {
+        Vec3 n = (em_.vertices[i] - pv).cross(em_.vertices[(i + 1) % m] - pv);
+        const double nn = n.norm();
+        if (nn == 0) continue;
+        n /= nn;
+        if (n.dot(centroid_ - pv) < 0) n = -n;
+        n *= sign;
+        bool all_out = true;
+        for (VertexId q : p.vertices)
+          if (n.dot(scene_.vertices[q] - pv) >= -tol) { all_out = false; break; }
+        if (all_out) return true;
+      }
+      bool all_out = true;
+      for (VertexId q : p.vertices) {
+        const double h = height(scene_.vertices[q]);
+        if (sign > 0 ? (h >= -tol && h <= hv + tol) : h >= hv - tol) { all_out = false; break; }
+      }
+      return all_out;
+    };
+    return !(outside(1.0) && outside(-1.0));
+  }
+
+  // Does v lie inside a polygon of another object (a D0 contact: a book's corner on the table)?
+  // Every line through v and the emitter then crosses that polygon at v, so whatever lies beyond
+  // v is hidden from the emitter along the line: no event of v is visible. (Only strictly inside,
+  // by a margin: on the polygon's boundary a line may pass.)
+  bool embedded(VertexId v, const Vec3& pv, const std::vector<PolygonId>& polygons) const {
+    const double tol = 1e-9 * scale_;
+    const auto& at_v = adj_.vertex_polygons[v];
+    for (PolygonId pid : polygons) {
+      if (std::find(at_v.begin(), at_v.end(), pid) != at_v.end()) continue;
+      const Polygon& p = scene_.polygons[pid];
+      if (std::abs(p.normal.dot(pv) - p.offset) > tol) continue;
+      const Vec3 u = (std::abs(p.normal.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY()).cross(p.normal).normalized();
+      const Vec3 w = p.normal.cross(u);
+      const size_t n = p.vertices.size();
+      int winding = 0;
+      bool near_boundary = false;
+      for (size_t i = 0; i < n; ++i) {
+        const Vec3 a3 = scene_.vertices[p.vertices[i]] - pv, b3 = scene_.vertices[p.vertices[(i + 1) % n]] - pv;
+        const Vec2 a(a3.dot(u), a3.dot(w)), b(b3.dot(u), b3.dot(w));
+        const Vec2 ab = b - a;
+        const double len = ab.norm();
+        const double cr = a.x() * b.y() - a.y() * b.x();  // twice the signed area of (v, a, b)
+        const double along = -a.dot(ab);
+        if (len > 0 && std::abs(cr) <= 1e3 * tol * len && along >= -1e3 * tol * len && along <= len * len + 1e3 * tol * len)
+          near_boundary = true;
+        if (a.y() <= 0 && b.y() > 0 && cr > 0) ++winding;
+        else if (a.y() > 0 && b.y() <= 0 && cr < 0) --winding;
+      }
+      if (winding != 0 && !near_boundary) return true;
+    }
+    return false;
+  }
+
+  // The central projection through v of x onto the emitter plane.
+  Vec3 project(const Vec3& pv, double hv, const Vec3& x) const { return pv + (x - pv) * (hv / (hv - height(x))); }
+
+  void pair(VertexId v, const Vec3& pv, double hv, EdgeId e, Scratch& scratch, std::vector<Wedge>& out) const {
+    const Vec3 a = scene_.vertices[scene_.edges[e].v0], b = scene_.vertices[scene_.edges[e].v1];
+    const double ha = height(a), hb = height(b);
+    if (ha <= front_eps_ && hb <= front_eps_) return;  // behind the emitter: lights nothing
+    Vec3 n = (a - pv).cross(b - pv);
+    if (n.norm() <= 1e-12 * (a - pv).norm() * (b - pv).norm()) return;  // v on e's line
+    n.normalize();
+    const double d = n.dot(pv);
+    // The chord of the emitter cut by the plane (v, e): vertices on the plane count as on its
+    // positive side (each crossing once, as in the casting's plane cut).
+    const int m = int(em_.vertices.size());
+    std::vector<double> ds(m);
+    bool pos = false, neg = false;
+    for (int i = 0; i < m; ++i) {
+      ds[i] = n.dot(em_.vertices[i]) - d;
+      if (std::abs(ds[i]) <= kTol * scale_) ds[i] = 0;
+      pos |= ds[i] >= 0, neg |= ds[i] < 0;
+    }
+    if (!pos || !neg) return;  // the plane misses the emitter
+    const Vec3 dl = n.cross(em_.normal);
+    std::vector<std::pair<double, Vec3>> xs;
+    for (int i = 0; i < m; ++i) {
+      const int j = (i + 1) % m;
+      if ((ds[i] >= 0) == (ds[j] >= 0)) continue;
+      const Vec3 &p = em_.vertices[i], &q = em_.vertices[j];
+      const Vec3 x = ds[i] == 0 ? p : (ds[j] == 0 ? q : Vec3(p + (q - p) * (ds[i] / (ds[i] - ds[j]))));
+      xs.push_back({dl.dot(x), x});
+    }
+    std::sort(xs.begin(), xs.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    // A plane of a polygon at v (e in its plane): the face seen edge-on (NOTES §1). Every line
+    // of the plane through v and the emitter chord is an event line where it leaves v outside
+    // the face (beyond v the face projects to a segment whose end is v'), whatever e it meets;
+    // one wedge per face plane at v.
+    PolygonId face = -1;
+    for (PolygonId f : adj_.vertex_polygons[v])
+      if (std::abs(std::abs(scene_.polygons[f].normal.dot(n)) - 1) <= 1e-12) {
+        face = f;
+        break;
+      }
+    if (face >= 0) {
+      if (std::find(scratch.faces_done.begin(), scratch.faces_done.end(), face) != scratch.faces_done.end()) return;
+      scratch.faces_done.push_back(face);
+      face_plane(v, pv, hv, e, n, d, dl, xs, out);
+      return;
+    }
+    const Vec3 de = b - a;
+    // The line from q on the chord through v meets e's line at t(q); its pole is the q whose line
+    // through v is parallel to e.
+    auto t_of = [&](const Vec3& q) {
+      const Vec3 dq = q - pv;
+      const double den = dq.cross(de).dot(n);
+      return den == 0 ? std::numeric_limits<double>::quiet_NaN() : (a - pv).cross(dq).dot(n) / den;
+    };
+    const double den_inf = em_.normal.dot(de);
+    const bool has_pole = std::abs(den_inf) > 1e-12 * de.norm();
+    const double u_pole = has_pole ? dl.dot(Vec3(pv + de * (-hv / den_inf))) : 0;
+    const bool edge_supported = plane_supports_edge(scene_, e, n, d, kTol);
+    if (!edge_supported) return;
+    for (size_t c = 0; c + 1 < xs.size(); c += 2) {
+      std::vector<std::pair<Vec3, Vec3>> pieces;
+      const auto &[ua, qa] = xs[c];
+      const auto &[ub, qb] = xs[c + 1];
+      if (!(ub > ua)) continue;
+      if (has_pole && u_pole > ua && u_pole < ub) {
+        const Vec3 qp = qa + (qb - qa) * ((u_pole - ua) / (ub - ua));
+        pieces.push_back({qa, qp}), pieces.push_back({qp, qb});
+      } else {
+        pieces.push_back({qa, qb});
+      }
+      for (const auto& [q0, q1] : pieces) {
+        double t0 = t_of(q0), t1 = t_of(q1);
+        const double tm = t_of(0.5 * (q0 + q1));
+        if (!std::isfinite(tm)) continue;
+        // An end at the pole maps to t = +-infinity; t is monotone on the piece, so the side is
+        // the one the midpoint lies on from the other end.
+        if (!std::isfinite(t0) || std::abs(t0) > 1e12) t0 = tm > t1 ? 1e12 : -1e12;
+        if (!std::isfinite(t1) || std::abs(t1) > 1e12) t1 = tm > t0 ? 1e12 : -1e12;
+        double lo = std::max(0.0, std::min(t0, t1)), hi = std::min(1.0, std::max(t0, t1));
+        // The part of e in front of the emitter.
+        if (hb != ha) {
+          const double tf = (front_eps_ - ha) / (hb - ha);
+          if (hb > ha) lo = std::max(lo, tf);
+          else hi = std::min(hi, tf);
+        } else if (ha <= front_eps_) {
+          continue;
+        }
+        if (!(hi - lo > 1e-12)) continue;
+        const Vec3 elo = a + lo * de, ehi = a + hi * de, emid = a + 0.5 * (lo + hi) * de;
+        const double hm = height(emid);
+        if (std::abs(hm - hv) <= 1e-12 * scale_) continue;
+        const Vec3 glo = project(pv, hv, elo), ghi = project(pv, hv, ehi);
+        if (!glo.allFinite() || !ghi.allFinite() || (ghi - glo).norm() <= 1e-12 * scale_) continue;
+        if (!plane_supports_vertex(scene_, adj_, v, n, d, kTol) && !silhouette_vertex_from(scene_, adj_, v, glo) &&
+            !silhouette_vertex_from(scene_, adj_, v, ghi) && !silhouette_vertex_from(scene_, adj_, v, 0.5 * (glo + ghi)))
+          continue;
+        Wedge w = make_wedge(v, e, pv, n, d, glo, ghi);
+        if (hm > hv) {       // v between the emitter and e: the event lies beyond e
+          w.far_edge = true;
+          w.far_a = elo, w.far_b = ehi;
+        }
+        out.push_back(w);
+      }
+    }
+  }
+
+  // The face-plane wedges of v: the chord intervals, split where the lines through v along the
+  // in-plane edges at v meet the chord, keeping the pieces whose rays leave v outside the faces.
+  void face_plane(VertexId v, const Vec3& pv, double hv, EdgeId e, const Vec3& n, double d, const Vec3& dl,
+                  const std::vector<std::pair<double, Vec3>>& xs, std::vector<Wedge>& out) const {
+    std::vector<double> cuts;
+    for (EdgeId ev : adj_.vertex_edges[v]) {
+      const Edge& ed = scene_.edges[ev];
+      const Vec3 dir = scene_.vertices[ed.v0 == v ? ed.v1 : ed.v0] - pv;
+      const double den = em_.normal.dot(dir);
+      if (std::abs(n.dot(dir)) > 1e-9 * dir.norm() || std::abs(den) <= 1e-12 * dir.norm()) continue;
+      cuts.push_back(dl.dot(Vec3(pv + dir * (-hv / den))));
+    }
+    // Does the ray from q through v continue into a polygon at v lying in the plane?
+    auto enters_face = [&](const Vec3& q) {
+      const Vec3 r = pv - q;
+      for (PolygonId f : adj_.vertex_polygons[v]) {
+        const Polygon& p = scene_.polygons[f];
+        if (std::abs(std::abs(p.normal.dot(n)) - 1) > 1e-12) continue;
+        const size_t m = p.vertices.size();
+        for (size_t i = 0; i < m; ++i) {
+          if (p.vertices[i] != v) continue;
+          const Vec3 en = scene_.vertices[p.vertices[(i + 1) % m]] - pv, ep = scene_.vertices[p.vertices[(i + m - 1) % m]] - pv;
+          auto angle = [&](const Vec3& x) {
+            const double a = std::atan2(en.cross(x).dot(p.normal), en.dot(x));
+            return a < 0 ? a + 2 * M_PI : a;
+          };
+          const double ar = angle(r);
+          if (ar > 1e-12 && ar < angle(ep) - 1e-12) return true;
+        }
+      }
+      return false;
+    };
+    for (size_t c = 0; c + 1 < xs.size(); c += 2) {
+      std::vector<double> us{xs[c].first, xs[c + 1].first};
+      for (double u : cuts)
+        if (u > us[0] && u < xs[c + 1].first) us.push_back(u);
+      std::sort(us.begin(), us.end());
+      const Vec3 qa = xs[c].second, qb = xs[c + 1].second;
+      const double ua = xs[c].first, ub = xs[c + 1].first;
+      if (!(ub > ua)) continue;
+      auto at = [&](double u) { return Vec3(qa + (qb - qa) * ((u - ua) / (ub - ua))); };
+      for (size_t i = 0; i + 1 < us.size(); ++i) {
+        const Vec3 g0 = at(us[i]), g1 = at(us[i + 1]);
+        if ((g1 - g0).norm() <= 1e-12 * scale_ || enters_face(0.5 * (g0 + g1))) continue;
+        if (!plane_supports_vertex(scene_, adj_, v, n, d, kTol) && !silhouette_vertex_from(scene_, adj_, v, g0) &&
+            !silhouette_vertex_from(scene_, adj_, v, g1) && !silhouette_vertex_from(scene_, adj_, v, 0.5 * (g0 + g1)))
+          continue;
+        out.push_back(make_wedge(v, e, pv, n, d, g0, g1));
+      }
+    }
+  }
+
+  Wedge make_wedge(VertexId v, EdgeId e, const Vec3& pv, const Vec3& n, double d, const Vec3& g0, const Vec3& g1) const {
+    Wedge w;
+    w.generator.type = SurfaceType::NonEmitterEV;
+    w.generator.emitter = k_;
+    w.generator.ids = {v, e, -1};
+    w.gen_a = g0, w.gen_b = g1;
+    w.blk_a = w.blk_b = pv;
+    w.normal = n, w.offset = d;
+    w.emitter_side = 0;  // the plane cuts the emitter: never maximal
+    return w;
+  }
+
+  const Scene& scene_;
+  const SceneAdjacency& adj_;
+  const VoxelGrid* grid_;
+  const Emitter& em_;
+  EmitterId k_;
+  double scale_ = 1, front_eps_ = 0;
+  Vec3 centroid_;
+  bool convex_ = true;
+};
+
+}  // namespace
+
+std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid, EmitterId k,
+                                        int first_surface_id, NonEmitterEvCounts* counts) {
+  const Finder finder(scene, adj, grid, k);
+  const Emitter& em = scene.emitters[k];
+  const double front_eps = 1e-9 * std::max(1e-300, scene.bounds().extent());
+  const size_t nv = scene.vertices.size();
+  std::vector<std::vector<Wedge>> per(nv);
+  std::vector<long> examined(nv, -1);
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 64), [&](const tbb::blocked_range<size_t>& r) {
+    Scratch& s = scratch.local();
+    for (size_t v = r.begin(); v < r.end(); ++v) {
+      if (adj.vertex_edges[v].empty()) continue;
+      if (!(em.normal.dot(scene.vertices[v]) - em.offset > front_eps)) continue;
+      examined[v] = finder.vertex(VertexId(v), s, per[v]);
+    }
+  });
+  std::vector<Wedge> out;
+  NonEmitterEvCounts c;
+  for (size_t v = 0; v < nv; ++v) {
+    if (examined[v] < 0) continue;
+    ++c.vertices;
+    c.edges_examined += examined[v];
+    for (Wedge& w : per[v]) {
+      w.generator.surface = first_surface_id + int(out.size());
+      out.push_back(std::move(w));
+    }
+  }
+  c.surfaces = long(out.size());
+  if (counts) *counts = c;
+  return out;
+}
+
+}  // namespace penumbra

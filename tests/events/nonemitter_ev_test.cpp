@@ -1,0 +1,218 @@
+// Non-emitter EV surfaces (paper §3.2.2): identification (support tests, the plane cutting the
+// emitter, faces seen edge-on, vertices resting on another object), the visible parts cast onto
+// the receivers checked against the geometry, completeness against the explicit backprojection
+// (the verifier's oracle), and the incremental update across the new edges (Fig. 9a) against the
+// explicit lists on both sides.
+#include <gtest/gtest.h>
+
+#include "../backprojection/face_bp_support.h"
+#include "backprojection/explicit.h"
+#include "backprojection/verifier.h"
+#include "events/nonemitter_ev.h"
+#include "scene/builtin.h"
+
+namespace penumbra {
+namespace {
+
+// Two horizontal plates at two heights under the unit-square light: the upper plate's corners
+// pass over the lower plate's edges (and back) inside the light. Axis-aligned, so no two edges
+// are skew (no E_eEE or EEE events) and D0 + emitter EV + non-emitter EV make the mesh complete.
+Scene two_plates_scene() {
+  SceneBuilder b = testing::floor_and_square_light("test:two-plates");
+  const ObjectId up = b.add_object("upper", RGB::Constant(0.5), false);
+  b.add_polygon(up, {{0.30, 0.25, 1.3}, {0.62, 0.25, 1.3}, {0.62, 0.55, 1.3}, {0.30, 0.55, 1.3}}, "upper");
+  const ObjectId lo = b.add_object("lower", RGB::Constant(0.5), false);
+  b.add_polygon(lo, {{0.45, 0.40, 0.9}, {0.85, 0.40, 0.9}, {0.85, 0.80, 0.9}, {0.45, 0.80, 0.9}}, "lower");
+  return b.build();
+}
+
+// The same plates rotated about the vertical (by different angles) and the lower one tilted:
+// no two edges parallel, so each non-emitter EV event is a proper triple point (E_eEE events
+// between the plates' skew edges exist too; the crossing test below does not need them).
+Scene skew_plates_scene() {
+  SceneBuilder b = testing::floor_and_square_light("test:skew-plates");
+  const ObjectId up = b.add_object("upper", RGB::Constant(0.5), false);
+  std::vector<Vec3> u = {{0.30, 0.25, 1.3}, {0.62, 0.25, 1.3}, {0.62, 0.55, 1.3}, {0.30, 0.55, 1.3}};
+  for (Vec3& p : u) p = testing::rot_z(p, 0.46, 0.4, 0.35);
+  b.add_polygon(up, u, "upper");
+  const ObjectId lo = b.add_object("lower", RGB::Constant(0.5), false);
+  std::vector<Vec3> l = {{0.45, 0.40, 0.9}, {0.85, 0.40, 0.9}, {0.85, 0.80, 0.9}, {0.45, 0.80, 0.9}};
+  for (Vec3& p : l) p = testing::rot_z(p, 0.65, 0.6, -0.2), p.z() += 0.15 * (p.x() - 0.65) + 0.1 * (p.y() - 0.6);
+  b.add_polygon(lo, l, "lower");
+  return b.build();
+}
+
+std::unique_ptr<testing::MeshedScene> mesh_with(Scene scene, bool nonemitter) {
+  auto m = std::make_unique<testing::MeshedScene>();
+  m->scene = std::move(scene);
+  m->tracer = std::make_unique<RayTracer>(m->scene);
+  MeshingOptions o;
+  o.threads = 1;
+  o.nonemitter_ev = nonemitter;
+  m->dm = build_discontinuity_mesh(m->scene, o, &m->mesh_stats);
+  return m;
+}
+
+VerifyReport verify_explicit(testing::MeshedScene& m) {
+  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Explicit, 1, nullptr);
+  VerifyOptions vo;
+  vo.points_per_face = 4;
+  vo.threads = 1;
+  return verify_backprojections(m.dm, bps, *m.tracer, vo);
+}
+
+// Does the point x of a mesh edge lie on the surface of its generator (v, e): is there a point of
+// e and a point of the emitter polygon on the line from x through v, with v and e between x and
+// the emitter? Independent of the wedge construction: closest points of lines, then the emitter
+// test by half-planes (the light is convex).
+bool on_surface(const Scene& scene, EmitterId k, VertexId v, EdgeId e, const Vec3& x, double tol) {
+  const Emitter& em = scene.emitters[k];
+  const Vec3 pv = scene.vertices[v];
+  const Vec3 a = scene.vertices[scene.edges[e].v0], b = scene.vertices[scene.edges[e].v1];
+  const Vec3 r = (pv - x).normalized();  // from x towards v and on to the emitter
+  // The point of e's segment nearest to the line x + s r.
+  const Vec3 d = b - a, w0 = a - x;
+  const double A = d.dot(d), B = d.dot(r), C = r.dot(r), D = d.dot(w0), E = r.dot(w0);
+  const double den = A * C - B * B;
+  if (std::abs(den) < 1e-18) return false;
+  const double t = std::clamp((B * E - C * D) / den, 0.0, 1.0);
+  const Vec3 pe = a + t * d;
+  const double s_e = (pe - x).dot(r);
+  if ((pe - (x + s_e * r)).norm() > tol || s_e <= 0) return false;
+  // Where the line reaches the emitter plane, beyond both features.
+  const double hx = em.normal.dot(x) - em.offset, hr = em.normal.dot(r);
+  if (hr >= 0) return false;
+  const double s_em = -hx / hr;
+  if (s_em < std::max(s_e, (pv - x).norm()) - tol) return false;
+  const Vec3 q = x + s_em * r;
+  const int m = int(em.vertices.size());
+  for (int i = 0; i < m; ++i) {
+    const Vec3 &p0 = em.vertices[i], &p1 = em.vertices[(i + 1) % m];
+    if ((p1 - p0).cross(q - p0).dot(em.normal) < -tol) return false;
+  }
+  return true;
+}
+
+TEST(NonEmitterEv, TwoPlatesCompleteAndEdgesOnTheirSurfaces) {
+  const auto without = mesh_with(two_plates_scene(), false);
+  const auto with = mesh_with(two_plates_scene(), true);
+  EXPECT_EQ(without->mesh_stats.wedges_nonemitter_ev, 0);
+  EXPECT_GT(with->mesh_stats.wedges_nonemitter_ev, 0);
+  EXPECT_GT(with->mesh_stats.nonemitter_ev_segments, 0);
+  EXPECT_GT(with->mesh_stats.nonemitter_ev_edges_examined, 0);
+  const VerifyReport r0 = verify_explicit(*without), r1 = verify_explicit(*with);
+  EXPECT_LT(r0.faces_complete, r0.faces_checked) << "the scene needs non-emitter EV events";
+  EXPECT_EQ(r1.faces_complete, r1.faces_checked);
+  EXPECT_LE(r1.worst_relative_error, 1e-6);
+  // Every non-emitter EV edge of the floor lies on its generator's surface (at its midpoint).
+  const Scene& scene = with->scene;
+  int checked = 0;
+  for (const ReceiverRecord& rec : with->dm.receivers()) {
+    const ReceiverMesh& mesh = *rec.mesh;
+    for (int ei = 0; ei < mesh.num_edges(); ++ei) {
+      const HalfedgeHandle h = mesh.halfedge(EdgeHandle(ei));
+      for (const Generator& g : mesh.generators(EdgeHandle(ei))) {
+        if (g.type != SurfaceType::NonEmitterEV) continue;
+        const Vec3 x = mesh.frame().to_3d(mesh.curve(h).point_at(0.5));
+        EXPECT_TRUE(on_surface(scene, rec.emitter, g.ids[0], g.ids[1], x, 1e-7)) << "v" << g.ids[0] << " e" << g.ids[1];
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 4);
+}
+
+// Fig. 9(a): every mesh edge with one non-emitter EV generator, crossed in both directions from
+// the explicit lists just on one side, gives the explicit lists just on the other.
+TEST(NonEmitterEv, IncrementalUpdateAcrossEdgesAgreesWithExplicit) {
+  const auto m = mesh_with(skew_plates_scene(), true);
+  const SceneAdjacency adj(m->scene);
+  const IncrementalUpdater up(m->scene, adj);
+  const ExplicitBackprojector ex(m->scene, *m->tracer);
+  int crossings = 0, agree = 0;
+  for (const ReceiverRecord& rec : m->dm.receivers()) {
+    const ReceiverMesh& mesh = *rec.mesh;
+    for (int e = 0; e < mesh.num_edges(); ++e) {
+      const HalfedgeHandle h = mesh.halfedge(EdgeHandle(e));
+      const FaceHandle fa = mesh.face(h), fb = mesh.neighbour(h);
+      if (fa == fb || fa == mesh.unbounded_face() || fb == mesh.unbounded_face()) continue;
+      const GeneratorList& gens = mesh.generators(EdgeHandle(e));
+      if (gens.size() != 1 || gens[0].type != SurfaceType::NonEmitterEV) continue;
+      // Points just either side of the edge's midpoint: the explicit lists there differ by this
+      // event alone (faces elsewhere may miss the E_eEE events of this scene).
+      const Curve& cv = mesh.curve(h);
+      const Vec2 x = cv.point_at(0.5), t = (cv.point_at(0.5 + 1e-3) - cv.point_at(0.5 - 1e-3)).normalized();
+      const Vec2 off = 1e-6 * Vec2(-t.y(), t.x());
+      const Vec3 qa = mesh.frame().to_3d(x + off), qb = mesh.frame().to_3d(x - off);
+      const FaceBackprojection la = lists_of(ex.compute(rec.emitter, qa)), lb = lists_of(ex.compute(rec.emitter, qb));
+      if (la == lb) continue;
+      for (int dir = 0; dir < 2; ++dir) {
+        FaceBackprojection out;
+        std::string rule;
+        const auto r = dir == 0 ? up.cross(la, gens, qa, qb, out, &rule) : up.cross(lb, gens, qb, qa, out, &rule);
+        const FaceBackprojection& want = dir == 0 ? lb : la;
+        ++crossings;
+        EXPECT_EQ(int(r), int(IncrementalUpdater::Result::Ok))
+            << "edge " << e << " v" << gens[0].ids[0] << " e" << gens[0].ids[1] << " from " << (dir ? lb : la).text() << " to "
+            << want.text();
+        if (r == IncrementalUpdater::Result::Ok) {
+          EXPECT_EQ(out.text(), want.text()) << "rule " << rule;
+          agree += out.text() == want.text();
+        }
+      }
+    }
+  }
+  EXPECT_GT(crossings, 4);
+  std::printf("non-emitter EV crossings: %d, agreeing with explicit: %d\n", crossings, agree);
+}
+
+// A box resting on the floor: lines from the light through its bottom corners go into the floor,
+// so no non-emitter EV wedge has a bottom corner; a plate floating above it gives events whose
+// wedges all have their plane cutting the light.
+TEST(NonEmitterEv, VerticesRestingOnAnotherObjectGiveNoWedge) {
+  SceneBuilder b = testing::floor_and_square_light("test:resting-box");
+  const ObjectId box = b.add_object("box", RGB::Constant(0.5), false);
+  Vec3 c[8];
+  for (int i = 0; i < 8; ++i) c[i] = Vec3((i & 1) ? 0.7 : 0.35, (i & 2) ? 0.65 : 0.3, (i & 4) ? 0.4 : 0.0);
+  b.add_hexahedron(box, c, "box");
+  const ObjectId plate = b.add_object("plate", RGB::Constant(0.5), false);
+  b.add_polygon(plate, {{0.2, 0.2, 1.2}, {0.55, 0.2, 1.2}, {0.55, 0.5, 1.2}, {0.2, 0.5, 1.2}}, "plate");
+  const Scene scene = b.build();
+  const SceneAdjacency adj(scene);
+  const VoxelGrid grid(scene);
+  NonEmitterEvCounts counts;
+  const std::vector<Wedge> ws = nonemitter_ev_wedges(scene, adj, &grid, 0, 0, &counts);
+  EXPECT_GT(ws.size(), 0u);
+  EXPECT_EQ(counts.surfaces, long(ws.size()));
+  const Emitter& em = scene.emitters[0];
+  for (const Wedge& w : ws) {
+    EXPECT_GT(w.blk_a.z(), 1e-9) << "a wedge through a corner resting on the floor";
+    double lo = INFINITY, hi = -INFINITY;
+    for (const Vec3& s : em.vertices) lo = std::min(lo, w.normal.dot(s) - w.offset), hi = std::max(hi, w.normal.dot(s) - w.offset);
+    EXPECT_TRUE(lo < 0 && hi > 0) << "the plane must cut the emitter";
+    EXPECT_NEAR(w.normal.dot(w.blk_a) - w.offset, 0, 1e-12);
+    EXPECT_NEAR(em.normal.dot(w.gen_a) - em.offset, 0, 1e-9);  // origins on the emitter
+    EXPECT_NEAR(em.normal.dot(w.gen_b) - em.offset, 0, 1e-9);
+  }
+  // With and without the grid the same wedges (the grid only prunes).
+  const std::vector<Wedge> all = nonemitter_ev_wedges(scene, adj, nullptr, 0, 0, nullptr);
+  ASSERT_EQ(all.size(), ws.size());
+  for (size_t i = 0; i < ws.size(); ++i) EXPECT_EQ(all[i].generator, ws[i].generator);
+}
+
+// On builtin scenes with the explicit lists per face, non-emitter EV events make fewer faces
+// incomplete (the faces themselves, not the incremental propagation).
+TEST(NonEmitterEv, BuiltinScenesBecomeMoreComplete) {
+  for (const char* name : {"table", "cornell"}) {
+    const auto without = mesh_with(make_builtin_scene(name), false);
+    const auto with = mesh_with(make_builtin_scene(name), true);
+    const VerifyReport r0 = verify_explicit(*without), r1 = verify_explicit(*with);
+    const long bad0 = r0.faces_checked - r0.faces_complete, bad1 = r1.faces_checked - r1.faces_complete;
+    std::printf("%s: incomplete faces %ld/%ld without non-emitter EV, %ld/%ld with\n", name, bad0, r0.faces_checked, bad1,
+                r1.faces_checked);
+    EXPECT_LT(2 * bad1, bad0) << name;
+  }
+}
+
+}  // namespace
+}  // namespace penumbra
