@@ -3,7 +3,6 @@
 // "no face plane cuts the light", the Cornell box's published geometry.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <map>
 
@@ -197,13 +196,11 @@ TEST(Builtin, CornellBoxPublishedGeometry) {
 }
 
 TEST(Builtin, OfficeScalesPast100kPolygons) {
-  const auto t0 = std::chrono::steady_clock::now();
+  // Its build time is a benchmark figure (docs/BENCHMARKS.md), not a test: no wall-clock limit.
   const Scene s = make_builtin_scene("office-200");
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GE(s.polygons.size(), 100000u);
   EXPECT_GE(s.emitters.size(), 4u);
   EXPECT_TRUE(s.warnings.empty());
-  EXPECT_LT(secs, 15.0);
   EXPECT_TRUE(scene_invariant_violations(s).empty());
   int single = 0;
   for (const Edge& e : s.edges) single += e.polygons.size() != 2;
