@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 4 benchmark: meshing time of builtin:office-N against n (polygons), with the exponent of
+# Benchmark: meshing time of builtin:office-N against n (polygons), with the exponent of
 # a least-squares fit time ~ n^k, for the whole meshing and for its phases.
 # Usage: bench/mesh_scaling.sh [N ...]   (default: 1 3 10 30 100)
 set -euo pipefail

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 4 benchmark: the paper's Table 1 (n, s, m, max m, l, p, Grid and NoGrid time) for the
+# Benchmark: the paper's Table 1 (n, s, m, max m, l, p, Grid and NoGrid time) for the
 # office scenes, D0 + emitter EV events, one thread, median of RUNS runs of each configuration
 # (Grid and NoGrid alternate within each run so they share the machine's state).
 # Usage: bench/mesh_table1.sh [RUNS]   (default 5)

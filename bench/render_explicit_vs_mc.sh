@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 2 benchmark: exact explicit render vs Monte Carlo at 16/64/256 spp on one scene, with each
+# Benchmark: exact explicit render vs Monte Carlo at 16/64/256 spp on one scene, with each
 # mc image's RMSE against the exact one, all in one run so the ratios share the machine's state.
 # Usage: bench/render_explicit_vs_mc.sh [SCENE] [SIZE] [THREADS]   (defaults: builtin:2desks-2chairs 512 2)
 set -euo pipefail

@@ -1,5 +1,5 @@
 // `penumbra mesh`: the complete discontinuity mesh of every receiver for every emitter
-// (issue 4), with the paper's Table 1 statistics, SVGs of the receivers' meshes and the mesh
+// (paper §3), with the paper's Table 1 statistics, SVGs of the receivers' meshes and the mesh
 // as JSON (docs/MESH_FORMAT.md).
 #include <cstdio>
 #include <filesystem>

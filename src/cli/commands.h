@@ -1,4 +1,4 @@
-// The penumbra command line (issue 2 §7) as an object: subcommands are registered on a CLI11
+// The penumbra command line as an object: subcommands are registered on a CLI11
 // app and run by main(). Every bad input or usage error prints one line on stderr and returns 2.
 #pragma once
 #include <CLI/CLI.hpp>

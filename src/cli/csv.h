@@ -1,4 +1,4 @@
-// CSV of query points for `penumbra irradiance` (issue 2 §7): the programmatic interface
+// CSV of query points for `penumbra irradiance`: the programmatic interface
 // researchers script against. Input header x,y,z,nx,ny,nz (any order, extra columns ignored).
 #pragma once
 #include <string>

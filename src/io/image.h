@@ -1,4 +1,4 @@
-// Linear RGB float images and their files (issue 2 §6): EXR stores linear floats, PNG stores a
+// Linear RGB float images and their files: EXR stores linear floats, PNG stores a
 // tone-mapped sRGB rendering of them. The format follows the file extension.
 #pragma once
 #include <string>

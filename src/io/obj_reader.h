@@ -1,4 +1,4 @@
-// Wavefront OBJ + MTL reading (issue 2 §3), shared by the .obj loader and by JSON scenes that
+// Wavefront OBJ + MTL reading, shared by the .obj loader and by JSON scenes that
 // include OBJ files. A line-level pre-pass reports malformed lines with their line number (which
 // tinyobjloader silently tolerates); tinyobjloader then does the parsing and reads the MTL.
 // Faces whose material has a non-zero Ke are emitters (radiance Ke); Kd gives reflectance.

@@ -1,4 +1,4 @@
-// JSON scene files (issue 2 §3, docs/SCENES.md). Keys: "objects" (each with "polygons", "box" or
+// JSON scene files (docs/SCENES.md). Keys: "objects" (each with "polygons", "box" or
 // "obj", optional "transform", "reflectance", "two_sided"), "emitters" ("polygon", "radiance"),
 // "cameras" ("eye", "target", "up", "fov_deg"). Every type error names the JSON path of the bad
 // value ("objects[2].polygons[0][1]: expected 3 numbers"); unknown keys are warnings.

@@ -1,4 +1,4 @@
-// SCENE argument dispatch: builtin:NAME, *.json, *.obj (issue 2 §3, §7).
+// SCENE argument dispatch: builtin:NAME, *.json, *.obj.
 #include "io/scene_loader.h"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Wavefront OBJ + MTL scenes (issue 2 §3). The pre-pass below reads every line: it reports
+// Wavefront OBJ + MTL scenes. The pre-pass below reads every line: it reports
 // malformed `v`/`vn`/`f` lines with their number, keeps vertex coordinates in double precision
 // (tinyobjloader stores float), and remembers the line of each face. tinyobjloader then parses
 // the file (no triangulation, so quads stay quads) and its MTL; faces are matched to their lines

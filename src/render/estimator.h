@@ -1,5 +1,5 @@
 // Direct irradiance at a shading point, behind one interface so every renderer and the
-// `irradiance` command share the pixel loop (issue 2 §6): the exact explicit backprojection
+// `irradiance` command share the pixel loop: the exact explicit backprojection
 // (paper §2/§4), stratified Monte Carlo, and later the mesh's stored backprojections (§5.1).
 #pragma once
 #include <cstdint>

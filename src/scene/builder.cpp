@@ -1,4 +1,4 @@
-// SceneBuilder (issue 2 §2): validation of each input polygon, per-object welding of coincident
+// SceneBuilder: validation of each input polygon, per-object welding of coincident
 // vertices, shared edge records with stable ids (first appearance in input order), Newell planes
 // and areas, default camera, and the degenerate-but-usable warnings (repeated vertices, emitters
 // facing nothing, interpenetrating objects).

@@ -1,4 +1,4 @@
-// Builds a Scene from raw polygons (issue 2 §2): welds coincident vertices (tolerance relative to
+// Builds a Scene from raw polygons: welds coincident vertices (tolerance relative to
 // the scene size), creates shared edge records with stable ids, computes planes and areas, and
 // validates. Every loader (JSON, OBJ, builtin) goes through this one path.
 //

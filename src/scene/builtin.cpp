@@ -1,4 +1,4 @@
-// Built-in procedural scenes (issue 2 §3). Everything is generated from constants (no random
+// Built-in procedural scenes. Everything is generated from constants (no random
 // numbers except a fixed integer hash for office-N), so two builds are identical.
 //  - simple: the paper's Table 3 "simple scene": a parallelepiped floating over a floor under a
 //    triangular light placed so that no plane of a box face cuts the light (only emitter EV

@@ -1,4 +1,4 @@
-// Built-in procedural scenes (issue 2 §3), deterministic: simple, table, desk, desk-chair,
+// Built-in procedural scenes, deterministic: simple, table, desk, desk-chair,
 // 2desks, 2desks-2chairs, cornell, office-N.
 #pragma once
 #include <string>

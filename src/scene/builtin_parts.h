@@ -1,4 +1,4 @@
-// Building blocks of the procedural built-in scenes (issue 2 §3): placed solids (boxes,
+// Building blocks of the procedural built-in scenes: placed solids (boxes,
 // parallelepipeds, frusta, prisms) with outward quads, optionally subdivided into grids without
 // T-junctions, and rooms whose walls carry the floor and ceiling grid vertices so the whole room
 // is one closed object with every edge shared by exactly two polygons.

@@ -1,4 +1,4 @@
-// Errors for bad input (issue 2 §2): a one-line message naming the file and the problem.
+// Errors for bad input: a one-line message naming the file and the problem.
 // The CLI turns an InputError into exit code 2.
 #pragma once
 #include <stdexcept>

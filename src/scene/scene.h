@@ -1,4 +1,4 @@
-// The scene model (issue 2 §2): planar polygons grouped into objects, with shared vertices and
+// The scene model: planar polygons grouped into objects, with shared vertices and
 // edges, plus emitters and cameras. Every later stage (events, mesh generators, bp-elements of
 // §2 of the paper) refers to scene features by the stable integer ids defined here.
 #pragma once

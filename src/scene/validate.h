@@ -1,4 +1,4 @@
-// Invariants of a built Scene (issue 2 §2), checked in tests after every loader and available to
+// Invariants of a built Scene, checked in tests after every loader and available to
 // later stages that transform scenes: ids in range, edges v0 < v1 joining consecutive polygon
 // vertices and listing exactly the polygons that use them, edges within one object, unit normals
 // and planes through the vertices, areas, object polygon lists, emitters, cameras.

@@ -1,4 +1,4 @@
-// Backprojections of mesh faces (issue 5): instance evaluation against the explicit oracle, each
+// Backprojections of mesh faces (paper §4.1): instance evaluation against the explicit oracle, each
 // incremental update rule (the triple-point splices of incremental.cpp, Figs. 7 and 8) across
 // real mesh edges against the explicit result on both sides, incremental == explicit in every
 // face of all-emitter-EV scenes, and the shared store.

@@ -1,4 +1,4 @@
-// The completeness verifier (issue 5): 100% complete faces on all-emitter-EV scenes, and it
+// The completeness verifier (paper §4.1): 100% complete faces on all-emitter-EV scenes, and it
 // fails a planted error (one face's lists corrupted) — the verifier must be able to fail.
 #include <gtest/gtest.h>
 

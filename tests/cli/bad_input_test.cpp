@@ -1,4 +1,4 @@
-// Every bad input of issue 2 §2 and §7, through the real binary: exit code 2, exactly one line on
+// Every bad input (docs/SCENES.md, README), through the real binary: exit code 2, exactly one line on
 // stderr naming the file (or option) and the problem, and no crash.
 #include <gtest/gtest.h>
 

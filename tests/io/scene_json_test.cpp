@@ -1,4 +1,4 @@
-// JSON scenes (issue 2 §3): the documented example, transforms, and every bad input giving a
+// JSON scenes: the documented example, transforms, and every bad input giving a
 // one-line InputError that names the file and the place.
 #include "io_test_support.h"
 #include <gtest/gtest.h>

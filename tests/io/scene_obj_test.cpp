@@ -1,5 +1,5 @@
-// OBJ + MTL scenes (issue 2 §3): welding of repeated vertices, Ke emitters, Kd reflectance,
-// groups as objects, malformed files with line numbers, and the real scenes in /work/shared.
+// OBJ + MTL scenes: welding of repeated vertices, Ke emitters, Kd reflectance,
+// groups as objects, malformed files with line numbers, and the real scenes in ../shared.
 #include "io_test_support.h"
 #include <gtest/gtest.h>
 

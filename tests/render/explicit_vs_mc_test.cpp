@@ -1,4 +1,4 @@
-// The exact explicit method (paper §4, issue 2 §5) against seeded Monte Carlo with honest error
+// The exact explicit method (paper §4) against seeded Monte Carlo with honest error
 // bars, at random receiver points of builtin scenes, and as whole images. MC is an independent
 // oracle: it knows nothing of backprojections, only shadow rays.
 #include <gtest/gtest.h>

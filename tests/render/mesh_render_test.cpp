@@ -1,4 +1,4 @@
-// The exact mesh renderer (issue 5, paper §5.1): the `mesh` render of builtin:simple equals the
+// The exact mesh renderer (paper §5.1): the `mesh` render of builtin:simple equals the
 // `explicit` render to 1e-6 relative in every pixel that sees a meshed receiver.
 #include <gtest/gtest.h>
 

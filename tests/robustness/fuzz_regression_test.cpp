@@ -34,6 +34,7 @@ void replay(const std::string& target, Target run) {
     }
     ++n;
   }
+  EXPECT_GT(n, 0) << "the folder of saved inputs for " << target << " is empty";
 }
 
 TEST(FuzzRegression, ObjReader) { replay("fuzz_obj", fuzz_obj_one); }

@@ -1,4 +1,4 @@
-// SceneBuilder (issue 2 §2): welding, shared edges, planes and areas, validation errors and
+// SceneBuilder: welding, shared edges, planes and areas, validation errors and
 // warnings, default cameras. Expected values are computed by hand, not by the builder.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Built-in scenes (issue 2 §3): counts near the paper's n, determinism, shared edges, closed
+// Built-in scenes: counts near the paper's n, determinism, shared edges, closed
 // furniture, no interpenetration, lights below the ceiling facing down, the simple scene's
 // "no face plane cuts the light", the Cornell box's published geometry.
 #include <gtest/gtest.h>

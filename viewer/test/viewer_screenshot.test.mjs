@@ -10,6 +10,8 @@ import { run, scratch, skip } from './support.mjs';
 
 const chromiumPath = process.env.CHROMIUM ?? '/usr/bin/chromium';
 if (!fs.existsSync(chromiumPath)) skip(`no Chromium at ${chromiumPath} (Debian package chromium; scripts/setup.sh)`);
+// playwright-core needs Node 20 or newer (Debian 12's own nodejs is 18).
+if (Number(process.versions.node.split('.')[0]) < 20) skip(`Node ${process.versions.node} is older than playwright-core's minimum (20)`);
 const { chromium } = await import('playwright-core');
 
 const W = 160, H = 120;
