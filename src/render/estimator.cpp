@@ -24,11 +24,7 @@ class ExplicitEstimator final : public IrradianceEstimator {
   // Region: the backprojection signatures of all emitters, hashed (same polygon + same
   // signatures = same combinatorics of the visible part: no discontinuity edge was told apart).
   SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample&, Pcg32&, EstimatorCounters& counters) const override {
-    SampleEstimate s;
-    uint64_t region = 0x9e3779b97f4a7c15ULL;
-    s.estimate = shade(x, counters, &region);
-    s.region = region == kNoRegion ? region - 1 : region;
-    return s;
+    return shade_with_region([&](uint64_t* region) { return shade(x, counters, region); });
   }
 
  private:

@@ -54,6 +54,17 @@ struct SampleEstimate {
   uint64_t region = kNoRegion;
 };
 
+// One sample of an exact estimator whose shading hashes the region as it goes:
+// `shade(uint64_t* region)` mixes its ids into the seeded hash; the result is never kNoRegion.
+template <class Shade>
+SampleEstimate shade_with_region(Shade&& shade) {
+  uint64_t region = 0x9e3779b97f4a7c15ULL;
+  SampleEstimate s;
+  s.estimate = shade(&region);
+  s.region = region == kNoRegion ? region - 1 : region;
+  return s;
+}
+
 class IrradianceEstimator {
  public:
   virtual ~IrradianceEstimator() = default;

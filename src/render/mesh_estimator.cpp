@@ -68,11 +68,7 @@ class MeshEstimator final : public IrradianceEstimator {
   // Region: the face found on each emitter's receiver mesh (paper §5.1: irradiance is smooth
   // inside a face of the discontinuity mesh).
   SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample&, Pcg32&, EstimatorCounters& counters) const override {
-    SampleEstimate s;
-    uint64_t region = 0x9e3779b97f4a7c15ULL;
-    s.estimate = shade(x, counters, &region);
-    s.region = region == kNoRegion ? region - 1 : region;
-    return s;
+    return shade_with_region([&](uint64_t* region) { return shade(x, counters, region); });
   }
 
  private:
