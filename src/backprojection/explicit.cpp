@@ -611,35 +611,31 @@ ExplicitBackprojector::ExplicitBackprojector(const Scene& scene, const RayTracer
   }
 }
 
-BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3& P, Stats* stats) const {
-  const Emitter& em = scene_.emitters.at(eid);
-  const EmitterData& ed = emitters_.at(eid);
-  Stats st;
-  st.points = 1;
-  BackprojectionInstance inst;
-  inst.emitter = eid;
-  const size_t m = em.vertices.size();
+namespace {
 
-  Frame fr(em.normal);
-  for (int k = 0; k < 3; ++k) { fr.n[k] = Q(em.normal[k]); fr.P[k] = Q(P[k]); }
-  // The exact emitter plane: normal em.normal through emitter vertex 0.
-  const Vec3& e0 = em.vertices[0];
-  fr.dP = fr.n[0] * (fr.P[0] - Q(e0[0])) + fr.n[1] * (fr.P[1] - Q(e0[1])) + fr.n[2] * (fr.P[2] - Q(e0[2]));
-  if (sign_of(fr.dP) <= 0) {  // behind or on the emitter plane: it emits nothing towards P
-    if (stats) *stats += st;
-    return inst;
-  }
-  const double e_off = em.normal.dot(e0);
-  const double dP_d = em.normal.dot(P - e0);
-  fr.bu0 = ed.bu0; fr.bu1 = ed.bu1; fr.bv0 = ed.bv0; fr.bv1 = ed.bv1;
+// Which candidate polygons go into the Booleans, and how (step 1's skip rules and filter).
+struct BlockerRules {
+  const Scene& scene;
+  const Emitter& em;
+  const std::vector<Vec2>& emitter_2d;     // emitter vertices in the frame
+  bool emitter_convex;
+  const std::vector<char>& back_faces_only;  // per object, for this emitter
+  const std::vector<int>& orientation;       // per object: +1/-1 closed, 0 open
+  double e_off;  // emitter plane offset (normal . vertex 0)
+  double dP;     // height of P above the emitter plane, in double
+  double tol;    // 1e-9 of the scene size
+};
 
-  // 1. Blockers.
-  std::vector<PolygonId> candidates;
-  PyramidQueryStats qs;
-  tracer_.polygons_in_pyramid(P, em.vertices, candidates, &qs);
-  st.blockers_tested = qs.polygons_found;
-  st.nodes_visited = qs.nodes_visited;
+// A blocker's exact projection through P and the labels of its edges.
+struct Projected { Polygon2 polygon; std::vector<Label> labels; };
 
+// Steps 1–2: every candidate blocker that survives the skip rules, clipped and projected
+// exactly; faces of one object that share edges merged into one loop where that is exact.
+// `projected_count` counts the blockers projected (before merging).
+std::vector<Projected> project_blockers(const Frame& fr, const BlockerRules& br, const Vec3& P,
+                                        const std::vector<PolygonId>& candidates, long& projected_count) {
+  const Scene& scene = br.scene;
+  const Emitter& em = br.em;
   std::vector<std::pair<ObjectId, QLoop>> loops;
   std::vector<Vec3> verts;
   std::vector<Label> labels;
@@ -652,8 +648,8 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   auto homogeneous = [&](VertexId v) -> const HPoint& {
     for (const auto& c : cache)
       if (c.first == v) return c.second;
-    const Vec3& x = scene_.vertices[v];
-    if (std::abs(em.normal.dot(x) - e_off) <= tol_) {
+    const Vec3& x = scene.vertices[v];
+    if (std::abs(em.normal.dot(x) - br.e_off) <= br.tol) {
       const int i = fr.axes.i, j = fr.axes.j;
       cache.emplace_back(v, HPoint{Q(x[i]) * fr.dP, Q(x[j]) * fr.dP, fr.dP});
     } else {
@@ -661,20 +657,21 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
     }
     return cache.back().second;
   };
-  long projected_count = 0;
+  projected_count = 0;
   for (PolygonId p : candidates) {
-    const Polygon& poly = scene_.polygons[p];
+    const Polygon& poly = scene.polygons[p];
     const double side = poly.normal.dot(P) - poly.offset;
-    if (std::abs(side) <= tol_) continue;  // P on its plane
-    if (ed.back_faces_only[poly.object] && object_orientation_[poly.object] * side > 0) continue;  // front face
+    if (std::abs(side) <= br.tol) continue;  // P on its plane
+    if (br.back_faces_only[poly.object] && br.orientation[poly.object] * side > 0) continue;  // front face
     verts.clear();
     bool in_front = false;
     for (size_t k = 0; k < poly.vertices.size(); ++k) {
-      verts.push_back(scene_.vertices[poly.vertices[k]]);
-      if (em.normal.dot(verts.back()) - e_off > tol_) in_front = true;
+      verts.push_back(scene.vertices[poly.vertices[k]]);
+      if (em.normal.dot(verts.back()) - br.e_off > br.tol) in_front = true;
     }
     if (!in_front) continue;  // on or behind the emitter plane
-    if (!may_touch_emitter(verts, P, em.normal, dP_d, fr.axes, ed.v2, ed.convex, ed.bu0, ed.bu1, ed.bv0, ed.bv1))
+    if (!may_touch_emitter(verts, P, em.normal, br.dP, fr.axes, br.emitter_2d, br.emitter_convex, fr.bu0, fr.bu1,
+                           fr.bv0, fr.bv1))
       continue;
     labels.clear();
     std::vector<HPoint> h;
@@ -707,35 +704,22 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   }
   // Faces of one object that share edges: merged into one loop where that is exact.
   std::vector<QLoop> final_loops;
-  {
-    std::stable_sort(loops.begin(), loops.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (size_t k = 0; k < loops.size();) {
-      size_t e = k;
-      std::vector<QLoop> group;
-      while (e < loops.size() && loops[e].first == loops[k].first) group.push_back(std::move(loops[e++].second));
-      if (loops[k].first >= 0) group = merge_object_loops(std::move(group));
-      for (QLoop& L : group) final_loops.push_back(std::move(L));
-      k = e;
-    }
+  std::stable_sort(loops.begin(), loops.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (size_t k = 0; k < loops.size();) {
+    size_t e = k;
+    std::vector<QLoop> group;
+    while (e < loops.size() && loops[e].first == loops[k].first) group.push_back(std::move(loops[e++].second));
+    if (loops[k].first >= 0) group = merge_object_loops(std::move(group));
+    for (QLoop& L : group) final_loops.push_back(std::move(L));
+    k = e;
   }
-  struct Projected { Polygon2 polygon; std::vector<Label> labels; };
   std::vector<Projected> projected;
   for (QLoop& L : final_loops) projected.push_back({to_polygon(L), std::move(L.labels)});
-  st.blockers_projected = projected_count;
+  return projected;
+}
 
-  if (projected.empty()) {
-    inst = full_instance(eid, em);
-    if (stats) *stats += st;
-    return inst;
-  }
-  st.exact_computations = 1;
-
-  // 3. Booleans: emitter minus the union of the projections.
-  std::vector<Point2> epts;
-  for (const Vec3& v : em.vertices) {
-    const Vec2 q = fr.axes.to2(v);
-    epts.emplace_back(q.x(), q.y());
-  }
+// Step 3: the emitter (its frame coordinates `epts`) minus the union of the projections.
+std::vector<PolygonWH2> visible_part(const std::vector<Point2>& epts, const std::vector<Projected>& projected) {
   Polygon2 emitter_poly(epts.begin(), epts.end());
   if (emitter_poly.orientation() == CGAL::CLOCKWISE) emitter_poly.reverse_orientation();
   std::vector<Polygon2> blocker_polys;
@@ -747,12 +731,20 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   visible.difference(shadow);
   std::vector<PolygonWH2> result;
   visible.polygons_with_holes(std::back_inserter(result));
+  return result;
+}
 
-  // 4. Labels. Distances in the frame are compared with thr = 1e-9 of the frame's scale.
-  const double frame_scale = std::max({std::abs(ed.bu0), std::abs(ed.bu1), std::abs(ed.bv0), std::abs(ed.bv1),
-                                       ed.bu1 - ed.bu0, ed.bv1 - ed.bv0});
+// Step 4: the bp-element of every vertex of the visible part, from the labels of its two
+// incident lines, and the vertices lifted back onto the emitter plane.
+void label_visible_part(const Frame& fr, const Emitter& em, double e_off, const std::vector<Point2>& epts,
+                        const std::vector<Projected>& projected, const std::vector<PolygonWH2>& result,
+                        BackprojectionInstance& inst) {
+  const size_t m = em.vertices.size();
+  // Distances in the frame are compared with thr = 1e-9 of the frame's scale.
+  const double frame_scale =
+      std::max({std::abs(fr.bu0), std::abs(fr.bu1), std::abs(fr.bv0), std::abs(fr.bv1), fr.bu1 - fr.bu0, fr.bv1 - fr.bv0});
   const double thr = 1e-9 * frame_scale;
-  const double reach = std::max(ed.bu1 - ed.bu0, ed.bv1 - ed.bv0);
+  const double reach = std::max(fr.bu1 - fr.bu0, fr.bv1 - fr.bv0);
   std::vector<Source> sources;
   for (size_t k = 0; k < m; ++k)
     sources.push_back(make_source(epts[k], epts[(k + 1) % m], Label{Label::EmitterEdge, static_cast<int>(k)}, reach));
@@ -808,6 +800,53 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
     for (auto h = pwh.holes_begin(); h != pwh.holes_end(); ++h) bp.holes.push_back(make_loop(*h));
     inst.polygons.push_back(std::move(bp));
   }
+}
+
+}  // namespace
+
+BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3& P, Stats* stats) const {
+  const Emitter& em = scene_.emitters.at(eid);
+  const EmitterData& ed = emitters_.at(eid);
+  Stats st;
+  st.points = 1;
+  BackprojectionInstance inst;
+  inst.emitter = eid;
+
+  Frame fr(em.normal);
+  for (int k = 0; k < 3; ++k) { fr.n[k] = Q(em.normal[k]); fr.P[k] = Q(P[k]); }
+  // The exact emitter plane: normal em.normal through emitter vertex 0.
+  const Vec3& e0 = em.vertices[0];
+  fr.dP = fr.n[0] * (fr.P[0] - Q(e0[0])) + fr.n[1] * (fr.P[1] - Q(e0[1])) + fr.n[2] * (fr.P[2] - Q(e0[2]));
+  if (sign_of(fr.dP) <= 0) {  // behind or on the emitter plane: it emits nothing towards P
+    if (stats) *stats += st;
+    return inst;
+  }
+  fr.bu0 = ed.bu0; fr.bu1 = ed.bu1; fr.bv0 = ed.bv0; fr.bv1 = ed.bv1;
+  const double e_off = em.normal.dot(e0);
+
+  // 1. Blockers, 2. their projections.
+  std::vector<PolygonId> candidates;
+  PyramidQueryStats qs;
+  tracer_.polygons_in_pyramid(P, em.vertices, candidates, &qs);
+  st.blockers_tested = qs.polygons_found;
+  st.nodes_visited = qs.nodes_visited;
+  const BlockerRules rules{scene_, em, ed.v2, ed.convex, ed.back_faces_only, object_orientation_,
+                           e_off, em.normal.dot(P - e0), tol_};
+  const std::vector<Projected> projected = project_blockers(fr, rules, P, candidates, st.blockers_projected);
+  if (projected.empty()) {
+    inst = full_instance(eid, em);
+    if (stats) *stats += st;
+    return inst;
+  }
+  st.exact_computations = 1;
+
+  // 3. Booleans, 4. labels.
+  std::vector<Point2> epts;
+  for (const Vec3& v : em.vertices) {
+    const Vec2 q = fr.axes.to2(v);
+    epts.emplace_back(q.x(), q.y());
+  }
+  label_visible_part(fr, em, e_off, epts, projected, visible_part(epts, projected), inst);
   canonicalize(inst);
   if (stats) *stats += st;
   return inst;

@@ -389,18 +389,9 @@ void SceneBuilder::add_camera(const Camera& camera) {
 
 void SceneBuilder::warn(const std::string& message) { scene_.warnings.push_back(source_ + ": " + message); }
 
-Scene SceneBuilder::build() {
-  if (raw_.empty()) fail("", "the scene has no polygons");
-  if (scene_.emitters.empty()) fail("", "the scene has no emitters");
-
-  Bounds3 b;
-  for (const RawPolygon& r : raw_)
-    for (const Vec3& p : r.vertices) b.extend(p);
-  for (const Emitter& e : scene_.emitters)
-    for (const Vec3& p : e.vertices) b.extend(p);
-  const double diag = std::max(b.extent(), 1e-300);
-  const double tol = kWeldRelTol * diag;
-
+// Stage 1: welds the raw polygons' vertices (per object), and makes the polygons (plane, area)
+// and their shared edge records, in input order so ids are stable.
+void SceneBuilder::weld_polygons(double tol) {
   Scene& s = scene_;
   size_t refs = 0;
   for (const RawPolygon& r : raw_) refs += r.vertices.size();
@@ -462,6 +453,17 @@ Scene SceneBuilder::build() {
     s.objects[r.object].polygons.push_back(pid);
     s.polygons.push_back(std::move(poly));
   }
+  flush_polygon_warnings();
+  if (collapsed > 0)
+    warn(std::to_string(collapsed) + " polygon(s) collapse to fewer than 3 vertices when welded (tolerance " +
+         fmt(tol) + ") and were dropped, first: " + first_collapsed);
+  if (merged > 0)
+    warn(std::to_string(merged) + " polygon(s) had neighbouring vertices welded together (tolerance " + fmt(tol) +
+         "), first: " + first_merged);
+}
+
+// The aggregated warnings of add_polygon / add_polygon_lenient, one line per kind.
+void SceneBuilder::flush_polygon_warnings() {
   if (zero_area_dropped_ > 0)
     warn(std::to_string(zero_area_dropped_) + " zero-area polygon(s) dropped, first: " + first_zero_area_);
   zero_area_dropped_ = 0;
@@ -471,19 +473,12 @@ Scene SceneBuilder::build() {
   if (repeated_ > 0)
     warn(std::to_string(repeated_) + " polygon(s) repeat a vertex consecutively (dropped), first: " + first_repeated_);
   repeated_ = 0;
-  if (collapsed > 0)
-    warn(std::to_string(collapsed) + " polygon(s) collapse to fewer than 3 vertices when welded (tolerance " +
-         fmt(tol) + ") and were dropped, first: " + first_collapsed);
-  if (merged > 0)
-    warn(std::to_string(merged) + " polygon(s) had neighbouring vertices welded together (tolerance " + fmt(tol) +
-         "), first: " + first_merged);
-  if (s.polygons.empty()) fail("", "the scene has no usable polygons");
+}
 
-  for (const Object& o : s.objects)
-    if (o.polygons.empty()) warn("object '" + o.name + "' has no polygons");
-
-  // Emitters that face no receiver: no polygon has a point in front of the emitter while
-  // facing it (or being two-sided).
+// Stage 2: emitters that face no receiver — no polygon has a point in front of the emitter while
+// facing it (or being two-sided) — are dropped.
+void SceneBuilder::drop_emitters_facing_away(double tol) {
+  Scene& s = scene_;
   std::vector<Emitter> facing;
   std::string first_away;
   int away = 0;
@@ -509,59 +504,83 @@ Scene SceneBuilder::build() {
   if (away > 0)
     warn(std::to_string(away) + " emitter(s) skipped, first: emitter '" + first_away + "' " + away_problem);
   s.emitters = std::move(facing);
+}
 
-  // Emitters lying on a receiver polygon (coplanar and overlapping): the receiver would hide or
-  // z-fight with the light. Cheap: vertices and centroids strictly inside the other polygon, and
-  // properly crossing edges.
-  {
-    const double ptol = std::max(1e-6 * diag, 10 * tol);
-    for (const Emitter& e : s.emitters) {
-      std::vector<Vec2> ep = project(e.vertices, e.normal);
-      Vec3 ec = Vec3::Zero();
-      for (const Vec3& v : e.vertices) ec += v;
-      ec /= static_cast<double>(e.vertices.size());
-      for (size_t pi = 0; pi < s.polygons.size(); ++pi) {
-        const Polygon& p = s.polygons[pi];
-        if (std::abs(std::abs(p.normal.dot(e.normal)) - 1) > 1e-9) continue;
-        if (std::abs(e.normal.dot(s.vertex(p, 0)) - e.offset) > ptol) continue;
-        std::vector<Vec3> pts;
-        for (VertexId v : p.vertices) pts.push_back(s.vertices[v]);
-        const std::vector<Vec2> pp = project(pts, e.normal);
-        bool overlap = strictly_inside(pp, project({ec}, e.normal)[0], ptol);
-        for (const Vec2& q : ep) overlap = overlap || strictly_inside(pp, q, ptol);
-        for (const Vec2& q : pp) overlap = overlap || strictly_inside(ep, q, ptol);
-        for (size_t i = 0; i < ep.size() && !overlap; ++i)
-          for (size_t j = 0; j < pp.size() && !overlap; ++j) {
-            const Vec2 &a = ep[i], &b = ep[(i + 1) % ep.size()], &c = pp[j], &d = pp[(j + 1) % pp.size()];
-            const double eps = ptol * ptol;
-            overlap = orient2(a, b, c, eps) * orient2(a, b, d, eps) < 0 && orient2(c, d, a, eps) * orient2(c, d, b, eps) < 0;
-          }
-        if (overlap) {
-          warn("emitter '" + e.name + "' lies on polygon " + std::to_string(pi) + " of object '" + s.objects[p.object].name +
-               "' (coplanar and overlapping); move the light slightly off the surface");
-          break;
+// Stage 3 (warnings only): emitters lying on a receiver polygon (coplanar and overlapping): the
+// receiver would hide or z-fight with the light. Cheap: vertices and centroids strictly inside
+// the other polygon, and properly crossing edges.
+void SceneBuilder::warn_emitters_on_receivers(double diag, double tol) {
+  const Scene& s = scene_;
+  const double ptol = std::max(1e-6 * diag, 10 * tol);
+  for (const Emitter& e : s.emitters) {
+    std::vector<Vec2> ep = project(e.vertices, e.normal);
+    Vec3 ec = Vec3::Zero();
+    for (const Vec3& v : e.vertices) ec += v;
+    ec /= static_cast<double>(e.vertices.size());
+    for (size_t pi = 0; pi < s.polygons.size(); ++pi) {
+      const Polygon& p = s.polygons[pi];
+      if (std::abs(std::abs(p.normal.dot(e.normal)) - 1) > 1e-9) continue;
+      if (std::abs(e.normal.dot(s.vertex(p, 0)) - e.offset) > ptol) continue;
+      std::vector<Vec3> pts;
+      for (VertexId v : p.vertices) pts.push_back(s.vertices[v]);
+      const std::vector<Vec2> pp = project(pts, e.normal);
+      bool overlap = strictly_inside(pp, project({ec}, e.normal)[0], ptol);
+      for (const Vec2& q : ep) overlap = overlap || strictly_inside(pp, q, ptol);
+      for (const Vec2& q : pp) overlap = overlap || strictly_inside(ep, q, ptol);
+      for (size_t i = 0; i < ep.size() && !overlap; ++i)
+        for (size_t j = 0; j < pp.size() && !overlap; ++j) {
+          const Vec2 &a = ep[i], &b = ep[(i + 1) % ep.size()], &c = pp[j], &d = pp[(j + 1) % pp.size()];
+          const double eps = ptol * ptol;
+          overlap = orient2(a, b, c, eps) * orient2(a, b, d, eps) < 0 && orient2(c, d, a, eps) * orient2(c, d, b, eps) < 0;
         }
+      if (overlap) {
+        warn("emitter '" + e.name + "' lies on polygon " + std::to_string(pi) + " of object '" + s.objects[p.object].name +
+             "' (coplanar and overlapping); move the light slightly off the surface");
+        break;
       }
     }
   }
+}
 
-  if (check_interpenetration_) {
-    const auto pairs = interpenetrating_objects(s, std::max(1e-6 * diag, 10 * tol));
-    const size_t shown = std::min<size_t>(pairs.size(), 5);
-    for (size_t i = 0; i < shown; ++i)
-      warn("objects '" + s.objects[pairs[i].first].name + "' and '" + s.objects[pairs[i].second].name +
-           "' interpenetrate (an edge of one crosses a polygon of the other), which the paper's method "
-           "does not allow; meshing inserts the lines where their polygons cross as contact edges");
-    if (pairs.size() > shown)
-      warn("... and " + std::to_string(pairs.size() - shown) + " more interpenetrating object pairs");
-    const auto inside = objects_inside_solids(s, std::max(1e-6 * diag, 10 * tol));
-    for (size_t i = 0; i < std::min<size_t>(inside.size(), 5); ++i)
-      warn("object '" + s.objects[inside[i].first].name + "' is (partly) inside the closed object '" +
-           s.objects[inside[i].second].name + "'; shadows there will be wrong");
-    if (inside.size() > 5) warn("... and " + std::to_string(inside.size() - 5) + " more objects inside others");
-  }
+// Stage 4 (warnings only): interpenetrating objects and objects buried in closed ones.
+void SceneBuilder::warn_interpenetration(double diag, double tol) {
+  const Scene& s = scene_;
+  const auto pairs = interpenetrating_objects(s, std::max(1e-6 * diag, 10 * tol));
+  const size_t shown = std::min<size_t>(pairs.size(), 5);
+  for (size_t i = 0; i < shown; ++i)
+    warn("objects '" + s.objects[pairs[i].first].name + "' and '" + s.objects[pairs[i].second].name +
+         "' interpenetrate (an edge of one crosses a polygon of the other), which the paper's method "
+         "does not allow; meshing inserts the lines where their polygons cross as contact edges");
+  if (pairs.size() > shown)
+    warn("... and " + std::to_string(pairs.size() - shown) + " more interpenetrating object pairs");
+  const auto inside = objects_inside_solids(s, std::max(1e-6 * diag, 10 * tol));
+  for (size_t i = 0; i < std::min<size_t>(inside.size(), 5); ++i)
+    warn("object '" + s.objects[inside[i].first].name + "' is (partly) inside the closed object '" +
+         s.objects[inside[i].second].name + "'; shadows there will be wrong");
+  if (inside.size() > 5) warn("... and " + std::to_string(inside.size() - 5) + " more objects inside others");
+}
 
-  if (s.cameras.empty()) s.cameras.push_back(default_camera(s));
+Scene SceneBuilder::build() {
+  if (raw_.empty()) fail("", "the scene has no polygons");
+  if (scene_.emitters.empty()) fail("", "the scene has no emitters");
+
+  Bounds3 b;
+  for (const RawPolygon& r : raw_)
+    for (const Vec3& p : r.vertices) b.extend(p);
+  for (const Emitter& e : scene_.emitters)
+    for (const Vec3& p : e.vertices) b.extend(p);
+  const double diag = std::max(b.extent(), 1e-300);
+  const double tol = kWeldRelTol * diag;
+
+  weld_polygons(tol);
+  if (scene_.polygons.empty()) fail("", "the scene has no usable polygons");
+  for (const Object& o : scene_.objects)
+    if (o.polygons.empty()) warn("object '" + o.name + "' has no polygons");
+  drop_emitters_facing_away(tol);
+  warn_emitters_on_receivers(diag, tol);
+  if (check_interpenetration_) warn_interpenetration(diag, tol);
+
+  if (scene_.cameras.empty()) scene_.cameras.push_back(default_camera(scene_));
   Scene out = std::move(scene_);
   scene_ = Scene();
   scene_.source = source_;

@@ -63,6 +63,12 @@ class SceneBuilder {
  private:
   [[noreturn]] void fail(const std::string& where, const std::string& problem) const;
   std::string locate(ObjectId object, const std::string& where) const;
+  // The stages of build(), in order (tolerances from the scene size).
+  void weld_polygons(double tol);
+  void flush_polygon_warnings();
+  void drop_emitters_facing_away(double tol);
+  void warn_emitters_on_receivers(double diag, double tol);
+  void warn_interpenetration(double diag, double tol);
 
   std::string source_;
   struct RawPolygon { ObjectId object; std::vector<Vec3> vertices; std::string where; };
