@@ -598,8 +598,13 @@ void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
   const Poly uu = pmul(u, 2, u, 2), vw = pmul(v, 1, w, 3);
   Poly R{};
   for (int i = 0; i < 5; ++i) R[i] = uu[i] - vw[i];
+  // Both conics linear in y (c = 0: hyperbolas with a horizontal asymptote, as an EEE quadric
+  // leaves them): the resultant of two quadratics in y vanishes identically there (its leading
+  // coefficients are zero); the resultant of the two linear polynomials is w itself.
+  int deg = 4;
+  if (q1.c == 0 && q2.c == 0) R = w, deg = 3;
   std::vector<double> xs0, xs;
-  proots(R, 4, lo - slack, hi + slack, xs0);
+  proots(R, deg, lo - slack, hi + slack, xs0);
   std::sort(xs0.begin(), xs0.end());
   // Roots closer than the tangency tolerance are one double root (a tangency), as in seg_arc.
   const double tol_x = 3e-7 * (L + (hi - lo));

@@ -157,6 +157,40 @@ TEST(ConicArcs, DirectIntersections) {
   EXPECT_NEAR(hits[0].p.x(), 0.0, 1e-7);
 }
 
+// Two conics with c = 0 (one y per x; the traces of EEE quadrics on a receiver, as
+// builtin:desk gave them): their quadratic-in-y resultant is identically zero, so the crossing
+// was missed and the mesh found the new edge's ends in different faces.
+TEST(ConicArcs, CrossingOfTwoConicsLinearInY) {
+  const Conic q1{0, -1, 0, 0.0427810650888, 0.138047337278, -0.00673313609467};
+  const Conic q2{0, 1, 0, -0.0427810650888, -0.0239644970414, 0.000404733727811};
+  auto y1 = [&](double x) { return -(q1.d * x + q1.f) / (q1.b * x + q1.e); };
+  auto y2 = [&](double x) { return -(q2.d * x + q2.f) / (q2.b * x + q2.e); };
+  const Curve a1 = Curve::arc(q1, Vec2(0.064, y1(0.064)), Vec2(0.077, y1(0.077)), 1);
+  const Curve a2 = Curve::arc(q2, Vec2(0.068, y2(0.068)), Vec2(0.083, y2(0.083)), 1);
+  // Independent root: bisection on y1 - y2 over the common x-range (it changes sign once).
+  double lo = 0.068, hi = 0.077;
+  ASSERT_LT((y1(lo) - y2(lo)) * (y1(hi) - y2(hi)), 0);
+  for (int i = 0; i < 200; ++i) {
+    const double m = 0.5 * (lo + hi);
+    ((y1(m) - y2(m)) * (y1(lo) - y2(lo)) > 0 ? lo : hi) = m;
+  }
+  std::vector<CurveHit> hits;
+  intersect(a1, a2, hits);
+  ASSERT_EQ(hits.size(), 1u);
+  EXPECT_NEAR(hits[0].p.x(), lo, 1e-12);
+  EXPECT_NEAR(hits[0].p.y(), y1(lo), 1e-12);
+  // In a mesh: both inserted, the second crossing the first.
+  ReceiverMesh m({Vec2(0.05, 0.04), Vec2(0.1, 0.04), Vec2(0.1, 0.07), Vec2(0.05, 0.07)});
+  Generator g;
+  g.type = SurfaceType::EeEE;
+  g.surface = 1;
+  m.insert(a1, g);
+  g.surface = 2;
+  m.insert(a2, g);
+  EXPECT_EQ(m.validate(), "");
+  EXPECT_EQ(m.num_vertices(), 4 + 4 + 1);
+}
+
 TEST(ConicArcs, EllipseInsideReceiver) {
   ReceiverMesh m(square(), checked());
   const Ell e{Vec2(0.45, 0.55), 0.3, 0.12, 0.4};
