@@ -41,14 +41,16 @@ Vec3 parse_point(const std::string& text, const std::string& option) {
 
 
 void parse_events(const std::string& list, MeshingOptions& mo) {
-  mo.d0 = mo.emitter_ev = mo.nonemitter_ev = false;
+  mo.d0 = mo.emitter_ev = mo.nonemitter_ev = mo.eeee = mo.eee = false;
   std::stringstream ss(list);
   for (std::string item; std::getline(ss, item, ',');) {
     if (item == "d0") mo.d0 = true;
     else if (item == "emitter-ev") mo.emitter_ev = true;
     else if (item == "nonemitter-ev") mo.nonemitter_ev = true;
-    else if (item == "all") mo.d0 = mo.emitter_ev = mo.nonemitter_ev = true;
-    else throw InputError("--events: unknown event type '" + item + "' (known: d0, emitter-ev, nonemitter-ev, all)");
+    else if (item == "eeee") mo.eeee = true;
+    else if (item == "eee") mo.eee = true;
+    else if (item == "all") mo.d0 = mo.emitter_ev = mo.nonemitter_ev = mo.eeee = mo.eee = true;
+    else throw InputError("--events: unknown event type '" + item + "' (known: d0, emitter-ev, nonemitter-ev, eeee, eee, all)");
   }
 }
 

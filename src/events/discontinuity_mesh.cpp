@@ -32,6 +32,7 @@ struct MeshingInputs {
   const SceneAdjacency& adj;
   const std::vector<ContactSegment>& contacts;
   const WedgeCaster& caster;
+  const EeeCaster& eee_caster;
 };
 
 // The receivers' meshes, ordered by (emitter, polygon), and the (emitter, polygon) -> record index.
@@ -54,6 +55,7 @@ struct EmitterContext {
   CastCounters cast;
   WedgeCounts counts;
   NonEmitterEvCounts nonemitter{};
+  EeeCounts eee{};
   size_t first_nonemitter = 0;  // wedges from here on are non-emitter EV
   double t_nonemitter = 0, t_nonemitter_cast = 0;
   double t_wedges = 0, t_cast = 0, t_insert = 0;
@@ -179,6 +181,24 @@ void insert_events(const MeshingInputs& in, Receivers& recs, EmitterContext& c) 
   c.t_insert = since(t);
 }
 
+// Stage 3b, EEE surfaces (§3.3): E_eEE found from the tags the EV insertions left on the mesh
+// vertices (so after stage 3), non-emitter EEE from the volumes between edges and the emitter;
+// cast and inserted in surface order. Their surface ids follow the wedges'.
+void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext& c) {
+  if (!in.opt.eeee && !in.opt.eee) return;
+  std::vector<const ReceiverMesh*> meshes;
+  for (const ReceiverRecord& rec : recs.records)
+    if (rec.emitter == c.k) meshes.push_back(rec.mesh.get());
+  std::vector<EeeSurface> surfaces;
+  if (in.opt.eeee) surfaces = eeee_surfaces(in.scene, c.k, c.wedges, meshes, int(c.wedges.size()), &c.eee);
+  if (in.opt.eee) {
+    std::vector<EeeSurface> more = nonemitter_eee_surfaces(in.scene, in.adj, in.opt.use_grid ? &in.grid : nullptr, c.k,
+                                                           int(c.wedges.size() + surfaces.size()), &c.eee);
+    surfaces.insert(surfaces.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
+  }
+  insert_eee_surfaces(in.scene, in.eee_caster, surfaces, [&](PolygonId p) { return recs.mesh(c.k, p); }, c.eee);
+}
+
 // Stage 4, statistics: the paper's Table 1 columns (and Table 2's EV columns) summed over the
 // emitters; timings are summed over emitters too (they ran in parallel).
 void collect_statistics(const std::deque<EmitterContext>& ctx, const Receivers& recs, MeshingStats& st) {
@@ -200,6 +220,7 @@ void collect_statistics(const std::deque<EmitterContext>& ctx, const Receivers& 
     st.nonemitter_ev_segments += c.nonemitter.segments;
     st.time_nonemitter_ev_s += c.t_nonemitter;
     st.time_nonemitter_ev_cast_s += c.t_nonemitter_cast;
+    accumulate(st.eee, c.eee);
     insertions += c.insertions;
     crossed += c.faces_crossed;
     st.time_wedges_s += c.t_wedges;
@@ -263,7 +284,8 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOpti
   st.grid_resolution = std::to_string(grid.resolution().x()) + "x" + std::to_string(grid.resolution().y()) + "x" +
                        std::to_string(grid.resolution().z());
   const WedgeCaster caster(scene, adj, opt.use_grid ? &grid : nullptr);
-  const MeshingInputs in{scene, opt, scale, grid, adj, contacts, caster};
+  const EeeCaster eee_caster(scene, adj, opt.use_grid ? &grid : nullptr);
+  const MeshingInputs in{scene, opt, scale, grid, adj, contacts, caster, eee_caster};
 
   // Emitters are independent (each has its own receiver meshes) and run in parallel.
   std::deque<EmitterContext> ctx;
@@ -277,6 +299,7 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOpti
       cast_wedges(in, c);
       progress.advance();
       insert_events(in, recs, c);
+      insert_eee_events(in, recs, c);
       progress.advance();
     });
   });

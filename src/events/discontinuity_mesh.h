@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "events/eee_surfaces.h"
 #include "events/wedge.h"
 #include "mesh/receiver_mesh.h"
 #include "scene/scene.h"
@@ -23,6 +24,8 @@ struct MeshingOptions {
   bool d0 = true;          // D0 contact lines
   bool emitter_ev = true;  // emitter EV wedges (vertex x edge, edge x vertex)
   bool nonemitter_ev = false;  // scene vertex x scene edge wedges whose plane cuts the emitter (§3.2.2)
+  bool eeee = false;           // E_eEE surfaces: emitter edge x two skew scene edges (§3.3.1)
+  bool eee = false;            // non-emitter EEE surfaces: three scene edges, cutting the emitter (§3.3.2)
   int threads = 0;         // 0: all cores
   bool progress = false;   // progress bar on stderr
 };
@@ -55,6 +58,8 @@ struct MeshingStats {
   // (EV k = edges / vertices), wedges kept (EV Surf.), identification and casting time.
   long nonemitter_ev_vertices = 0, nonemitter_ev_edges_examined = 0, wedges_nonemitter_ev = 0, nonemitter_ev_segments = 0;
   double time_nonemitter_ev_s = 0, time_nonemitter_ev_cast_s = 0;
+  // E_eEE and non-emitter EEE surfaces (Table 2's Queue EEE, EEE k, EEE Surf., EEE Time).
+  EeeCounts eee;
   double time_s = 0, time_grid_s = 0, time_wedges_s = 0, time_cast_s = 0, time_insert_s = 0;
 };
 

@@ -105,6 +105,20 @@ nlohmann::json mesh_to_json(const DiscontinuityMesh& dm, const MeshBackprojectio
   return j;
 }
 
+// Table 2's EEE columns: Queue EEE (edges of the polygons in an edge's volume, per edge), EEE k
+// (edges examined per edge), EEE Surf. and EEE Time; E_eEE apart.
+static nlohmann::json eee_stats_json(const EeeCounts& c) {
+  const double q = c.queue ? double(c.queue) : 1.0;
+  return {{"eeee", {{"tagged_vertices", c.eeee_vertices}, {"surfaces", c.eeee_surfaces}, {"segments", c.eeee_segments},
+                    {"time_s", c.time_eeee_s}}},
+          {"nonemitter", {{"edges_queued", c.queue}, {"queue_eee", double(c.candidates) / q}, {"eee_k", double(c.examined) / q},
+                          {"quadrics", c.quadrics}, {"culled", c.culled}, {"surfaces", c.surfaces},
+                          {"segments", c.eee_segments}, {"time_s", c.time_eee_identify_s}}},
+          {"cast", {{"surfaces", c.cast.surfaces}, {"polygons_tested", c.cast.polygons_tested}, {"pieces", c.cast.pieces},
+                    {"events", c.cast.events}, {"time_s", c.time_cast_s}}},
+          {"arcs_inserted", c.arcs}, {"pieces_dropped", c.dropped}, {"insert_time_s", c.time_insert_s}};
+}
+
 nlohmann::json stats_to_json(const MeshingStats& s) {
   return {{"n", s.n}, {"e", s.e}, {"emitters", s.emitters}, {"s", s.s}, {"receivers", s.receivers}, {"m_avg", s.m_avg}, {"m_max", s.m_max},
           {"l_avg", s.l_avg}, {"p_avg", s.p_avg}, {"insertions", s.insertions},
@@ -114,6 +128,7 @@ nlohmann::json stats_to_json(const MeshingStats& s) {
                              {"ev_k", s.nonemitter_ev_vertices ? double(s.nonemitter_ev_edges_examined) / double(s.nonemitter_ev_vertices) : 0.0},
                              {"surfaces", s.wedges_nonemitter_ev}, {"segments", s.nonemitter_ev_segments}, {"time_s", s.time_nonemitter_ev_s},
                              {"cast_time_s", s.time_nonemitter_ev_cast_s}}},
+          {"eee", eee_stats_json(s.eee)},
           {"d0_segments", s.d0_segments}, {"event_segments", s.event_segments}, {"grid", s.grid},
           {"grid_resolution", s.grid_resolution},
           {"time_s", s.time_s},

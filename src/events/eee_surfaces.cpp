@@ -1,0 +1,341 @@
+#include "events/eee_surfaces.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <set>
+
+namespace penumbra {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+Segment3 segment_of(const Scene& scene, EdgeId e) {
+  return {scene.vertices[scene.edges[e].v0], scene.vertices[scene.edges[e].v1]};
+}
+bool adjacent(const Scene& scene, EdgeId a, EdgeId b) {
+  const Edge &x = scene.edges[a], &y = scene.edges[b];
+  return x.v0 == y.v0 || x.v0 == y.v1 || x.v1 == y.v0 || x.v1 == y.v1;
+}
+bool parallel(const Scene& scene, EdgeId a, EdgeId b) {
+  const Segment3 x = segment_of(scene, a), y = segment_of(scene, b);
+  const Vec3 u = x.b - x.a, v = y.b - y.a;
+  return u.cross(v).norm() <= 1e-9 * u.norm() * v.norm();
+}
+
+// A shadow edge of emitter k: in front of the emitter, and a boundary edge or a convex edge
+// whose two faces face some point of the (convex) emitter oppositely. The facing pattern of a
+// face is linear over the emitter, so it suffices that the vertices' patterns differ or one of
+// them is a silhouette pattern.
+bool shadow_edge(const Scene& scene, EmitterId k, EdgeId e, double eps) {
+  const Emitter& em = scene.emitters[k];
+  const Edge& ed = scene.edges[e];
+  const double ha = em.normal.dot(scene.vertices[ed.v0]) - em.offset, hb = em.normal.dot(scene.vertices[ed.v1]) - em.offset;
+  if (ha <= eps && hb <= eps) return false;
+  if (ed.polygons.size() == 1) return true;
+  if (ed.polygons.size() != 2) return false;
+  const Polygon &f0 = scene.polygons[ed.polygons[0]], &f1 = scene.polygons[ed.polygons[1]];
+  // Convex: f1's vertices off the edge lie behind f0's plane (coplanar faces are no silhouette).
+  double off = 0;
+  for (VertexId v : f1.vertices)
+    if (v != ed.v0 && v != ed.v1) {
+      const double h = f0.normal.dot(scene.vertices[v]) - f0.offset;
+      if (std::abs(h) > std::abs(off)) off = h;
+    }
+  if (!(off < -eps)) return false;
+  for (const Vec3& s : em.vertices)
+    if ((f0.normal.dot(s) - f0.offset > 0) != (f1.normal.dot(s) - f1.offset > 0)) return true;
+  return false;  // all vertices see both faces alike: so does every point of the convex emitter
+}
+
+// The planes of the convex hull of a few points (brute force over triples): n.x <= d inside.
+std::vector<std::pair<Vec3, double>> hull_planes(const std::vector<Vec3>& pts, double tol) {
+  std::vector<std::pair<Vec3, double>> out;
+  const size_t n = pts.size();
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j)
+      for (size_t l = j + 1; l < n; ++l) {
+        Vec3 nn = (pts[j] - pts[i]).cross(pts[l] - pts[i]);
+        const double len = nn.norm();
+        if (!(len > 0)) continue;
+        nn /= len;
+        double d = nn.dot(pts[i]);
+        bool pos = false, neg = false;
+        for (const Vec3& p : pts) {
+          const double h = nn.dot(p) - d;
+          pos |= h > tol, neg |= h < -tol;
+        }
+        if (pos && neg) continue;
+        if (pos) nn = -nn, d = -d;
+        out.push_back({nn, d});
+      }
+  return out;
+}
+
+// The emitter polygon on its own plane, as the quadric tests take it.
+struct EmitterPlane {
+  ReceiverFrame frame;
+  std::vector<Vec2> outline;
+  EmitterPlane(const Emitter& em) : frame(ReceiverFrame::for_polygon(em.vertices, em.normal)) {
+    for (const Vec3& v : em.vertices) outline.push_back(frame.to_2d(v));
+  }
+};
+
+// Does the quadric certainly miss the emitter: every emitter vertex strictly on one side (Eq. 2)
+// and no emitter edge crossing it?
+bool emitter_on_one_side(const EeeQuadric& q, const Emitter& em) {
+  int sign = 0;
+  for (const Vec3& s : em.vertices) {
+    const double v = q.eval(s), m = q.magnitude(s);
+    if (std::abs(v) <= 1e-12 * m) return false;
+    const int sg = v > 0 ? 1 : -1;
+    if (sign != 0 && sg != sign) return false;
+    sign = sg;
+  }
+  const size_t m = em.vertices.size();
+  for (size_t i = 0; i < m; ++i) {
+    const Vec3 a = em.vertices[i], b = em.vertices[(i + 1) % m];
+    const double f0 = q.eval(a), fh = q.eval(0.5 * (a + b)), f1 = q.eval(b);
+    const double c2 = 2 * (f1 - 2 * fh + f0), c1 = f1 - f0 - c2;
+    if (c2 == 0) continue;  // linear: no sign change between same-signed ends
+    const double u = -c1 / (2 * c2);  // the extremum along the edge
+    if (u > 0 && u < 1 && (f0 + u * (c1 + u * c2)) * f0 <= 0) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void accumulate(EeeCounts& a, const EeeCounts& b) {
+  a.eeee_vertices += b.eeee_vertices, a.eeee_surfaces += b.eeee_surfaces;
+  a.queue += b.queue, a.candidates += b.candidates, a.examined += b.examined;
+  a.quadrics += b.quadrics, a.culled += b.culled, a.surfaces += b.surfaces;
+  a.eeee_segments += b.eeee_segments, a.eee_segments += b.eee_segments, a.arcs += b.arcs, a.dropped += b.dropped;
+  a.time_eeee_s += b.time_eeee_s, a.time_eee_identify_s += b.time_eee_identify_s;
+  a.time_cast_s += b.time_cast_s, a.time_insert_s += b.time_insert_s;
+  a.cast.surfaces += b.cast.surfaces, a.cast.polygons_tested += b.cast.polygons_tested;
+  a.cast.pieces += b.cast.pieces, a.cast.events += b.cast.events;
+}
+
+std::vector<EeeSurface> eeee_surfaces(const Scene& scene, EmitterId k, const std::vector<Wedge>& wedges,
+                                      const std::vector<const ReceiverMesh*>& meshes, int first_surface_id,
+                                      EeeCounts* counts) {
+  const auto t0 = Clock::now();
+  const Emitter& em = scene.emitters[k];
+  const int m = int(em.vertices.size());
+  // The wedge of (emitter vertex, scene edge), by its feature ids.
+  std::map<std::pair<int, EdgeId>, int> wedge_of;
+  for (const Wedge& w : wedges)
+    if (w.generator.type == SurfaceType::EmitterVertexEdge) wedge_of[{w.generator.ids[0], w.generator.ids[1]}] = w.generator.surface;
+  auto ev_wedge = [&](int tag) -> const Wedge* {
+    if (tag < 0 || tag >= int(wedges.size())) return nullptr;
+    const Wedge& w = wedges[tag];
+    return w.generator.surface == tag && w.generator.type == SurfaceType::EmitterVertexEdge ? &w : nullptr;
+  };
+  std::set<std::array<int, 3>> triples;  // (emitter edge, e1 < e2)
+  long vertices = 0;
+  for (const ReceiverMesh* mesh : meshes)
+    for (int v = 0; v < mesh->num_vertices(); ++v) {
+      const auto& tags = mesh->tags(VertexHandle(v));
+      bool counted = false;
+      for (size_t i = 0; i < tags.size(); ++i) {
+        const Wedge* a = ev_wedge(tags[i]);
+        if (!a) continue;
+        for (size_t j = i + 1; j < tags.size(); ++j) {
+          const Wedge* b = ev_wedge(tags[j]);
+          if (!b || b->generator.ids[0] != a->generator.ids[0]) continue;
+          const EdgeId e1 = std::min(a->generator.ids[1], b->generator.ids[1]), e2 = std::max(a->generator.ids[1], b->generator.ids[1]);
+          if (e1 == e2 || adjacent(scene, e1, e2) || parallel(scene, e1, e2)) continue;
+          const int s = a->generator.ids[0];
+          triples.insert({(s + m - 1) % m, e1, e2});  // s ends the edge before it (t = 1)
+          triples.insert({s, e1, e2});                // and starts its own edge (t = 0)
+          if (!counted) ++vertices, counted = true;
+        }
+      }
+    }
+  std::vector<EeeSurface> out;
+  auto tag_pair = [&](int s, EdgeId e1, EdgeId e2) -> std::array<int, 2> {
+    const auto a = wedge_of.find({s, e1}), b = wedge_of.find({s, e2});
+    if (a == wedge_of.end() || b == wedge_of.end()) return {-1, -1};
+    return {std::min(a->second, b->second), std::max(a->second, b->second)};
+  };
+  for (const auto& [E, e1, e2] : triples) {
+    const auto q = EeeQuadric::of({em.vertices[E], em.vertices[(E + 1) % m]}, segment_of(scene, e1), segment_of(scene, e2));
+    if (!q || q->valid().empty()) continue;
+    EeeSurface S{Generator{}, *q};
+    S.generator.type = SurfaceType::EeEE;
+    S.generator.emitter = k;
+    S.generator.ids = {E, e1, e2};
+    S.generator.surface = first_surface_id + int(out.size());
+    S.edges = {-1, e1, e2};
+    S.end_tags = {tag_pair(E, e1, e2), tag_pair((E + 1) % m, e1, e2)};
+    out.push_back(std::move(S));
+  }
+  if (counts) {
+    counts->eeee_vertices += vertices;
+    counts->eeee_surfaces += long(out.size());
+    counts->time_eeee_s += since(t0);
+  }
+  return out;
+}
+
+std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
+                                                EmitterId k, int first_surface_id, EeeCounts* counts) {
+  (void)adj;
+  const auto t0 = Clock::now();
+  const Emitter& em = scene.emitters[k];
+  const double scale = std::max(1e-300, scene.bounds().extent());
+  const double eps = 1e-9 * scale;
+  const EmitterPlane ep(em);
+  const size_t ne = scene.edges.size();
+  std::vector<char> shadow(ne, 0);
+  for (EdgeId e = 0; e < EdgeId(ne); ++e) shadow[e] = shadow_edge(scene, k, e, eps);
+
+  struct Local {
+    std::vector<uint32_t> stamp;
+    uint32_t query = 0;
+    std::vector<PolygonId> polygons;
+    std::vector<EdgeId> edges, examined;
+    std::vector<std::array<int, 3>> found;
+    long queue = 0, candidates = 0, n_examined = 0, quadrics = 0, culled = 0;
+  };
+  tbb::enumerable_thread_specific<Local> locals;
+  tbb::parallel_for(tbb::blocked_range<EdgeId>(0, EdgeId(ne), 32), [&](const tbb::blocked_range<EdgeId>& r) {
+    Local& L = locals.local();
+    for (EdgeId e = r.begin(); e < r.end(); ++e) {
+      if (!shadow[e]) continue;
+      ++L.queue;
+      std::vector<Vec3> pts = em.vertices;
+      const Segment3 se = segment_of(scene, e);
+      pts.push_back(se.a), pts.push_back(se.b);
+      const auto planes = hull_planes(pts, eps);
+      // The polygons in the volume's voxels (its bounding box), then their edges.
+      L.polygons.clear();
+      if (grid) {
+        if (L.stamp.size() != grid->polygon_count()) L.stamp.assign(grid->polygon_count(), 0), L.query = 0;
+        Bounds3 box;
+        for (const Vec3& p : pts) box.extend(p);
+        grid->polygons_in_box(box, L.stamp, L.query, L.polygons);
+      } else {
+        for (PolygonId p = 0; p < PolygonId(scene.polygons.size()); ++p) L.polygons.push_back(p);
+      }
+      L.edges.clear();
+      for (PolygonId p : L.polygons)
+        for (EdgeId x : scene.polygons[p].edges) L.edges.push_back(x);
+      std::sort(L.edges.begin(), L.edges.end());
+      L.edges.erase(std::unique(L.edges.begin(), L.edges.end()), L.edges.end());
+      L.candidates += long(L.edges.size());
+      L.examined.clear();
+      for (EdgeId x : L.edges) {
+        if (x == e || !shadow[x] || adjacent(scene, x, e) || parallel(scene, x, e)) continue;
+        const Segment3 sx = segment_of(scene, x);
+        bool outside = false;
+        for (const auto& [n, d] : planes)
+          if (n.dot(sx.a) - d > eps && n.dot(sx.b) - d > eps) { outside = true; break; }
+        if (!outside) L.examined.push_back(x);
+      }
+      L.n_examined += long(L.examined.size());
+      for (size_t i = 0; i < L.examined.size(); ++i)
+        for (size_t j = i + 1; j < L.examined.size(); ++j) {
+          const EdgeId a = L.examined[i], b = L.examined[j];
+          if (adjacent(scene, a, b) || parallel(scene, a, b)) continue;
+          std::array<int, 3> key{e, a, b};
+          std::sort(key.begin(), key.end());
+          ++L.quadrics;
+          const auto q = EeeQuadric::of(segment_of(scene, key[0]), segment_of(scene, key[1]), segment_of(scene, key[2]));
+          if (!q || q->valid().empty()) continue;
+          if (emitter_on_one_side(*q, em)) { ++L.culled; continue; }
+          if (q->valid_part_meets(ep.frame, ep.outline)) L.found.push_back(key);
+        }
+    }
+  });
+  std::vector<std::array<int, 3>> keys;
+  EeeCounts c;
+  for (Local& L : locals) {
+    keys.insert(keys.end(), L.found.begin(), L.found.end());
+    c.queue += L.queue, c.candidates += L.candidates, c.examined += L.n_examined, c.quadrics += L.quadrics, c.culled += L.culled;
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<EeeSurface> out;
+  for (const auto& key : keys) {
+    const auto q = EeeQuadric::of(segment_of(scene, key[0]), segment_of(scene, key[1]), segment_of(scene, key[2]));
+    EeeSurface S{Generator{}, *q};
+    S.generator.type = SurfaceType::EEE;
+    S.generator.emitter = k;
+    S.generator.ids = key;
+    S.generator.surface = first_surface_id + int(out.size());
+    S.edges = key;
+    out.push_back(std::move(S));
+  }
+  if (counts) {
+    counts->queue += c.queue, counts->candidates += c.candidates, counts->examined += c.examined;
+    counts->quadrics += c.quadrics, counts->culled += c.culled, counts->surfaces += long(out.size());
+    counts->time_eee_identify_s += since(t0);
+  }
+  return out;
+}
+
+void insert_eee_surfaces(const Scene& scene, const EeeCaster& caster, const std::vector<EeeSurface>& surfaces,
+                         const std::function<ReceiverMesh*(PolygonId)>& receiver, EeeCounts& counts) {
+  (void)scene;
+  auto t = Clock::now();
+  std::vector<std::vector<EeeEvent>> events(surfaces.size());
+  struct Local { EeeScratch scratch; EeeCastCounters counters; };
+  tbb::enumerable_thread_specific<Local> locals;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, surfaces.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
+    Local& l = locals.local();
+    for (size_t i = r.begin(); i < r.end(); ++i) caster.cast(surfaces[i], l.scratch, l.counters, events[i]);
+  });
+  for (const Local& l : locals) {
+    counts.cast.surfaces += l.counters.surfaces, counts.cast.polygons_tested += l.counters.polygons_tested;
+    counts.cast.pieces += l.counters.pieces, counts.cast.events += l.counters.events;
+  }
+  counts.time_cast_s += since(t);
+  t = Clock::now();
+  for (size_t i = 0; i < surfaces.size(); ++i) {
+    const EeeSurface& S = surfaces[i];
+    for (const EeeEvent& ev : events[i]) {
+      (S.emitter_edge() ? counts.eeee_segments : counts.eee_segments) += 1;
+      ReceiverMesh* mesh = receiver(ev.receiver);
+      if (!mesh) continue;
+      const ReceiverFrame& f = mesh->frame();
+      const Conic q = S.quadric.trace(f);
+      Box2 box;
+      for (const Vec2& p : mesh->outline()) box.extend(p);
+      box = box.inflated(0.01 * box.diagonal());
+      const Vec2 a = f.to_2d(ev.a), b = f.to_2d(ev.b), mid = f.to_2d(ev.mid);
+      if ((b - a).norm() <= mesh->snap_tolerance()) continue;
+      const std::vector<Curve> arcs = conic_arc_between(q, a, b, mid, box.lo, box.hi);
+      if (arcs.empty()) {
+        ++counts.dropped;
+        continue;
+      }
+      // An E_eEE piece at its emitter vertex (t = 0 or 1) starts at the vertex tagged with both
+      // EV wedges there (§3.3.1), the same point however its two constructions round.
+      auto joined = [&](double tt, const Vec2& p) {
+        if (!S.emitter_edge() || !(tt == 0.0 || tt == 1.0)) return VertexHandle();
+        const auto& tags = S.end_tags[tt == 0.0 ? 0 : 1];
+        if (tags[0] < 0) return VertexHandle();
+        return mesh->find_vertex_with_tags({tags[0], tags[1]}, p, 1e3 * mesh->snap_tolerance());
+      };
+      const VertexHandle js = joined(ev.t0, a), jt = joined(ev.t1, b);
+      for (size_t j = 0; j < arcs.size(); ++j) {
+        InsertHint h = mesh->last_hint();
+        if (j == 0) h.join_source = js;
+        if (j + 1 == arcs.size()) h.join_target = jt;
+        mesh->insert(arcs[j], S.generator, h);
+        ++counts.arcs;
+      }
+    }
+  }
+  counts.time_insert_s += since(t);
+}
+
+}  // namespace penumbra

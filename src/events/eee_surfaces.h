@@ -1,0 +1,60 @@
+// Identification of EEE discontinuity surfaces and their insertion into the receiver meshes
+// (paper §3.3.1, §3.3.2, Table 2). Seen from a point P on such a surface, three projected lines
+// meet inside the emitter (NOTES §2): an emitter edge E and two scene edges e1', e2' (E_eEE), or
+// three scene edges (non-emitter EEE).
+//
+// E_eEE (§3.3.1): after the emitter EV events are in the meshes, a mesh vertex tagged by the two
+// EV wedges (s, e1) and (s, e2) of one emitter vertex s, with e1 and e2 skew and not adjacent,
+// lies on the line from s through e1 and e2: the first ruling of the quadrics {E, e1, e2} of the
+// two emitter edges E at s. Each such triple is cast (events/eee_cast.h); the conic starts at
+// the tagged vertex (the mesh joins it there) and ends at the vertex of the edge's other end, or
+// wherever the visibility sweep clips it (an occluder, the end of the valid region).
+//
+// Non-emitter EEE (§3.3.2): for each shadow edge e (a convex or boundary edge in front of the
+// emitter that is a silhouette seen from some point of it), the volume between e and the
+// emitter (the convex hull of both) is traced through the voxel grid; the shadow edges of the
+// polygons met that are not outside the volume, not parallel to e and not touching it are the
+// examined edges (Table 2's EEE k); each pair of them with e gives a quadric, culled when the
+// emitter lies on one side of it (all emitter vertices with one sign in Eq. 2 and no emitter edge
+// crossing it — the paper's cull, made exact for conics that enter and leave through one edge),
+// else kept when the valid part of the quadric meets the emitter polygon.
+#pragma once
+#include <functional>
+#include <vector>
+
+#include "events/eee_cast.h"
+#include "mesh/receiver_mesh.h"
+
+namespace penumbra {
+
+struct EeeCounts {
+  // E_eEE: mesh vertices where two skew EV traces of one emitter vertex meet; surfaces kept.
+  long eeee_vertices = 0, eeee_surfaces = 0;
+  // Non-emitter EEE (Table 2): edges whose volume was traced (the queue), edges of the polygons
+  // met (Queue EEE = candidates / queue), edges examined (EEE k = examined / queue), quadrics
+  // formed, culled by the sign test, surfaces kept (EEE Surf.).
+  long queue = 0, candidates = 0, examined = 0, quadrics = 0, culled = 0, surfaces = 0;
+  // Casting and insertion: visible pieces, arcs inserted, pieces whose conic could not be traced.
+  long eeee_segments = 0, eee_segments = 0, arcs = 0, dropped = 0;
+  double time_eeee_s = 0, time_eee_identify_s = 0, time_cast_s = 0, time_insert_s = 0;
+  EeeCastCounters cast;
+};
+// into += from, field by field (per-emitter counts summed for the scene).
+void accumulate(EeeCounts& into, const EeeCounts& from);
+
+// The E_eEE surfaces of emitter k found from the tags of the meshes' vertices; `wedges` are the
+// emitter's EV wedges (a tag is an index into them), surface ids from `first_surface_id`.
+std::vector<EeeSurface> eeee_surfaces(const Scene& scene, EmitterId k, const std::vector<Wedge>& wedges,
+                                      const std::vector<const ReceiverMesh*>& meshes, int first_surface_id, EeeCounts* counts);
+
+// The non-emitter EEE surfaces of emitter k whose valid part cuts the emitter (grid may be null).
+std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
+                                                EmitterId k, int first_surface_id, EeeCounts* counts);
+
+// Casts the surfaces (in parallel) and inserts their visible pieces, in surface order, into the
+// meshes `receiver(polygon)` returns (null: not a receiver of this emitter), as conic arcs; an
+// E_eEE piece starting or ending at its emitter vertex joins the vertex tagged by both EV wedges.
+void insert_eee_surfaces(const Scene& scene, const EeeCaster& caster, const std::vector<EeeSurface>& surfaces,
+                         const std::function<ReceiverMesh*(PolygonId)>& receiver, EeeCounts& counts);
+
+}  // namespace penumbra
