@@ -33,7 +33,12 @@ Vec3 offset_ray_origin(const Vec3& p, const Vec3& n, const Vec3& w, const Vec3& 
 }
 
 RayTracer::RayTracer(const Scene& scene) : scene_(scene), embree_(std::make_unique<EmbreeState>()), bvh_(scene) {
-  const Bounds3 b = scene.bounds();
+  // The polygons' bounds, not the scene's: emitters are not in the Embree scene, so the rounding
+  // of every ray query does not depend on where the lights are (a moving light, paper §5.2,
+  // reuses one tracer and one set of primary hits).
+  Bounds3 b;
+  for (const Polygon& p : scene.polygons)
+    for (VertexId v : p.vertices) b.extend(scene.vertices[v]);
   if (!b.empty()) {
     center_ = b.center();
     extent_ = std::max(b.extent(), 1e-30);

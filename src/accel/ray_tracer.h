@@ -3,7 +3,7 @@
 //
 // Polygons (convex or not) are triangulated by ear clipping (geometry/polygon.h) and handed to
 // one Embree triangle geometry; a table maps each triangle back to its PolygonId. Embree works in
-// single precision, so vertices are stored relative to the scene's bounding-box centre (halving
+// single precision, so vertices are stored relative to the polygons' bounding-box centre (halving
 // the magnitudes it rounds) and the scene is built with RTC_SCENE_FLAG_ROBUST (watertight
 // traversal). A hit's t and point are then recomputed in double against the hit polygon's plane,
 // so Hit::point lies on that plane to double precision.

@@ -299,6 +299,7 @@ CommandLine::CommandLine() : app_("penumbra: exact soft shadows from polygonal a
   add_mesh_command(*this);
   add_verify_command(*this);
   add_bake_command(*this);
+  add_animate_command(*this);
 }
 
 int CommandLine::run(int argc, char** argv) {

@@ -31,5 +31,6 @@ class CommandLine {
 void add_mesh_command(CommandLine& cli);
 void add_verify_command(CommandLine& cli);
 void add_bake_command(CommandLine& cli);
+void add_animate_command(CommandLine& cli);
 
 }  // namespace penumbra::cli

@@ -263,7 +263,24 @@ bool receives_from(const Scene& scene, PolygonId pid, EmitterId k, double tol, V
   return true;
 }
 
+MeshingSceneIndex::MeshingSceneIndex(const Scene& scene, bool with_d0)
+    : grid(scene), adjacency(scene), d0(with_d0), scale(std::max(1e-300, scene.bounds().extent())) {
+  const auto t0 = Clock::now();
+  if (d0) contacts = find_contacts(scene, grid, scale);
+  time_s = since(t0);
+}
+
 DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOptions& opt, MeshingStats* stats) {
+  const auto t0 = Clock::now();
+  const MeshingSceneIndex index(scene, opt.d0);
+  const double t_index = since(t0);
+  DiscontinuityMesh dm = build_discontinuity_mesh(scene, index, opt, stats);
+  if (stats) stats->time_grid_s += t_index, stats->time_s += t_index;
+  return dm;
+}
+
+DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingSceneIndex& index, const MeshingOptions& opt,
+                                           MeshingStats* stats) {
   const auto t_start = Clock::now();
   MeshingStats st;
   st.n = long(scene.polygons.size());
@@ -275,11 +292,15 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOpti
   Receivers recs = make_receivers(scene, scale);
   st.receivers = long(recs.records.size());
 
-  // Scene-wide structures, shared read-only by every emitter's stages.
+  // Scene-wide structures, shared read-only by every emitter's stages: the index's, with its
+  // contacts unless this scene's size (its emitters moved) changes their tolerance.
   const auto t0 = Clock::now();
-  const VoxelGrid grid(scene);
-  const SceneAdjacency adj(scene);
-  const std::vector<ContactSegment> contacts = opt.d0 ? find_contacts(scene, grid, scale) : std::vector<ContactSegment>{};
+  const VoxelGrid& grid = index.grid;
+  const SceneAdjacency& adj = index.adjacency;
+  const bool reuse = index.d0 && index.scale == scale;
+  const std::vector<ContactSegment> recomputed =
+      opt.d0 && !reuse ? find_contacts(scene, grid, scale) : std::vector<ContactSegment>{};
+  const std::vector<ContactSegment>& contacts = opt.d0 && reuse ? index.contacts : recomputed;
   st.time_grid_s = since(t0);
   st.grid_resolution = std::to_string(grid.resolution().x()) + "x" + std::to_string(grid.resolution().y()) + "x" +
                        std::to_string(grid.resolution().z());

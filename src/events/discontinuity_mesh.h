@@ -12,7 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "events/contacts.h"
 #include "events/eee_surfaces.h"
+#include "events/voxel_grid.h"
 #include "events/wedge.h"
 #include "mesh/receiver_mesh.h"
 #include "scene/scene.h"
@@ -63,6 +65,20 @@ struct MeshingStats {
   double time_s = 0, time_grid_s = 0, time_wedges_s = 0, time_cast_s = 0, time_insert_s = 0;
 };
 
+// What meshing needs of the scene's polygons alone, built once and shared by every mesh of the
+// same polygons under other emitters (the moving light, paper §5.2): the voxel grid, the
+// adjacency and the D0 / interpenetration contact lines. The contacts are found within a
+// fraction of the scene's size (emitters included); a scene of another size recomputes them.
+struct MeshingSceneIndex {
+  MeshingSceneIndex(const Scene& scene, bool d0);
+  VoxelGrid grid;
+  SceneAdjacency adjacency;
+  bool d0 = true;
+  double scale = 0;  // scene.bounds().extent() the contacts were found at
+  std::vector<ContactSegment> contacts;
+  double time_s = 0;
+};
+
 class DiscontinuityMesh {
  public:
   const Scene& scene() const { return *scene_; }
@@ -74,7 +90,8 @@ class DiscontinuityMesh {
   const std::vector<Wedge>& wedges(EmitterId k) const { return wedges_[k]; }
 
  private:
-  friend DiscontinuityMesh build_discontinuity_mesh(const Scene&, const MeshingOptions&, MeshingStats*);
+  friend DiscontinuityMesh build_discontinuity_mesh(const Scene&, const MeshingSceneIndex&, const MeshingOptions&,
+                                                    MeshingStats*);
   const Scene* scene_ = nullptr;
   std::vector<ReceiverRecord> receivers_;  // ordered by (emitter, polygon)
   std::vector<int> index_;                 // emitter * n_polygons + polygon -> record, -1 none
@@ -87,5 +104,9 @@ class DiscontinuityMesh {
 bool receives_from(const Scene& scene, PolygonId p, EmitterId k, double tol, Vec3* receiving_normal);
 
 DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOptions& options, MeshingStats* stats);
+// The same with the polygons' index built beforehand (for `scene`'s polygons; its emitters may
+// differ from the scene the index was built with).
+DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingSceneIndex& index, const MeshingOptions& options,
+                                           MeshingStats* stats);
 
 }  // namespace penumbra

@@ -71,4 +71,32 @@ void write_output_text(const std::string& path, const std::string& text) {
   });
 }
 
+OutputFileSet::~OutputFileSet() {
+  std::error_code ec;
+  for (const auto& [tmp, dest] : staged_) fs::remove(tmp, ec);
+}
+
+std::string OutputFileSet::stage(const std::string& path) {
+  check_output_path(path);
+  const fs::path dest(path);
+  const std::string tmp = (parent_of(path) / ("." + dest.stem().string() + ".partial-" + std::to_string(::getpid()) +
+                                              dest.extension().string()))
+                              .string();
+  staged_.emplace_back(tmp, path);
+  return tmp;
+}
+
+void OutputFileSet::commit() {
+  for (size_t i = 0; i < staged_.size(); ++i) {
+    std::error_code ec;
+    fs::rename(staged_[i].first, staged_[i].second, ec);
+    if (ec) {
+      const std::string dest = staged_[i].second;
+      staged_.erase(staged_.begin(), staged_.begin() + long(i));  // the destructor removes the rest
+      throw InputError(dest + ": cannot write (" + ec.message() + ")");
+    }
+  }
+  staged_.clear();
+}
+
 }  // namespace penumbra

@@ -7,6 +7,7 @@
 #pragma once
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace penumbra {
 
@@ -21,5 +22,26 @@ void write_output_file(const std::string& path, const std::function<void(const s
 
 // Text through a checked stream (a short write, e.g. a full disk, is an error).
 void write_output_text(const std::string& path, const std::string& text);
+
+// Several files written whole or not at all (an image sequence): each is written to a hidden
+// temporary beside its destination (stage), and commit() renames them all over their
+// destinations; a set destroyed before commit() removes its temporaries, so a failed command
+// leaves none of its files. The temporary keeps the destination's extension (writers that choose
+// the format by extension still work).
+class OutputFileSet {
+ public:
+  OutputFileSet() = default;
+  OutputFileSet(const OutputFileSet&) = delete;
+  OutputFileSet& operator=(const OutputFileSet&) = delete;
+  ~OutputFileSet();
+  // The path to write `path`'s content to; check_output_path(path) first.
+  std::string stage(const std::string& path);
+  // Renames every staged file; InputError naming the first that fails (the later ones are removed).
+  void commit();
+  size_t size() const { return staged_.size(); }
+
+ private:
+  std::vector<std::pair<std::string, std::string>> staged_;  // (temporary, destination)
+};
 
 }  // namespace penumbra

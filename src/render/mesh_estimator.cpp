@@ -172,11 +172,11 @@ class MeshEstimator final : public IrradianceEstimator {
 }  // namespace
 
 std::unique_ptr<IrradianceEstimator> MeshForRendering::build(const Scene& scene, const RayTracer& tracer, BpMethod method,
-                                                             int threads) {
+                                                             int threads, const MeshingSceneIndex* index) {
   const auto t0 = std::chrono::steady_clock::now();
   MeshingOptions mo;
   mo.threads = threads;
-  dm = build_discontinuity_mesh(scene, mo, &mesh_stats);
+  dm = index ? build_discontinuity_mesh(scene, *index, mo, &mesh_stats) : build_discontinuity_mesh(scene, mo, &mesh_stats);
   mesh_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   bps = compute_backprojections(dm, tracer, method, threads, &bp_stats);
   return make_mesh_estimator(scene, dm, bps);

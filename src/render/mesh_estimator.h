@@ -28,7 +28,9 @@ struct MeshForRendering {
   MeshingStats mesh_stats;
   BackprojectionStats bp_stats;
   double mesh_s = 0;
-  std::unique_ptr<IrradianceEstimator> build(const Scene& scene, const RayTracer& tracer, BpMethod method, int threads);
+  // `index`, when given, holds the scene's polygon index built beforehand (a moving light).
+  std::unique_ptr<IrradianceEstimator> build(const Scene& scene, const RayTracer& tracer, BpMethod method, int threads,
+                                             const MeshingSceneIndex* index = nullptr);
 };
 
 // The face of `mesh` containing 2-D point p (a point on an edge or vertex takes a bounded face

@@ -122,25 +122,95 @@ std::vector<bool> emitter_pixel_mask(const Scene& scene, const Camera& cam, int 
   return mask;
 }
 
-Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* estimator,
-             const RenderOptions& o, RenderStats* stats) {
+namespace {
+
+// The pixels render() samples. The crop window (pbrt's cropwindow) is pixels (ox, oy) ..
+// (ox + W, oy + H) of the full frame; sample positions are keyed by full-frame pixel, so a crop
+// equals that part of the full image. Pixels (-reach .. W + reach) are sampled (the filter's
+// band), and adaptive pass 1 also a ring of one more pixel.
+struct SampledWindow {
+  int ox = 0, oy = 0, W = 0, H = 0, reach = 0, ring = 0;
+  int rows = 0, cols = 0;  // sampled pixels, from (-reach, -reach)
+};
+
+SampledWindow sampled_window(const RenderOptions& o) {
   if (o.width <= 0 || o.height <= 0) throw InputError("render: width and height must be positive");
+  SampledWindow w;
+  const bool cropped = o.crop.width != 0 || o.crop.height != 0;
+  w.ox = cropped ? o.crop.x : 0, w.oy = cropped ? o.crop.y : 0;
+  w.W = cropped ? o.crop.width : o.width, w.H = cropped ? o.crop.height : o.height;
+  if (cropped && (w.ox < 0 || w.oy < 0 || w.W <= 0 || w.H <= 0 || w.ox + w.W > o.width || w.oy + w.H > o.height))
+    throw InputError("render: crop window " + std::to_string(w.W) + "x" + std::to_string(w.H) + " at " + std::to_string(w.ox) +
+                     "," + std::to_string(w.oy) + " is not inside the " + std::to_string(o.width) + "x" +
+                     std::to_string(o.height) + " image");
+  w.reach = o.filter.reach();
+  w.ring = w.reach + 1;
+  w.rows = w.H + 2 * w.reach, w.cols = w.W + 2 * w.reach;
+  return w;
+}
+
+PinholeCamera render_camera(const Scene& scene, const RenderOptions& o) {
   const Camera* cam = o.camera.empty() ? &scene.cameras.front() : scene.camera(o.camera);
   if (!cam) throw InputError(scene.source + ": no camera named '" + o.camera + "'");
-  const PinholeCamera camera(*cam, o.width, o.height);
-  // The crop window (pbrt's cropwindow): pixels (ox, oy) .. (ox + W, oy + H) of the full frame;
-  // sample positions are keyed by full-frame pixel, so a crop equals that part of the full image.
-  const bool cropped = o.crop.width != 0 || o.crop.height != 0;
-  const int ox = cropped ? o.crop.x : 0, oy = cropped ? o.crop.y : 0;
-  const int W = cropped ? o.crop.width : o.width, H = cropped ? o.crop.height : o.height;
-  if (cropped && (ox < 0 || oy < 0 || W <= 0 || H <= 0 || ox + W > o.width || oy + H > o.height))
-    throw InputError("render: crop window " + std::to_string(W) + "x" + std::to_string(H) + " at " + std::to_string(ox) + "," +
-                     std::to_string(oy) + " is not inside the " + std::to_string(o.width) + "x" + std::to_string(o.height) +
-                     " image");
+  return PinholeCamera(*cam, o.width, o.height);
+}
+
+// Sample i of sampled pixel (px, py): its position in window coordinates and its camera ray.
+Ray primary_ray(const PinholeCamera& camera, const PixelSampler& sampler, const SampledWindow& w, int px, int py, int i,
+                Vec2& pos) {
+  const Vec2 off = sampler.position(px + w.ox, py + w.oy, i);
+  pos = Vec2(px + off.x(), py + off.y());
+  return camera.ray(pos.x() + w.ox, pos.y() + w.oy);
+}
+
+}  // namespace
+
+bool PrimaryHits::matches(const RenderOptions& o) const {
+  return !t_.empty() && o.width == key_.width && o.height == key_.height && o.spp == key_.spp && o.seed == key_.seed &&
+         o.camera == key_.camera && o.filter.reach() == key_.filter.reach() && o.crop.x == key_.crop.x &&
+         o.crop.y == key_.crop.y && o.crop.width == key_.crop.width && o.crop.height == key_.crop.height;
+}
+
+PrimaryHits trace_primary_hits(const Scene& scene, const RayTracer& tracer, const RenderOptions& o) {
+  const SampledWindow w = sampled_window(o);
+  const PinholeCamera camera = render_camera(scene, o);
+  const PixelSampler sampler(o.spp, o.seed);
+  PrimaryHits g;
+  g.key_ = o;
+  g.ring_ = w.ring, g.n_ = sampler.count();
+  g.rows_ = w.H + 2 * w.ring, g.cols_ = w.W + 2 * w.ring;
+  const size_t total = size_t(g.rows_) * size_t(g.cols_) * size_t(g.n_);
+  g.t_.assign(total, INFINITY);
+  g.polygon_.assign(total, -1);
+  tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(-w.ring, w.H + w.ring, 1), [&](const tbb::blocked_range<int>& range) {
+      for (int py = range.begin(); py < range.end(); ++py)
+        for (int px = -w.ring; px < w.W + w.ring; ++px)
+          for (int i = 0; i < g.n_; ++i) {
+            Vec2 pos;
+            const Ray ray = primary_ray(camera, sampler, w, px, py, i, pos);
+            const Hit hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
+            if (!hit.hit) continue;
+            const size_t k = g.index(px, py, i);
+            g.t_[k] = hit.t;
+            g.polygon_[k] = hit.polygon;
+          }
+    });
+  });
+  return g;
+}
+
+Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* estimator,
+             const RenderOptions& o, RenderStats* stats, const PrimaryHits* hits) {
+  const SampledWindow win = sampled_window(o);
+  const PinholeCamera camera = render_camera(scene, o);
+  if (hits && !hits->matches(o)) throw std::logic_error("render: the primary hits were traced with other options");
+  const int ox = win.ox, oy = win.oy, W = win.W, H = win.H;
   const PixelSampler sampler(o.spp, o.seed);
   const PixelFilter& filter = o.filter;
-  const int n = sampler.count(), reach = filter.reach(), span = 2 * reach + 1;
-  const int rows = H + 2 * reach, cols = W + 2 * reach;  // sampled pixels, from (-reach, -reach)
+  const int n = sampler.count(), reach = win.reach, span = 2 * reach + 1;
+  const int rows = win.rows, cols = win.cols;
   const int start = std::min(n, kAdaptiveStart);
   const size_t emitters = scene.emitters.size();
   Image image(W, H);
@@ -160,11 +230,18 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
 
   // One pixel sample i of sampled pixel (px, py).
   auto shade = [&](Local& local, int px, int py, int i) -> Sample {
-    const Vec2 off = sampler.position(px + ox, py + oy, i);
-    Sample out{Vec2(px + off.x(), py + off.y()), RGB::Zero(), kRegionMiss};
-    const Ray ray = camera.ray(out.pos.x() + ox, out.pos.y() + oy);
-    ++local.primary, ++local.samples;
-    const Hit hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
+    Sample out{Vec2::Zero(), RGB::Zero(), kRegionMiss};
+    const Ray ray = primary_ray(camera, sampler, win, px, py, i, out.pos);
+    ++local.samples;
+    Hit hit;
+    if (hits) {  // the cached primary hit (render/renderer.h PrimaryHits)
+      hit.polygon = hits->polygon(px, py, i);
+      hit.hit = hit.polygon >= 0;
+      if (hit.hit) hit.t = hits->t(px, py, i), hit.point = ray.origin + hit.t * ray.dir;
+    } else {
+      ++local.primary;
+      hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
+    }
     const RGB light = emitter_seen(scene, ray.origin, ray.dir, hit.hit ? hit.t : INFINITY);
     if ((light > 0).any()) {
       out.value = o.quantity == Quantity::Radiance ? light : RGB::Zero();
@@ -205,7 +282,7 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
     Eigen::Array3f value;
     uint64_t region;
   };
-  const int ring = reach + 1;
+  const int ring = win.ring;
   std::vector<FirstSample> first(adaptive ? size_t(rows + 2) * size_t(cols + 2) * start : 0);
   const auto first_of = [&](int px, int py) {
     return &first[(size_t(py + ring) * size_t(cols + 2) + size_t(px + ring)) * start];

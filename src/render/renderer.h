@@ -66,7 +66,39 @@ RGB emitter_seen(const Scene& scene, const Vec3& origin, const Vec3& dir, double
 // directly is orders brighter than what it lights and its edge pixels dominate any RMSE.
 std::vector<bool> emitter_pixel_mask(const Scene& scene, const Camera& camera, int width, int height, int grow);
 
+// The camera's primary hit of every pixel sample render() may take — a G-buffer: the hit
+// polygon and distance along the sample's ray (the point is ray origin + t dir, as RayTracer
+// computes it) — so that images of one view under a moving light (paper §5.2) re-shade cached
+// hits instead of tracing them. It depends on the scene's polygons, not on its emitters, and
+// on the options' camera, size, crop, spp, seed and filter reach, which it records.
+class PrimaryHits {
+ public:
+  PrimaryHits() = default;
+  // True when render() with these options reads the same samples.
+  bool matches(const RenderOptions& options) const;
+  // The hit of sample i of sampled pixel (px, py) of the window (px, py >= -ring).
+  PolygonId polygon(int px, int py, int i) const { return polygon_[index(px, py, i)]; }
+  double t(int px, int py, int i) const { return t_[index(px, py, i)]; }
+  size_t size() const { return t_.size(); }
+
+ private:
+  friend PrimaryHits trace_primary_hits(const Scene&, const RayTracer&, const RenderOptions&);
+  size_t index(int px, int py, int i) const {
+    return (size_t(py + ring_) * size_t(cols_) + size_t(px + ring_)) * size_t(n_) + size_t(i);
+  }
+  RenderOptions key_;
+  int ring_ = 0, cols_ = 0, rows_ = 0, n_ = 0;
+  std::vector<double> t_;          // INFINITY: the ray hits nothing
+  std::vector<PolygonId> polygon_;  // -1: the ray hits nothing
+};
+
+// Traces every primary ray render(scene, tracer, ., options, .) may shade (in parallel,
+// options.threads workers).
+PrimaryHits trace_primary_hits(const Scene& scene, const RayTracer& tracer, const RenderOptions& options);
+
+// `hits`, when given, must match `options` (PrimaryHits::matches) and have been traced in a
+// scene with the same polygons: primary rays are then read from it instead of traced.
 Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* estimator,
-             const RenderOptions& options, RenderStats* stats);
+             const RenderOptions& options, RenderStats* stats, const PrimaryHits* hits = nullptr);
 
 }  // namespace penumbra

@@ -154,6 +154,18 @@ std::string check_polygon(const std::vector<Vec3>& in, Checked& out) {
   return "";
 }
 
+// An emitter's plane and area from its checked vertices (the normal by Newell, the offset
+// through the centroid).
+void set_emitter_geometry(Emitter& e, Checked&& c) {
+  e.vertices = std::move(c.vertices);
+  e.normal = c.normal;
+  Vec3 centroid = Vec3::Zero();
+  for (const Vec3& p : e.vertices) centroid += p;
+  centroid /= static_cast<double>(e.vertices.size());
+  e.offset = e.normal.dot(centroid);
+  e.area = c.area;
+}
+
 // Spatial hash of welded vertices: cells of size 2 tol keyed by (object, cell); a vertex welds
 // to the nearest earlier vertex of the same object within tol (so ids follow input order).
 struct Welder {
@@ -366,15 +378,21 @@ void SceneBuilder::add_emitter(const std::string& name, const std::vector<Vec3>&
   if (c.dropped > 0) warn(at + ": dropped " + std::to_string(c.dropped) + " repeated vertex(es)");
   Emitter e;
   e.name = name;
-  e.vertices = std::move(c.vertices);
-  e.normal = c.normal;
-  Vec3 centroid = Vec3::Zero();
-  for (const Vec3& p : e.vertices) centroid += p;
-  centroid /= static_cast<double>(e.vertices.size());
-  e.offset = e.normal.dot(centroid);
-  e.area = c.area;
+  set_emitter_geometry(e, std::move(c));
   e.radiance = radiance;
   scene_.emitters.push_back(std::move(e));
+}
+
+Scene with_emitter_translated(const Scene& scene, EmitterId k, const Vec3& d) {
+  Scene moved = scene;
+  Emitter& e = moved.emitters.at(size_t(k));
+  std::vector<Vec3> v = e.vertices;
+  for (Vec3& p : v) p += d;
+  Checked c;
+  const std::string problem = check_polygon(v, c);
+  if (!problem.empty()) throw InputError(scene.source + ": emitter '" + e.name + "' moved: " + problem);
+  set_emitter_geometry(e, std::move(c));
+  return moved;
 }
 
 void SceneBuilder::add_camera(const Camera& camera) {

@@ -97,6 +97,11 @@ struct MergedFace {
 };
 std::vector<MergedFace> merge_coplanar_faces(const std::vector<std::vector<Vec3>>& faces, double weld);
 
+// The scene with emitter k translated by d, its plane and area recomputed from the moved
+// vertices exactly as SceneBuilder computes them for an input emitter (the moving light, paper
+// §5.2: a frame equals the scene loaded with the light there). Cameras stay as they are.
+Scene with_emitter_translated(const Scene& scene, EmitterId k, const Vec3& d);
+
 // The default view of a scene without cameras (also used by tools): inside near a wall when the
 // scene is an enclosed room, else from outside looking at the centre. `up` is inferred from the
 // emitters (opposite to their mean normal, snapped to an axis), +z when unclear.
