@@ -22,7 +22,8 @@ nlohmann::json phases_json(const FrameStats& f, double writing_s) {
           {"wedges_s", f.wedges_s},     {"cast_s", f.cast_s},
           {"insert_s", f.insert_s},     {"backprojection_s", f.backprojection_s},
           {"shading_s", f.shading_s},   {"writing_s", writing_s},
-          {"total_s", f.total_s + writing_s}, {"total_without_writing_s", f.total_s}};
+          {"total_s", f.total_s + writing_s}, {"total_without_writing_s", f.total_s},
+          {"cpu_without_writing_s", f.cpu_s}};
 }
 
 }  // namespace
@@ -109,14 +110,14 @@ void add_animate_command(CommandLine& cli) {
       frames.push_back(f);
       sum.move_s += fs.move_s, sum.receivers_s += fs.receivers_s, sum.wedges_s += fs.wedges_s, sum.cast_s += fs.cast_s;
       sum.insert_s += fs.insert_s, sum.backprojection_s += fs.backprojection_s, sum.shading_s += fs.shading_s;
-      sum.total_s += fs.total_s, writing_sum += writing_s;
+      sum.total_s += fs.total_s, sum.cpu_s += fs.cpu_s, writing_sum += writing_s;
     }
     files.commit();
     const double n = anim.frames();
     FrameStats mean;
     mean.move_s = sum.move_s / n, mean.receivers_s = sum.receivers_s / n, mean.wedges_s = sum.wedges_s / n;
     mean.cast_s = sum.cast_s / n, mean.insert_s = sum.insert_s / n, mean.backprojection_s = sum.backprojection_s / n;
-    mean.shading_s = sum.shading_s / n, mean.total_s = sum.total_s / n;
+    mean.shading_s = sum.shading_s / n, mean.total_s = sum.total_s / n, mean.cpu_s = sum.cpu_s / n;
     if (!o->stats.empty()) {
       write_json_file({{"scene", scene.source}, {"method", ao.render.method}, {"emitter", scene.emitters[ao.emitter].name},
                        {"frames", anim.frames()}, {"width", ao.render.width}, {"height", ao.render.height},

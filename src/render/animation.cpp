@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cctype>
 #include <cmath>
+#include <ctime>
 #include <sstream>
 
 #include "render/estimator.h"
@@ -129,6 +130,7 @@ std::unique_ptr<IrradianceEstimator> Animation::build_mesh(const Scene& moved, M
 Image Animation::frame(int i, FrameStats* stats) const {
   FrameStats st;
   const auto t_frame = Clock::now();
+  const std::clock_t c_frame = std::clock();
   st.offset = options_.path.offset(i, options_.frames);
   auto t = Clock::now();
   const Scene moved = frame_scene(i);
@@ -151,6 +153,7 @@ Image Animation::frame(int i, FrameStats* stats) const {
   Image img = render(moved, *tracer_, est.get(), ro, &st.render, &hits_);
   st.shading_s = since(t);
   st.total_s = since(t_frame);
+  st.cpu_s = double(std::clock() - c_frame) / CLOCKS_PER_SEC;
   if (stats) *stats = std::move(st);
   return img;
 }

@@ -63,6 +63,7 @@ struct FrameStats {
   double backprojection_s = 0;  // mesh: the faces' backprojections and classes (§4.1)
   double shading_s = 0;         // estimator set-up and the pixel loop over the cached hits
   double total_s = 0;           // all of the above
+  double cpu_s = 0;             // process CPU time over the frame, all threads (std::clock)
   MeshingStats mesh;
   BackprojectionStats bp;
   RenderStats render;

@@ -166,7 +166,7 @@ Ray primary_ray(const PinholeCamera& camera, const PixelSampler& sampler, const 
 }  // namespace
 
 bool PrimaryHits::matches(const RenderOptions& o) const {
-  return !t_.empty() && o.width == key_.width && o.height == key_.height && o.spp == key_.spp && o.seed == key_.seed &&
+  return !samples_.empty() && o.width == key_.width && o.height == key_.height && o.spp == key_.spp && o.seed == key_.seed &&
          o.camera == key_.camera && o.filter.reach() == key_.filter.reach() && o.crop.x == key_.crop.x &&
          o.crop.y == key_.crop.y && o.crop.width == key_.crop.width && o.crop.height == key_.crop.height;
 }
@@ -179,22 +179,19 @@ PrimaryHits trace_primary_hits(const Scene& scene, const RayTracer& tracer, cons
   g.key_ = o;
   g.ring_ = w.ring, g.n_ = sampler.count();
   g.rows_ = w.H + 2 * w.ring, g.cols_ = w.W + 2 * w.ring;
-  const size_t total = size_t(g.rows_) * size_t(g.cols_) * size_t(g.n_);
-  g.t_.assign(total, INFINITY);
-  g.polygon_.assign(total, -1);
+  g.samples_.resize(size_t(g.rows_) * size_t(g.cols_) * size_t(g.n_));
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(-w.ring, w.H + w.ring, 1), [&](const tbb::blocked_range<int>& range) {
       for (int py = range.begin(); py < range.end(); ++py)
         for (int px = -w.ring; px < w.W + w.ring; ++px)
           for (int i = 0; i < g.n_; ++i) {
-            Vec2 pos;
-            const Ray ray = primary_ray(camera, sampler, w, px, py, i, pos);
+            PrimaryHits::Sample& q = g.samples_[g.index(px, py, i)];
+            const Ray ray = primary_ray(camera, sampler, w, px, py, i, q.pos);
             const Hit hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
-            if (!hit.hit) continue;
-            const size_t k = g.index(px, py, i);
-            g.t_[k] = hit.t;
-            g.polygon_[k] = hit.polygon;
+            q.dir = ray.dir;
+            q.t = hit.hit ? hit.t : INFINITY;
+            q.polygon = hit.hit ? hit.polygon : -1;
           }
     });
   });
@@ -231,14 +228,18 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
   // One pixel sample i of sampled pixel (px, py).
   auto shade = [&](Local& local, int px, int py, int i) -> Sample {
     Sample out{Vec2::Zero(), RGB::Zero(), kRegionMiss};
-    const Ray ray = primary_ray(camera, sampler, win, px, py, i, out.pos);
     ++local.samples;
+    Ray ray;
     Hit hit;
     if (hits) {  // the cached primary hit (render/renderer.h PrimaryHits)
-      hit.polygon = hits->polygon(px, py, i);
-      hit.hit = hit.polygon >= 0;
-      if (hit.hit) hit.t = hits->t(px, py, i), hit.point = ray.origin + hit.t * ray.dir;
+      const PrimaryHits::Sample& q = hits->at(px, py, i);
+      out.pos = q.pos;
+      ray = {camera.eye(), q.dir};
+      hit.polygon = q.polygon;
+      hit.hit = q.polygon >= 0;
+      if (hit.hit) hit.t = q.t, hit.point = ray.origin + q.t * ray.dir;
     } else {
+      ray = primary_ray(camera, sampler, win, px, py, i, out.pos);
       ++local.primary;
       hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
     }
@@ -262,8 +263,10 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
       out.region = side;
       return out;
     }
+    // The light sample of each emitter (exact methods do not take one).
     local.light_uv.resize(emitters);
-    for (size_t k = 0; k < emitters; ++k) local.light_uv[k] = sampler.light(px + ox, py + oy, i, int(k));
+    if (!estimator->exact())
+      for (size_t k = 0; k < emitters; ++k) local.light_uv[k] = sampler.light(px + ox, py + oy, i, int(k));
     // A stream per (pixel, sample) for estimators that draw their own numbers.
     Pcg32 rng(o.seed, (uint64_t(uint32_t(py + oy + reach)) << 40 ^ uint64_t(uint32_t(px + ox + reach)) << 20) * uint64_t(n) + uint64_t(i));
     const SampleEstimate se = estimator->estimate_sample(sp, PixelSample{local.light_uv}, rng, local.c);

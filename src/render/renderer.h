@@ -66,20 +66,26 @@ RGB emitter_seen(const Scene& scene, const Vec3& origin, const Vec3& dir, double
 // directly is orders brighter than what it lights and its edge pixels dominate any RMSE.
 std::vector<bool> emitter_pixel_mask(const Scene& scene, const Camera& camera, int width, int height, int grow);
 
-// The camera's primary hit of every pixel sample render() may take — a G-buffer: the hit
-// polygon and distance along the sample's ray (the point is ray origin + t dir, as RayTracer
-// computes it) — so that images of one view under a moving light (paper §5.2) re-shade cached
-// hits instead of tracing them. It depends on the scene's polygons, not on its emitters, and
-// on the options' camera, size, crop, spp, seed and filter reach, which it records.
+// The camera's primary hit of every pixel sample render() may take — a G-buffer: the sample's
+// position and ray direction, the hit polygon and the distance along the ray (the point is
+// eye + t dir, as RayTracer computes it); 56 bytes a sample — so that images of one view under a
+// moving light (paper §5.2) re-shade cached hits instead of tracing them. It depends on the
+// scene's polygons, not on its emitters, and on the options' camera, size, crop, spp, seed and
+// filter reach, which it records.
 class PrimaryHits {
  public:
+  struct Sample {
+    Vec3 dir;       // unit, from the camera's eye
+    Vec2 pos;       // in window coordinates (render's splatting)
+    double t;       // INFINITY: the ray hits nothing
+    PolygonId polygon;  // -1: the ray hits nothing
+  };
   PrimaryHits() = default;
   // True when render() with these options reads the same samples.
   bool matches(const RenderOptions& options) const;
-  // The hit of sample i of sampled pixel (px, py) of the window (px, py >= -ring).
-  PolygonId polygon(int px, int py, int i) const { return polygon_[index(px, py, i)]; }
-  double t(int px, int py, int i) const { return t_[index(px, py, i)]; }
-  size_t size() const { return t_.size(); }
+  // Sample i of sampled pixel (px, py) of the window (px, py >= -ring).
+  const Sample& at(int px, int py, int i) const { return samples_[index(px, py, i)]; }
+  size_t size() const { return samples_.size(); }
 
  private:
   friend PrimaryHits trace_primary_hits(const Scene&, const RayTracer&, const RenderOptions&);
@@ -88,8 +94,7 @@ class PrimaryHits {
   }
   RenderOptions key_;
   int ring_ = 0, cols_ = 0, rows_ = 0, n_ = 0;
-  std::vector<double> t_;          // INFINITY: the ray hits nothing
-  std::vector<PolygonId> polygon_;  // -1: the ray hits nothing
+  std::vector<Sample> samples_;
 };
 
 // Traces every primary ray render(scene, tracer, ., options, .) may shade (in parallel,
