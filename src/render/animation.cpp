@@ -105,6 +105,14 @@ Animation::Animation(const Scene& scene, const AnimationOptions& o) : scene_(sce
   if (o.emitter < 0 || o.emitter >= EmitterId(scene.emitters.size())) throw InputError("animate: no emitter " + std::to_string(o.emitter));
   if (o.frames < 1) throw InputError("--frames: must be at least 1");
   if (o.path.keys.empty()) throw InputError("--path: no keyframes");
+  // The primary hits of every sample are kept (56 bytes each, the filter's band included).
+  const int band = 2 * (o.render.filter.reach() + 1);
+  const int w = o.render.crop.width > 0 ? o.render.crop.width : o.render.width;
+  const int h = o.render.crop.height > 0 ? o.render.crop.height : o.render.height;
+  const double bytes = double(w + band) * double(h + band) * double(o.render.spp) * double(sizeof(PrimaryHits::Sample));
+  if (bytes > 4.0 * (1 << 30))
+    throw InputError("--spp: the primary hits of " + std::to_string(o.render.spp) + " samples per pixel would take " +
+                     std::to_string(int(bytes / (1 << 30))) + " GiB (at most 4); use fewer samples or a smaller image");
   auto t = Clock::now();
   tracer_ = std::make_unique<RayTracer>(scene);
   tracer_s_ = since(t);

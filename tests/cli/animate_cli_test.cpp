@@ -59,6 +59,17 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"method", "--path 0,0,0 --frames 2 --method interp -o {D}/f%d.png", "--method"}),
     [](const auto& info) { return std::string(info.param.name); });
 
+TEST(AnimateCli, PrimaryHitsTooLargeIsBadInput) {
+  const std::string dir = temp_dir("animate-spp");
+  const RunResult r = run_penumbra("animate builtin:simple --path 0,0,0 --frames 2 --width 8192 --height 8192 --spp 64 -o " +
+                                       dir + "/f%d.png",
+                                   dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("--spp"), std::string::npos) << r.err;
+  EXPECT_EQ(files_in(dir), 0u);
+}
+
 TEST(AnimateCli, WritesEveryFrameAndStatistics) {
   const std::string dir = temp_dir("animate-good");
   const RunResult r = run_penumbra("animate builtin:simple --path '0,0,0;0.4,0.2,0' --frames 3 --width 32 --height 24 "
