@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <utility>
+#include <vector>
 
 #include "accel/ray_tracer.h"
 #include "events/discontinuity_mesh.h"
@@ -20,6 +22,7 @@
 #include "io/image.h"
 #include "io/output_file.h"
 #include "render/interp_estimator.h"
+#include "render/mesh_estimator.h"
 #include "render/renderer.h"
 #include "scene/error.h"
 #include "util/random.h"
@@ -103,7 +106,7 @@ void add_bake_command(CommandLine& cli) {
     std::string spec, out, html, stats, bp = "incremental";
     BakeOptions bake;
     InterpolantOptions interp;
-    int width = 512, height = 512, stats_points = 16;
+    int width = 512, height = 512, stats_points = 16, spp = kImageSpp;
     double exposure = 0;
   };
   auto o = std::make_shared<Opts>();
@@ -121,6 +124,8 @@ void add_bake_command(CommandLine& cli) {
   sub->add_option("--width", o->width, "viewer: first-frame width the exposure is computed for")->check(CLI::Range(1, 65536));
   sub->add_option("--height", o->height, "viewer: first-frame height")->check(CLI::Range(1, 65536));
   sub->add_option("--exposure", o->exposure, "viewer: scale before the sRGB curve (default: as render -o X.png)");
+  sub->add_option("--spp", o->spp, "viewer: samples per pixel of the image the exposure is computed from (as render's)")
+      ->check(CLI::Range(1, 1 << 24));
   sub->add_option("--threads", o->interp.threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
   sub->add_option("--stats", o->stats, "write triangles, timings and the baked colours' error against the exact irradiance");
   sub->add_option("--stats-points", o->stats_points, "--stats: random points per receiving polygon side")->check(CLI::PositiveNumber);
@@ -131,46 +136,53 @@ void add_bake_command(CommandLine& cli) {
     if (!o->html.empty()) check_output_path(o->html);
     if (!o->stats.empty()) check_output_path(o->stats);
     const std::string bundle = o->html.empty() ? "" : viewer_bundle_path();  // fail before the work
+    o->bake.threads = o->interp.threads;
     const Scene scene = load_and_warn(o->spec);
     const RayTracer tracer(scene);
     InterpForRendering ir;
-    const auto est = ir.build(scene, tracer, parse_bp_method(o->bp), o->interp);
+    ir.build(scene, tracer, parse_bp_method(o->bp), o->interp);
     const auto t_bake = Clock::now();
     BakeStats bs;
     BakedScene baked = bake(scene, ir.interpolants, o->bake, &bs);
     const double bake_s = seconds_since(t_bake);
-    // The exposure `render -o X.png` picks (auto_exposure of the first camera's image at W x H),
-    // from the interpolants' render, which is what the bake shows.
+    // The exposure `render -o X.png` picks: auto_exposure of the first camera's image at W x H
+    // with render's samples per pixel (the image's 99th-percentile luminance moves with
+    // anti-aliasing). Rendered with the mesh the interpolants were built from, which is the
+    // exact method's image (adaptive sampling keeps it cheap); the viewer draws the same.
     double exposure = o->exposure;
     if (!(exposure > 0)) {
       RenderOptions ro;
-      ro.width = o->width, ro.height = o->height, ro.threads = o->interp.threads;
-      exposure = auto_exposure(render(scene, tracer, est.get(), ro, nullptr));
+      ro.width = o->width, ro.height = o->height, ro.threads = o->interp.threads, ro.spp = o->spp;
+      const auto exact = make_mesh_estimator(scene, ir.mesh.dm, ir.mesh.bps);
+      exposure = auto_exposure(render(scene, tracer, exact.get(), ro, nullptr));
     }
     baked.exposure = exposure;
-    write_gltf(baked, o->out);
-    if (!o->html.empty()) write_viewer_html(o->html, scene.source, to_gltf(baked, true), bundle);
     const double total = seconds_since(t0);
-    std::printf("wrote %s (%ld triangles, %.2f s bake, %.2f s total)%s%s\n", o->out.c_str(), bs.triangles, bake_s, total,
-                o->html.empty() ? "" : " and ", o->html.c_str());
+    // Every output is made before any is written, then all are written whole or none.
+    std::vector<std::pair<std::string, std::string>> files{{o->out, to_gltf(baked, gltf_is_binary(o->out))}};
+    if (!o->html.empty()) files.emplace_back(o->html, viewer_html(scene.source, to_gltf(baked, true), bundle));
     if (!o->stats.empty()) {
       const BakeError e = measure(scene, tracer, baked, o->stats_points, o->interp.threads);
       const InterpolantStats& is = ir.stats;
       nlohmann::json degrees = nlohmann::json::object();
       for (const auto& [d, n] : is.tensor_degrees) degrees[std::to_string(d)] = n;
-      write_json_file({{"scene", scene.source}, {"max_error", o->bake.max_error}, {"tolerance", o->interp.tolerance},
-                       {"triangles", bs.triangles}, {"lit_triangles", bs.lit_triangles},
-                       {"domain_triangles", bs.domain_triangles}, {"vertices", bs.vertices},
-                       {"tensor_domains", is.tensor_domains}, {"tensor_degrees", degrees},
-                       {"quadratic_triangles", is.quadratic_triangles}, {"penumbral_groups", is.penumbral_groups},
-                       {"mesh_s", ir.mesh.mesh_s}, {"bp_s", ir.mesh.bp_stats.time_s}, {"interp_s", is.time_s},
-                       {"bake_s", bake_s}, {"interp_and_bake_s", is.time_s + bake_s}, {"time_s", total},
-                       {"exposure", exposure}, {"radiance_scale", baked.radiance_scale},
-                       {"error_points", e.points}, {"error_max", e.max}, {"error_rms", e.rms},
-                       {"error_mean_exact", e.mean_exact},
-                       {"error_relative_rms", e.mean_exact > 0 ? e.rms / e.mean_exact : 0.0}},
-                      o->stats);
+      const nlohmann::json j{{"scene", scene.source}, {"max_error", o->bake.max_error}, {"tolerance", o->interp.tolerance},
+                             {"triangles", bs.triangles}, {"lit_triangles", bs.lit_triangles},
+                             {"domain_triangles", bs.domain_triangles}, {"vertices", bs.vertices},
+                             {"tensor_domains", is.tensor_domains}, {"tensor_degrees", degrees},
+                             {"quadratic_triangles", is.quadratic_triangles}, {"penumbral_groups", is.penumbral_groups},
+                             {"mesh_s", ir.mesh.mesh_s}, {"bp_s", ir.mesh.bp_stats.time_s}, {"interp_s", is.time_s},
+                             {"bake_s", bake_s}, {"interp_and_bake_s", is.time_s + bake_s}, {"time_s", total},
+                             {"threads", o->interp.threads > 0 ? o->interp.threads : tbb::this_task_arena::max_concurrency()},
+                             {"exposure", exposure}, {"exposure_spp", o->spp}, {"radiance_scale", baked.radiance_scale},
+                             {"error_points", e.points}, {"error_max", e.max}, {"error_rms", e.rms},
+                             {"error_mean_exact", e.mean_exact},
+                             {"error_relative_rms", e.mean_exact > 0 ? e.rms / e.mean_exact : 0.0}};
+      files.emplace_back(o->stats, j.dump(2) + "\n");
     }
+    write_output_texts(files);
+    std::printf("wrote %s (%ld triangles, %.2f s bake, %.2f s total)%s%s\n", o->out.c_str(), bs.triangles, bake_s, total,
+                o->html.empty() ? "" : " and ", o->html.c_str());
     return 0;
   });
 }

@@ -87,7 +87,7 @@ void add_render(CommandLine& cli) {
     InterpolantOptions interp;
   };
   auto o = std::make_shared<Opts>();
-  o->r.spp = 64;
+  o->r.spp = kImageSpp;
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
   sub->add_option("--method", o->r.method,
                   "explicit (exact backprojection per pixel), mesh (discontinuity mesh + stored backprojections, exact), "

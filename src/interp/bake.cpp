@@ -1,8 +1,11 @@
 #include "interp/bake.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <functional>
 #include <unordered_map>
@@ -93,16 +96,21 @@ class SideBaker {
     for (size_t i = 0; i < base.size(); ++i) {
       ++out.domain_triangles;
       const auto& b = base[i];
-      subdivide(out, fr, fn[i], b[0], b[1], b[2], value(fr, fn[i], b[0]), value(fr, fn[i], b[1]), value(fr, fn[i], b[2]), 0);
+      subdivide(int(i), fr, fn[i], b[0], b[1], b[2], value(fr, fn[i], b[0]), value(fr, fn[i], b[1]), value(fr, fn[i], b[2]), 0);
     }
+    close_t_junctions(out, fr, fn);
     return out;
   }
 
  private:
   // rho/pi times E at q: the first emitter from the element being baked, the others from their
   // own interpolants.
-  RGB value(const ReceiverFrame& fr, const std::function<double(const Vec2&)>& f0, const Vec2& q) const {
-    const Vec3 P = fr.to_3d(q);
+  // `inside`: a point of the triangle the value is for, when q lies on a domain edge of another
+  // emitter's interpolants (a point inserted into an edge): those are looked up a millionth of
+  // the way towards it, on the triangle's side of any discontinuity there.
+  RGB value(const ReceiverFrame& fr, const std::function<double(const Vec2&)>& f0, const Vec2& q,
+            const Vec2* inside = nullptr) const {
+    const Vec3 P = fr.to_3d(inside ? q + 1e-6 * (*inside - q) : q);
     RGB e = scene_.emitters[recs_[0]->emitter].radiance * f0(q);
     for (size_t k = 1; k < recs_.size(); ++k) {
       const Emitter& em = scene_.emitters[recs_[k]->emitter];
@@ -110,7 +118,14 @@ class SideBaker {
     }
     return rho_pi_ * e;
   }
-  void subdivide(SideMesh& out, const ReceiverFrame& fr, const std::function<double(const Vec2&)>& f, const Vec2& a,
+  // A triangle of the subdivision, in the side's 2-D frame: corners, their values, the domain
+  // element that gave them.
+  struct Leaf {
+    Vec2 p[3];
+    RGB v[3];
+    int element;
+  };
+  void subdivide(int element, const ReceiverFrame& fr, const std::function<double(const Vec2&)>& f, const Vec2& a,
                  const Vec2& b, const Vec2& c, const RGB& va, const RGB& vb, const RGB& vc, int depth) {
     const Vec2 ab = 0.5 * (a + b), bc = 0.5 * (b + c), ca = 0.5 * (c + a), g = (a + b + c) / 3.0;
     const RGB vab = value(fr, f, ab), vbc = value(fr, f, bc), vca = value(fr, f, ca);
@@ -118,15 +133,170 @@ class SideBaker {
                            std::abs(luminance(vca - 0.5 * (vc + va)))});
     if (err <= tol_) err = std::abs(luminance(value(fr, f, g) - (va + vb + vc) / 3.0));
     if (err <= tol_ || depth >= o_.max_depth) {
-      emit(out, fr.to_3d(a), fr.to_3d(b), fr.to_3d(c), va, vb, vc);
+      leaves_.push_back({{a, b, c}, {va, vb, vc}, element});
       return;
     }
-    subdivide(out, fr, f, a, ab, ca, va, vab, vca, depth + 1);
-    subdivide(out, fr, f, ab, b, bc, vab, vb, vbc, depth + 1);
-    subdivide(out, fr, f, ca, bc, c, vca, vbc, vc, depth + 1);
-    subdivide(out, fr, f, ab, bc, ca, vab, vbc, vca, depth + 1);
+    subdivide(element, fr, f, a, ab, ca, va, vab, vca, depth + 1);
+    subdivide(element, fr, f, ab, b, bc, vab, vb, vbc, depth + 1);
+    subdivide(element, fr, f, ca, bc, c, vca, vbc, vc, depth + 1);
+    subdivide(element, fr, f, ab, bc, ca, vab, vbc, vca, depth + 1);
+  }
+  // Neighbouring domains (and neighbouring triangles of one domain) are subdivided to different
+  // depths, and the constrained triangulation puts vertices on the rectangles' sides: a corner
+  // of one triangle can lie inside an edge of its neighbour (a T-junction, which a rasterizer
+  // shows as a crack). Every such corner is inserted into the edge it lies on, with the value of
+  // the triangle's own element there; the triangle becomes a fan from its opposite corner (points
+  // on one edge) or from its centroid (on more), so the side's triangles meet edge to edge.
+  void close_t_junctions(SideMesh& out, const ReceiverFrame& fr, const std::vector<std::function<double(const Vec2&)>>& fn) {
+    struct Key {
+      size_t operator()(const Vec2& q) const {
+        uint64_t a, b;
+        std::memcpy(&a, &q.x(), 8), std::memcpy(&b, &q.y(), 8);
+        return size_t((a * 0x9e3779b97f4a7c15ULL) ^ (b + 0x7f4a7c159e3779b9ULL + (a << 6)));
+      }
+    };
+    struct Eq {
+      bool operator()(const Vec2& p, const Vec2& q) const { return p.x() == q.x() && p.y() == q.y(); }
+    };
+    std::unordered_map<Vec2, int, Key, Eq> index;
+    index.reserve(2 * leaves_.size());
+    std::vector<Vec2> corners;
+    Box2 box;
+    for (const Leaf& l : leaves_)
+      for (const Vec2& q : l.p)
+        if (index.emplace(q, int(corners.size())).second) corners.push_back(q), box.extend(q);
+    // Corners a rounding error apart (1e-12 of the side's size: the same point reached by two
+    // computations) become one, the first in (x, y) order: else float positions tell them apart.
+    const double merge = 1e-12 * box.diagonal();
+    std::vector<int> order(corners.size()), rep(corners.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = int(i), rep[i] = int(i);
+    std::sort(order.begin(), order.end(), [&](int i, int j) {
+      return corners[size_t(i)].x() < corners[size_t(j)].x() ||
+             (corners[size_t(i)].x() == corners[size_t(j)].x() && corners[size_t(i)].y() < corners[size_t(j)].y());
+    });
+    for (size_t k = 0; k < order.size(); ++k) {
+      const int i = order[k];
+      if (rep[size_t(i)] != i) continue;
+      for (size_t m = k + 1; m < order.size() && corners[size_t(order[m])].x() - corners[size_t(i)].x() <= merge; ++m)
+        if (std::abs(corners[size_t(order[m])].y() - corners[size_t(i)].y()) <= merge) rep[size_t(order[m])] = i;
+    }
+    std::vector<std::array<int, 3>> ids(leaves_.size());
+    for (size_t t = 0; t < leaves_.size(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        ids[t][size_t(k)] = rep[size_t(index.at(leaves_[t].p[k]))];
+        leaves_[t].p[k] = corners[size_t(ids[t][size_t(k)])];
+      }
+    // Edges used by one leaf only: the outline's, and both sides of every T-junction (the long
+    // edge and the short ones along it, which chain from one end of it to the other).
+    std::vector<std::pair<uint64_t, uint32_t>> edges;  // (end points, 3 leaf + edge)
+    edges.reserve(3 * leaves_.size());
+    for (size_t t = 0; t < ids.size(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        const int a = ids[t][size_t(k)], b = ids[t][size_t(k + 1) % 3];
+        edges.emplace_back(uint64_t(uint32_t(std::min(a, b))) << 32 | uint32_t(std::max(a, b)), uint32_t(3 * t + k));
+      }
+    std::sort(edges.begin(), edges.end());
+    std::vector<uint8_t> single(edges.size(), 0);
+    std::vector<int> candidates;  // end points of single edges
+    for (size_t i = 0; i < edges.size();) {
+      size_t j = i;
+      while (j < edges.size() && edges[j].first == edges[i].first) ++j;
+      if (j - i == 1) {
+        single[edges[i].second] = 1;
+        candidates.push_back(int(edges[i].first >> 32)), candidates.push_back(int(edges[i].first & 0xffffffffu));
+      }
+      i = j;
+    }
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    // A uniform grid of them, 64 cells per 2 of them (they cluster along the T-junction edges,
+    // which are the ones scanned), CSR: cell_begin[c] .. cell_begin[c + 1].
+    Box2 cbox;
+    for (int c : candidates) cbox.extend(corners[size_t(c)]);
+    const Vec2 cext = (cbox.hi - cbox.lo).cwiseMax(1e-300);
+    const double want = std::sqrt(cext.x() * cext.y() / double(std::max<size_t>(1, candidates.size())) * 2.0) / 8;
+    const int nx = std::clamp(int(cext.x() / std::max(want, cext.x() / 2048)) + 1, 1, 2048);
+    const int ny = std::clamp(int(cext.y() / std::max(want, cext.y() / 2048)) + 1, 1, 2048);
+    const auto gx = [&](double x) { return std::clamp(int((x - cbox.lo.x()) / cext.x() * nx), 0, nx - 1); };
+    const auto gy = [&](double y) { return std::clamp(int((y - cbox.lo.y()) / cext.y() * ny), 0, ny - 1); };
+    std::vector<int> cell_begin(size_t(nx) * ny + 1, 0), in_cell(candidates.size());
+    for (int c : candidates) ++cell_begin[size_t(gy(corners[size_t(c)].y())) * nx + gx(corners[size_t(c)].x()) + 1];
+    for (size_t i = 1; i < cell_begin.size(); ++i) cell_begin[i] += cell_begin[i - 1];
+    {
+      std::vector<int> fill(cell_begin.begin(), cell_begin.end() - 1);
+      for (int c : candidates) in_cell[size_t(fill[size_t(gy(corners[size_t(c)].y())) * nx + gx(corners[size_t(c)].x())]++)] = c;
+    }
+    const double cell = std::min(cext.x() / nx, cext.y() / ny);
+    const double eps = 1e-9;  // relative to the edge's length
+    std::vector<std::pair<double, int>> on;  // (t, corner) inside one edge
+    std::vector<Vec2> ring;
+    std::vector<RGB> ring_v;
+    for (size_t t = 0; t < leaves_.size(); ++t) {
+      const Leaf& l = leaves_[t];
+      ring.clear(), ring_v.clear();
+      const Vec2 g = (l.p[0] + l.p[1] + l.p[2]) / 3.0;
+      int edges_hit = 0, hit_edge = -1;
+      for (int e = 0; e < 3; ++e) {
+        const Vec2 a = l.p[e], b = l.p[(e + 1) % 3], d = b - a;
+        const double len2 = d.squaredNorm();
+        on.clear();
+        if (single[3 * t + size_t(e)]) {
+          // Points along the edge at most a cell apart: every point of the edge lies in the
+          // 3 x 3 cells around one of them (a long diagonal edge must not scan its bounding box).
+          const int steps = int(std::min(1e7, std::sqrt(len2) / cell)) + 1;
+          int px = -9, py = -9;
+          for (int k = 0; k <= steps; ++k) {
+            const Vec2 at = a + (double(k) / steps) * d;
+            const int cx = gx(at.x()), cy = gy(at.y());
+            if (cx == px && cy == py) continue;
+            for (int y = std::max(0, cy - 1); y <= std::min(ny - 1, cy + 1); ++y)
+              for (int x = std::max(0, cx - 1); x <= std::min(nx - 1, cx + 1); ++x) {
+                if (std::abs(x - px) <= 1 && std::abs(y - py) <= 1) continue;  // seen from the last point
+                for (int m = cell_begin[size_t(y) * nx + x]; m < cell_begin[size_t(y) * nx + x + 1]; ++m) {
+                  const int c = in_cell[size_t(m)];
+                  const Vec2 q = corners[size_t(c)] - a;
+                  const double u = q.dot(d) / len2;
+                  if (u > eps && u < 1 - eps && std::abs(q.x() * d.y() - q.y() * d.x()) <= eps * len2) on.emplace_back(u, c);
+                }
+              }
+            px = cx, py = cy;
+          }
+          std::sort(on.begin(), on.end());
+        }
+        ring.push_back(a), ring_v.push_back(l.v[e]);
+        for (const auto& [t, i] : on)
+          ring.push_back(corners[size_t(i)]), ring_v.push_back(value(fr, fn[size_t(l.element)], corners[size_t(i)], &g));
+        if (!on.empty()) ++edges_hit, hit_edge = e;
+      }
+      if (edges_hit == 0) {
+        emit(out, fr.to_3d(l.p[0]), fr.to_3d(l.p[1]), fr.to_3d(l.p[2]), l.v[0], l.v[1], l.v[2]);
+        continue;
+      }
+      const int m = int(ring.size());
+      if (edges_hit == 1) {
+        // Fan from the corner opposite the split edge: ring index of corner (hit_edge + 2) % 3.
+        int apex = 0;
+        for (int k = 0; k < m; ++k)
+          if (Eq()(ring[size_t(k)], l.p[(hit_edge + 2) % 3])) apex = k;
+        for (int k = 1; k + 1 < m; ++k) {
+          const int i = (apex + k) % m, j = (apex + k + 1) % m;
+          emit(out, fr.to_3d(ring[size_t(apex)]), fr.to_3d(ring[size_t(i)]), fr.to_3d(ring[size_t(j)]), ring_v[size_t(apex)],
+               ring_v[size_t(i)], ring_v[size_t(j)]);
+        }
+        continue;
+      }
+      const RGB vg = value(fr, fn[size_t(l.element)], g);
+      for (int k = 0; k < m; ++k) {
+        const int j = (k + 1) % m;
+        emit(out, fr.to_3d(g), fr.to_3d(ring[size_t(k)]), fr.to_3d(ring[size_t(j)]), vg, ring_v[size_t(k)], ring_v[size_t(j)]);
+      }
+    }
+    leaves_.clear();
   }
   void emit(SideMesh& out, const Vec3& a, const Vec3& b, const Vec3& c, const RGB& va, const RGB& vb, const RGB& vc) const {
+    // A sliver whose float corners coincide has no area to show; dropped, the edges of its
+    // neighbours still meet (its two long edges are one edge used twice).
+    if (f3(a) == f3(b) || f3(b) == f3(c) || f3(c) == f3(a)) return;
     const bool flip = (b - a).cross(c - a).dot(n_) < 0;  // counter-clockwise about the side's normal
     out.indices.push_back(out.vertex(a, va));
     out.indices.push_back(flip ? out.vertex(c, vc) : out.vertex(b, vb));
@@ -141,6 +311,7 @@ class SideBaker {
   std::vector<const ReceiverRecord*> recs_;
   RGB rho_pi_;
   double tol_ = 0;
+  std::vector<Leaf> leaves_;
 };
 
 }  // namespace
@@ -154,12 +325,16 @@ long BakedScene::triangles() const {
 
 BakedScene bake(const Scene& scene, const InterpolantSet& set, const BakeOptions& o, BakeStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
-  // Both sides of every polygon, in parallel, then merged per object in polygon order.
+  // Both sides of every polygon, in parallel (each side into its own slot), then merged per
+  // object in polygon order: the output does not depend on the thread count.
   std::vector<SideMesh> sides(2 * scene.polygons.size());
-  tbb::parallel_for(size_t(0), sides.size(), [&](size_t i) {
-    const PolygonId p = PolygonId(i / 2);
-    const Vec3 n = (i % 2 ? -1.0 : 1.0) * scene.polygons[p].normal;
-    sides[i] = SideBaker(scene, set, o, p, n).run();
+  tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), sides.size(), [&](size_t i) {
+      const PolygonId p = PolygonId(i / 2);
+      const Vec3 n = (i % 2 ? -1.0 : 1.0) * scene.polygons[p].normal;
+      sides[i] = SideBaker(scene, set, o, p, n).run();
+    });
   });
   BakedScene out;
   BakeStats st;

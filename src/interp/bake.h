@@ -23,6 +23,7 @@ namespace penumbra {
 struct BakeOptions {
   double max_error = 0.005;  // relative to each receiving side's peak radiance
   int max_depth = 8;         // 1-to-4 splits of one domain triangle
+  int threads = 0;           // 0: all cores; the output does not depend on it
 };
 
 // One receiver object's triangles (positions in scene coordinates, the receiving side's normal,

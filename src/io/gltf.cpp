@@ -96,6 +96,8 @@ void check_gltf_path(const std::string& path) {
     throw InputError(path + ": unknown output format (use .glb or .gltf)");
 }
 
+bool gltf_is_binary(const std::string& path) { return ends_with(path, ".glb"); }
+
 std::string to_gltf(const BakedScene& baked, bool binary) {
   tinygltf::Model m;
   m.asset.version = "2.0";
@@ -193,7 +195,7 @@ std::string to_gltf(const BakedScene& baked, bool binary) {
 
 void write_gltf(const BakedScene& baked, const std::string& path) {
   check_gltf_path(path);
-  write_output_text(path, to_gltf(baked, ends_with(path, ".glb")));  // whole or not at all
+  write_output_text(path, to_gltf(baked, gltf_is_binary(path)));  // whole or not at all
 }
 
 bool read_gltf(const std::string& path, tinygltf::Model* model, std::string* err) {

@@ -26,6 +26,8 @@ std::string to_gltf(const BakedScene& baked, bool binary);
 void write_gltf(const BakedScene& baked, const std::string& path);
 // Throws the same InputError for an extension other than .glb / .gltf, before any work.
 void check_gltf_path(const std::string& path);
+// Whether `path` names the binary form (.glb, any case).
+bool gltf_is_binary(const std::string& path);
 // Reads a .glb / .gltf with tinygltf (tests: the bake read back); false with *err on failure.
 bool read_gltf(const std::string& path, tinygltf::Model* model, std::string* err);
 

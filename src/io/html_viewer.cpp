@@ -54,8 +54,7 @@ std::string viewer_bundle_path() {
   return p.string();
 }
 
-void write_viewer_html(const std::string& path, const std::string& title, const std::string& glb,
-                       const std::string& bundle_path) {
+std::string viewer_html(const std::string& title, const std::string& glb, const std::string& bundle_path) {
   std::ifstream in(bundle_path, std::ios::binary);
   if (!in) throw InputError(bundle_path + ": cannot read the viewer bundle");
   std::stringstream js;
@@ -69,7 +68,12 @@ void write_viewer_html(const std::string& path, const std::string& title, const 
        "<style>html,body{margin:0;height:100%;overflow:hidden;background:#000}canvas{display:block}</style>\n"
        "</head><body>\n<script id=\"penumbra-glb\" type=\"application/octet-stream\">"
     << base64(glb) << "</script>\n<script>\n" << code << "\n</script>\n<script>PenumbraViewer.start(document.getElementById('penumbra-glb').textContent);</script>\n</body></html>\n";
-  write_output_text(path, f.str());  // whole or not at all
+  return f.str();
+}
+
+void write_viewer_html(const std::string& path, const std::string& title, const std::string& glb,
+                       const std::string& bundle_path) {
+  write_output_text(path, viewer_html(title, glb, bundle_path));  // whole or not at all
 }
 
 }  // namespace penumbra

@@ -12,6 +12,9 @@ namespace penumbra {
 // $PENUMBRA_VIEWER; InputError saying how to build it when neither exists.
 std::string viewer_bundle_path();
 
+// The page's text; InputError when the bundle cannot be read.
+std::string viewer_html(const std::string& title, const std::string& glb_bytes, const std::string& bundle_path);
+
 // Writes the page; InputError naming the path when it cannot.
 void write_viewer_html(const std::string& path, const std::string& title, const std::string& glb_bytes,
                        const std::string& bundle_path);

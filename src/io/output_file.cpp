@@ -61,14 +61,40 @@ void write_output_file(const std::string& path, const std::function<void(const s
   }
 }
 
+namespace {
+void write_text_to(const std::string& target, const std::string& text) {
+  std::ofstream f(target, std::ios::binary | std::ios::trunc);
+  if (!f) throw InputError(target + ": cannot write: " + std::strerror(errno));
+  f.write(text.data(), std::streamsize(text.size()));
+  f.close();
+  if (!f) throw InputError(target + ": write failed (disk full?)");
+}
+}  // namespace
+
 void write_output_text(const std::string& path, const std::string& text) {
-  write_output_file(path, [&](const std::string& target) {
-    std::ofstream f(target, std::ios::binary | std::ios::trunc);
-    if (!f) throw InputError(target + ": cannot write: " + std::strerror(errno));
-    f.write(text.data(), std::streamsize(text.size()));
-    f.close();
-    if (!f) throw InputError(target + ": write failed (disk full?)");
-  });
+  write_output_file(path, [&](const std::string& target) { write_text_to(target, text); });
+}
+
+void write_output_texts(const std::vector<std::pair<std::string, std::string>>& files) {
+  for (const auto& f : files) check_output_path(f.first);
+  OutputFileSet set;  // removes its temporaries unless committed
+  std::vector<std::pair<std::string, std::string>> staged;  // temporary, destination
+  try {
+    for (const auto& [path, text] : files)
+      if (!writes_in_place(path)) {
+        staged.emplace_back(set.stage(path), path);
+        write_text_to(staged.back().first, text);
+      }
+    for (const auto& [path, text] : files)
+      if (writes_in_place(path)) write_output_text(path, text);
+  } catch (const InputError& e) {
+    // A temporary named in the message: name its destination instead.
+    std::string m = e.what();
+    for (const auto& s : staged)
+      if (m.rfind(s.first, 0) == 0) m = s.second + m.substr(s.first.size());
+    throw InputError(m);
+  }
+  set.commit();
 }
 
 OutputFileSet::~OutputFileSet() {

@@ -7,6 +7,7 @@
 #pragma once
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace penumbra {
@@ -43,5 +44,11 @@ class OutputFileSet {
  private:
   std::vector<std::pair<std::string, std::string>> staged_;  // (temporary, destination)
 };
+
+// The output files of one command, whole or none of them: every text goes to its temporary
+// (an OutputFileSet) first, then the destinations written in place, and only when all of those succeeded are the
+// temporaries renamed over their destinations. On an error no temporary is left and no
+// destination is touched (except a failed in-place one); the InputError names the file.
+void write_output_texts(const std::vector<std::pair<std::string, std::string>>& files);
 
 }  // namespace penumbra

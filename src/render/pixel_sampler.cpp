@@ -72,19 +72,19 @@ PixelSampler::PixelSampler(int n, uint64_t seed) : n_(n), seed_(seed) {
   // Boost's generator starts at the sequence's second point; the first is the origin, and with
   // it every prefix of 2^m points is a net.
   boost::random::sobol_engine<uint32_t, 32, boost::random::default_sobol_table> gen(4);
-  for (size_t i = 4; i < sobol_.size(); ++i) sobol_[i] = gen();
+  for (size_t i = 4; i < sobol_.size(); ++i) sobol_[i] = reverse_bits(gen());
 }
 
-double PixelSampler::scrambled(int x, int y, int i, int dim, uint32_t salt) const {
-  const uint64_t key = mix64(seed_ ^ mix64((uint64_t(uint32_t(x)) << 32 | uint32_t(y)) ^ mix64(uint64_t(dim) << 32 | salt)));
-  const uint32_t v = reverse_bits(laine_karras(reverse_bits(sobol_[size_t(i) * 4 + dim]), uint32_t(key)));
-  return v * (1.0 / 4294967296.0);
+uint32_t PixelSampler::scramble_key(int x, int y, int dim, uint32_t salt) const {
+  return uint32_t(mix64(seed_ ^ mix64((uint64_t(uint32_t(x)) << 32 | uint32_t(y)) ^ mix64(uint64_t(dim) << 32 | salt))));
 }
 
-Vec2 PixelSampler::position(int x, int y, int i) const { return {scrambled(x, y, i, 0, 0), scrambled(x, y, i, 1, 0)}; }
+double PixelSampler::point(int i, int dim, uint32_t key) const {
+  return reverse_bits(laine_karras(sobol_[size_t(i) * 4 + dim], key)) * (1.0 / 4294967296.0);
+}
 
 Vec2 PixelSampler::light(int x, int y, int i, int k) const {
-  return {scrambled(x, y, i, 2, uint32_t(k) + 1), scrambled(x, y, i, 3, uint32_t(k) + 1)};
+  return {point(i, 2, scramble_key(x, y, 2, uint32_t(k) + 1)), point(i, 3, scramble_key(x, y, 3, uint32_t(k) + 1))};
 }
 
 }  // namespace penumbra

@@ -36,19 +36,26 @@ struct PixelFilter {
 
 class PixelSampler {
  public:
+  // The scrambles of one pixel's position dimensions, hashed once for all its points.
+  struct PixelKey {
+    uint32_t x, y;
+  };
   // n points per pixel (1 <= n <= 2^24).
   PixelSampler(int n, uint64_t seed);
   int count() const { return n_; }
   // Point i of pixel (x, y) in [0, 1)^2, offset from the pixel's top-left corner.
-  Vec2 position(int x, int y, int i) const;
+  Vec2 position(int x, int y, int i) const { return position(key(x, y), i); }
+  PixelKey key(int x, int y) const { return {scramble_key(x, y, 0, 0), scramble_key(x, y, 1, 0)}; }
+  Vec2 position(const PixelKey& k, int i) const { return {point(i, 0, k.x), point(i, 1, k.y)}; }
   // The light sample in [0, 1)^2 that point i of pixel (x, y) takes for emitter k.
   Vec2 light(int x, int y, int i, int k) const;
 
  private:
-  double scrambled(int x, int y, int i, int dim, uint32_t salt) const;
+  uint32_t scramble_key(int x, int y, int dim, uint32_t salt) const;
+  double point(int i, int dim, uint32_t key) const;
   int n_;
   uint64_t seed_;
-  std::vector<uint32_t> sobol_;  // n x 4, unscrambled, point 0 = the origin
+  std::vector<uint32_t> sobol_;  // n x 4, unscrambled and bit-reversed, point 0 = the origin
 };
 
 }  // namespace penumbra

@@ -7,10 +7,12 @@
 
 #include <chrono>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
-#include <Eigen/QR>
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 #include "accel/ray_tracer.h"
 #include "geometry/polygon.h"
@@ -73,8 +75,6 @@ struct Sample {
   uint64_t region;
 };
 
-// Least-squares plane through the first kAdaptiveStart samples' values over their positions,
-// per channel; false when the positions are (nearly) collinear.
 // Whether the estimator tells regions of smooth irradiance apart (the exact methods); without
 // an estimator ("primary"), the receiver polygon is the region.
 bool estimator_regions(const IrradianceEstimator* e) {
@@ -82,16 +82,21 @@ bool estimator_regions(const IrradianceEstimator* e) {
   return e->exact();
 }
 
-bool fit_plane(const std::vector<Sample>& s, Eigen::Matrix<double, 3, 3>& coef) {
+// Least-squares plane through kAdaptiveStart samples' values (s(0) .. s(3)) over their
+// positions, per channel, by the normal equations (the 4 points lie one per quarter of their
+// cell: well conditioned); false when the positions are (nearly) collinear.
+template <class At>
+bool fit_plane(At&& s, Eigen::Matrix<double, 3, 3>& coef) {
   Eigen::Matrix<double, kAdaptiveStart, 3> a, b;
-  const Vec2 c = s[0].pos;
+  const Vec2 c = s(0).pos;
   for (int i = 0; i < kAdaptiveStart; ++i) {
-    a.row(i) << 1.0, s[i].pos.x() - c.x(), s[i].pos.y() - c.y();
-    b.row(i) = s[i].value.matrix().transpose();
+    a.row(i) << 1.0, s(i).pos.x() - c.x(), s(i).pos.y() - c.y();
+    b.row(i) = s(i).value.matrix().transpose();
   }
-  const auto qr = a.colPivHouseholderQr();
-  if (qr.rank() < 3) return false;
-  coef = qr.solve(b);
+  const Eigen::Matrix3d ata = a.transpose() * a;
+  const double scale = a.rightCols<2>().cwiseAbs().maxCoeff();
+  if (!(ata.determinant() > 1e-9 * std::pow(scale, 4) * kAdaptiveStart)) return false;
+  coef = ata.ldlt().solve(a.transpose() * b);
   return true;
 }
 
@@ -155,10 +160,11 @@ PinholeCamera render_camera(const Scene& scene, const RenderOptions& o) {
   return PinholeCamera(*cam, o.width, o.height);
 }
 
-// Sample i of sampled pixel (px, py): its position in window coordinates and its camera ray.
-Ray primary_ray(const PinholeCamera& camera, const PixelSampler& sampler, const SampledWindow& w, int px, int py, int i,
-                Vec2& pos) {
-  const Vec2 off = sampler.position(px + w.ox, py + w.oy, i);
+// Sample i of sampled pixel (px, py), whose scrambles are `key` (sampler.key of its full-frame
+// pixel): its position in window coordinates and its camera ray.
+Ray primary_ray(const PinholeCamera& camera, const PixelSampler& sampler, const SampledWindow& w, int px, int py,
+                const PixelSampler::PixelKey& key, int i, Vec2& pos) {
+  const Vec2 off = sampler.position(key, i);
   pos = Vec2(px + off.x(), py + off.y());
   return camera.ray(pos.x() + w.ox, pos.y() + w.oy);
 }
@@ -184,15 +190,17 @@ PrimaryHits trace_primary_hits(const Scene& scene, const RayTracer& tracer, cons
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(-w.ring, w.H + w.ring, 1), [&](const tbb::blocked_range<int>& range) {
       for (int py = range.begin(); py < range.end(); ++py)
-        for (int px = -w.ring; px < w.W + w.ring; ++px)
+        for (int px = -w.ring; px < w.W + w.ring; ++px) {
+          const PixelSampler::PixelKey key = sampler.key(px + w.ox, py + w.oy);
           for (int i = 0; i < g.n_; ++i) {
             PrimaryHits::Sample& q = g.samples_[g.index(px, py, i)];
-            const Ray ray = primary_ray(camera, sampler, w, px, py, i, q.pos);
+            const Ray ray = primary_ray(camera, sampler, w, px, py, key, i, q.pos);
             const Hit hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
             q.dir = ray.dir;
             q.t = hit.hit ? hit.t : INFINITY;
             q.polygon = hit.hit ? hit.polygon : -1;
           }
+        }
     });
   });
   return g;
@@ -209,6 +217,8 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
   const int n = sampler.count(), reach = win.reach, span = 2 * reach + 1;
   const int rows = win.rows, cols = win.cols;
   const int start = std::min(n, kAdaptiveStart);
+  // A box of radius >= 1/2 weighs every sample of its own pixel 1 (and reaches no other).
+  const bool unit_weights = reach == 0 && filter.kind == PixelFilter::Kind::Box && filter.radius >= 0.5;
   const size_t emitters = scene.emitters.size();
   Image image(W, H);
   // With a filter wider than a pixel, samples of one row reach 2 reach + 1 image rows: each
@@ -219,14 +229,15 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
     long primary = 0, hits = 0, samples = 0, refined = 0;
     EstimatorCounters c;
     std::vector<Sample> samples_buf;
+    std::vector<uint8_t> taken;  // per sample of the pixel being refined: shaded or set
     std::vector<Vec2> light_uv;
     std::vector<double> acc;  // span x span targets x (r, g, b, weight) for one sampled pixel
   };
   tbb::enumerable_thread_specific<Local> locals;
   Progress progress("render", rows, o.progress);
 
-  // One pixel sample i of sampled pixel (px, py).
-  auto shade = [&](Local& local, int px, int py, int i) -> Sample {
+  // One pixel sample i of sampled pixel (px, py), whose scrambles are `key`.
+  auto shade = [&](Local& local, int px, int py, const PixelSampler::PixelKey& key, int i) -> Sample {
     Sample out{Vec2::Zero(), RGB::Zero(), kRegionMiss};
     ++local.samples;
     Ray ray;
@@ -239,7 +250,7 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
       hit.hit = q.polygon >= 0;
       if (hit.hit) hit.t = q.t, hit.point = ray.origin + q.t * ray.dir;
     } else {
-      ray = primary_ray(camera, sampler, win, px, py, i, out.pos);
+      ray = primary_ray(camera, sampler, win, px, py, key, i, out.pos);
       ++local.primary;
       hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
     }
@@ -299,13 +310,17 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
         for (int r = range.begin(); r < range.end(); ++r)
           for (int px = -ring; px < W + ring; ++px) {
             FirstSample* f = first_of(px, r - ring);
+            const PixelSampler::PixelKey key = sampler.key(px + ox, r - ring + oy);
             for (int i = 0; i < start; ++i) {
-              const Sample q = shade(local, px, r - ring, i);
+              const Sample q = shade(local, px, r - ring, key, i);
               f[i] = {q.value.cast<float>(), q.region};
             }
           }
       });
-    // Pass 2: decide, complete, splat.
+    // Pass 2: decide, complete, splat. A pixel is smooth when its first samples and those of
+    // its 4 neighbours lie in one region: an edge crossing the pixel separates its own samples,
+    // or passes between them and a border it crosses, and then separates them from the
+    // neighbour's beyond it.
     const auto smooth = [&](int px, int py) {
       const FirstSample* f = first_of(px, py);
       const uint64_t region = f[0].region;
@@ -318,48 +333,129 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
       }
       return true;
     };
+    // A pixel that is not smooth is refined as a quadtree of cells (the sampler's net property:
+    // of the first 4^(L+1) points, each cell of side 2^-L holds 4, one per quarter). A cell of
+    // level L whose 4 points and the points known in its 4 neighbouring cells (this pixel's,
+    // and the neighbours' first samples beyond its border) lie in one region stops: its later points take
+    // the plane through its 4. Otherwise it takes the points up to 4^(L+2) and its quarters
+    // decide; where 4^(L+2) would exceed spp, it takes all of its points.
+    const auto refine = [&](Local& local, int px, int py, const PixelSampler::PixelKey& key) {
+      std::vector<Sample>& smp = local.samples_buf;
+      std::vector<uint8_t>& taken = local.taken;
+      std::fill(taken.begin(), taken.end(), 0);
+      std::fill(taken.begin(), taken.begin() + start, 1);
+      for (int i = start; i < n; ++i) smp[size_t(i)].pos = Vec2(px, py) + sampler.position(key, i);
+      // The neighbours' first samples (positions in this pixel's coordinates, regions).
+      std::array<std::pair<Vec2, uint64_t>, 4 * kAdaptiveStart> around;
+      int na = 0;
+      const int nb[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+      for (const auto& d : nb) {
+        const FirstSample* g = first_of(px + d[0], py + d[1]);
+        const PixelSampler::PixelKey k = sampler.key(px + d[0] + ox, py + d[1] + oy);
+        for (int i = 0; i < start; ++i) around[size_t(na++)] = {Vec2(d[0], d[1]) + sampler.position(k, i), g[i].region};
+      }
+      const auto inside = [](const Vec2& q, double x0, double y0, double size, double h) {
+        const double x = q.x() - x0, y = q.y() - y0;
+        return (x >= -h && x < size + h && y >= 0 && y < size) || (x >= 0 && x < size && y >= -h && y < size + h);
+      };
+      const auto cell = [&](auto& self, int level, int cx, int cy, int count) -> void {
+        const double size = std::ldexp(1.0, -level), x0 = cx * size, y0 = cy * size;
+        const auto in_cell = [&](int i) { return inside(smp[size_t(i)].pos - Vec2(px, py), x0, y0, size, 0.0); };
+        std::array<int, kAdaptiveStart> own;
+        int m = 0;
+        for (int i = 0; i < count && m <= kAdaptiveStart; ++i)
+          if (in_cell(i)) (m < kAdaptiveStart ? own[size_t(m)] = i : 0), ++m;
+        // (The pixel itself, level 0, was found not smooth already.)
+        bool smooth_cell = level > 0 && m == kAdaptiveStart && smp[size_t(own[0])].region != kNoRegion;
+        for (int k = 1; k < m && smooth_cell; ++k) smooth_cell = smp[size_t(own[size_t(k)])].region == smp[size_t(own[0])].region;
+        const uint64_t region = m ? smp[size_t(own[0])].region : kNoRegion;
+        for (int i = 0; i < n && smooth_cell; ++i)
+          if (taken[size_t(i)] && inside(smp[size_t(i)].pos - Vec2(px, py), x0, y0, size, size))
+            smooth_cell = smp[size_t(i)].region == region;
+        for (int k = 0; k < na && smooth_cell; ++k)
+          if (inside(around[size_t(k)].first, x0, y0, size, size)) smooth_cell = around[size_t(k)].second == region;
+        Eigen::Matrix<double, 3, 3> coef;
+        if (smooth_cell && fit_plane([&](int k) -> const Sample& { return smp[size_t(own[size_t(k)])]; }, coef)) {
+          const Vec2 c = smp[size_t(own[0])].pos;
+          for (int i = count; i < n; ++i)
+            if (in_cell(i)) {
+              const Vec2 d = smp[size_t(i)].pos - c;
+              smp[size_t(i)].value = (Eigen::RowVector3d(1.0, d.x(), d.y()) * coef).transpose().array();
+              smp[size_t(i)].region = region, taken[size_t(i)] = 2;
+            }
+          return;
+        }
+        const int next = 4 * count <= n ? 4 * count : n;
+        for (int i = count; i < next; ++i)
+          if (in_cell(i)) {
+            const Vec2 pos = smp[size_t(i)].pos;
+            smp[size_t(i)] = shade(local, px, py, key, i);
+            smp[size_t(i)].pos = pos;
+            taken[size_t(i)] = 1;
+          }
+        if (next < n)
+          for (int q = 0; q < 4; ++q) self(self, level + 1, 2 * cx + (q & 1), 2 * cy + (q >> 1), next);
+      };
+      cell(cell, 0, 0, 0, start);
+    };
     tbb::parallel_for(tbb::blocked_range<int>(0, rows, 1), [&](const tbb::blocked_range<int>& range) {
       Local& local = locals.local();
       local.samples_buf.resize(size_t(n));
+      local.taken.resize(size_t(n));
       local.acc.resize(size_t(span) * span * 4);
       for (int r = range.begin(); r < range.end(); ++r) {
         const int py = r - reach;
         if (reach > 0) bands[size_t(r)].assign(size_t(span) * W * 4, 0.0f);
         for (int px = -reach; px < W + reach; ++px) {
           std::vector<Sample>& smp = local.samples_buf;
+          const PixelSampler::PixelKey key = sampler.key(px + ox, py + oy);
           int have = 0;
           if (adaptive) {
             const FirstSample* f = first_of(px, py);
-            for (; have < start; ++have) {
-              const Vec2 off = sampler.position(px + ox, py + oy, have);
-              smp[size_t(have)] = {Vec2(px + off.x(), py + off.y()), f[have].value.cast<double>(), f[have].region};
-            }
+            for (; have < start; ++have)
+              smp[size_t(have)] = {Vec2(px, py) + sampler.position(key, have), f[have].value.cast<double>(), f[have].region};
           }
-          Eigen::Matrix<double, 3, 3> coef;
-          if (adaptive && smooth(px, py) && fit_plane(smp, coef)) {
-            // One smooth region: the remaining samples' values from the plane through the first.
-            const Vec2 c = smp[0].pos;
-            for (int i = start; i < n; ++i) {
-              const Vec2 off = sampler.position(px + ox, py + oy, i);
-              const Vec2 pos(px + off.x(), py + off.y());
-              const Eigen::RowVector3d v = Eigen::RowVector3d(1.0, pos.x() - c.x(), pos.y() - c.y()) * coef;
-              smp[size_t(i)] = {pos, v.transpose().array(), smp[0].region};
-            }
-          } else {
-            for (int i = have; i < n; ++i) smp[size_t(i)] = shade(local, px, py, i);
-            local.refined += adaptive;
-          }
-          // Splat (pbrt-v3 Film::AddSample), first in double for this pixel's samples.
           std::fill(local.acc.begin(), local.acc.end(), 0.0);
-          for (int i = 0; i < n; ++i) {
-            const Sample& q = smp[size_t(i)];
+          // Splat (pbrt-v3 Film::AddSample) samples [0, m), first in double for this pixel.
+          const auto splat = [&](int m) {
+            for (int i = 0; i < m; ++i) {
+              const Sample& q = smp[size_t(i)];
+              for (int dy = -reach; dy <= reach; ++dy)
+                for (int dx = -reach; dx <= reach; ++dx) {
+                  const double w = filter.weight(q.pos.x() - (px + dx + 0.5), q.pos.y() - (py + dy + 0.5));
+                  if (w <= 0) continue;
+                  double* a = &local.acc[(size_t(dy + reach) * span + size_t(dx + reach)) * 4];
+                  a[0] += w * q.value[0], a[1] += w * q.value[1], a[2] += w * q.value[2], a[3] += w;
+                }
+            }
+          };
+          Eigen::Matrix<double, 3, 3> coef;
+          if (adaptive && smooth(px, py) && fit_plane([&](int i) -> const Sample& { return smp[size_t(i)]; }, coef)) {
+            // One smooth region: the remaining samples' values from the plane through the first,
+            // splatted through the filter's moments sum w (1, x, y) of their positions (the
+            // plane is linear: the same sums as splatting each value).
+            splat(start);
+            const Vec2 c = smp[0].pos;
             for (int dy = -reach; dy <= reach; ++dy)
               for (int dx = -reach; dx <= reach; ++dx) {
-                const double w = filter.weight(q.pos.x() - (px + dx + 0.5), q.pos.y() - (py + dy + 0.5));
-                if (w <= 0) continue;
+                Eigen::RowVector3d m = Eigen::RowVector3d::Zero();
+                const Vec2 centre(px + dx + 0.5, py + dy + 0.5);
+                for (int i = start; i < n; ++i) {
+                  const Vec2 pos = Vec2(px, py) + sampler.position(key, i);
+                  const double w = unit_weights ? 1.0 : filter.weight(pos.x() - centre.x(), pos.y() - centre.y());
+                  if (w > 0) m += w * Eigen::RowVector3d(1.0, pos.x() - c.x(), pos.y() - c.y());
+                }
+                const Eigen::RowVector3d v = m * coef;
                 double* a = &local.acc[(size_t(dy + reach) * span + size_t(dx + reach)) * 4];
-                a[0] += w * q.value[0], a[1] += w * q.value[1], a[2] += w * q.value[2], a[3] += w;
+                a[0] += v[0], a[1] += v[1], a[2] += v[2], a[3] += m[0];
               }
+          } else if (adaptive) {
+            refine(local, px, py, key);
+            ++local.refined;
+            splat(n);
+          } else {
+            for (int i = 0; i < n; ++i) smp[size_t(i)] = shade(local, px, py, key, i);
+            splat(n);
           }
           if (reach == 0) {
             if (local.acc[3] > 0) image.at(px, py) = RGB(local.acc[0], local.acc[1], local.acc[2]) / local.acc[3];

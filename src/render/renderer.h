@@ -11,7 +11,9 @@
 // polygon and the same mesh face / backprojection signature: SampleEstimate::region) the pixel
 // stops there and its spp sample values are those of the least-squares plane through them
 // (so a pixel over which the irradiance is linear gets exactly the full-sampling value);
-// otherwise it takes all spp samples. Deterministic for a seed whatever the thread count.
+// otherwise it is refined as a quadtree of cells, each deciding the same way on its own first 4
+// points (renderer.cpp), down to taking every sample where the region changes. Deterministic
+// for a seed whatever the thread count.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -25,10 +27,14 @@ namespace penumbra {
 
 enum class Quantity { Radiance, Irradiance };
 
+// Samples per pixel of the CLI's images by default (`render`, and the image `bake` takes its
+// viewer exposure from), as a path tracer's reference would take.
+inline constexpr int kImageSpp = 64;
+
 struct RenderOptions {
   std::string method = "explicit";  // explicit | mc | mesh | primary
   int width = 512, height = 512;
-  int spp = 1;             // samples per pixel, every method (the CLI's default is 64)
+  int spp = 1;             // samples per pixel, every method (the CLI's default: kImageSpp)
   PixelFilter filter;      // pbrt's box of radius 0.5 by default
   bool adaptive = true;    // only where the estimator reports regions
   struct Crop { int x = 0, y = 0, width = 0, height = 0; } crop;  // width 0: the whole image
@@ -45,7 +51,7 @@ struct RenderStats {
   long hits = 0;
   long samples = 0;          // pixel samples shaded (primary rays)
   long pixels_sampled = 0;   // image pixels plus the border band the filter reaches
-  long pixels_refined = 0;   // adaptive: pixels that took all spp samples
+  long pixels_refined = 0;   // adaptive: pixels that took more than their first samples
   EstimatorCounters counters;
   double samples_per_pixel() const { return pixels_sampled ? double(samples) / double(pixels_sampled) : 0.0; }
 };

@@ -1,7 +1,11 @@
 // penumbra's walkthrough viewer (paper §5.2: Gouraud-shaded interpolants, walked through
 // interactively). It draws a `penumbra bake` glTF: vertex colours are outgoing radiance / the
-// bake's radiance_scale, so exposure * radiance_scale, then a clamp and the sRGB curve
-// (three's LinearToneMapping + sRGB output) give the pixels `penumbra render -o X.png` writes.
+// bake's radiance_scale, so exposure * radiance_scale, then a clamp and the sRGB curve give the
+// pixels `penumbra render -o X.png` writes.
+// Pixels are area means, as `render`'s (its default: 64 samples per pixel, box filter): the
+// scene is drawn into a linear half-float target k x k times the canvas (k = 8, less where that
+// would exceed 16 M samples), then each pixel is the mean of its k x k samples, exposed, clamped
+// and sRGB-encoded — the same order as render -o X.png (mean radiance, then the curve).
 // The first frame is the scene's first camera; orbit and walk controls; cameras selectable.
 // `#noui` in the URL hides the panel (screenshots).
 import * as THREE from 'three';
@@ -32,20 +36,70 @@ function panel(cameras, onCamera, onMode) {
   document.body.appendChild(div);
 }
 
+// k x k samples per pixel within a budget of samples and the GPU's largest target.
+function supersampling(renderer, w, h) {
+  const max = renderer.capabilities.maxTextureSize;
+  let k = Math.floor(Math.sqrt((16 << 20) / Math.max(1, w * h)));
+  k = Math.max(1, Math.min(8, k, Math.floor(max / Math.max(w, h))));
+  return k;
+}
+
+// The box filter and the output curve: mean of the k x k linear samples of each pixel, times the
+// exposure, clamped, then sRGB (IEC 61966-2-1, as io/image.cpp's PNG writer).
+function resolvePass(target) {
+  const material = new THREE.ShaderMaterial({
+    glslVersion: THREE.GLSL3,
+    uniforms: { samples: { value: target.texture }, k: { value: 1 }, exposure: { value: 1 } },
+    vertexShader: 'void main() { gl_Position = vec4(position.xy, 0.0, 1.0); }',
+    fragmentShader: `
+      uniform sampler2D samples;
+      uniform int k;
+      uniform float exposure;
+      out highp vec4 colour;
+      void main() {
+        ivec2 base = ivec2(gl_FragCoord.xy) * k;
+        vec3 sum = vec3(0.0);
+        for (int y = 0; y < k; ++y)
+          for (int x = 0; x < k; ++x) sum += texelFetch(samples, base + ivec2(x, y), 0).rgb;
+        vec3 c = clamp(sum / float(k * k) * exposure, 0.0, 1.0);
+        colour = vec4(mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c)), 1.0);
+      }`,
+    depthTest: false,
+    depthWrite: false,
+  });
+  const scene = new THREE.Scene();
+  const quad = new THREE.Mesh(new THREE.PlaneGeometry(2, 2), material);
+  quad.frustumCulled = false;
+  scene.add(quad);
+  return { scene, camera: new THREE.Camera(), material };
+}
+
 export function start(base64Glb) {
   const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
   renderer.setPixelRatio(1);
   renderer.setSize(window.innerWidth, window.innerHeight);
-  renderer.outputColorSpace = THREE.SRGBColorSpace;
-  renderer.toneMapping = THREE.LinearToneMapping;
+  // A shader that does not compile draws nothing: say so (the screenshot test reads it).
+  renderer.debug.onShaderError = (gl, program, vs, fs) => {
+    window.penumbraError = 'shader error: ' + (gl.getShaderInfoLog(fs) || gl.getShaderInfoLog(vs) || gl.getProgramInfoLog(program));
+  };
   document.body.appendChild(renderer.domElement);
+  // Linear radiance: no tone mapping or colour-space change until the resolve pass.
+  const target = new THREE.WebGLRenderTarget(1, 1, { type: THREE.HalfFloatType, depthBuffer: true });
+  target.texture.minFilter = target.texture.magFilter = THREE.NearestFilter;
+  const resolve = resolvePass(target);
+  function fitTarget() {
+    const w = window.innerWidth, h = window.innerHeight, k = supersampling(renderer, w, h);
+    target.setSize(w * k, h * k);
+    resolve.material.uniforms.k.value = k;
+  }
+  fitTarget();
 
   new GLTFLoader().parse(decodeBase64(base64Glb), '', (gltf) => {
     const scene = gltf.scene;
     scene.background = new THREE.Color(0, 0, 0);
     scene.updateMatrixWorld(true);
     const info = scene.userData.penumbra ?? {};
-    renderer.toneMappingExposure = (info.exposure ?? 1) * (info.radiance_scale ?? 1);
+    resolve.material.uniforms.exposure.value = (info.exposure ?? 1) * (info.radiance_scale ?? 1);
     const box = new THREE.Box3().setFromObject(scene);
     const extent = box.getSize(new THREE.Vector3()).length() || 1;
 
@@ -100,6 +154,7 @@ export function start(base64Glb) {
       view.aspect = window.innerWidth / window.innerHeight;
       view.updateProjectionMatrix();
       renderer.setSize(window.innerWidth, window.innerHeight);
+      fitTarget();
     });
 
     const clock = new THREE.Clock();
@@ -119,7 +174,10 @@ export function start(base64Glb) {
         if (keys.has('e')) view.position.y += speed;
         if (keys.has('q')) view.position.y -= speed;
       }
+      renderer.setRenderTarget(target);
       renderer.render(scene, view);
+      renderer.setRenderTarget(null);
+      renderer.render(resolve.scene, resolve.camera);
       if (++frames === 2) window.penumbraReady = true;
     });
   }, (err) => {
