@@ -451,6 +451,10 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
       return vertex_corner(c, w, g.ids[1], L3, L1, L2) && flip(c, w, L1, L2, L3);
     }
     case SurfaceType::NonEmitterEV: {  // Fig. 9(a)
+      // A face seen edge-on (ids[2] the polygon): all its edges project onto one line there, and
+      // the boundary of the visible region passes from one of them to another — not a triple
+      // point, so no flip applies (the face is computed explicitly).
+      if (g.ids[2] >= 0) return false;
       const Line L3{false, g.ids[1]};
       Line L1, L2;
       return vertex_corner(c, w, g.ids[0], L3, L1, L2) && flip(c, w, L1, L2, L3);

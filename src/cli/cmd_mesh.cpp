@@ -21,8 +21,8 @@
 namespace penumbra::cli {
 
 void add_mesh_command(CommandLine& cli) {
-  auto* sub = cli.app().add_subcommand("mesh", "compute the discontinuity mesh of every receiver (D0 and emitter EV events)");
-  struct Opts { std::string spec, events = "d0,emitter-ev", stats, svg, out, bp = "incremental"; bool no_grid = false; int threads = 0; };
+  auto* sub = cli.app().add_subcommand("mesh", "compute the discontinuity mesh of every receiver (D0, emitter EV and non-emitter EV events)");
+  struct Opts { std::string spec, events = "all", stats, svg, out, bp = "incremental"; bool no_grid = false; int threads = 0; };
   auto o = std::make_shared<Opts>();
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
   sub->add_flag("--no-grid", o->no_grid, "test every polygon against every wedge instead of using the voxel grid");

@@ -17,7 +17,7 @@ namespace penumbra::cli {
 
 void add_verify_command(CommandLine& cli) {
   auto* sub = cli.app().add_subcommand("verify", "check every mesh face's backprojection against the explicit one at K points");
-  struct Opts { std::string spec, json, bp = "incremental", events = "d0,emitter-ev"; int k = 4, threads = 0, show = 10; uint64_t seed = 1; bool report_only = false; double tol = 1e-6; };
+  struct Opts { std::string spec, json, bp = "incremental", events = "all"; int k = 4, threads = 0, show = 10; uint64_t seed = 1; bool report_only = false; double tol = 1e-6; };
   auto o = std::make_shared<Opts>();
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
   sub->add_option("--points-per-face", o->k, "points checked per face (the interior point, then random ones)")->check(CLI::PositiveNumber);

@@ -25,7 +25,7 @@ struct MeshingOptions {
   bool use_grid = true;    // voxel grid for wedge casting (false: the paper's NoGrid)
   bool d0 = true;          // D0 contact lines
   bool emitter_ev = true;  // emitter EV wedges (vertex x edge, edge x vertex)
-  bool nonemitter_ev = false;  // scene vertex x scene edge wedges whose plane cuts the emitter (§3.2.2)
+  bool nonemitter_ev = true;   // scene vertex x scene edge wedges whose plane cuts the emitter (§3.2.2)
   bool eeee = false;           // E_eEE surfaces: emitter edge x two skew scene edges (§3.3.1)
   bool eee = false;            // non-emitter EEE surfaces: three scene edges, cutting the emitter (§3.3.2)
   int threads = 0;         // 0: all cores

@@ -56,6 +56,61 @@ class Finder {
     return long(s.edges.size());
   }
 
+  // The rest of a face seen edge-on: seen from a point P of its plane, every edge of face f
+  // projects onto the one line where the plane cuts the emitter's, so where the visible region's
+  // boundary runs along that line it passes from one edge of f to another as P crosses the
+  // plane (the box's front face: its top edge bounds the shadow in front of it, its bottom edge
+  // behind). The per-vertex wedges above hold the rays through f's corners; the rays through
+  // its interior are covered by the fans from the two ends of each chord interval through f's
+  // edges (the fan of an inner chord point lies between those and the corners' rays).
+  void face_fill(PolygonId f, std::vector<Wedge>& out) const {
+    const Polygon& p = scene_.polygons[f];
+    bool in_front = false;
+    for (VertexId q : p.vertices) in_front |= height(scene_.vertices[q]) > front_eps_;
+    if (!in_front) return;
+    const int m = int(em_.vertices.size());
+    std::vector<double> ds(m);
+    bool pos = false, neg = false;
+    for (int i = 0; i < m; ++i) {
+      ds[i] = p.normal.dot(em_.vertices[i]) - p.offset;
+      if (std::abs(ds[i]) <= kTol * scale_) ds[i] = 0;
+      pos |= ds[i] >= 0, neg |= ds[i] < 0;
+    }
+    if (!pos || !neg) return;  // the plane misses the emitter
+    const Vec3 dl = p.normal.cross(em_.normal);
+    std::vector<std::pair<double, Vec3>> xs;
+    for (int i = 0; i < m; ++i) {
+      const int j = (i + 1) % m;
+      if ((ds[i] >= 0) == (ds[j] >= 0)) continue;
+      const Vec3 &a = em_.vertices[i], &b = em_.vertices[j];
+      xs.push_back({dl.dot(a), ds[i] == 0 ? a : (ds[j] == 0 ? b : Vec3(a + (b - a) * (ds[i] / (ds[i] - ds[j]))))});
+    }
+    std::sort(xs.begin(), xs.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (size_t c = 0; c + 1 < xs.size(); c += 2) {
+      if (!(xs[c + 1].first > xs[c].first)) continue;
+      for (const Vec3& q : {xs[c].second, xs[c + 1].second})
+        for (EdgeId e : p.edges) {
+          Vec3 a = scene_.vertices[scene_.edges[e].v0], b = scene_.vertices[scene_.edges[e].v1];
+          const double ha = height(a), hb = height(b);
+          if (ha <= front_eps_ && hb <= front_eps_) continue;
+          if (ha < front_eps_) a = a + (b - a) * ((front_eps_ - ha) / (hb - ha));
+          if (hb < front_eps_) b = b + (a - b) * ((front_eps_ - hb) / (ha - hb));
+          // q on e's line: the fan through e is a single ray.
+          if ((a - q).cross(b - q).norm() <= 1e-12 * (a - q).norm() * (b - q).norm()) continue;
+          Wedge w;
+          w.generator.type = SurfaceType::NonEmitterEV;
+          w.generator.emitter = k_;
+          w.generator.ids = {-1, e, f};
+          w.from_point = true;
+          w.gen_a = w.gen_b = q;
+          w.blk_a = a, w.blk_b = b;
+          w.normal = p.normal, w.offset = p.offset;
+          w.emitter_side = 0;
+          out.push_back(w);
+        }
+    }
+  }
+
  private:
   double height(const Vec3& x) const { return em_.normal.dot(x) - em_.offset; }
 
@@ -159,7 +214,25 @@ class Finder {
     Vec3 n = (a - pv).cross(b - pv);
     if (n.norm() <= 1e-12 * (a - pv).norm() * (b - pv).norm()) return;  // v on e's line
     n.normalize();
-    const double d = n.dot(pv);
+    double d = n.dot(pv);
+    // A plane of a polygon at v (e in its plane): the face seen edge-on (NOTES §1). Every line
+    // of the plane through v and the emitter chord is an event line where it leaves v outside
+    // the face (beyond v the face projects to a segment whose end is v'), whatever e it meets;
+    // one wedge per face plane at v.
+    // (Decided by distances to the polygon's plane, not by comparing normals: far from the
+    // origin the cross product of rounded differences is off by more than 1e-12.)
+    PolygonId face = -1;
+    for (PolygonId f : adj_.vertex_polygons[v]) {
+      const Polygon& p = scene_.polygons[f];
+      if (std::abs(p.normal.dot(a) - p.offset) <= 1e-9 * scale_ && std::abs(p.normal.dot(b) - p.offset) <= 1e-9 * scale_) {
+        face = f;
+        break;
+      }
+    }
+    if (face >= 0) {
+      n = scene_.polygons[face].normal.dot(n) >= 0 ? scene_.polygons[face].normal : Vec3(-scene_.polygons[face].normal);
+      d = n.dot(pv);
+    }
     // The chord of the emitter cut by the plane (v, e): vertices on the plane count as on its
     // positive side (each crossing once, as in the casting's plane cut).
     const int m = int(em_.vertices.size());
@@ -181,20 +254,10 @@ class Finder {
       xs.push_back({dl.dot(x), x});
     }
     std::sort(xs.begin(), xs.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-    // A plane of a polygon at v (e in its plane): the face seen edge-on (NOTES §1). Every line
-    // of the plane through v and the emitter chord is an event line where it leaves v outside
-    // the face (beyond v the face projects to a segment whose end is v'), whatever e it meets;
-    // one wedge per face plane at v.
-    PolygonId face = -1;
-    for (PolygonId f : adj_.vertex_polygons[v])
-      if (std::abs(std::abs(scene_.polygons[f].normal.dot(n)) - 1) <= 1e-12) {
-        face = f;
-        break;
-      }
     if (face >= 0) {
       if (std::find(scratch.faces_done.begin(), scratch.faces_done.end(), face) != scratch.faces_done.end()) return;
       scratch.faces_done.push_back(face);
-      face_plane(v, pv, hv, e, n, d, dl, xs, out);
+      face_plane(v, pv, hv, e, face, n, d, dl, xs, out);
       return;
     }
     const Vec3 de = b - a;
@@ -210,25 +273,30 @@ class Finder {
     const double u_pole = has_pole ? dl.dot(Vec3(pv + de * (-hv / den_inf))) : 0;
     const bool edge_supported = plane_supports_edge(scene_, e, n, d, kTol);
     if (!edge_supported) return;
+    // A piece of the chord between two crossings, split at the pole; an end at the pole is flagged.
+    struct Piece { Vec3 q0, q1; bool pole0 = false, pole1 = false; };
     for (size_t c = 0; c + 1 < xs.size(); c += 2) {
-      std::vector<std::pair<Vec3, Vec3>> pieces;
+      std::vector<Piece> pieces;
       const auto &[ua, qa] = xs[c];
       const auto &[ub, qb] = xs[c + 1];
       if (!(ub > ua)) continue;
       if (has_pole && u_pole > ua && u_pole < ub) {
         const Vec3 qp = qa + (qb - qa) * ((u_pole - ua) / (ub - ua));
-        pieces.push_back({qa, qp}), pieces.push_back({qp, qb});
+        pieces.push_back({qa, qp, false, true}), pieces.push_back({qp, qb, true, false});
       } else {
         pieces.push_back({qa, qb});
       }
-      for (const auto& [q0, q1] : pieces) {
-        double t0 = t_of(q0), t1 = t_of(q1);
+      for (const Piece& pc : pieces) {
+        const Vec3 &q0 = pc.q0, &q1 = pc.q1;
+        double t0 = pc.pole0 ? 0 : t_of(q0), t1 = pc.pole1 ? 0 : t_of(q1);
         const double tm = t_of(0.5 * (q0 + q1));
         if (!std::isfinite(tm)) continue;
         // An end at the pole maps to t = +-infinity; t is monotone on the piece, so the side is
-        // the one the midpoint lies on from the other end.
-        if (!std::isfinite(t0) || std::abs(t0) > 1e12) t0 = tm > t1 ? 1e12 : -1e12;
-        if (!std::isfinite(t1) || std::abs(t1) > 1e12) t1 = tm > t0 ? 1e12 : -1e12;
+        // the one the midpoint lies on from the other end. The pole's own t is never evaluated:
+        // it is ill-conditioned there, and the rounded pole may give a huge t of either sign (far
+        // from the origin it gave the wrong one, and the wedges depended on a translation).
+        if (pc.pole0 || !std::isfinite(t0) || std::abs(t0) > 1e12) t0 = tm > t1 ? 1e12 : -1e12;
+        if (pc.pole1 || !std::isfinite(t1) || std::abs(t1) > 1e12) t1 = tm > t0 ? 1e12 : -1e12;
         double lo = std::max(0.0, std::min(t0, t1)), hi = std::min(1.0, std::max(t0, t1));
         // The part of e in front of the emitter.
         if (hb != ha) {
@@ -259,7 +327,7 @@ class Finder {
 
   // The face-plane wedges of v: the chord intervals, split where the lines through v along the
   // in-plane edges at v meet the chord, keeping the pieces whose rays leave v outside the faces.
-  void face_plane(VertexId v, const Vec3& pv, double hv, EdgeId e, const Vec3& n, double d, const Vec3& dl,
+  void face_plane(VertexId v, const Vec3& pv, double hv, EdgeId e, PolygonId face, const Vec3& n, double d, const Vec3& dl,
                   const std::vector<std::pair<double, Vec3>>& xs, std::vector<Wedge>& out) const {
     std::vector<double> cuts;
     for (EdgeId ev : adj_.vertex_edges[v]) {
@@ -274,7 +342,7 @@ class Finder {
       const Vec3 r = pv - q;
       for (PolygonId f : adj_.vertex_polygons[v]) {
         const Polygon& p = scene_.polygons[f];
-        if (std::abs(std::abs(p.normal.dot(n)) - 1) > 1e-12) continue;
+        if (std::abs(std::abs(p.normal.dot(n)) - 1) > 1e-9) continue;
         const size_t m = p.vertices.size();
         for (size_t i = 0; i < m; ++i) {
           if (p.vertices[i] != v) continue;
@@ -305,6 +373,7 @@ class Finder {
             !silhouette_vertex_from(scene_, adj_, v, g1) && !silhouette_vertex_from(scene_, adj_, v, 0.5 * (g0 + g1)))
           continue;
         out.push_back(make_wedge(v, e, pv, n, d, g0, g1));
+        out.back().generator.ids[2] = face;
       }
     }
   }
@@ -352,15 +421,21 @@ std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency
   });
   std::vector<Wedge> out;
   NonEmitterEvCounts c;
+  auto append = [&](std::vector<Wedge>& ws) {
+    for (Wedge& w : ws) {
+      w.generator.surface = first_surface_id + int(out.size());
+      out.push_back(std::move(w));
+    }
+  };
   for (size_t v = 0; v < nv; ++v) {
     if (examined[v] < 0) continue;
     ++c.vertices;
     c.edges_examined += examined[v];
-    for (Wedge& w : per[v]) {
-      w.generator.surface = first_surface_id + int(out.size());
-      out.push_back(std::move(w));
-    }
+    append(per[v]);
   }
+  std::vector<Wedge> fills;
+  for (PolygonId f = 0; f < PolygonId(scene.polygons.size()); ++f) finder.face_fill(f, fills);
+  append(fills);
   c.surfaces = long(out.size());
   if (counts) *counts = c;
   return out;

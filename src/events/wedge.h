@@ -36,7 +36,10 @@ struct Wedge {
   // and the edge, the event starts beyond that far edge.
   bool far_edge = false;
   Vec3 far_a = Vec3::Zero(), far_b = Vec3::Zero();
-  bool point_generator() const { return generator.type == SurfaceType::EmitterVertexEdge; }
+  // The rays come from one point gen_a through the blocker segment (emitter vertex x edge; a
+  // face-plane wedge from one end of the chord, events/nonemitter_ev.h).
+  bool from_point = false;
+  bool point_generator() const { return generator.type == SurfaceType::EmitterVertexEdge || from_point; }
 
   // The ray family: origin O(t) and feature point F(t) of ray t in [0, 1].
   Vec3 origin(double t) const { return point_generator() ? gen_a : Vec3(gen_a + t * (gen_b - gen_a)); }

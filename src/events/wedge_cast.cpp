@@ -74,6 +74,15 @@ WedgeCaster::WedgeCaster(const Scene& scene, const SceneAdjacency& adj, const Vo
 }
 
 bool WedgeCaster::incident(const Wedge& w, PolygonId p) const {
+  if (w.generator.type == SurfaceType::NonEmitterEV && w.generator.ids[2] >= 0) {
+    // A face-plane wedge: its rays run in the plane of polygon ids[2] and graze the polygons
+    // around it along its outline.
+    for (VertexId v : scene_.polygons[w.generator.ids[2]].vertices) {
+      const auto& l = adj_.vertex_polygons[v];
+      if (std::find(l.begin(), l.end(), p) != l.end()) return true;
+    }
+    return false;
+  }
   if (w.generator.type == SurfaceType::NonEmitterEV) {  // the rays touch v and e
     const auto& l = adj_.vertex_polygons[w.generator.ids[0]];
     const auto& q = scene_.edges[w.generator.ids[1]].polygons;

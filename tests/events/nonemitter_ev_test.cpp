@@ -9,6 +9,7 @@
 #include "backprojection/explicit.h"
 #include "backprojection/verifier.h"
 #include "events/nonemitter_ev.h"
+#include "robustness/robustness_support.h"
 #include "scene/builtin.h"
 
 namespace penumbra {
@@ -186,7 +187,14 @@ TEST(NonEmitterEv, VerticesRestingOnAnotherObjectGiveNoWedge) {
   EXPECT_EQ(counts.surfaces, long(ws.size()));
   const Emitter& em = scene.emitters[0];
   for (const Wedge& w : ws) {
-    EXPECT_GT(w.blk_a.z(), 1e-9) << "a wedge through a corner resting on the floor";
+    // The fans of a face seen edge-on (from a chord end through the face's edges) may pass
+    // through the box's bottom edges: their rays meet the floor there, a contact, not an event.
+    if (!w.from_point) EXPECT_GT(w.blk_a.z(), 1e-9) << "a wedge through a corner resting on the floor";
+    if (w.from_point) {
+      const PolygonId f = w.generator.ids[2];
+      ASSERT_GE(f, 0);
+      EXPECT_NEAR(std::abs(w.normal.dot(scene.polygons[f].normal)), 1, 1e-12) << "a fan in its face's plane";
+    }
     double lo = INFINITY, hi = -INFINITY;
     for (const Vec3& s : em.vertices) lo = std::min(lo, w.normal.dot(s) - w.offset), hi = std::max(hi, w.normal.dot(s) - w.offset);
     EXPECT_TRUE(lo < 0 && hi > 0) << "the plane must cut the emitter";
@@ -198,6 +206,76 @@ TEST(NonEmitterEv, VerticesRestingOnAnotherObjectGiveNoWedge) {
   const std::vector<Wedge> all = nonemitter_ev_wedges(scene, adj, nullptr, 0, 0, nullptr);
   ASSERT_EQ(all.size(), ws.size());
   for (size_t i = 0; i < ws.size(); ++i) EXPECT_EQ(all[i].generator, ws[i].generator);
+}
+
+// The line through v parallel to e meets the emitter chord (the "pole": there the line through v
+// meets e at infinity), so the chord is cut in two there. Its t is never evaluated at the pole:
+// a rounded pole gave a huge t of the wrong sign when the scene lay 1e4 sizes from the origin,
+// and two extra wedges there (builtin:cornell's blocks). The wedges must not depend on where the
+// scene lies: the same generators, and origins that map onto each other.
+TEST(NonEmitterEv, WedgesInvariantUnderTranslationWithPoleInTheChord) {
+  SceneBuilder b = testing::floor_and_square_light("test:two-tall-boxes");
+  for (int k = 0; k < 2; ++k) {
+    const ObjectId box = b.add_object(k ? "box1" : "box0", RGB::Constant(0.5), false);
+    Vec3 c[8];
+    for (int i = 0; i < 8; ++i)
+      c[i] = testing::rot_z(Vec3((i & 1) ? 0.25 : 0.0, (i & 2) ? 0.2 : 0.0, (i & 4) ? (k ? 0.9 : 0.6) : 0.0), 0.1, 0.1,
+                            k ? 0.5 : -0.3) + Vec3(k ? 0.55 : 0.15, k ? 0.45 : 0.2, 0);
+    b.add_hexahedron(box, c, k ? "box1" : "box0");
+  }
+  const Scene base = b.build();
+  for (const char* name : {"base", "cornell"}) {
+    const Scene s0 = std::string(name) == "base" ? base : make_builtin_scene("cornell");
+    const double size = s0.bounds().extent();
+    for (double far : {1e3, 1e4}) {
+      SCOPED_TRACE(std::string(name) + " moved " + std::to_string(far) + " sizes");
+      const Vec3 shift = Vec3(0.6, -0.48, 0.64) * far * size;
+      const Scene s1 = testing::transformed_scene(s0, Eigen::Affine3d(Eigen::Translation3d(shift)));
+      const SceneAdjacency a0(s0), a1(s1);
+      const VoxelGrid g0(s0), g1(s1);
+      const std::vector<Wedge> w0 = nonemitter_ev_wedges(s0, a0, &g0, 0, 0, nullptr);
+      const std::vector<Wedge> w1 = nonemitter_ev_wedges(s1, a1, &g1, 0, 0, nullptr);
+      ASSERT_EQ(w0.size(), w1.size());
+      EXPECT_GT(w0.size(), 0u);
+      for (size_t i = 0; i < w0.size(); ++i) {
+        EXPECT_EQ(w0[i].generator, w1[i].generator);
+        EXPECT_LE((w1[i].gen_a - shift - w0[i].gen_a).norm(), 1e-6 * size);
+        EXPECT_LE((w1[i].gen_b - shift - w0[i].gen_b).norm(), 1e-6 * size);
+      }
+    }
+  }
+}
+
+// A slab (a desk top) wider than the light, whose front face's plane y = 0.5 cuts it: seen from
+// the floor in front of that plane the shadow's boundary is the slab's top front edge, behind it
+// the bottom front edge; both project onto one line from the plane itself. Under the middle of
+// the slab no corner's ray lands (the corners project outside the light), so the floor needs the
+// fans from the chord's ends through the face (builtin:desk-chair had one face straddling the
+// plane there, and its incremental lists were carried across a light edge into a face that
+// claimed a shadow where the whole light is seen). The oracle: the explicit backprojection at
+// points of every face, with the per-face lists and with the incremental ones.
+TEST(NonEmitterEv, FaceSeenEdgeOnSplitsTheFloorUnderItsMiddle) {
+  SceneBuilder b = testing::floor_and_square_light("test:slab");
+  const ObjectId slab = b.add_object("slab", RGB::Constant(0.5), false);
+  b.add_box(slab, Vec3(-0.4, 0.5, 0.71), Vec3(1.4, 1.2, 0.74), "slab");
+  const auto m = mesh_with(b.build(), true);
+  // A mesh edge of the floor on the plane y = 0.5 below the slab's middle.
+  const ReceiverRecord* floor = m->dm.find(0, 0);
+  ASSERT_NE(floor, nullptr);
+  bool found = false;
+  for (int ei = 0; ei < floor->mesh->num_edges(); ++ei) {
+    const Vec3 x = floor->mesh->frame().to_3d(floor->mesh->curve(floor->mesh->halfedge(EdgeHandle(ei))).point_at(0.5));
+    if (std::abs(x.y() - 0.5) < 1e-9 && x.x() > 0.3 && x.x() < 0.7) found = true;
+  }
+  EXPECT_TRUE(found) << "no floor edge on the face's plane under the slab's middle";
+  const VerifyReport r = verify_explicit(*m);
+  EXPECT_EQ(r.faces_complete, r.faces_checked);
+  const MeshBackprojections inc = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, nullptr);
+  VerifyOptions vo;
+  vo.points_per_face = 4;
+  vo.threads = 1;
+  const VerifyReport ri = verify_backprojections(m->dm, inc, *m->tracer, vo);
+  EXPECT_EQ(ri.faces_complete, ri.faces_checked);
 }
 
 // On builtin scenes with the explicit lists per face, non-emitter EV events make fewer faces
