@@ -16,11 +16,14 @@ TEST(VerifyCli, ExitCodesAndReport) {
   const auto j = nlohmann::json::parse(slurp(d + "/v.json"));
   EXPECT_EQ(j["faces_checked"], j["faces_complete"]);
   EXPECT_TRUE(j["pass"].get<bool>());
-  // builtin:table has E_eEE events (paper Table 3), which the mesh does not have yet.
+  // builtin:table is complete with every event class (the default, all); without the
+  // non-emitter EV surfaces it is not.
   r = run_penumbra("verify builtin:table --points-per-face 2 --threads 1", d);
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  r = run_penumbra("verify builtin:table --points-per-face 2 --threads 1 --events d0,emitter-ev", d);
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
   EXPECT_NE(r.out.find("incomplete: receiver"), std::string::npos);
-  r = run_penumbra("verify builtin:table --points-per-face 2 --threads 1 --report-only", d);
+  r = run_penumbra("verify builtin:table --points-per-face 2 --threads 1 --events d0,emitter-ev --report-only", d);
   EXPECT_EQ(r.exit_code, 0);
   r = run_penumbra("verify builtin:nosuchscene", d);
   EXPECT_EQ(r.exit_code, 2);
