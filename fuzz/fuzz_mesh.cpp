@@ -47,7 +47,9 @@ std::vector<Vec2> outline(int kind) {
 
 }  // namespace
 
-int fuzz_mesh_one(const uint8_t* data, size_t size) {
+// segments_only: the campaign on the exact, segment-only part (PENUMBRA_FUZZ_SEGMENTS=1 under
+// libFuzzer; its findings are kept in fuzz_inputs/fuzz_mesh_segments/).
+int fuzz_mesh_run(const uint8_t* data, size_t size, bool segments_only) {
   Bytes in{data, size};
   const int kind = in.u8();
   const double scale = std::pow(10.0, int(in.u8() % 13) - 6);
@@ -95,7 +97,7 @@ int fuzz_mesh_one(const uint8_t* data, size_t size) {
     // 0.27 along it, broke validate(); see ARCHITECTURE.md, mesh/ robustness policy). The
     // pipeline puts each receiver's frame origin at one of its vertices, and EEE conics are
     // not computed yet. Far receivers and the sliver get segments only (exact anywhere).
-    const bool far = kind % 5 == 3 || offset.norm() > 10 * scale;
+    const bool far = segments_only || kind % 5 == 3 || offset.norm() > 10 * scale;
     switch (far && op % 6 >= 3 ? 0 : op % 6) {
       case 0:
       case 1: {
@@ -192,6 +194,12 @@ int fuzz_mesh_one(const uint8_t* data, size_t size) {
   return 0;
 }
 
+int fuzz_mesh_one(const uint8_t* data, size_t size) { return fuzz_mesh_run(data, size, false); }
+int fuzz_mesh_segments_one(const uint8_t* data, size_t size) { return fuzz_mesh_run(data, size, true); }
+
 #ifndef PENUMBRA_FUZZ_REPLAY
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) { return fuzz_mesh_one(data, size); }
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static const bool segments_only = std::getenv("PENUMBRA_FUZZ_SEGMENTS") != nullptr;
+  return fuzz_mesh_run(data, size, segments_only);
+}
 #endif

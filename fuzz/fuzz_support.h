@@ -19,18 +19,34 @@
 
 namespace penumbra::fuzz {
 
-inline const std::string& scratch_dir() {
-  static const std::string dir = [] {
+// Removed with its files when the process exits normally (the replay test, a libFuzzer run that
+// ends at -max_total_time); a crashing fuzzer leaves it behind with the input that crashed.
+class ScratchDir {
+ public:
+  ScratchDir() {
     // tmpfs when there is one: on ext4 each rewrite of a truncated file flushes it to disk on
     // close, which costs more than parsing it.
     std::error_code ec;
     const std::filesystem::path base =
         std::filesystem::is_directory("/dev/shm", ec) ? std::filesystem::path("/dev/shm") : std::filesystem::temp_directory_path();
-    std::string t = (base / "penumbra-fuzz-XXXXXX").string();
-    if (!mkdtemp(t.data())) std::abort();
-    return t;
-  }();
-  return dir;
+    path_ = (base / "penumbra-fuzz-XXXXXX").string();
+    if (!mkdtemp(path_.data())) std::abort();
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+inline const std::string& scratch_dir() {
+  static const ScratchDir dir;
+  return dir.path();
 }
 
 inline std::string write_file(const std::string& name, std::string_view text) {

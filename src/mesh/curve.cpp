@@ -337,6 +337,13 @@ Vec2 Curve::tangent_out(bool at_source) const {
   // where the sign of the tiny x-component of the gradient's normal is rounding noise).
   const Vec2 m = point_at(at_source ? 1e-3 : 1 - 1e-3);
   if (tg.dot(m - p) < 0) tg = -tg;
+  // The arc is x-monotone, so its travel direction never points back in x: a computed tangent
+  // that does is a vertical tangent seen through rounding (the end point of a conic far from
+  // the frame's origin is only known to ~sqrt(ulp) there). Its x-component would otherwise
+  // decide the half-plane in the angular order at the vertex (found by fuzz_mesh: a cycle
+  // judged clockwise at a vertical-tangent vertex).
+  const double travel = o.x() - p.x();
+  if ((travel > 0 && tg.x() < 0) || (travel < 0 && tg.x() > 0)) tg = Vec2(0.0, tg.y() >= 0 ? 1.0 : -1.0);
   return tg;
 }
 

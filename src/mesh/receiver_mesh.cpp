@@ -184,7 +184,13 @@ void ReceiverMesh::grid_add(int e) {
   grid_visit(edges_[e].curve, 2 * eps_, [&](int cell) { grid_.cells[cell].push_back(e); });
 }
 
-void ReceiverMesh::edges_near(const Curve& c, double pad, std::vector<int>& out) const {
+// Read-only: an edge in several cells the curve touches is listed once per cell (the queries
+// that need each edge once sort or stamp the list), so concurrent queries share nothing.
+void ReceiverMesh::grid_edges_near(const Curve& c, double pad, std::vector<int>& out) const {
+  grid_visit(c, pad, [&](int cell) { out.insert(out.end(), grid_.cells[cell].begin(), grid_.cells[cell].end()); });
+}
+
+void ReceiverMesh::edges_near(const Curve& c, double pad, std::vector<int>& out) {
   const int st = ++stamp_;
   grid_visit(c, pad, [&](int cell) {
     for (int e : grid_.cells[cell])
@@ -508,6 +514,27 @@ void ReceiverMesh::after_cycle_split(int old_ccb, int a, int b) {
 }
 
 // ============================================================ point location
+namespace {
+// Whether segment a lies below segment b over their common x-range, exactly: mesh edges do not
+// cross, so one end of either inside the other's x-range and off its line decides it (CGAL's
+// compare_y_at_x on non-intersecting x-monotone curves). +1: a below b, -1: above, 0: no end
+// decides (overlapping supports). Comparing the two y values at the query's x in doubles instead
+// chose the wrong edge of two that diverge from a shared vertex by less than an ulp of y there
+// (a 1e-6 sliver 300 from the origin, found by fuzz_mesh).
+int segment_below(const Curve& a, const Curve& b) {
+  auto left = [](const Curve& c) { return c.source().x() < c.target().x() ? c.source() : c.target(); };
+  auto right = [](const Curve& c) { return c.source().x() < c.target().x() ? c.target() : c.source(); };
+  const Vec2 al = left(a), ar = right(a), bl = left(b), br = right(b);
+  for (const Vec2& q : {al, ar})
+    if (q.x() >= bl.x() && q.x() <= br.x())
+      if (const int o = orient2d(bl, br, q)) return o < 0 ? 1 : -1;
+  for (const Vec2& q : {bl, br})
+    if (q.x() >= al.x() && q.x() <= ar.x())
+      if (const int o = orient2d(al, ar, q)) return o > 0 ? 1 : -1;
+  return 0;
+}
+}  // namespace
+
 // Vertical ray shooting: the face below the lowest edge above p (at x + 0, i.e. edges whose
 // half-open x-range [xmin, xmax) contains p.x). Points outside every edge are unbounded.
 int ReceiverMesh::ray_shoot_face(const Vec2& p) const {
@@ -534,7 +561,10 @@ int ReceiverMesh::ray_shoot_face(const Vec2& p) const {
       if (best < 0) { best = e; by = y; continue; }
       if (e == best) continue;
       bool lower;
-      if (std::abs(y - by) > eps_) {
+      const int below = c.is_segment() && edges_[best].curve.is_segment() ? segment_below(c, edges_[best].curve) : 0;
+      if (below != 0) {
+        lower = below > 0;
+      } else if (std::abs(y - by) > eps_) {
         lower = y < by;
       } else {
         // Same point above p (a shared vertex at p.x): compare leaving to the right.
@@ -567,10 +597,17 @@ int ReceiverMesh::ray_shoot_face(const Vec2& p) const {
 }
 
 LocateResult ReceiverMesh::locate(const Vec2& p, FaceHandle hint_face) const {
+  LocateScratch scratch;
+  return locate(p, hint_face, scratch);
+}
+
+LocateResult ReceiverMesh::locate(const Vec2& p, FaceHandle hint_face, LocateScratch& scratch) const {
   LocateResult r;
-  // On a vertex or an edge (within the snap tolerance)?
-  std::vector<int> near;
-  edges_near(Curve::segment(p, p), eps_, near);
+  // On a vertex or an edge (within the snap tolerance)? An edge listed twice (it lies in two
+  // of the cells around p) is tested twice: cheaper than deduplicating the few candidates.
+  std::vector<int>& near = scratch.edges;
+  near.clear();
+  grid_edges_near(Curve::segment(p, p), eps_, near);
   double best = eps_;
   int best_e = -1;
   for (int e : near) {
@@ -879,7 +916,7 @@ InsertResult ReceiverMesh::insert(const Curve& c_in, const Generator& g, const I
 
 VertexHandle ReceiverMesh::find_vertex_with_tags(const std::vector<int>& tags, const Vec2& p, double radius) const {
   std::vector<int> near;
-  edges_near(Curve::segment(p, p), radius, near);
+  grid_edges_near(Curve::segment(p, p), radius, near);
   int best = -1;
   double bd = radius;
   for (int e : near)
@@ -940,9 +977,16 @@ EdgeKind ReceiverMesh::edge_kind(EdgeHandle e) const {
 
 double ReceiverMesh::area(FaceHandle f) const {
   if (f.i == 0) return 0.0;
+  // ∮ -(y - y0) dx over every CCB: the same value for any y0 (each CCB is closed), and with y0 a
+  // vertex of the face the terms are the face's own size, not its distance from the origin (a
+  // 1e-12-high sliver 2e-4 from the origin had faces of area 1e-27 below the rounding of
+  // y dx ~ 1e-11 terms: validate() saw negative areas, found by fuzz_mesh).
+  const double y0 = verts_[hes_[ccbs_[faces_[f.i].outer].rep].origin].p.y();
   double a = 0;
   for (HalfedgeHandle h : boundary_halfedges(f)) {
-    const double I = edges_[h.i >> 1].curve.integral_y_dx();
+    const Curve& c = edges_[h.i >> 1].curve;
+    const double dx = c.target().x() - c.source().x();
+    const double I = c.is_segment() ? 0.5 * ((c.source().y() - y0) + (c.target().y() - y0)) * dx : c.integral_y_dx() - y0 * dx;
     a -= (h.i & 1) ? -I : I;
   }
   return a;
@@ -1091,7 +1135,9 @@ std::string ReceiverMesh::validate() const {
     }
     if (!inside_or_on_outline(c.midpoint())) { err << "edge " << e << " outside the receiver"; return err.str(); }
     std::vector<int> near;
-    edges_near(c, 0.0, near);
+    grid_edges_near(c, 0.0, near);
+    std::sort(near.begin(), near.end());
+    near.erase(std::unique(near.begin(), near.end()), near.end());
     for (int e2 : near) {
       if (e2 <= e) continue;
       hits.clear();

@@ -60,6 +60,12 @@ struct LocateResult {
   VertexHandle vertex;      // Kind::Vertex
 };
 
+// Caller-owned scratch of point location. locate() reads the mesh only, so threads that each
+// own a LocateScratch query one const mesh concurrently without a lock (the mesh renderer).
+struct LocateScratch {
+  std::vector<int> edges;  // candidate edges near the query point
+};
+
 // The last-inserted-edge cache (§3.1). `last` is the half-edge of the previous insertion that
 // ends at its end vertex; a chain continuing there needs no search, and a new chain is located
 // by walking from there along the connecting line.
@@ -177,6 +183,9 @@ class ReceiverMesh {
   // Locate p: walks from hint_face if p is in it, else vertical ray shooting (CGAL's
   // "walk"/"ray shooting" strategies behind one interface). On-edge/vertex within the snap
   // tolerance is reported as such.
+  // Reads the mesh only (thread-safe on a const mesh); the scratch keeps a caller's repeated
+  // queries free of allocation, the overload without it allocates its own.
+  LocateResult locate(const Vec2& p, FaceHandle hint_face, LocateScratch& scratch) const;
   LocateResult locate(const Vec2& p, FaceHandle hint_face = FaceHandle()) const;
   // Area of a bounded face (outer minus holes; exact for segments, quadrature to ~1e-15 for
   // conic sides). The unbounded face reports 0.
@@ -236,7 +245,8 @@ class ReceiverMesh {
   void grid_add(int e);
   template <class F> void grid_visit(const Curve& c, double pad, F&& fn) const;
   template <class F> void grid_visit_box(const Box2& b, F&& fn) const;
-  void edges_near(const Curve& c, double pad, std::vector<int>& out) const;
+  void grid_edges_near(const Curve& c, double pad, std::vector<int>& out) const;  // may repeat
+  void edges_near(const Curve& c, double pad, std::vector<int>& out);             // each once
   void add_tag(int v, int tag);
 
   ReceiverFrame frame_;
@@ -251,8 +261,10 @@ class ReceiverMesh {
   std::vector<CcbRec> ccbs_;
   std::vector<FaceRec> faces_;
   Grid grid_;
-  mutable std::vector<int> edge_stamp_, vert_stamp_, ccb_stamp_;
-  mutable int stamp_ = 0;
+  // Visit stamps of insertion (candidate edges, vertices, holes seen once per insert); queries
+  // never touch them, so a const mesh is safe to share between threads.
+  std::vector<int> edge_stamp_, vert_stamp_, ccb_stamp_;
+  int stamp_ = 0;
   InsertHint last_hint_;
   MeshStats stats_;
 };

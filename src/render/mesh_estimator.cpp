@@ -5,12 +5,11 @@
 #include <chrono>
 #include <cmath>
 #include <algorithm>
-#include <mutex>
 
 namespace penumbra {
 
-FaceHandle locate_face(const ReceiverMesh& m, const Vec2& p, FaceHandle hint) {
-  const LocateResult r = m.locate(p, hint);
+FaceHandle locate_face(const ReceiverMesh& m, const Vec2& p, FaceHandle hint, LocateScratch& scratch) {
+  const LocateResult r = m.locate(p, hint, scratch);
   FaceHandle f;
   switch (r.kind) {
     case LocateResult::Kind::Face: f = r.face; break;
@@ -34,7 +33,7 @@ namespace {
 class MeshEstimator final : public IrradianceEstimator {
  public:
   MeshEstimator(const Scene& scene, const DiscontinuityMesh& dm, const MeshBackprojections& bps)
-      : scene_(scene), dm_(dm), bps_(bps), eval_(scene), locate_mutex_(dm.receivers().size()) {
+      : scene_(scene), dm_(dm), bps_(bps), eval_(scene) {
     // Per face of every mesh: its boundary as polygons (exact for straight edges) and its
     // neighbours, for the thread-safe walk below.
     faces_.resize(dm.receivers().size());
@@ -87,7 +86,7 @@ class MeshEstimator final : public IrradianceEstimator {
       const ReceiverMesh& m = *rec->mesh;
       const size_t ri = size_t(rec - dm_.receivers().data());
       int& hint = l.hint[ri];
-      const FaceHandle f = find_face(ri, m, m.frame().to_2d(x.p), hint);
+      const FaceHandle f = find_face(ri, m, m.frame().to_2d(x.p), hint, l.locate);
       if (!f || f == m.unbounded_face()) continue;
       hint = f.i;
       if (region) *region = (*region ^ (uint64_t(ri) << 32 | uint32_t(f.i))) * 0x100000001b3ULL;
@@ -117,23 +116,21 @@ class MeshEstimator final : public IrradianceEstimator {
   }
   // The face of record ri containing p: the hint face or one of its neighbours when a
   // crossing-number test on their (straight) boundaries says so — the common case for
-  // neighbouring pixels — else ReceiverMesh::locate. That call is serialized per mesh: its
-  // const queries update the mesh's mutable visit stamps (receiver_mesh.h), so concurrent calls
-  // on one mesh race (reported as a mesh issue; worked around here).
-  FaceHandle find_face(size_t ri, const ReceiverMesh& m, const Vec2& p, int hint) const {
+  // neighbouring pixels — else ReceiverMesh::locate with this thread's scratch (it only reads
+  // the mesh: threads share the meshes without a lock).
+  FaceHandle find_face(size_t ri, const ReceiverMesh& m, const Vec2& p, int hint, LocateScratch& scratch) const {
     const auto& fs = faces_[ri];
     if (hint > 0) {
       if (inside(fs[hint], p)) return FaceHandle(hint);
       for (int nb : fs[hint].neighbours)
         if (inside(fs[nb], p)) return FaceHandle(nb);
     }
-    std::lock_guard<std::mutex> lock(locate_mutex_[ri]);
-    FaceHandle f = locate_face(m, p, FaceHandle(hint));
+    FaceHandle f = locate_face(m, p, FaceHandle(hint), scratch);
     if (!f || f == m.unbounded_face()) {
       // A hit point a rounding error outside the receiver's outline (on the seam between two
       // polygons): pull it towards the outline's centroid by 1e-7 of the outline's size.
       const Vec2 q = p + 1e-7 * (centroid_[ri] - p).normalized() * size_[ri];
-      f = locate_face(m, q, FaceHandle(hint));
+      f = locate_face(m, q, FaceHandle(hint), scratch);
       if ((!f || f == m.unbounded_face()) && hint > 0) f = FaceHandle(hint);
     }
     return f;
@@ -145,11 +142,7 @@ class MeshEstimator final : public IrradianceEstimator {
     for (const ReceiverRecord& r : dm_.receivers()) {
       const ReceiverMesh& m = *r.mesh;
       if (std::abs(m.frame().height(x.p)) > tol || r.normal.dot(x.n) <= 0) continue;
-      FaceHandle f;
-      {
-        std::lock_guard<std::mutex> lock(locate_mutex_[size_t(&r - dm_.receivers().data())]);
-        f = locate_face(m, m.frame().to_2d(x.p), FaceHandle());
-      }
+      const FaceHandle f = locate_face(m, m.frame().to_2d(x.p), FaceHandle(), local_.local().locate);
       if (f && f != m.unbounded_face()) return r.polygon;
     }
     return -1;
@@ -157,6 +150,7 @@ class MeshEstimator final : public IrradianceEstimator {
   struct Local {
     std::vector<int> hint;  // per receiver record: the last face found
     BpScratch scratch;
+    LocateScratch locate;
   };
   const Scene& scene_;
   const DiscontinuityMesh& dm_;
@@ -166,7 +160,6 @@ class MeshEstimator final : public IrradianceEstimator {
   std::vector<std::vector<FaceGeom>> faces_;       // per record, per face
   std::vector<Vec2> centroid_;                     // per record: of the outline's vertices
   std::vector<double> size_;                       // per record: the outline's box diagonal
-  mutable std::vector<std::mutex> locate_mutex_;  // per record
 };
 
 }  // namespace

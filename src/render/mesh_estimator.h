@@ -34,7 +34,7 @@ struct MeshForRendering {
 };
 
 // The face of `mesh` containing 2-D point p (a point on an edge or vertex takes a bounded face
-// beside it); hint: a face to start the walk from.
-FaceHandle locate_face(const ReceiverMesh& mesh, const Vec2& p, FaceHandle hint);
+// beside it); hint: a face to start the walk from; scratch: the caller's (one per thread).
+FaceHandle locate_face(const ReceiverMesh& mesh, const Vec2& p, FaceHandle hint, LocateScratch& scratch);
 
 }  // namespace penumbra

@@ -40,5 +40,23 @@ void replay(const std::string& target, Target run) {
 TEST(FuzzRegression, ObjReader) { replay("fuzz_obj", fuzz_obj_one); }
 TEST(FuzzRegression, JsonReader) { replay("fuzz_json", fuzz_json_one); }
 TEST(FuzzRegression, MeshInsertion) { replay("fuzz_mesh", fuzz_mesh_one); }
+TEST(FuzzRegression, MeshInsertionSegmentsOnly) { replay("fuzz_mesh_segments", fuzz_mesh_segments_one); }
+
+}  // namespace
+
+namespace {
+
+// The scene fuzzers write their inputs to a private directory in /dev/shm; it goes with the
+// process (the replay test above used to leave one behind per run).
+TEST(FuzzRegression, ScratchDirectoryIsRemoved) {
+  std::string path;
+  {
+    const penumbra::fuzz::ScratchDir dir;
+    path = dir.path();
+    std::ofstream(path + "/scene.obj") << "v 0 0 0\n";
+    ASSERT_TRUE(std::filesystem::exists(path + "/scene.obj"));
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));
+}
 
 }  // namespace
