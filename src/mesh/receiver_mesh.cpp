@@ -725,16 +725,33 @@ InsertResult ReceiverMesh::insert(const Curve& c_in, const Generator& g, const I
   }
   if ((c.target() - c.source()).norm() <= eps_ || !std::isfinite(c.source().x() + c.source().y() + c.target().x() + c.target().y()))
     return res;
-  const GeneratorList gl{g};
   // The hint's end vertex, read before this insertion splits anything.
   const int hint_vertex = hint.last.valid() && hint.last.i < int(hes_.size()) ? hes_[hint.last.i ^ 1].origin : -1;
   if (!c.bbox().overlaps(box_.inflated(eps_))) { ++stats_.clipped_pieces; return res; }
   if (edges_.size() > 4 * grid_.cells.size() && grid_.nx < 1024) grid_build(grid_.nx * 2, grid_.ny * 2);
 
-  // ---- 1. events along c: existing vertices on c, edges to split, free endpoints ----
-  // rank 0 vertex, 1 split, 2 free; r = snap radius (larger for near-tangent crossings)
-  struct Ev { double u; int v; int e; Vec2 p; int rank; double r = 0; };
-  std::vector<Ev> ev;
+
+  // The stages (§3.1): where c meets the mesh, which of its pieces lie in the receiver, the
+  // vertices at their ends, then each piece merged or linked in.
+  std::vector<CurveEvent> events = events_along(c);
+  if (events.size() < 2) return res;
+  const std::vector<char> keep = clip(c, events);
+  split(events, keep);
+  place(c, g, events, keep, hint, hint_vertex, res);
+  stats_.faces_crossed += res.faces_crossed;
+  last_hint_ = res.hint;
+  if (opt_.validate_each_insert) {
+    const std::string err = validate();
+    if (!err.empty()) throw std::logic_error("ReceiverMesh::insert left an invalid mesh: " + err);
+  }
+  return res;
+}
+
+// Stage 1 of insert: where c meets the mesh, in order along c — existing vertices within the
+// snap distance, crossings of edges (to split), its two end points (a vertex, a T-junction on an
+// edge, or free) — with events at one point merged (vertex > split > free).
+std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c) {
+  std::vector<CurveEvent> ev;
   std::vector<int> cand;
   edges_near(c, 2 * eps_, cand);
   const Box2 cbox = c.bbox().inflated(eps_);
@@ -752,75 +769,139 @@ InsertResult ReceiverMesh::insert(const Curve& c_in, const Generator& g, const I
       if (c.distance(verts_[v].p, &u) <= eps_) ev.push_back({u, v, -1, verts_[v].p, 0});
     }
   auto near_vertex_event = [&](const Vec2& p) {
-    for (const Ev& x : ev)
+    for (const CurveEvent& x : ev)
       if (x.rank == 0 && (x.p - p).norm() <= eps_) return true;
     return false;
   };
-  int end_ev[2] = {-1, -1};
   for (int end = 0; end < 2; ++end) {
     const Vec2 P = end ? c.target() : c.source();
     if (near_vertex_event(P)) continue;
     int be = -1;
-    double bd = eps_;
+    double bd = eps_, bu = 0;
     for (int e : cand) {
       const Curve& ec = edges_[e].curve;
       if (ec.is_segment() && !in_box(Box2{ec.source().cwiseMin(ec.target()), ec.source().cwiseMax(ec.target())}.inflated(eps_), P))
         continue;
-      const double d = ec.distance(P, nullptr);
-      if (d <= bd) { bd = d; be = e; }
+      double ue;
+      const double d = ec.distance(P, &ue);
+      if (d <= bd) { bd = d; be = e; bu = ue; }
     }
-    end_ev[end] = int(ev.size());
-    ev.push_back({double(end), -1, be, P, be >= 0 ? 1 : 2});
+    // A T-junction moves the new curve's end onto the edge, never the edge onto the end: a
+    // split at P itself bent the edge by up to the snap distance (an outline edge so bent took
+    // 1e-5 of a sliver receiver's area, found by fuzz_mesh), and a bent edge may sweep across a
+    // vertex near it. The curve's own end moves by the same distance a vertex snap moves it.
+    ev.push_back({double(end), -1, be, be >= 0 ? edges_[be].curve.point_at(bu) : P, be >= 0 ? 1 : 2});
   }
+  // A segment is routed through every vertex within the snap distance of it (snap rounding, as
+  // in Hobby's and CGAL's Snap_rounding_2: a vertex near the curve is on it), and that until no
+  // vertex is within the snap distance of the routed polyline. Its crossings are then those of
+  // the routed pieces — the very segments place() inserts — by exact orientation signs, kept
+  // apart however close (each is a true crossing of what is inserted). Crossings of the unrouted
+  // segment instead disagreed with the pieces near a vertex the curve passes at 1e-14: a
+  // near-parallel edge through that vertex was "crossed" 3e-9 away and split there, and the
+  // piece from the split point ran on the wrong side of the vertex's other edge ("edge ends lie
+  // in different faces", found by fuzz_mesh). Arcs keep the unrouted curve and snap crossings
+  // to vertices and to each other (their constructions are only known to ~sqrt(ulp)).
+  const bool routed = c.is_segment();
+  std::vector<int> near_verts;  // end points of the candidate edges, once each
+  {
+    const int st = ++stamp_;
+    for (int e : cand)
+      for (int h : {2 * e, 2 * e + 1}) {
+        const int v = hes_[h].origin;
+        if (vert_stamp_[v] != st) { vert_stamp_[v] = st; near_verts.push_back(v); }
+      }
+  }
+  auto by_u = [](const CurveEvent& a, const CurveEvent& b) { return a.u < b.u || (a.u == b.u && a.rank < b.rank); };
+  if (routed) {
+    const Box2 rbox = c.bbox().inflated(3 * eps_);
+    for (int round = 0; round < 8; ++round) {
+      std::sort(ev.begin(), ev.end(), by_u);
+      bool added = false;
+      for (int v : near_verts) {
+        if (!in_box(rbox, verts_[v].p)) continue;
+        bool anchor = false;
+        for (const CurveEvent& x : ev) anchor = anchor || x.v == v;
+        if (anchor) continue;
+        for (size_t k = 0; k + 1 < ev.size(); ++k)
+          if (Curve::segment(ev[k].p, ev[k + 1].p).distance(verts_[v].p, nullptr) <= eps_) {
+            double u;
+            c.distance(verts_[v].p, &u);
+            ev.push_back({u, v, -1, verts_[v].p, 0});
+            added = true;
+            break;
+          }
+      }
+      if (!added) break;
+    }
+  }
+  std::sort(ev.begin(), ev.end(), by_u);
+  // The pieces whose crossings are sought, with their parameter range on c.
+  struct Piece { Curve curve; double u0, u1; };
+  std::vector<Piece> pieces;
+  if (routed) {
+    for (size_t k = 0; k + 1 < ev.size(); ++k)
+      if (ev[k].p != ev[k + 1].p) pieces.push_back({Curve::segment(ev[k].p, ev[k + 1].p), ev[k].u, ev[k + 1].u});
+  } else {
+    pieces.push_back({c, 0.0, 1.0});
+  }
+  const size_t n_anchors = ev.size();
   std::vector<CurveHit> hits;
-  for (int e : cand) {
-    // Collinear within the snap tolerance (both ends of one on the other's line): an overlap,
-    // handled by the vertex and T-junction events; a "crossing" found between the two would only
-    // be rounding noise of earlier constructions.
-    const Curve& ec = edges_[e].curve;
-    if (c.is_segment() && ec.is_segment()) {
-      auto line_dist = [](const Curve& l, const Vec2& p) {
-        const Vec2 d = l.target() - l.source();
-        return std::abs(cross2(d, p - l.source())) / d.norm();
-      };
-      if ((line_dist(c, ec.source()) <= eps_ && line_dist(c, ec.target()) <= eps_) ||
-          (line_dist(ec, c.source()) <= eps_ && line_dist(ec, c.target()) <= eps_))
-        continue;
-    }
-    hits.clear();
-    intersect(c, ec, hits);
-    for (const CurveHit& hit : hits) {
-      const Vec2 X = hit.p;
-      const double r = hit.tangent ? tan_eps_ : eps_;
-      int endv = -1;
-      for (int h : {2 * e, 2 * e + 1})
-        if ((verts_[hes_[h].origin].p - X).norm() <= r) endv = hes_[h].origin;
-      if (endv >= 0) {
-        bool have = false;
-        for (const Ev& x : ev) have = have || x.v == endv;
-        if (!have) ev.push_back({hit.ua, endv, -1, verts_[endv].p, 0});
-        continue;
+  for (const Piece& pc : pieces)
+    for (int e : cand) {
+      // Collinear within the snap tolerance (both ends of one on the other's line): an overlap,
+      // handled by the vertex and T-junction events; a "crossing" found between the two would
+      // only be rounding noise of earlier constructions.
+      const Curve& ec = edges_[e].curve;
+      if (pc.curve.is_segment() && ec.is_segment()) {
+        auto line_dist = [](const Curve& l, const Vec2& p) {
+          const Vec2 d = l.target() - l.source();
+          return std::abs(cross2(d, p - l.source())) / d.norm();
+        };
+        if ((line_dist(c, ec.source()) <= eps_ && line_dist(c, ec.target()) <= eps_) ||
+            (line_dist(ec, c.source()) <= eps_ && line_dist(ec, c.target()) <= eps_))
+          continue;
       }
-      bool at_end = false;
-      for (int end = 0; end < 2; ++end) {
-        const Vec2 P = end ? c.target() : c.source();
-        if ((X - P).norm() <= r) {
-          at_end = true;
-          const int k = end_ev[end];
-          if (k >= 0 && ev[k].rank == 2) { ev[k].rank = 1; ev[k].e = e; }
+      hits.clear();
+      intersect(pc.curve, ec, hits);
+      for (const CurveHit& hit : hits) {
+        const Vec2 X = hit.p;
+        const double u = pc.u0 + hit.ua * (pc.u1 - pc.u0);
+        const double r = hit.tangent ? tan_eps_ : eps_;
+        int endv = -1;
+        for (int h : {2 * e, 2 * e + 1})
+          if ((verts_[hes_[h].origin].p - X).norm() <= r) endv = hes_[h].origin;
+        if (endv >= 0) {
+          bool have = false;
+          for (const CurveEvent& x : ev) have = have || x.v == endv;
+          if (!have) ev.push_back({u, endv, -1, verts_[endv].p, 0});
+          continue;
         }
+        bool at_end = false;
+        for (int end = 0; end < 2; ++end) {
+          const Vec2 P = end ? c.target() : c.source();
+          if ((X - P).norm() <= r) {
+            at_end = true;
+            for (size_t k = 0; k < n_anchors; ++k)  // a free end becomes a T-junction on e, as above
+              if (ev[k].v < 0 && ev[k].rank == 2 && ev[k].u == double(end)) { ev[k].rank = 1; ev[k].e = e; ev[k].p = X; }
+          }
+        }
+        // A crossing of two segments is exact in sign and merges with nothing; one with an arc
+        // keeps its snap radius (near-tangent crossings are only known to ~sqrt(ulp)).
+        if (!at_end) ev.push_back({u, -1, e, X, 1, pc.curve.is_segment() && ec.is_segment() ? 0.0 : r});
       }
-      if (!at_end) ev.push_back({hit.ua, -1, e, X, 1, r});
     }
-  }
-  std::sort(ev.begin(), ev.end(), [](const Ev& a, const Ev& b) { return a.u < b.u || (a.u == b.u && a.rank < b.rank); });
-  // Merge events at the same point (within the snap tolerance); prefer vertex > split > free.
-  std::vector<Ev> m;
-  for (const Ev& x : ev) {
+  std::sort(ev.begin(), ev.end(), by_u);
+  // Merge events at the same point; prefer vertex > split > free. Routed: the same vertex, the
+  // same coordinates, or within the snap radius of a crossing with an arc. Not routed (an arc):
+  // within the snap tolerance.
+  std::vector<CurveEvent> m;
+  for (const CurveEvent& x : ev) {
     if (!m.empty()) {
-      Ev& y = m.back();
-      const bool same = (x.v >= 0 && x.v == y.v) ||
-                        ((x.p - y.p).norm() <= std::max({eps_, x.r, y.r}) && !(x.rank == 0 && y.rank == 0));
+      CurveEvent& y = m.back();
+      const double radius = routed ? std::max(x.r, y.r) : std::max({eps_, x.r, y.r});
+      const bool same = (x.v >= 0 && x.v == y.v) || x.p == y.p ||
+                        (radius > 0 && (x.p - y.p).norm() <= radius && !(x.rank == 0 && y.rank == 0));
       if (same) {
         if (x.rank < y.rank) { const double u = y.u; y = x; y.u = std::min(u, x.u); }
         continue;
@@ -829,44 +910,59 @@ InsertResult ReceiverMesh::insert(const Curve& c_in, const Generator& g, const I
     m.push_back(x);
   }
   // Endpoints stay at u = 0 / 1 positions (a vertex event near an end replaces the end).
-  if (m.size() < 2) return res;
+  return m;
+}
 
-  // ---- 2. which pieces lie in the receiver ----
+// Stage 2 (clip): which pieces between consecutive events lie in the receiver polygon (a
+// non-convex receiver leaves several); the others are dropped.
+std::vector<char> ReceiverMesh::clip(const Curve& c, const std::vector<CurveEvent>& m) {
   const int n = int(m.size());
   std::vector<char> keep(n - 1, 0);
-  std::vector<char> need(n, 0);
   for (int i = 0; i + 1 < n; ++i) {
     if (m[i].v >= 0 && m[i].v == m[i + 1].v) continue;
     if ((m[i + 1].p - m[i].p).norm() <= 0) continue;
     const Curve piece = c.sub(m[i].p, m[i + 1].p);
-    if (inside_or_on_outline(piece.midpoint())) { keep[i] = 1; need[i] = need[i + 1] = 1; }
+    if (inside_or_on_outline(piece.midpoint())) keep[i] = 1;
     else ++stats_.clipped_pieces;
   }
-  // ---- 3. split the crossed edges (per edge in order along it), create free vertices ----
-  {
-    std::vector<int> idx;
-    for (int i = 0; i < n; ++i)
-      if (need[i] && m[i].rank == 1) idx.push_back(i);
-    std::vector<std::pair<double, int>> order;
-    for (int i : idx) {
-      double ue;
-      edges_[m[i].e].curve.distance(m[i].p, &ue);
-      order.push_back({ue, i});
-    }
-    std::sort(order.begin(), order.end(), [&](auto& a, auto& b) {
-      return m[a.second].e < m[b.second].e || (m[a.second].e == m[b.second].e && a.first < b.first);
-    });
-    int cur_orig = -1, cur = -1;
-    for (auto& [ue, i] : order) {
-      if (m[i].e != cur_orig) { cur_orig = m[i].e; cur = m[i].e; }
-      const int w = split_edge(cur, m[i].p);
-      m[i].v = w;
-      cur = int(edges_.size()) - 1;  // the tail part carries the rest of the original edge
-    }
-    for (int i = 0; i < n; ++i)
-      if (need[i] && m[i].v < 0) m[i].v = new_vertex(m[i].p);
+  return keep;
+}
+
+// Stage 3 (split): every event bounding a kept piece gets its vertex — crossed and T-junction
+// edges are split there (per edge, in order along it), free ends become new vertices.
+void ReceiverMesh::split(std::vector<CurveEvent>& m, const std::vector<char>& keep) {
+  const int n = int(m.size());
+  auto need = [&](int i) { return (i > 0 && keep[i - 1]) || (i + 1 < n && keep[i]); };
+  std::vector<int> idx;
+  for (int i = 0; i < n; ++i)
+    if (need(i) && m[i].rank == 1) idx.push_back(i);
+  std::vector<std::pair<double, int>> order;
+  for (int i : idx) {
+    double ue;
+    edges_[m[i].e].curve.distance(m[i].p, &ue);
+    order.push_back({ue, i});
   }
-  // ---- 4. insert or merge each kept piece ----
+  std::sort(order.begin(), order.end(), [&](auto& a, auto& b) {
+    return m[a.second].e < m[b.second].e || (m[a.second].e == m[b.second].e && a.first < b.first);
+  });
+  int cur_orig = -1, cur = -1;
+  for (auto& [ue, i] : order) {
+    if (m[i].e != cur_orig) { cur_orig = m[i].e; cur = m[i].e; }
+    const int w = split_edge(cur, m[i].p);
+    m[i].v = w;
+    cur = int(edges_.size()) - 1;  // the tail part carries the rest of the original edge
+  }
+  for (int i = 0; i < n; ++i)
+    if (need(i) && m[i].v < 0) m[i].v = new_vertex(m[i].p);
+}
+
+// Stage 4 (place): each kept piece either falls on an existing edge between the same two
+// vertices on the same support (its generator merges in) or becomes a new edge, which links
+// into the rotation at its ends and may close a chain (a face split) or join two CCBs.
+void ReceiverMesh::place(const Curve& c, const Generator& g, const std::vector<CurveEvent>& m, const std::vector<char>& keep,
+                         const InsertHint& hint, int hint_vertex, InsertResult& res) {
+  const int n = int(m.size());
+  const GeneratorList gl{g};
   int last = -1;
   for (int i = 0; i + 1 < n; ++i) {
     if (!keep[i]) continue;
@@ -904,14 +1000,7 @@ InsertResult ReceiverMesh::insert(const Curve& c_in, const Generator& g, const I
     ++stats_.new_edges;
     last = h;
   }
-  stats_.faces_crossed += res.faces_crossed;
   if (last >= 0) res.hint.last = HalfedgeHandle(last);
-  last_hint_ = res.hint;
-  if (opt_.validate_each_insert) {
-    const std::string err = validate();
-    if (!err.empty()) throw std::logic_error("ReceiverMesh::insert left an invalid mesh: " + err);
-  }
-  return res;
 }
 
 VertexHandle ReceiverMesh::find_vertex_with_tags(const std::vector<int>& tags, const Vec2& p, double radius) const {

@@ -13,10 +13,11 @@
 //    their two sides. When a chain closes, the face it encloses is split off, and holes
 //    (including lonely chains) are reassigned to whichever face now contains them.
 //  * Curves (curve.h) are segments or x-monotone conic arcs kept symbolically (§3.3).
-//  * insert(curve, generator, hint) clips the curve to the receiver polygon, splits the edges it
-//    crosses, merges with overlapping (collinear / co-conic) edges, and keeps the generator lists
-//    right by one mechanism (merge on overlap, copy on split). The hint is the paper's "last edge
-//    inserted" cache.
+//  * insert(curve, generator, hint) runs in stages: the events where the curve meets the mesh,
+//    clip (the pieces inside the receiver polygon), split (the crossed edges, and vertices for
+//    the pieces' ends), place (merge with overlapping collinear / co-conic edges, else link a new
+//    edge in). Generator lists change by one mechanism (merge on overlap, copy on split). The
+//    hint is the paper's "last edge inserted" cache.
 //  * Robustness policy: see docs/ARCHITECTURE.md, section "mesh/".
 #pragma once
 #include <compare>
@@ -216,7 +217,19 @@ class ReceiverMesh {
     std::vector<std::vector<int>> cells;
   };
 
+  // A point where an inserted curve meets the mesh (insert's stage 1): at parameter u along
+  // the curve; an existing vertex v (rank 0), a point splitting edge e (rank 1: a crossing or a
+  // T-junction) or a free point (rank 2); r is its snap radius (larger for near-tangent
+  // crossings). Stage 3 fills v for every event it keeps.
+  struct CurveEvent { double u; int v; int e; Vec2 p; int rank; double r = 0; };
+
   void init(const std::vector<Vec2>& outline);
+  // insert()'s stages, in order (see receiver_mesh.cpp)
+  std::vector<CurveEvent> events_along(const Curve& c);
+  std::vector<char> clip(const Curve& c, const std::vector<CurveEvent>& events);
+  void split(std::vector<CurveEvent>& events, const std::vector<char>& keep);
+  void place(const Curve& c, const Generator& g, const std::vector<CurveEvent>& events, const std::vector<char>& keep,
+             const InsertHint& hint, int hint_vertex, InsertResult& res);
   // topology primitives
   int new_vertex(const Vec2& p);
   int new_edge(const Curve& c, const GeneratorList& g);

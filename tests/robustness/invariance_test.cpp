@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "backprojection/explicit.h"
@@ -89,6 +90,14 @@ void expect_invariant(const Scene& base, bool complete, size_t max_probes = 60) 
   if (complete) {
     EXPECT_TRUE(ref_report.pass()) << ref_report.faces_complete << " of " << ref_report.faces_checked;
   }
+  // What is compared, printed per scene and similarity: bounded faces summed over every
+  // (receiver polygon, emitter) mesh, and of those the umbra faces (classes from the explicit
+  // backprojection at each face).
+  auto report_counts = [](const std::string& what, const Meshed& m) {
+    std::printf("[ report   ] %s: %ld faces on %ld receiver meshes (%ld light, %ld penumbra, %ld umbra)\n", what.c_str(), m.stats.s,
+                m.stats.receivers, m.bp_stats.faces_light, m.bp_stats.faces_penumbra, m.bp_stats.faces_umbra);
+  };
+  report_counts(base.source, *ref);
   const double size = ref->scene.bounds().extent();
   const ExplicitBackprojector ex0(ref->scene, *ref->tracer);
   const std::vector<Probe> pr = probes(*ref, max_probes);
@@ -102,6 +111,7 @@ void expect_invariant(const Scene& base, bool complete, size_t max_probes = 60) 
       EXPECT_TRUE(report.pass()) << report.faces_complete << " of " << report.faces_checked;
     }
     const MeshSummary got = summarize(*moved, report, complete);
+    report_counts(base.source + ", " + s.name, *moved);
     EXPECT_EQ(face_count(got), face_count(want));
     EXPECT_EQ(summary_difference(want, got), "");
     const ExplicitBackprojector ex1(moved->scene, *moved->tracer);
