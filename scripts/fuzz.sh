@@ -49,7 +49,9 @@ seed_mesh() {  # a few byte strings: each outline and scale with segments, ellip
 }
 
 run() {
-  local t="$1" seeds="$B/seeds/$1" corpus="$B/corpus/$1"; shift
+  # PENUMBRA_FUZZ_SEGMENTS=1 (fuzz_mesh, segments only) keeps a corpus and log of its own.
+  local t="$1" name="$1${PENUMBRA_FUZZ_SEGMENTS:+_segments}"; shift
+  local seeds="$B/seeds/$name" corpus="$B/corpus/$name"
   rm -rf "$seeds"; mkdir -p "$corpus" "$B/artifacts"
   case "$t" in
     fuzz_obj) seed_obj "$seeds" ;;
@@ -57,18 +59,18 @@ run() {
     fuzz_mesh) seed_mesh "$seeds" ;;
     *) echo "fuzz.sh: unknown target '$t'" >&2; exit 2 ;;
   esac
-  echo "fuzz.sh: $t for ${seconds}s ($(ls "$seeds" | wc -l) seeds, $(ls "$corpus" | wc -l) in corpus)" >&2
-  local log="$B/logs/$t.log" rc=0
+  echo "fuzz.sh: $name for ${seconds}s ($(ls "$seeds" | wc -l) seeds, $(ls "$corpus" | wc -l) in corpus)" >&2
+  local log="$B/logs/$name.log" rc=0
   mkdir -p "$B/logs"
   ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     "$B/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=16384 \
-    -print_final_stats=1 -artifact_prefix="$B/artifacts/$t-" "$@" "$corpus" "$seeds" 2>"$log" || rc=$?
+    -print_final_stats=1 -artifact_prefix="$B/artifacts/$name-" "$@" "$corpus" "$seeds" 2>"$log" || rc=$?
   if [ $rc -ne 0 ]; then
     tail -n 60 "$log" >&2
-    echo "fuzz.sh: $t FAILED (exit $rc); full log $log, input in $B/artifacts/" >&2
+    echo "fuzz.sh: $name FAILED (exit $rc); full log $log, input in $B/artifacts/" >&2
     return $rc
   fi
-  echo "fuzz.sh: $t ok: $(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$') executions, corpus $(ls "$corpus" | wc -l) (log $log)" >&2
+  echo "fuzz.sh: $name ok: $(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$') executions, corpus $(ls "$corpus" | wc -l) (log $log)" >&2
 }
 
 if [ "$target" = all ]; then

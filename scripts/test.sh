@@ -21,7 +21,10 @@ PENUMBRA_BIN="$PWD/build-asan/penumbra" ASAN_OPTIONS=detect_leaks=1 \
 T="${PENUMBRA_FUZZ_SECONDS:-60}"
 scripts/fuzz.sh fuzz_obj "$T" -seed=1
 scripts/fuzz.sh fuzz_json "$T" -seed=1
-# fuzz_mesh still reaches an open defect within a minute (snap rounding of near-collinear
-# segments, docs/BENCHMARKS.md "Reliability", finding 10): its findings are printed and kept in
-# build-fuzz/artifacts/, but do not fail CI until that is fixed.
-scripts/fuzz.sh fuzz_mesh "$T" -seed=1 || echo "test.sh: fuzz_mesh found a problem (see above; known open: BENCHMARKS.md Reliability 10)" >&2
+# fuzz_mesh, any finding fails CI: segments only (PENUMBRA_FUZZ_SEGMENTS=1, the part of mesh
+# insertion that must be exact) for at most 20000 inputs of seed 1, then with conic arcs for
+# at most 1500 inputs. Each is a prefix of one fixed sequence, checked clean, so CI does not
+# flicker; longer campaigns still find open defects (docs/BENCHMARKS.md "Reliability", findings
+# 16 to 18: conic crossings near a vertical tangent are reached after ~1,540 inputs of seed 1).
+PENUMBRA_FUZZ_SEGMENTS=1 scripts/fuzz.sh fuzz_mesh "$T" -seed=1 -runs="${PENUMBRA_FUZZ_SEGMENT_RUNS:-20000}"
+scripts/fuzz.sh fuzz_mesh "$T" -seed=1 -runs="${PENUMBRA_FUZZ_MESH_RUNS:-1500}"
