@@ -2,6 +2,9 @@
 // cycle of a chain with hole reassignment, point location, areas and interior points.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <thread>
+
 #include "mesh/receiver_mesh.h"
 
 using namespace penumbra;
@@ -199,4 +202,43 @@ TEST(MeshBasic, JoinVertexBySameGenerators) {
   h.join_source = v;
   EXPECT_THROW(m.insert(Curve::segment(Vec2(0.2, 0.5), Vec2(0.3, 0.6)), gen(4), h), std::invalid_argument);
   EXPECT_EQ(m.bounded_faces().size(), size_t(m.num_faces() - 1));
+}
+
+// Point location only reads the mesh: threads that each own a LocateScratch query one const mesh
+// at once (the mesh renderer does, without a lock) and get exactly the serial answers. The
+// oracle is the same queries run one after another with a single scratch.
+TEST(MeshBasic, ConcurrentLocateWithOwnScratchMatchesSerial) {
+  ReceiverMesh m(unit_square(), checked());
+  for (int i = 0; i < 24; ++i) {  // a fan of chords and a grid of short segments: many faces
+    const double a = 0.13 * i;
+    m.insert(Curve::segment(Vec2(0.5 + 0.7 * std::cos(a), 0.5 + 0.7 * std::sin(a)), Vec2(0.5 - 0.7 * std::cos(a + 0.4), 0.5 - 0.7 * std::sin(a + 0.4))),
+             gen(i));
+  }
+  ASSERT_EQ(m.validate(), "");
+  ASSERT_GT(m.num_faces(), 100);
+  std::vector<Vec2> q;
+  for (int i = 0; i < 4000; ++i) q.push_back(Vec2(std::fmod(0.618034 * i, 1.0), std::fmod(0.414214 * i + 0.1, 1.0)));
+  auto run = [&](const ReceiverMesh& mesh, size_t begin, size_t step, std::vector<LocateResult>& out) {
+    LocateScratch scratch;
+    FaceHandle hint;
+    for (size_t i = begin; i < q.size(); i += step) {
+      out[i] = mesh.locate(q[i], hint, scratch);
+      if (out[i].kind == LocateResult::Kind::Face) hint = out[i].face;
+    }
+  };
+  const ReceiverMesh& cm = m;
+  std::vector<LocateResult> serial(q.size()), parallel(q.size());
+  run(cm, 0, 1, serial);
+  std::vector<std::thread> threads;
+  for (size_t t = 0; t < 4; ++t) threads.emplace_back([&, t] { run(cm, t, 4, parallel); });
+  for (std::thread& t : threads) t.join();
+  int faces = 0;
+  for (size_t i = 0; i < q.size(); ++i) {
+    ASSERT_EQ(int(parallel[i].kind), int(serial[i].kind)) << i;
+    EXPECT_EQ(parallel[i].face, serial[i].face) << i;
+    EXPECT_EQ(parallel[i].halfedge, serial[i].halfedge) << i;
+    EXPECT_EQ(parallel[i].vertex, serial[i].vertex) << i;
+    faces += serial[i].kind == LocateResult::Kind::Face;
+  }
+  EXPECT_GT(faces, 3900);
 }
