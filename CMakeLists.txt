@@ -93,6 +93,12 @@ else()
   add_test(NAME viewer/skipped COMMAND sh -c "echo 'SKIP: viewer tests need node and npm ci in viewer/ (scripts/setup.sh)'; exit 77")
   set_tests_properties(viewer/skipped PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+# No #include in src/ goes up the layer DAG (docs/ARCHITECTURE.md); the second test shows the
+# check fails on a fixture whose geometry/ includes scene/.
+add_test(NAME layers/src COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR}/src -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake)
+add_test(NAME layers/catches_upward_include
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR}/tests/data/layers-up -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake)
+set_tests_properties(layers/catches_upward_include PROPERTIES PASS_REGULAR_EXPRESSION "geometry may not include scene")
 include(GoogleTest)
 gtest_discover_tests(penumbra_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
 

@@ -1,5 +1,7 @@
 #include "backprojection/classify.h"
 
+#include <chrono>
+
 namespace penumbra {
 
 void classify_faces(DiscontinuityMesh& dm, const MeshBackprojections& bps, ClassificationStats* stats) {
@@ -41,6 +43,24 @@ void classify_faces(DiscontinuityMesh& dm, const MeshBackprojections& bps, Class
     st.penumbral_groups += groups;
   }
   if (stats) *stats = st;
+}
+
+MeshBackprojections compute_backprojections(DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method,
+                                            int threads, BackprojectionStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  BackprojectionStats st;
+  MeshBackprojections out = backproject_faces(dm, tracer, method, threads, &st);
+  if (method != BpMethod::None) {
+    const auto t_classify = std::chrono::steady_clock::now();
+    ClassificationStats cs;
+    classify_faces(dm, out, &cs);
+    st.faces_light = cs.light, st.faces_penumbra = cs.penumbra, st.faces_umbra = cs.umbra;
+    st.penumbral_groups = cs.penumbral_groups;
+    st.time_classify_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_classify).count();
+    st.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  if (stats) *stats = st;
+  return out;
 }
 
 }  // namespace penumbra

@@ -17,4 +17,10 @@ struct ClassificationStats {
 // `bps` (faces without lists stay Unknown, outside every group).
 void classify_faces(DiscontinuityMesh& dm, const MeshBackprojections& bps, ClassificationStats* stats);
 
+// Both stages after meshing: backproject_faces (incremental.h), then classify_faces (unless the
+// method is None: the faces then stay Unknown). The classification counts and time go into
+// `stats` too (time_s includes the classification).
+MeshBackprojections compute_backprojections(DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method,
+                                            int threads, BackprojectionStats* stats);
+
 }  // namespace penumbra

@@ -61,7 +61,6 @@
 #include <optional>
 
 #include "accel/ray_tracer.h"
-#include "backprojection/classify.h"
 #include "backprojection/explicit.h"
 #include "geometry/polygon.h"
 #include "scene/error.h"
@@ -581,8 +580,8 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
 
 // ---- drivers ----------------------------------------------------------------------------
 
-MeshBackprojections compute_backprojections(DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method,
-                                            int threads, BackprojectionStats* stats) {
+MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method, int threads,
+                                      BackprojectionStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
   MeshBackprojections out;
   out.method = method;
@@ -753,13 +752,6 @@ MeshBackprojections compute_backprojections(DiscontinuityMesh& dm, const RayTrac
   }
   st.distinct = out.store.size();
   st.stored_elements = out.store.stored_elements();
-  // The classes are a reading of the lists (classify.h).
-  const auto t_classify = std::chrono::steady_clock::now();
-  ClassificationStats cs;
-  classify_faces(dm, out, &cs);
-  st.faces_light = cs.light, st.faces_penumbra = cs.penumbra, st.faces_umbra = cs.umbra;
-  st.penumbral_groups = cs.penumbral_groups;
-  st.time_classify_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_classify).count();
   st.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (stats) *stats = st;
   return out;

@@ -70,10 +70,10 @@ struct MeshBackprojections {
 };
 
 // Fills every bounded face's backprojection slot of `dm` (the meshes are owned by `dm`; the
-// slots index the returned store), then the faces' classes and penumbral groups from them.
-// threads: 0 all cores.
-MeshBackprojections compute_backprojections(DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method,
-                                            int threads, BackprojectionStats* stats);
+// slots index the returned store). The classes are the next stage (classify.h, which also has
+// compute_backprojections: both stages). threads: 0 all cores.
+MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method, int threads,
+                                      BackprojectionStats* stats);
 
 // One crossing (exposed for the tests): the lists of the face on the other side of an edge with
 // generators `gens`, from the lists `from` of a face with interior point q_from; q_to a point of

@@ -11,7 +11,6 @@
 #include "accel/ray_tracer.h"
 #include "backprojection/explicit.h"
 #include "geometry/irradiance.h"
-#include "io/mesh_json.h"
 #include "util/random.h"
 
 namespace penumbra {

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "accel/ray_tracer.h"
+#include "backprojection/classify.h"
 #include "cli/cli_util.h"
 #include "cli/commands.h"
 #include "backprojection/incremental.h"
@@ -48,17 +49,17 @@ void add_mesh_command(CommandLine& cli) {
     DiscontinuityMesh dm = build_discontinuity_mesh(scene, mo, &st);
     BackprojectionStats bst;
     const MeshBackprojections bps = compute_backprojections(dm, tracer, parse_bp_method(o->bp), o->threads, &bst);
-    auto bp_json = [&](nlohmann::json& j) {
+    auto bp_json = [&](nlohmann::json& j, bool timings) {
       j["bp_method"] = bst.method;
-      j["bp_time_s"] = bst.time_s;
+      if (timings) j["bp_time_s"] = bst.time_s;
       j["bp_fallbacks"] = bst.fallbacks;
       j["bp"] = {{"faces", bst.faces}, {"explicit_faces", bst.explicit_faces}, {"crossings", bst.crossings},
                  {"multi_generator_crossings", bst.multi_generator}, {"seeded_light_umbra", bst.seeded},
                  {"explicit_starts", bst.explicit_starts}, {"probe_rejections", bst.probe_rejections},
                  {"fallback_reasons", {{"d0", bst.fallback_d0}, {"no_rule", bst.fallback_no_rule},
                                        {"check", bst.fallback_check}, {"multi", bst.fallback_multi}}},
-                 {"distinct_backprojections", bst.distinct}, {"stored_elements", bst.stored_elements},
-                 {"classify_time_s", bst.time_classify_s}};
+                 {"distinct_backprojections", bst.distinct}, {"stored_elements", bst.stored_elements}};
+      if (timings) j["bp"]["classify_time_s"] = bst.time_classify_s;
       // The classes are read from the backprojections (none without them).
       j["faces"] = {{"light", bst.faces_light}, {"penumbra", bst.faces_penumbra}, {"umbra", bst.faces_umbra}};
       j["penumbral_groups"] = bst.penumbral_groups;
@@ -78,8 +79,8 @@ void add_mesh_command(CommandLine& cli) {
     }
     if (!o->out.empty()) {
       nlohmann::json j = mesh_to_json(dm, &bps);
-      j["stats"] = stats_to_json(st);
-      bp_json(j["stats"]);
+      j["stats"] = stats_to_json(st, false);  // no timings: the same input gives the same file
+      bp_json(j["stats"], false);
       write_json_file(j, o->out);
       std::printf("wrote %s\n", o->out.c_str());
     }
@@ -87,7 +88,7 @@ void add_mesh_command(CommandLine& cli) {
       nlohmann::json j = stats_to_json(st);
       j["scene"] = scene.source;
       j["command_time_s"] = seconds_since(t0);
-      bp_json(j);
+      bp_json(j, true);
       write_json_file(j, o->stats);
     }
     std::printf("%s: n=%ld polygons, %ld receivers, s=%ld faces (%ld light, %ld penumbra, %ld umbra), %ld penumbral groups, "

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "accel/ray_tracer.h"
+#include "backprojection/classify.h"
 #include "backprojection/verifier.h"
 #include "cli/cli_util.h"
 #include "cli/commands.h"

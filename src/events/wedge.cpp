@@ -47,16 +47,6 @@ double Wedge::lambda(double t, const Vec3& x) const {
   return (x - O).dot(r) / r.squaredNorm();
 }
 
-SceneAdjacency::SceneAdjacency(const Scene& scene)
-    : vertex_edges(scene.vertices.size()), vertex_polygons(scene.vertices.size()) {
-  for (EdgeId e = 0; e < EdgeId(scene.edges.size()); ++e) {
-    vertex_edges[scene.edges[e].v0].push_back(e);
-    vertex_edges[scene.edges[e].v1].push_back(e);
-  }
-  for (PolygonId f = 0; f < PolygonId(scene.polygons.size()); ++f)
-    for (VertexId v : scene.polygons[f].vertices) vertex_polygons[v].push_back(f);
-}
-
 // Returns the side (+1/-1, 0 if all faces in the plane) or 2 when not supporting.
 static int support_side_edge(const Scene& scene, EdgeId e, const Vec3& n, double tol) {
   int side = 0;

@@ -16,6 +16,7 @@
 
 #include "geometry/vec.h"
 #include "mesh/generator.h"
+#include "scene/adjacency.h"
 #include "scene/scene.h"
 
 namespace penumbra {
@@ -50,13 +51,6 @@ struct Wedge {
   double ray_of(const Vec3& x) const;
   // Position of x along ray t: 0 at O(t), 1 at F(t).
   double lambda(double t, const Vec3& x) const;
-};
-
-// Scene connectivity the wedge tests need: for each vertex, its incident edges and polygons.
-struct SceneAdjacency {
-  std::vector<std::vector<EdgeId>> vertex_edges;
-  std::vector<std::vector<PolygonId>> vertex_polygons;
-  explicit SceneAdjacency(const Scene& scene);
 };
 
 // Does the plane (n, offset) support the object at edge e, i.e. do the faces at e lie locally on

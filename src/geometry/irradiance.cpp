@@ -69,9 +69,10 @@ double polygon_irradiance_factor(const PolygonWithHoles& poly, const Vec3& P, co
   return f;
 }
 
-RGB irradiance_from_emitter(const Emitter& emitter, const Vec3& P, const Vec3& n) {
-  if (!(emitter.normal.dot(P) - emitter.offset > 0)) return RGB::Zero();
-  return emitter.radiance * polygon_irradiance_factor(emitter.vertices, P, n);
+double emitter_irradiance_factor(const std::vector<Vec3>& vertices, const Vec3& normal, double offset, const Vec3& P,
+                                 const Vec3& n) {
+  if (!(normal.dot(P) - offset > 0)) return 0;
+  return polygon_irradiance_factor(vertices, P, n);
 }
 
 }  // namespace penumbra

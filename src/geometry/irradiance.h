@@ -27,7 +27,6 @@
 #include <vector>
 
 #include "geometry/vec.h"
-#include "scene/scene.h"
 
 namespace penumbra {
 
@@ -50,8 +49,9 @@ struct PolygonWithHoles {
 // clockwise-hole convention) is added, which subtracts its area as well.
 double polygon_irradiance_factor(const PolygonWithHoles& poly, const Vec3& P, const Vec3& n);
 
-// Unoccluded irradiance at P (normal n) from an emitter: radiance * F(emitter polygon), and 0
-// when P is behind or on the emitter's plane (it emits on its front side only).
-RGB irradiance_from_emitter(const Emitter& emitter, const Vec3& P, const Vec3& n);
+// F of a one-sided emitting polygon (plane normal . x = offset, emitting towards `normal`):
+// F(vertices), and 0 when P is behind or on that plane (it emits on its front side only).
+double emitter_irradiance_factor(const std::vector<Vec3>& vertices, const Vec3& normal, double offset, const Vec3& P,
+                                 const Vec3& n);
 
 }  // namespace penumbra

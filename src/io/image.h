@@ -1,27 +1,11 @@
-// Linear RGB float images and their files: EXR stores linear floats, PNG stores a
-// tone-mapped sRGB rendering of them. The format follows the file extension.
+// Image files: EXR stores linear floats, PNG stores a tone-mapped sRGB rendering of them. The
+// format follows the file extension.
 #pragma once
 #include <string>
-#include <vector>
 
-#include "geometry/vec.h"
+#include "render/image.h"
 
 namespace penumbra {
-
-class Image {
- public:
-  Image() = default;
-  Image(int width, int height) : width_(width), height_(height), pixels_(size_t(width) * height, RGB::Zero()) {}
-  int width() const { return width_; }
-  int height() const { return height_; }
-  RGB& at(int x, int y) { return pixels_[size_t(y) * width_ + x]; }
-  const RGB& at(int x, int y) const { return pixels_[size_t(y) * width_ + x]; }
-  const std::vector<RGB>& pixels() const { return pixels_; }
-
- private:
-  int width_ = 0, height_ = 0;
-  std::vector<RGB> pixels_;
-};
 
 // Writes by extension (.exr linear float, .png sRGB 8-bit with `exposure` scaling, values
 // clamped). Throws InputError when the extension is unknown or the file cannot be written.
@@ -29,12 +13,5 @@ void write_image(const Image& image, const std::string& path, double exposure = 
 // Throws the same InputError as write_image for an unknown extension, before any work is done.
 void check_image_path(const std::string& path);
 Image read_exr(const std::string& path);
-
-// Root-mean-square difference over all channels of all pixels (same size required).
-double rmse(const Image& a, const Image& b);
-
-// Exposure that maps the 99th percentile of luminance to 0.9 before the sRGB curve, so a PNG of
-// any scene is legible without a user-chosen scale.
-double auto_exposure(const Image& image);
 
 }  // namespace penumbra

@@ -9,15 +9,6 @@ nlohmann::json vec3(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
 
 }  // namespace
 
-const char* face_class_name(FaceClass c) {
-  switch (c) {
-    case FaceClass::Light: return "light";
-    case FaceClass::Penumbra: return "penumbra";
-    case FaceClass::Umbra: return "umbra";
-    default: return "unknown";
-  }
-}
-
 nlohmann::json mesh_to_json(const DiscontinuityMesh& dm, const MeshBackprojections* bps) {
   const Scene& scene = dm.scene();
   nlohmann::json j;
@@ -107,33 +98,44 @@ nlohmann::json mesh_to_json(const DiscontinuityMesh& dm, const MeshBackprojectio
 
 // Table 2's EEE columns: Queue EEE (edges of the polygons in an edge's volume, per edge), EEE k
 // (edges examined per edge), EEE Surf. and EEE Time; E_eEE apart.
-static nlohmann::json eee_stats_json(const EeeCounts& c) {
+static nlohmann::json eee_stats_json(const EeeCounts& c, bool timings) {
   const double q = c.queue ? double(c.queue) : 1.0;
-  return {{"eeee", {{"tagged_vertices", c.eeee_vertices}, {"surfaces", c.eeee_surfaces}, {"segments", c.eeee_segments},
-                    {"time_s", c.time_eeee_s}}},
+  nlohmann::json j = {{"eeee", {{"tagged_vertices", c.eeee_vertices}, {"surfaces", c.eeee_surfaces}, {"segments", c.eeee_segments}}},
           {"nonemitter", {{"edges_queued", c.queue}, {"queue_eee", double(c.candidates) / q}, {"eee_k", double(c.examined) / q},
                           {"quadrics", c.quadrics}, {"culled", c.culled}, {"surfaces", c.surfaces},
-                          {"segments", c.eee_segments}, {"time_s", c.time_eee_identify_s}}},
+                          {"segments", c.eee_segments}}},
           {"cast", {{"surfaces", c.cast.surfaces}, {"polygons_tested", c.cast.polygons_tested}, {"pieces", c.cast.pieces},
-                    {"events", c.cast.events}, {"time_s", c.time_cast_s}}},
-          {"arcs_inserted", c.arcs}, {"pieces_dropped", c.dropped}, {"insert_time_s", c.time_insert_s}};
+                    {"events", c.cast.events}}},
+          {"arcs_inserted", c.arcs}, {"pieces_dropped", c.dropped}};
+  if (timings) {
+    j["eeee"]["time_s"] = c.time_eeee_s;
+    j["nonemitter"]["time_s"] = c.time_eee_identify_s;
+    j["cast"]["time_s"] = c.time_cast_s;
+    j["insert_time_s"] = c.time_insert_s;
+  }
+  return j;
 }
 
-nlohmann::json stats_to_json(const MeshingStats& s) {
-  return {{"n", s.n}, {"e", s.e}, {"emitters", s.emitters}, {"s", s.s}, {"receivers", s.receivers}, {"m_avg", s.m_avg}, {"m_max", s.m_max},
+nlohmann::json stats_to_json(const MeshingStats& s, bool timings) {
+  nlohmann::json ne = {{"vertices", s.nonemitter_ev_vertices}, {"edges_examined", s.nonemitter_ev_edges_examined},
+                       {"ev_k", s.nonemitter_ev_vertices ? double(s.nonemitter_ev_edges_examined) / double(s.nonemitter_ev_vertices) : 0.0},
+                       {"surfaces", s.wedges_nonemitter_ev}, {"segments", s.nonemitter_ev_segments}};
+  nlohmann::json j = {{"n", s.n}, {"e", s.e}, {"emitters", s.emitters}, {"s", s.s}, {"receivers", s.receivers}, {"m_avg", s.m_avg}, {"m_max", s.m_max},
           {"l_avg", s.l_avg}, {"p_avg", s.p_avg}, {"insertions", s.insertions},
           {"wedges", {{"emitter_vertex_edge", s.wedges_emitter_vertex_edge}, {"emitter_edge_vertex", s.wedges_emitter_edge_vertex},
                       {"maximal", s.wedges_maximal}, {"candidate_pairs", s.wedge_candidates}}},
-          {"nonemitter_ev", {{"vertices", s.nonemitter_ev_vertices}, {"edges_examined", s.nonemitter_ev_edges_examined},
-                             {"ev_k", s.nonemitter_ev_vertices ? double(s.nonemitter_ev_edges_examined) / double(s.nonemitter_ev_vertices) : 0.0},
-                             {"surfaces", s.wedges_nonemitter_ev}, {"segments", s.nonemitter_ev_segments}, {"time_s", s.time_nonemitter_ev_s},
-                             {"cast_time_s", s.time_nonemitter_ev_cast_s}}},
-          {"eee", eee_stats_json(s.eee)},
+          {"eee", eee_stats_json(s.eee, timings)},
           {"d0_segments", s.d0_segments}, {"event_segments", s.event_segments}, {"grid", s.grid},
-          {"grid_resolution", s.grid_resolution},
-          {"time_s", s.time_s},
-          {"time_breakdown_s", {{"grid_and_d0", s.time_grid_s}, {"wedges", s.time_wedges_s}, {"cast", s.time_cast_s},
-                                {"insert", s.time_insert_s}}}};
+          {"grid_resolution", s.grid_resolution}};
+  if (timings) {
+    ne["time_s"] = s.time_nonemitter_ev_s;
+    ne["cast_time_s"] = s.time_nonemitter_ev_cast_s;
+    j["time_s"] = s.time_s;
+    j["time_breakdown_s"] = {{"grid_and_d0", s.time_grid_s}, {"wedges", s.time_wedges_s}, {"cast", s.time_cast_s},
+                             {"insert", s.time_insert_s}};
+  }
+  j["nonemitter_ev"] = std::move(ne);
+  return j;
 }
 
 }  // namespace penumbra

@@ -15,7 +15,8 @@ struct MeshBackprojections;
 // With `bps`, each face also names its backprojection (an index into the top-level
 // "backprojections" table, which holds each distinct list set once, as the store does).
 nlohmann::json mesh_to_json(const DiscontinuityMesh& mesh, const MeshBackprojections* bps = nullptr);
-nlohmann::json stats_to_json(const MeshingStats& stats);
-const char* face_class_name(FaceClass c);
+// The paper's Table 1 statistics; with `timings` also the times (for --stats: the mesh file
+// leaves them out, so the same input gives the same file).
+nlohmann::json stats_to_json(const MeshingStats& stats, bool timings = true);
 
 }  // namespace penumbra

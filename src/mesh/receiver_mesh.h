@@ -47,8 +47,18 @@ using HalfedgeHandle = MeshHandle<struct MeshHalfedgeTag>;
 using EdgeHandle = MeshHandle<struct MeshEdgeTag>;
 using FaceHandle = MeshHandle<struct MeshFaceTag>;
 
-// Light / penumbra / umbra classification of a face (filled by the backprojection issue).
+// Light / penumbra / umbra classification of a face, read from its backprojection
+// (backprojection/classify.h).
 enum class FaceClass : unsigned char { Unknown, Light, Penumbra, Umbra };
+// "light", "penumbra", "umbra" or "unknown": the names of the mesh file (docs/MESH_FORMAT.md).
+constexpr const char* face_class_name(FaceClass c) {
+  switch (c) {
+    case FaceClass::Light: return "light";
+    case FaceClass::Penumbra: return "penumbra";
+    case FaceClass::Umbra: return "umbra";
+    default: return "unknown";
+  }
+}
 
 // The paper's lonely / dangly edges, and ordinary edges with two different faces.
 enum class EdgeKind : unsigned char { Regular, Dangly, Lonely };

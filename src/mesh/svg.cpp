@@ -5,7 +5,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "io/output_file.h"
 
 namespace penumbra {
 
@@ -84,10 +83,6 @@ std::string mesh_to_svg(const ReceiverMesh& m, const SvgOptions& opt) {
   }
   o << "</svg>\n";
   return o.str();
-}
-
-void write_mesh_svg(const ReceiverMesh& m, const std::string& path, const SvgOptions& opt) {
-  write_output_text(path, mesh_to_svg(m, opt));  // whole or not at all (io/output_file.h)
 }
 
 }  // namespace penumbra

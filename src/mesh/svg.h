@@ -19,8 +19,7 @@ struct SvgOptions {
 const char* svg_colour(SurfaceType t);
 const char* svg_colour(FaceClass c);
 
+// The SVG document (callers write it with io/output_file.h: whole or not at all).
 std::string mesh_to_svg(const ReceiverMesh& m, const SvgOptions& opt = SvgOptions());
-// Writes mesh_to_svg to path; throws std::runtime_error when the file cannot be written.
-void write_mesh_svg(const ReceiverMesh& m, const std::string& path, const SvgOptions& opt = SvgOptions());
 
 }  // namespace penumbra

@@ -3,7 +3,7 @@
 #pragma once
 #include <vector>
 
-#include "io/image.h"
+#include "render/image.h"
 
 namespace penumbra {
 

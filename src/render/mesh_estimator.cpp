@@ -6,6 +6,8 @@
 #include <cmath>
 #include <algorithm>
 
+#include "backprojection/classify.h"
+
 namespace penumbra {
 
 FaceHandle locate_face(const ReceiverMesh& m, const Vec2& p, FaceHandle hint, LocateScratch& scratch) {

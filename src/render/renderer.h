@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "io/image.h"
+#include "render/image.h"
 #include "render/estimator.h"
 #include "render/pixel_sampler.h"
 

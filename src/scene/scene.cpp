@@ -1,6 +1,12 @@
 #include "scene/scene.h"
 
+#include "geometry/irradiance.h"
+
 namespace penumbra {
+
+RGB irradiance_from_emitter(const Emitter& emitter, const Vec3& P, const Vec3& n) {
+  return emitter.radiance * emitter_irradiance_factor(emitter.vertices, emitter.normal, emitter.offset, P, n);
+}
 
 Bounds3 Scene::bounds() const {
   Bounds3 b;

@@ -53,6 +53,10 @@ struct Emitter {
   RGB radiance = RGB::Zero();
 };
 
+// Unoccluded irradiance at P (normal n) from an emitter: radiance * F(emitter polygon)
+// (geometry/irradiance.h), and 0 when P is behind or on the emitter's plane.
+RGB irradiance_from_emitter(const Emitter& emitter, const Vec3& P, const Vec3& n);
+
 struct Camera {
   std::string name = "default";
   Vec3 eye = Vec3(0, -5, 1);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <random>
 
+#include "backprojection/classify.h"
 #include "backprojection/explicit.h"
 #include "backprojection/instance.h"
 #include "backprojection/verifier.h"

@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "backprojection/classify.h"
 #include "backprojection/explicit.h"
 #include "backprojection/face_backprojection.h"
 #include "backprojection/incremental.h"

@@ -2,6 +2,7 @@
 // fails a planted error (one face's lists corrupted) — the verifier must be able to fail.
 #include <gtest/gtest.h>
 
+#include "backprojection/classify.h"
 #include "backprojection/verifier.h"
 #include "face_bp_support.h"
 

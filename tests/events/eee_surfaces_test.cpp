@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "../backprojection/face_bp_support.h"
+#include "backprojection/classify.h"
 #include "backprojection/explicit.h"
 #include "backprojection/verifier.h"
 #include "events/eee_surfaces.h"

@@ -8,6 +8,7 @@
 #include <map>
 
 #include "accel/ray_tracer.h"
+#include "backprojection/classify.h"
 #include "backprojection/explicit.h"
 #include "backprojection/incremental.h"
 #include "events/discontinuity_mesh.h"

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "../backprojection/face_bp_support.h"
+#include "backprojection/classify.h"
 #include "backprojection/explicit.h"
 #include "backprojection/verifier.h"
 #include "events/nonemitter_ev.h"

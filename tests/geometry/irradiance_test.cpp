@@ -187,18 +187,13 @@ TEST(Irradiance, NoNaNOnEmitterPlaneAndDegenerateEdges) {
   EXPECT_NO_THROW(polygon_irradiance_factor(r, Vec3(NAN, 0, 0), Vec3::UnitZ()));
 }
 
-TEST(Irradiance, FromEmitterFrontSideOnly) {
-  Emitter e;
-  e.vertices = ceiling_rect(0, 1, 0, 1, 2);
-  e.normal = -Vec3::UnitZ();
-  e.offset = -2;
-  e.radiance = RGB(1, 2, 3);
-  const RGB E = irradiance_from_emitter(e, Vec3::Zero(), Vec3::UnitZ());
+TEST(Irradiance, EmitterFrontSideOnly) {
+  const std::vector<Vec3> e = ceiling_rect(0, 1, 0, 1, 2);  // emits downwards: plane -z . x = -2
+  const Vec3 normal = -Vec3::UnitZ();
   const double f = M_PI * parallel_corner_F(1, 1, 2);
-  EXPECT_NEAR(E[0], f, 1e-12);
-  EXPECT_NEAR(E[2], 3 * f, 1e-12);
-  EXPECT_EQ(irradiance_from_emitter(e, Vec3(0, 0, 3), -Vec3::UnitZ()).matrix().norm(), 0.0);  // behind
-  EXPECT_EQ(irradiance_from_emitter(e, Vec3(0.5, 0.5, 2), -Vec3::UnitZ()).matrix().norm(), 0.0);  // on plane
+  EXPECT_NEAR(emitter_irradiance_factor(e, normal, -2, Vec3::Zero(), Vec3::UnitZ()), f, 1e-12);
+  EXPECT_EQ(emitter_irradiance_factor(e, normal, -2, Vec3(0, 0, 3), -Vec3::UnitZ()), 0.0);      // behind
+  EXPECT_EQ(emitter_irradiance_factor(e, normal, -2, Vec3(0.5, 0.5, 2), -Vec3::UnitZ()), 0.0);  // on plane
 }
 
 // ---- triangulation (used by accel/) ----

@@ -4,6 +4,7 @@
 
 #include <fstream>
 
+#include "io/output_file.h"
 #include "mesh/svg.h"
 
 using namespace penumbra;
@@ -40,7 +41,8 @@ TEST(MeshSvg, EdgesColouredByGeneratorFacesByClass) {
   EXPECT_EQ(count(svg, "<path fill-rule"), 2u);                  // two classified faces
   EXPECT_NE(svg.find(svg_colour(FaceClass::Umbra)), std::string::npos);
   const std::string path = ::testing::TempDir() + "/mesh_svg_test.svg";
-  write_mesh_svg(m, path);
+  write_output_text(path, svg);
   std::ifstream f(path);
-  EXPECT_TRUE(f.good());
+  const std::string back((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(back, svg);
 }

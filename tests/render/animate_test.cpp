@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "accel/ray_tracer.h"
+#include "backprojection/classify.h"
 #include "backprojection/verifier.h"
 #include "io/scene_loader.h"
 #include "render/animation.h"

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "accel/ray_tracer.h"
+#include "backprojection/classify.h"
 #include "backprojection/incremental.h"
 #include "backprojection/verifier.h"
 #include "events/discontinuity_mesh.h"

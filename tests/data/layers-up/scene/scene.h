@@ -1,0 +1,3 @@
+// Fixture of the layers/catches_upward_include test.
+#pragma once
+#include "geometry/vec.h"
