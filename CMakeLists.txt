@@ -50,8 +50,11 @@ target_link_libraries(penumbra_lib
          embree OpenEXR::OpenEXR tinyobjloader::tinyobjloader Threads::Threads
          penumbra_sanitizers
   PRIVATE penumbra_warnings)
-# CGAL's exact kernels need correct rounding; keep FP contraction off for predicates' sake.
+# CGAL's exact kernels need correct rounding.
 target_compile_options(penumbra_lib PUBLIC -frounding-math)
+# The static filters of the exact predicates bound the error of separately rounded products: a
+# fused multiply-add would break the bound (geometry/predicates.h).
+set_source_files_properties(src/geometry/predicates.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 add_executable(penumbra src/cli/main.cpp)
 target_link_libraries(penumbra PRIVATE penumbra_lib penumbra_warnings)

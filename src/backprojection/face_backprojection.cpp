@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "geometry/predicates.h"
+
 namespace penumbra {
 
 // ---- FaceBackprojection -------------------------------------------------------------------
@@ -231,15 +233,11 @@ BackprojectionInstance BackprojectionEvaluator::instance(const FaceBackprojectio
     for (int i = bp.loop_begin(k); i < bp.loop_end[k]; ++i) l.vertices.push_back({s.pos[i], bp.elements[i]});
     return l;
   };
-  auto inside = [&](int k, const Vec3& q) {  // crossing number in the emitter plane's (u, v)
-    bool in = false;
-    const int b = bp.loop_begin(k), e = bp.loop_end[k];
-    const double qx = q.dot(u), qy = q.dot(v);
-    for (int i = b, j = e - 1; i < e; j = i++) {
-      const double ix = s.pos[i].dot(u), iy = s.pos[i].dot(v), jx = s.pos[j].dot(u), jy = s.pos[j].dot(v);
-      if ((iy > qy) != (jy > qy) && qx < ix + (jx - ix) * (qy - iy) / (jy - iy)) in = !in;
-    }
-    return in;
+  std::vector<Vec2> loop2;
+  auto inside = [&](int k, const Vec3& q) {  // in the emitter plane's (u, v)
+    loop2.clear();
+    for (int i = bp.loop_begin(k); i < bp.loop_end[k]; ++i) loop2.emplace_back(s.pos[i].dot(u), s.pos[i].dot(v));
+    return point_in_polygon(loop2, Vec2(q.dot(u), q.dot(v))) == PolygonSide::Inside;
   };
   std::vector<int> outer;
   std::vector<double> area(bp.loops());

@@ -6,6 +6,7 @@
 
 #include "geometry/irradiance.h"
 #include "geometry/polygon.h"
+#include "geometry/predicates.h"
 
 namespace penumbra {
 
@@ -185,15 +186,14 @@ std::string validate(const BackprojectionInstance& inst, const Scene& scene, con
     for (size_t li = 0; li <= bp.holes.size(); ++li)
       for (const BpVertex& v : (li == 0 ? bp.outer : bp.holes[li - 1]).vertices) {
         const Vec2 q = fr.to2(v.position);
-        bool in = false, on = false;
+        bool on = false;  // within eps of the boundary
         for (size_t i = 0, j = m - 1; i < m; j = i++) {
           const Vec2 &a = e2[i], &b = e2[j];
           const Vec2 d = b - a;
           const double t = std::clamp(d.dot(q - a) / d.squaredNorm(), 0.0, 1.0);
           if ((a + t * d - q).norm() <= eps) on = true;
-          if ((a.y() > q.y()) != (b.y() > q.y()) && q.x() < d.x() * (q.y() - a.y()) / d.y() + a.x()) in = !in;
         }
-        if (!in && !on) return where(v) + ": outside the emitter";
+        if (!on && point_in_polygon(e2, q) == PolygonSide::Outside) return where(v) + ": outside the emitter";
       }
   return "";
 }

@@ -11,6 +11,7 @@
 #include "accel/ray_tracer.h"
 #include "backprojection/explicit.h"
 #include "geometry/irradiance.h"
+#include "geometry/predicates.h"
 #include "util/random.h"
 
 namespace penumbra {
@@ -159,15 +160,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
         for (const Vec2& q : pl) box.extend(q);
       // Crossing number over the face's boundary loops (outer and holes): an independent check
       // of point location.
-      auto inside = [&](const Vec2& q) {
-        bool in = false;
-        for (const auto& pl : loops)
-          for (size_t i = 0, j = pl.size() - 1; i < pl.size(); j = i++)
-            if ((pl[i].y() > q.y()) != (pl[j].y() > q.y()) &&
-                q.x() < pl[i].x() + (pl[j].x() - pl[i].x()) * (q.y() - pl[i].y()) / (pl[j].y() - pl[i].y()))
-              in = !in;
-        return in;
-      };
+      auto inside = [&](const Vec2& q) { return point_in_loops(loops, q) == PolygonSide::Inside; };
       Pcg32 rng(opt.seed, uint64_t(ri) * 1000003u + uint64_t(fi));
       for (int tries = 0; int(pts.size()) < opt.points_per_face && tries < 64 * opt.points_per_face; ++tries) {
         const Vec2 q(box.lo.x() + rng.uniform() * (box.hi.x() - box.lo.x()), box.lo.y() + rng.uniform() * (box.hi.y() - box.lo.y()));

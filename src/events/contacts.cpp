@@ -4,20 +4,12 @@
 #include <cmath>
 
 #include "geometry/polygon.h"
+#include "geometry/predicates.h"
 
 namespace penumbra {
 namespace {
 
-inline double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
-
-bool inside(const std::vector<Vec2>& poly, const Vec2& q) {
-  bool in = false;
-  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Vec2 &a = poly[i], &b = poly[j];
-    if ((a.y() > q.y()) != (b.y() > q.y()) && q.x() < a.x() + (b.x() - a.x()) * (q.y() - a.y()) / (b.y() - a.y())) in = !in;
-  }
-  return in;
-}
+bool inside(const std::vector<Vec2>& poly, const Vec2& q) { return point_in_polygon(poly, q) == PolygonSide::Inside; }
 
 }  // namespace
 

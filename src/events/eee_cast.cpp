@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "geometry/predicates.h"
+
 namespace penumbra {
 namespace {
 
@@ -55,12 +57,10 @@ bool inside_polygon(const std::vector<Vec3>& pts, const Vec3& normal, const Vec3
   for (int a = 1; a < 3; ++a)
     if (std::abs(normal[a]) > std::abs(normal[ax])) ax = a;
   const int i0 = (ax + 1) % 3, i1 = (ax + 2) % 3;
-  bool in = false;
-  for (size_t i = 0, j = pts.size() - 1; i < pts.size(); j = i++) {
-    const double yi = pts[i][i1], yj = pts[j][i1];
-    if ((yi > x[i1]) != (yj > x[i1]) && x[i0] < pts[i][i0] + (x[i1] - yi) * (pts[j][i0] - pts[i][i0]) / (yj - yi)) in = !in;
-  }
-  return in;
+  std::vector<Vec2> poly;
+  poly.reserve(pts.size());
+  for (const Vec3& p : pts) poly.emplace_back(p[i0], p[i1]);
+  return point_in_polygon(poly, Vec2(x[i0], x[i1])) == PolygonSide::Inside;
 }
 
 // The t where the rulings cross the boundary of the polygon `pts`: where a boundary edge meets

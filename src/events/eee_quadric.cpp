@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "geometry/predicates.h"
+
 namespace penumbra {
 namespace {
 
@@ -29,15 +31,7 @@ std::vector<double> quadratic_roots(double c0, double c1, double c2) {
 
 // Crossing-number test of a 2-D point against a simple polygon (either orientation).
 bool inside_outline(const Vec2& p, const std::vector<Vec2>& outline) {
-  bool in = false;
-  for (size_t i = 0, j = outline.size() - 1; i < outline.size(); j = i++) {
-    const Vec2& a = outline[i];
-    const Vec2& b = outline[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y()))
-      in = !in;
-  }
-  return in;
+  return point_in_polygon(outline, p) == PolygonSide::Inside;
 }
 
 }  // namespace

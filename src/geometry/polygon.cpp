@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "geometry/predicates.h"
+
 namespace penumbra {
 
 Vec3 newell_vector(const std::vector<Vec3>& poly) {
@@ -42,12 +44,6 @@ DropAxisFrame::DropAxisFrame(const Vec3& n) {
   if (n[drop] < 0) std::swap(i, j);
 }
 
-namespace {
-double orient2(const Vec2& a, const Vec2& b, const Vec2& c) {
-  return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-}
-}  // namespace
-
 std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec3>& poly, const Vec3& normal) {
   std::vector<std::array<int, 3>> tris;
   const int n = static_cast<int>(poly.size());
@@ -58,7 +54,7 @@ std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec3>& pol
   double area2 = 0;
   for (int k = 0; k < n; ++k) area2 += q[k].x() * q[(k + 1) % n].y() - q[(k + 1) % n].x() * q[k].y();
   const double sign = area2 >= 0 ? 1.0 : -1.0;  // orientation of the polygon in the frame
-  auto orient = [&](int a, int b, int c) { return sign * orient2(q[a], q[b], q[c]); };
+  auto orient = [&](int a, int b, int c) { return sign * orient2d(q[a], q[b], q[c]); };  // exact sign
 
   std::vector<int> ring(n);
   for (int k = 0; k < n; ++k) ring[k] = k;

@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "geometry/predicates.h"
+
 namespace penumbra {
 namespace {
 
@@ -19,14 +21,7 @@ using Tds = CGAL::Triangulation_data_structure_2<CGAL::Triangulation_vertex_base
 // points are constructed in double.
 using CDT = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_predicates_tag>;
 
-bool in_polygon(const std::vector<Vec2>& pl, const Vec2& q) {
-  bool in = false;
-  for (size_t i = 0, j = pl.size() - 1; i < pl.size(); j = i++)
-    if ((pl[i].y() > q.y()) != (pl[j].y() > q.y()) &&
-        q.x() < pl[i].x() + (pl[j].x() - pl[i].x()) * (q.y() - pl[i].y()) / (pl[j].y() - pl[i].y()))
-      in = !in;
-  return in;
-}
+bool in_polygon(const std::vector<Vec2>& pl, const Vec2& q) { return point_in_polygon(pl, q) == PolygonSide::Inside; }
 
 // Does segment ab meet the open rectangle r shrunk by eps (Liang–Barsky)?
 bool segment_meets_open_rect(const Vec2& a, const Vec2& b, const Rect2& r, double eps) {

@@ -5,7 +5,7 @@
 #include <array>
 #include <cmath>
 
-#include "mesh/predicates.h"
+#include "geometry/predicates.h"
 
 namespace penumbra {
 

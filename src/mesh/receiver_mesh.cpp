@@ -8,7 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "mesh/predicates.h"
+#include "geometry/predicates.h"
 
 namespace penumbra {
 

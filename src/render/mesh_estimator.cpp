@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "backprojection/classify.h"
+#include "geometry/predicates.h"
 
 namespace penumbra {
 
@@ -108,13 +109,7 @@ class MeshEstimator final : public IrradianceEstimator {
   bool inside(const FaceGeom& g, const Vec2& q) const {
     if (!g.straight || q.x() < g.box.lo.x() || q.x() > g.box.hi.x() || q.y() < g.box.lo.y() || q.y() > g.box.hi.y())
       return false;
-    bool in = false;
-    for (const auto& pl : g.loops)
-      for (size_t i = 0, j = pl.size() - 1; i < pl.size(); j = i++)
-        if ((pl[i].y() > q.y()) != (pl[j].y() > q.y()) &&
-            q.x() < pl[i].x() + (pl[j].x() - pl[i].x()) * (q.y() - pl[i].y()) / (pl[j].y() - pl[i].y()))
-          in = !in;
-    return in;
+    return point_in_loops(g.loops, q) == PolygonSide::Inside;  // on the boundary: ask locate
   }
   // The face of record ri containing p: the hint face or one of its neighbours when a
   // crossing-number test on their (straight) boundaries says so — the common case for

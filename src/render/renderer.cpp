@@ -16,6 +16,7 @@
 
 #include "accel/ray_tracer.h"
 #include "geometry/polygon.h"
+#include "geometry/predicates.h"
 #include "render/camera.h"
 #include "scene/error.h"
 #include "util/progress.h"
@@ -44,17 +45,10 @@ RGB emitter_seen(const Scene& scene, const Vec3& origin, const Vec3& dir, double
     const Vec3 q = origin + t * dir;
     // Crossing-number test in the emitter plane (the emitter may be non-convex).
     const Vec3 u = (e.vertices[1] - e.vertices[0]).normalized(), v = e.normal.cross(u);
-    bool inside = false;
-    const size_t m = e.vertices.size();
-    for (size_t i = 0, j = m - 1; i < m; j = i++) {
-      const Vec3 a = e.vertices[i] - q, b = e.vertices[j] - q;
-      const double ay = a.dot(v), by = b.dot(v);
-      if ((ay > 0) != (by > 0)) {
-        const double ax = a.dot(u), bx = b.dot(u);
-        if (ax + (bx - ax) * (0 - ay) / (by - ay) > 0) inside = !inside;
-      }
-    }
-    if (inside) {
+    std::vector<Vec2> e2;
+    e2.reserve(e.vertices.size());
+    for (const Vec3& x : e.vertices) e2.emplace_back((x - q).dot(u), (x - q).dot(v));
+    if (point_in_polygon(e2, Vec2::Zero()) == PolygonSide::Inside) {
       best = e.radiance;
       tmax = t;
     }

@@ -13,6 +13,8 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "geometry/predicates.h"
+
 namespace penumbra {
 namespace {
 
@@ -41,20 +43,15 @@ Bounds3 bounds_of(const std::vector<Vec3>& v) {
   return b;
 }
 
-// 2D orientation sign with a relative dead zone: +1 left, -1 right, 0 collinear.
-int orient2(const Vec2& a, const Vec2& b, const Vec2& c, double eps) {
-  const double d = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-  return d > eps ? 1 : (d < -eps ? -1 : 0);
-}
-
 bool on_segment(const Vec2& a, const Vec2& b, const Vec2& p) {
   return std::min(a.x(), b.x()) <= p.x() && p.x() <= std::max(a.x(), b.x()) &&
          std::min(a.y(), b.y()) <= p.y() && p.y() <= std::max(a.y(), b.y());
 }
 
-bool segments_meet(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d, double eps) {
-  const int o1 = orient2(a, b, c, eps), o2 = orient2(a, b, d, eps);
-  const int o3 = orient2(c, d, a, eps), o4 = orient2(c, d, b, eps);
+// Closed segments ab and cd share a point (exact orientations).
+bool segments_meet(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+  const int o1 = orient2d(a, b, c), o2 = orient2d(a, b, d);
+  const int o3 = orient2d(c, d, a), o4 = orient2d(c, d, b);
   if (o1 * o2 < 0 && o3 * o4 < 0) return true;
   if (o1 == 0 && on_segment(a, b, c)) return true;
   if (o2 == 0 && on_segment(a, b, d)) return true;
@@ -77,18 +74,17 @@ std::vector<Vec2> project(const std::vector<Vec3>& v, const Vec3& n) {
 }
 
 // Returns a problem description, or "" when the polygon is simple.
-std::string self_intersection(const std::vector<Vec2>& p, double size) {
+std::string self_intersection(const std::vector<Vec2>& p) {
   const size_t n = p.size();
-  const double eps = 1e-12 * size * size;
   for (size_t i = 0; i < n; ++i) {
     const Vec2 &a = p[i], &b = p[(i + 1) % n], &c = p[(i + 2) % n];
     // Adjacent edges folding back on themselves (a zero-width spike).
-    if (orient2(a, b, c, eps) == 0 && (b - a).dot(c - b) < 0)
+    if (orient2d(a, b, c) == 0 && (b - a).dot(c - b) < 0)
       return "self-intersecting (edges " + std::to_string(i) + " and " + std::to_string((i + 1) % n) +
              " fold back)";
     for (size_t j = i + 2; j < n; ++j) {
       if (i == 0 && j == n - 1) continue;  // adjacent through the wrap-around
-      if (segments_meet(a, b, p[j], p[(j + 1) % n], eps))
+      if (segments_meet(a, b, p[j], p[(j + 1) % n]))
         return "self-intersecting (edges " + std::to_string(i) + " and " + std::to_string(j) + " meet)";
     }
   }
@@ -132,7 +128,7 @@ std::string check_polygon(const std::vector<Vec3>& in, Checked& out) {
         if (c.norm() > best.norm()) best = c;
       }
     if (best.norm() > 2 * SceneBuilder::kAreaRelTol * size * size) {
-      const std::string si = self_intersection(project(v, best), size);
+      const std::string si = self_intersection(project(v, best));
       if (!si.empty()) return si;
     }
     return "zero area (" + fmt(area) + ")";
@@ -147,7 +143,7 @@ std::string check_polygon(const std::vector<Vec3>& in, Checked& out) {
   const double dev = 0.5 * (hi - lo);
   if (dev > SceneBuilder::kPlanarRelTol * size)
     return "not planar (a vertex is " + fmt(dev) + " from the polygon's plane, size " + fmt(size) + ")";
-  const std::string si = self_intersection(project(v, n), size);
+  const std::string si = self_intersection(project(v, n));
   if (!si.empty()) return si;
   out.normal = n;
   out.area = area;
@@ -244,19 +240,14 @@ struct Welder {
 
 // Point strictly inside a polygon (2D), farther than tol from its boundary.
 bool strictly_inside(const std::vector<Vec2>& poly, const Vec2& q, double tol) {
-  bool in = false;
   const size_t n = poly.size();
   for (size_t i = 0, j = n - 1; i < n; j = i++) {
     const Vec2 &a = poly[j], &b = poly[i];
     const Vec2 ab = b - a;
     const double t = std::clamp((q - a).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
     if ((a + t * ab - q).norm() <= tol) return false;
-    if ((a.y() > q.y()) != (b.y() > q.y())) {
-      const double x = a.x() + (q.y() - a.y()) / (b.y() - a.y()) * (b.x() - a.x());
-      if (q.x() < x) in = !in;
-    }
   }
-  return in;
+  return point_in_polygon(poly, q) == PolygonSide::Inside;
 }
 
 }  // namespace
@@ -548,8 +539,7 @@ void SceneBuilder::warn_emitters_on_receivers(double diag, double tol) {
       for (size_t i = 0; i < ep.size() && !overlap; ++i)
         for (size_t j = 0; j < pp.size() && !overlap; ++j) {
           const Vec2 &a = ep[i], &b = ep[(i + 1) % ep.size()], &c = pp[j], &d = pp[(j + 1) % pp.size()];
-          const double eps = ptol * ptol;
-          overlap = orient2(a, b, c, eps) * orient2(a, b, d, eps) < 0 && orient2(c, d, a, eps) * orient2(c, d, b, eps) < 0;
+          overlap = orient2d(a, b, c) * orient2d(a, b, d) < 0 && orient2d(c, d, a) * orient2d(c, d, b) < 0;
         }
       if (overlap) {
         warn("emitter '" + e.name + "' lies on polygon " + std::to_string(pi) + " of object '" + s.objects[p.object].name +

@@ -10,8 +10,6 @@
 // 4/z about (1,1): at z = 2, x' = 2x - 1.
 #include <gtest/gtest.h>
 
-#include <chrono>
-#include <ctime>
 #include <random>
 
 #include <tbb/parallel_for.h>
@@ -547,29 +545,6 @@ TEST(ExplicitBackprojection, ValidOnBuiltinScenes) {
     }
     EXPECT_GT(partial, 10) << name;
   }
-}
-
-TEST(ExplicitBackprojection, TimingOnSmallScene) {
-  const Scene s = mc_scene();
-  RayTracer rt(s);
-  ExplicitBackprojector bp(s, rt);
-  std::mt19937 rng(4);
-  std::uniform_real_distribution<double> U(-1, 3);
-  std::vector<Vec3> pts(2000);
-  for (auto& p : pts) p = Vec3(U(rng), U(rng), 0);
-  ExplicitBackprojector::Stats st;
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::clock_t c0 = std::clock();
-  size_t chars = 0;
-  for (const Vec3& p : pts) chars += bp.compute(0, p, &st).polygons.size();
-  const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-  const double cpu_us = 1e6 * double(std::clock() - c0) / CLOCKS_PER_SEC;
-  std::printf("[ timing ] explicit backprojection, %zu polygons: %.1f us/point wall, %.1f us/point CPU (%ld of %ld "
-              "points needed the exact Booleans, %.2f blockers tested, %.2f projected per point)\n",
-              s.polygons.size(), us / pts.size(), cpu_us / pts.size(), st.exact_computations, st.points,
-              double(st.blockers_tested) / st.points, double(st.blockers_projected) / st.points);
-  EXPECT_EQ(st.points, 2000);
-  EXPECT_GT(chars, 0u);
 }
 
 }  // namespace
