@@ -190,13 +190,34 @@ void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext&
   for (const ReceiverRecord& rec : recs.records)
     if (rec.emitter == c.k) meshes.push_back(rec.mesh.get());
   std::vector<EeeSurface> surfaces;
-  if (in.opt.eeee) surfaces = eeee_surfaces(in.scene, c.k, c.wedges, meshes, int(c.wedges.size()), &c.eee);
+  std::vector<std::array<int, 3>> crossing;
+  if (in.opt.eeee)
+    surfaces = eeee_surfaces(in.scene, in.opt.use_grid ? &in.grid : nullptr, c.k, c.wedges, meshes, int(c.wedges.size()), &c.eee,
+                             &crossing);
   if (in.opt.eee) {
     std::vector<EeeSurface> more = nonemitter_eee_surfaces(in.scene, in.adj, in.opt.use_grid ? &in.grid : nullptr, c.k,
                                                            int(c.wedges.size() + surfaces.size()), &c.eee);
     surfaces.insert(surfaces.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
   }
   insert_eee_surfaces(in.scene, in.eee_caster, surfaces, [&](PolygonId p) { return recs.mesh(c.k, p); }, c.eee);
+  // Coplanar crossing edges: the E_eEE surface is the plane (E, crossing), a wedge.
+  const std::vector<Wedge> planes = eeee_crossing_wedges(in.scene, c.k, crossing, int(c.wedges.size() + surfaces.size()));
+  c.eee.eeee_crossing_wedges += long(planes.size());
+  CastScratch scratch;
+  CastCounters counters;
+  std::vector<EventSegment> segs;
+  for (const Wedge& w : planes) {
+    segs.clear();
+    in.caster.cast(w, scratch, counters, segs);
+    for (const EventSegment& ev : segs) {
+      ReceiverMesh* m = recs.mesh(c.k, ev.receiver);
+      if (!m) continue;
+      const Vec2 a2 = m->frame().to_2d(ev.a), b2 = m->frame().to_2d(ev.b);
+      if ((b2 - a2).norm() <= m->snap_tolerance()) continue;
+      m->insert(Curve::segment(a2, b2), w.generator, m->last_hint());
+      ++c.eee.eeee_segments;
+    }
+  }
 }
 
 // Stage 4, statistics: the paper's Table 1 columns (and Table 2's EV columns) summed over the

@@ -113,7 +113,8 @@ bool emitter_on_one_side(const EeeQuadric& q, const Emitter& em) {
 }  // namespace
 
 void accumulate(EeeCounts& a, const EeeCounts& b) {
-  a.eeee_vertices += b.eeee_vertices, a.eeee_surfaces += b.eeee_surfaces;
+  a.eeee_vertices += b.eeee_vertices, a.eeee_tagged_triples += b.eeee_tagged_triples, a.eeee_surfaces += b.eeee_surfaces;
+  a.eeee_crossing_wedges += b.eeee_crossing_wedges;
   a.queue += b.queue, a.candidates += b.candidates, a.examined += b.examined;
   a.quadrics += b.quadrics, a.culled += b.culled, a.surfaces += b.surfaces;
   a.eeee_segments += b.eeee_segments, a.eee_segments += b.eee_segments, a.arcs += b.arcs, a.dropped += b.dropped;
@@ -123,9 +124,126 @@ void accumulate(EeeCounts& a, const EeeCounts& b) {
   a.cast.pieces += b.cast.pieces, a.cast.events += b.cast.events;
 }
 
-std::vector<EeeSurface> eeee_surfaces(const Scene& scene, EmitterId k, const std::vector<Wedge>& wedges,
+std::vector<Wedge> eeee_crossing_wedges(const Scene& scene, EmitterId k, const std::vector<std::array<int, 3>>& triples,
+                                        int first_surface_id) {
+  const Emitter& em = scene.emitters[k];
+  const int m = int(em.vertices.size());
+  const double scale = std::max(1e-300, scene.bounds().extent());
+  std::vector<Wedge> out;
+  for (const auto& [E, e1, e2] : triples) {
+    const Segment3 s1 = segment_of(scene, e1), s2 = segment_of(scene, e2);
+    const Vec3 d1 = s1.b - s1.a, d2 = s2.b - s2.a, c = d1.cross(d2);
+    const double cn = c.norm();
+    if (cn <= 1e-9 * d1.norm() * d2.norm()) continue;                        // parallel
+    if (std::abs((s2.a - s1.a).dot(c)) > 1e-9 * cn * scale) continue;       // skew (or not coplanar)
+    // The crossing: s1.a + u d1 = s2.a + v d2, u, v strictly inside.
+    const double u = (s2.a - s1.a).cross(d2).dot(c) / (cn * cn), v = (s2.a - s1.a).cross(d1).dot(c) / (cn * cn);
+    if (!(u > 1e-9 && u < 1 - 1e-9 && v > 1e-9 && v < 1 - 1e-9)) continue;
+    const Vec3 x = s1.a + u * d1;
+    if (!(em.normal.dot(x) - em.offset > 1e-9 * scale)) continue;
+    const Vec3 a = em.vertices[E], b = em.vertices[(E + 1) % m];
+    Vec3 n = (b - a).cross(x - a);
+    if (n.norm() <= 1e-12 * (b - a).norm() * (x - a).norm()) continue;
+    n.normalize();
+    Wedge w;
+    w.generator.type = SurfaceType::EeEE;
+    w.generator.emitter = k;
+    w.generator.ids = {E, e1, e2};
+    w.generator.surface = first_surface_id + int(out.size());
+    w.gen_a = a, w.gen_b = b;
+    w.blk_a = w.blk_b = x;
+    w.normal = n, w.offset = n.dot(a);
+    int side = 0;
+    for (const Vec3& s : em.vertices) {
+      const double h = n.dot(s) - w.offset;
+      const int sg = h > 1e-9 * scale ? 1 : (h < -1e-9 * scale ? -1 : 0);
+      if (sg != 0) side = (side == 0 || side == sg) ? sg : 2;
+    }
+    w.emitter_side = side == 2 ? 0 : side;
+    out.push_back(w);
+  }
+  return out;
+}
+
+namespace {
+
+// The volume between each shadow edge e and the emitter (§3.3.2): the convex hull of both,
+// traced through the grid (its box's cells). For each e, `visit(e, examined, found)` gets the
+// shadow edges of the polygons met that are not outside the hull, not parallel to e and not
+// touching it (in parallel over e; `found` is the thread's list of triples to keep).
+struct VolumeCounts {
+  long queue = 0, candidates = 0, examined = 0, quadrics = 0, culled = 0;
+};
+template <class Visit>
+std::vector<std::array<int, 3>> trace_edge_volumes(const Scene& scene, const VoxelGrid* grid, EmitterId k, VolumeCounts& vc,
+                                                   Visit&& visit) {
+  const Emitter& em = scene.emitters[k];
+  const double eps = 1e-9 * std::max(1e-300, scene.bounds().extent());
+  const size_t ne = scene.edges.size();
+  std::vector<char> shadow(ne, 0);
+  for (EdgeId e = 0; e < EdgeId(ne); ++e) shadow[e] = shadow_edge(scene, k, e, eps);
+  struct Local {
+    std::vector<uint32_t> stamp;
+    uint32_t query = 0;
+    std::vector<PolygonId> polygons;
+    std::vector<EdgeId> edges, examined;
+    std::vector<std::array<int, 3>> found;
+    VolumeCounts c;
+  };
+  tbb::enumerable_thread_specific<Local> locals;
+  tbb::parallel_for(tbb::blocked_range<EdgeId>(0, EdgeId(ne), 32), [&](const tbb::blocked_range<EdgeId>& r) {
+    Local& L = locals.local();
+    for (EdgeId e = r.begin(); e < r.end(); ++e) {
+      if (!shadow[e]) continue;
+      ++L.c.queue;
+      std::vector<Vec3> pts = em.vertices;
+      const Segment3 se = segment_of(scene, e);
+      pts.push_back(se.a), pts.push_back(se.b);
+      const auto planes = hull_planes(pts, eps);
+      L.polygons.clear();
+      if (grid) {
+        if (L.stamp.size() != grid->polygon_count()) L.stamp.assign(grid->polygon_count(), 0), L.query = 0;
+        Bounds3 box;
+        for (const Vec3& p : pts) box.extend(p);
+        grid->polygons_in_box(box, L.stamp, L.query, L.polygons);
+      } else {
+        for (PolygonId p = 0; p < PolygonId(scene.polygons.size()); ++p) L.polygons.push_back(p);
+      }
+      L.edges.clear();
+      for (PolygonId p : L.polygons)
+        for (EdgeId x : scene.polygons[p].edges) L.edges.push_back(x);
+      std::sort(L.edges.begin(), L.edges.end());
+      L.edges.erase(std::unique(L.edges.begin(), L.edges.end()), L.edges.end());
+      L.c.candidates += long(L.edges.size());
+      L.examined.clear();
+      for (EdgeId x : L.edges) {
+        if (x == e || !shadow[x] || adjacent(scene, x, e) || parallel(scene, x, e)) continue;
+        const Segment3 sx = segment_of(scene, x);
+        bool outside = false;
+        for (const auto& [n, d] : planes)
+          if (n.dot(sx.a) - d > eps && n.dot(sx.b) - d > eps) { outside = true; break; }
+        if (!outside) L.examined.push_back(x);
+      }
+      L.c.examined += long(L.examined.size());
+      visit(e, L.examined, L.found, L.c);
+    }
+  });
+  std::vector<std::array<int, 3>> keys;
+  for (Local& L : locals) {
+    keys.insert(keys.end(), L.found.begin(), L.found.end());
+    vc.queue += L.c.queue, vc.candidates += L.c.candidates, vc.examined += L.c.examined;
+    vc.quadrics += L.c.quadrics, vc.culled += L.c.culled;
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  return keys;
+}
+
+}  // namespace
+
+std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid, EmitterId k, const std::vector<Wedge>& wedges,
                                       const std::vector<const ReceiverMesh*>& meshes, int first_surface_id,
-                                      EeeCounts* counts) {
+                                      EeeCounts* counts, std::vector<std::array<int, 3>>* crossing) {
   const auto t0 = Clock::now();
   const Emitter& em = scene.emitters[k];
   const int m = int(em.vertices.size());
@@ -159,6 +277,21 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, EmitterId k, const std
         }
       }
     }
+  // The triples no tagged vertex shows (their EV lines do not meet on a receiver, or meet where
+  // they are hidden): each is seen from the volume of its farther scene edge, which the
+  // ruling from the emitter edge crosses at the nearer one.
+  const size_t tagged = triples.size();
+  VolumeCounts vc;
+  const auto more = trace_edge_volumes(scene, grid, k, vc, [&](EdgeId e, const std::vector<EdgeId>& ex,
+                                                               std::vector<std::array<int, 3>>& found, VolumeCounts&) {
+    for (EdgeId x : ex)
+      for (int E = 0; E < m; ++E) {
+        const std::array<int, 3> key{E, std::min(e, x), std::max(e, x)};
+        const auto q = EeeQuadric::of({em.vertices[E], em.vertices[(E + 1) % m]}, segment_of(scene, key[1]), segment_of(scene, key[2]));
+        if (!q || !q->valid().empty()) found.push_back(key);  // no quadric: maybe a coplanar crossing
+      }
+  });
+  triples.insert(more.begin(), more.end());
   std::vector<EeeSurface> out;
   auto tag_pair = [&](int s, EdgeId e1, EdgeId e2) -> std::array<int, 2> {
     const auto a = wedge_of.find({s, e1}), b = wedge_of.find({s, e2});
@@ -167,7 +300,11 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, EmitterId k, const std
   };
   for (const auto& [E, e1, e2] : triples) {
     const auto q = EeeQuadric::of({em.vertices[E], em.vertices[(E + 1) % m]}, segment_of(scene, e1), segment_of(scene, e2));
-    if (!q || q->valid().empty()) continue;
+    if (!q) {
+      if (crossing) crossing->push_back({E, e1, e2});
+      continue;
+    }
+    if (q->valid().empty()) continue;
     EeeSurface S{Generator{}, *q};
     S.generator.type = SurfaceType::EeEE;
     S.generator.emitter = k;
@@ -179,6 +316,7 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, EmitterId k, const std
   }
   if (counts) {
     counts->eeee_vertices += vertices;
+    counts->eeee_tagged_triples += long(tagged);
     counts->eeee_surfaces += long(out.size());
     counts->time_eeee_s += since(t0);
   }
@@ -190,79 +328,23 @@ std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneA
   (void)adj;
   const auto t0 = Clock::now();
   const Emitter& em = scene.emitters[k];
-  const double scale = std::max(1e-300, scene.bounds().extent());
-  const double eps = 1e-9 * scale;
   const EmitterPlane ep(em);
-  const size_t ne = scene.edges.size();
-  std::vector<char> shadow(ne, 0);
-  for (EdgeId e = 0; e < EdgeId(ne); ++e) shadow[e] = shadow_edge(scene, k, e, eps);
-
-  struct Local {
-    std::vector<uint32_t> stamp;
-    uint32_t query = 0;
-    std::vector<PolygonId> polygons;
-    std::vector<EdgeId> edges, examined;
-    std::vector<std::array<int, 3>> found;
-    long queue = 0, candidates = 0, n_examined = 0, quadrics = 0, culled = 0;
-  };
-  tbb::enumerable_thread_specific<Local> locals;
-  tbb::parallel_for(tbb::blocked_range<EdgeId>(0, EdgeId(ne), 32), [&](const tbb::blocked_range<EdgeId>& r) {
-    Local& L = locals.local();
-    for (EdgeId e = r.begin(); e < r.end(); ++e) {
-      if (!shadow[e]) continue;
-      ++L.queue;
-      std::vector<Vec3> pts = em.vertices;
-      const Segment3 se = segment_of(scene, e);
-      pts.push_back(se.a), pts.push_back(se.b);
-      const auto planes = hull_planes(pts, eps);
-      // The polygons in the volume's voxels (its bounding box), then their edges.
-      L.polygons.clear();
-      if (grid) {
-        if (L.stamp.size() != grid->polygon_count()) L.stamp.assign(grid->polygon_count(), 0), L.query = 0;
-        Bounds3 box;
-        for (const Vec3& p : pts) box.extend(p);
-        grid->polygons_in_box(box, L.stamp, L.query, L.polygons);
-      } else {
-        for (PolygonId p = 0; p < PolygonId(scene.polygons.size()); ++p) L.polygons.push_back(p);
+  VolumeCounts vc;
+  const auto keys = trace_edge_volumes(scene, grid, k, vc, [&](EdgeId e, const std::vector<EdgeId>& ex,
+                                                               std::vector<std::array<int, 3>>& found, VolumeCounts& c) {
+    for (size_t i = 0; i < ex.size(); ++i)
+      for (size_t j = i + 1; j < ex.size(); ++j) {
+        const EdgeId a = ex[i], b = ex[j];
+        if (adjacent(scene, a, b) || parallel(scene, a, b)) continue;
+        std::array<int, 3> key{e, a, b};
+        std::sort(key.begin(), key.end());
+        ++c.quadrics;
+        const auto q = EeeQuadric::of(segment_of(scene, key[0]), segment_of(scene, key[1]), segment_of(scene, key[2]));
+        if (!q || q->valid().empty()) continue;
+        if (emitter_on_one_side(*q, em)) { ++c.culled; continue; }
+        if (q->valid_part_meets(ep.frame, ep.outline)) found.push_back(key);
       }
-      L.edges.clear();
-      for (PolygonId p : L.polygons)
-        for (EdgeId x : scene.polygons[p].edges) L.edges.push_back(x);
-      std::sort(L.edges.begin(), L.edges.end());
-      L.edges.erase(std::unique(L.edges.begin(), L.edges.end()), L.edges.end());
-      L.candidates += long(L.edges.size());
-      L.examined.clear();
-      for (EdgeId x : L.edges) {
-        if (x == e || !shadow[x] || adjacent(scene, x, e) || parallel(scene, x, e)) continue;
-        const Segment3 sx = segment_of(scene, x);
-        bool outside = false;
-        for (const auto& [n, d] : planes)
-          if (n.dot(sx.a) - d > eps && n.dot(sx.b) - d > eps) { outside = true; break; }
-        if (!outside) L.examined.push_back(x);
-      }
-      L.n_examined += long(L.examined.size());
-      for (size_t i = 0; i < L.examined.size(); ++i)
-        for (size_t j = i + 1; j < L.examined.size(); ++j) {
-          const EdgeId a = L.examined[i], b = L.examined[j];
-          if (adjacent(scene, a, b) || parallel(scene, a, b)) continue;
-          std::array<int, 3> key{e, a, b};
-          std::sort(key.begin(), key.end());
-          ++L.quadrics;
-          const auto q = EeeQuadric::of(segment_of(scene, key[0]), segment_of(scene, key[1]), segment_of(scene, key[2]));
-          if (!q || q->valid().empty()) continue;
-          if (emitter_on_one_side(*q, em)) { ++L.culled; continue; }
-          if (q->valid_part_meets(ep.frame, ep.outline)) L.found.push_back(key);
-        }
-    }
   });
-  std::vector<std::array<int, 3>> keys;
-  EeeCounts c;
-  for (Local& L : locals) {
-    keys.insert(keys.end(), L.found.begin(), L.found.end());
-    c.queue += L.queue, c.candidates += L.candidates, c.examined += L.n_examined, c.quadrics += L.quadrics, c.culled += L.culled;
-  }
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   std::vector<EeeSurface> out;
   for (const auto& key : keys) {
     const auto q = EeeQuadric::of(segment_of(scene, key[0]), segment_of(scene, key[1]), segment_of(scene, key[2]));
@@ -275,8 +357,8 @@ std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneA
     out.push_back(std::move(S));
   }
   if (counts) {
-    counts->queue += c.queue, counts->candidates += c.candidates, counts->examined += c.examined;
-    counts->quadrics += c.quadrics, counts->culled += c.culled, counts->surfaces += long(out.size());
+    counts->queue += vc.queue, counts->candidates += vc.candidates, counts->examined += vc.examined;
+    counts->quadrics += vc.quadrics, counts->culled += vc.culled, counts->surfaces += long(out.size());
     counts->time_eee_identify_s += since(t0);
   }
   return out;

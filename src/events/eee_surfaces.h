@@ -28,8 +28,9 @@
 namespace penumbra {
 
 struct EeeCounts {
-  // E_eEE: mesh vertices where two skew EV traces of one emitter vertex meet; surfaces kept.
-  long eeee_vertices = 0, eeee_surfaces = 0;
+  // E_eEE: mesh vertices where two skew EV traces of one emitter vertex meet, the triples they
+  // give, and the surfaces kept (those triples and the ones found from the edge volumes).
+  long eeee_vertices = 0, eeee_tagged_triples = 0, eeee_surfaces = 0, eeee_crossing_wedges = 0;
   // Non-emitter EEE (Table 2): edges whose volume was traced (the queue), edges of the polygons
   // met (Queue EEE = candidates / queue), edges examined (EEE k = examined / queue), quadrics
   // formed, culled by the sign test, surfaces kept (EEE Surf.).
@@ -42,10 +43,23 @@ struct EeeCounts {
 // into += from, field by field (per-emitter counts summed for the scene).
 void accumulate(EeeCounts& into, const EeeCounts& from);
 
-// The E_eEE surfaces of emitter k found from the tags of the meshes' vertices; `wedges` are the
-// emitter's EV wedges (a tag is an index into them), surface ids from `first_surface_id`.
-std::vector<EeeSurface> eeee_surfaces(const Scene& scene, EmitterId k, const std::vector<Wedge>& wedges,
-                                      const std::vector<const ReceiverMesh*>& meshes, int first_surface_id, EeeCounts* counts);
+// The E_eEE surfaces of emitter k found from the tags of the meshes' vertices (`wedges` are the
+// emitter's EV wedges: a tag is an index into them), and, beyond the paper, from the edge volumes
+// of the non-emitter EEE search (an emitter edge, a shadow edge and an edge in its volume): a
+// triple whose EV lines never meet visibly on a receiver has no tagged vertex. Surface ids from
+// `first_surface_id`; `grid` may be null.
+// `crossing` (may be null) receives the triples whose scene edges are coplanar and cross.
+std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid, EmitterId k, const std::vector<Wedge>& wedges,
+                                      const std::vector<const ReceiverMesh*>& meshes, int first_surface_id, EeeCounts* counts,
+                                      std::vector<std::array<int, 3>>* crossing = nullptr);
+
+// The degenerate E_eEE triples (E, e1, e2) whose scene edges are coplanar and cross at a point X
+// inside both (overlapping coplanar blockers): the lines meeting all three are those through X
+// meeting E, so the surface is the plane (E, X), cast as an emitter-edge x vertex wedge with
+// the crossing as its vertex (generator EeEE: the update of Fig. 9(b) applies unchanged).
+// `triples` are the candidate (E, e1, e2); surface ids from `first_surface_id`.
+std::vector<Wedge> eeee_crossing_wedges(const Scene& scene, EmitterId k, const std::vector<std::array<int, 3>>& triples,
+                                        int first_surface_id);
 
 // The non-emitter EEE surfaces of emitter k whose valid part cuts the emitter (grid may be null).
 std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,

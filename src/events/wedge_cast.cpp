@@ -88,6 +88,12 @@ bool WedgeCaster::incident(const Wedge& w, PolygonId p) const {
     const auto& q = scene_.edges[w.generator.ids[1]].polygons;
     return std::find(l.begin(), l.end(), p) != l.end() || std::find(q.begin(), q.end(), p) != q.end();
   }
+  if (w.generator.type == SurfaceType::EeEE) {  // the rays touch the crossing of e1 and e2
+    for (int i = 1; i <= 2; ++i)
+      for (PolygonId q : scene_.edges[w.generator.ids[i]].polygons)
+        if (q == p) return true;
+    return false;
+  }
   if (w.point_generator()) {
     for (PolygonId q : scene_.edges[w.generator.ids[1]].polygons)
       if (q == p) return true;

@@ -100,7 +100,7 @@ nlohmann::json mesh_to_json(const DiscontinuityMesh& dm, const MeshBackprojectio
 // (edges examined per edge), EEE Surf. and EEE Time; E_eEE apart.
 static nlohmann::json eee_stats_json(const EeeCounts& c, bool timings) {
   const double q = c.queue ? double(c.queue) : 1.0;
-  nlohmann::json j = {{"eeee", {{"tagged_vertices", c.eeee_vertices}, {"surfaces", c.eeee_surfaces}, {"segments", c.eeee_segments}}},
+  nlohmann::json j = {{"eeee", {{"tagged_vertices", c.eeee_vertices}, {"tagged_triples", c.eeee_tagged_triples}, {"crossing_wedges", c.eeee_crossing_wedges}, {"surfaces", c.eeee_surfaces}, {"segments", c.eeee_segments}}},
           {"nonemitter", {{"edges_queued", c.queue}, {"queue_eee", double(c.candidates) / q}, {"eee_k", double(c.examined) / q},
                           {"quadrics", c.quadrics}, {"culled", c.culled}, {"surfaces", c.surfaces},
                           {"segments", c.eee_segments}}},

@@ -83,7 +83,9 @@ Scene make_table() {
 }
 
 // Desk scenes: a 5 x 4 m room (7 x 5 m with two desks), 2.8 m high, one rectangular light.
-Scene make_desks(const std::string& name, int desks, int chairs) {
+// light_scale > 1: the light grown about its centre by that factor in both directions (the
+// paper's "Src 2" rows of Table 2: a bigger source that more non-emitter surfaces cut).
+Scene make_desks(const std::string& name, int desks, int chairs, double light_scale = 1.0) {
   SceneBuilder b("builtin:" + name);
   const double w = desks == 1 ? 5.0 : 7.0, d = desks == 1 ? 4.0 : 5.0, h = 2.8;
   if (desks == 1)
@@ -104,10 +106,15 @@ Scene make_desks(const std::string& name, int desks, int chairs) {
       builtin::add_chair(c, i == 0);
     }
   }
-  if (desks == 1)
-    builtin::add_ceiling_light(b, "ceiling-light", 1.9, 2.9, 2.3, 2.8, h - 0.01, RGB::Constant(15.0));
-  else
-    builtin::add_ceiling_light(b, "ceiling-light", 2.9, 4.1, 2.3, 2.9, h - 0.01, RGB::Constant(15.0));
+  {
+    double x0 = 1.9, x1 = 2.9, y0 = 2.3, y1 = 2.8;
+    if (desks != 1) x0 = 2.9, x1 = 4.1, y0 = 2.3, y1 = 2.9;
+    if (light_scale != 1.0) {
+      const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1), rx = 0.5 * (x1 - x0) * light_scale, ry = 0.5 * (y1 - y0) * light_scale;
+      x0 = cx - rx, x1 = cx + rx, y0 = cy - ry, y1 = cy + ry;
+    }
+    builtin::add_ceiling_light(b, "ceiling-light", x0, x1, y0, y1, h - 0.01, RGB::Constant(15.0));
+  }
   // Both desks, both chairs and their shadows in view (tests/scene/builtin_camera_test.cpp): two
   // desks along the back wall fit a moderate field of view only from a high front corner.
   if (desks == 1)
@@ -227,6 +234,12 @@ Scene make_builtin_scene(const std::string& name) {
   if (name == "2desks") return make_desks(name, 2, 0);
   if (name == "2desks-2chairs") return make_desks(name, 2, 2);
   if (name == "cornell") return make_cornell();
+  // The desk scenes with the light twice as wide and deep ("Src 2", paper Table 2).
+  for (const char* d : {"desk", "desk-chair", "2desks", "2desks-2chairs"})
+    if (name == std::string(d) + "-src2") {
+      const bool two = name.rfind("2desks", 0) == 0;
+      return make_desks(name, two ? 2 : 1, name.find("chair") == std::string::npos ? 0 : (two ? 2 : 1), 2.0);
+    }
   if (name.rfind("office-", 0) == 0) {
     const std::string digits = name.substr(7);
     const bool ok = !digits.empty() && digits.size() <= 4 && digits.find_first_not_of("0123456789") == std::string::npos;

@@ -13,6 +13,10 @@
 #include "backprojection/explicit.h"
 #include "backprojection/verifier.h"
 #include "events/eee_surfaces.h"
+#include "io/scene_loader.h"
+#include "test_paths.h"
+
+#include <filesystem>
 
 namespace penumbra {
 namespace {
@@ -262,6 +266,32 @@ TEST(EeeSurfaces, GridGivesTheSameSurfaces) {
       EXPECT_LE((ev1[i].a - ev2[i].a).norm(), 1e-12);
       EXPECT_LE((ev1[i].b - ev2[i].b).norm(), 1e-12);
     }
+  }
+}
+
+// The models of ../shared/scenes/peer-models with several blockers whose meshes need E_eEE
+// events (eee-test, four-boxes) or the degenerate E_eEE planes of coplanar crossing edges
+// (coplanar: overlapping triangles in one plane): every face complete against the explicit
+// backprojection.
+TEST(EeeSurfaces, PeerModelsWithSeveralBlockersAreComplete) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(testing::shared_dir()) / "scenes" / "peer-models";
+  if (!fs::exists(dir)) GTEST_SKIP() << dir << " absent";
+  for (const char* name : {"eee-test", "four-boxes", "coplanar"}) {
+    const fs::path f = dir / (std::string(name) + ".obj");
+    if (!fs::exists(f)) GTEST_SKIP() << f << " absent";
+    auto m = std::make_unique<testing::MeshedScene>();
+    m->scene = load_scene(f.string());
+    m->tracer = std::make_unique<RayTracer>(m->scene);
+    MeshingOptions o;
+    o.nonemitter_ev = o.eeee = o.eee = true;
+    m->dm = build_discontinuity_mesh(m->scene, o, &m->mesh_stats);
+    const VerifyReport r = verify_explicit(*m);
+    EXPECT_EQ(r.faces_complete, r.faces_checked) << name;
+    EXPECT_LE(r.worst_relative_error, 1e-6) << name;
+    EXPECT_EQ(m->mesh_stats.eee.dropped, 0) << name;
+    if (std::string(name) == "coplanar") EXPECT_GT(m->mesh_stats.eee.eeee_crossing_wedges, 0);
+    else EXPECT_GT(m->mesh_stats.eee.eeee_surfaces, 0) << name;
   }
 }
 

@@ -226,5 +226,17 @@ TEST(Builtin, UnknownNamesAreInputErrors) {
   }
 }
 
+// The desk scenes' "Src 2" variants (paper Table 2): the same scene with the light twice as wide
+// and deep about its centre.
+TEST(Builtin, DeskScenesWithTheLargerLight) {
+  for (const char* name : {"desk", "desk-chair", "2desks", "2desks-2chairs"}) {
+    const Scene a = make_builtin_scene(name), b = make_builtin_scene(std::string(name) + "-src2");
+    EXPECT_EQ(a.polygons.size(), b.polygons.size()) << name;
+    ASSERT_EQ(b.emitters.size(), 1u);
+    EXPECT_NEAR(b.emitters[0].area, 4 * a.emitters[0].area, 1e-9) << name;
+    EXPECT_TRUE(b.warnings.empty()) << name;
+  }
+}
+
 }  // namespace
 }  // namespace penumbra
