@@ -119,6 +119,54 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   };
   std::vector<Vec3> em_pts = em.vertices;
 
+  // The conditions on a ruling that do not depend on the other polygons: valid, leaving the
+  // emitter polygon, meeting each scene edge in front of the emitter as a silhouette. They
+  // change only at the breaks listed below (step 3), so where no elementary interval of those
+  // passes, the surface casts nothing and no polygon need be looked at.
+  auto ruling_ok = [&](double t, Vec3& q, Vec3& d, Vec3& o, double& far) {
+    if (!Q.is_valid(t) || !ruling_at(t, q, d)) return false;
+    o = q - (height(q) / em.normal.dot(d)) * d;  // where the ruling leaves the emitter plane
+    if (!S.emitter_edge() && !inside_polygon(em_pts, em.normal, o)) return false;
+    const auto r = Q.ruling(t);
+    if (!r) return false;
+    const std::array<Vec3, 3> on{r->on_e1, r->on_e2, r->on_e3};
+    far = 0;
+    for (int i = 0; i < 3; ++i) {
+      if (S.edges[i] < 0) continue;
+      const double h = height(on[i]);
+      if (!(h > eps)) return false;  // an edge behind the emitter plane
+      far = std::max(far, h);
+      // The ruling grazes the object at the edge: its faces on opposite sides of the ruling.
+      const auto& fs = scene_.edges[S.edges[i]].polygons;
+      if (fs.size() == 2) {
+        const Polygon &f0 = scene_.polygons[fs[0]], &f1 = scene_.polygons[fs[1]];
+        if ((f0.normal.dot(o) - f0.offset > 0) == (f1.normal.dot(o) - f1.offset > 0)) return false;
+      } else if (fs.size() > 2) {
+        return false;
+      }
+    }
+    return true;
+  };
+  std::vector<double> fixed_breaks;
+  for (const ParamInterval& iv : valid) fixed_breaks.push_back(iv.lo), fixed_breaks.push_back(iv.hi);
+  roots_in(ndir[0], ndir[1], ndir[2], tlo, thi, fixed_breaks);
+  for (EdgeId e : S.edges)
+    if (e >= 0)
+      for (PolygonId f : scene_.edges[e].polygons) {
+        const auto nd = R.dot(scene_.polygons[f].normal);
+        roots_in(nd[0], nd[1], nd[2], tlo, thi, fixed_breaks);
+      }
+  if (!S.emitter_edge()) boundary_breaks(Q, em_pts, tlo, thi, fixed_breaks);
+  std::sort(fixed_breaks.begin(), fixed_breaks.end());
+  {
+    bool any = false;
+    Vec3 q, d, o;
+    double far;
+    for (size_t i = 0; i + 1 < fixed_breaks.size() && !any; ++i)
+      if (fixed_breaks[i + 1] - fixed_breaks[i] > 1e-13) any = ruling_ok(0.5 * (fixed_breaks[i] + fixed_breaks[i + 1]), q, d, o, far);
+    if (!any) return;
+  }
+
   // 1. Candidate polygons: the grid's polygons around the rulings from the emitter to where they
   // leave the scene box, sampled along t in chunks (each chunk's box padded by its chord).
   s.candidates.clear();
@@ -126,7 +174,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     if (s.stamp.size() != grid_->polygon_count()) s.stamp.assign(grid_->polygon_count(), 0), s.query = 0;
     bool first = true;
     for (const ParamInterval& iv : valid) {
-      constexpr int kSamples = 48;
+      constexpr int kSamples = 16;
       Vec3 prev_a, prev_b;
       bool have_prev = false;
       for (int i = 0; i <= kSamples; ++i) {
@@ -200,15 +248,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   // emitter plane or to a face at one of the three edges (silhouette changes), and for a
   // non-emitter surface the rulings through the emitter's boundary.
   for (const auto& p : s.pieces) s.breaks.push_back(p.t0), s.breaks.push_back(p.t1);
-  for (const ParamInterval& iv : valid) s.breaks.push_back(iv.lo), s.breaks.push_back(iv.hi);
-  roots_in(ndir[0], ndir[1], ndir[2], tlo, thi, s.breaks);
-  for (EdgeId e : S.edges)
-    if (e >= 0)
-      for (PolygonId f : scene_.edges[e].polygons) {
-        const auto nd = R.dot(scene_.polygons[f].normal);
-        roots_in(nd[0], nd[1], nd[2], tlo, thi, s.breaks);
-      }
-  if (!S.emitter_edge()) boundary_breaks(Q, em_pts, tlo, thi, s.breaks);
+  s.breaks.insert(s.breaks.end(), fixed_breaks.begin(), fixed_breaks.end());
   std::sort(s.breaks.begin(), s.breaks.end());
   s.breaks.erase(std::unique(s.breaks.begin(), s.breaks.end()), s.breaks.end());
 
@@ -220,29 +260,9 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   // The receiver of ruling t: the first polygon hit beyond the farthest edge, or -1 (occluded,
   // outside the emitter, not grazing an edge, or nothing beyond).
   auto receiver_at = [&](double t) -> PolygonId {
-    if (!Q.is_valid(t)) return -1;
-    Vec3 q, d;
-    if (!ruling_at(t, q, d)) return -1;
-    const Vec3 o = q - (height(q) / em.normal.dot(d)) * d;  // where the ruling leaves the emitter plane
-    if (!S.emitter_edge() && !inside_polygon(em_pts, em.normal, o)) return -1;
-    const auto r = Q.ruling(t);
-    if (!r) return -1;
-    const std::array<Vec3, 3> on{r->on_e1, r->on_e2, r->on_e3};
-    double far = 0;
-    for (int i = 0; i < 3; ++i) {
-      if (S.edges[i] < 0) continue;
-      const double h = height(on[i]);
-      if (!(h > eps)) return -1;  // an edge behind the emitter plane
-      far = std::max(far, h);
-      // The ruling grazes the object at the edge: its faces on opposite sides of the ruling.
-      const auto& fs = scene_.edges[S.edges[i]].polygons;
-      if (fs.size() == 2) {
-        const Polygon &f0 = scene_.polygons[fs[0]], &f1 = scene_.polygons[fs[1]];
-        if ((f0.normal.dot(o) - f0.offset > 0) == (f1.normal.dot(o) - f1.offset > 0)) return -1;
-      } else if (fs.size() > 2) {
-        return -1;
-      }
-    }
+    Vec3 q, d, o;
+    double far;
+    if (!ruling_ok(t, q, d, o, far)) return -1;
     PolygonId best = -1;
     double best_h = INFINITY;
     for (const auto& p : s.pieces) {
