@@ -5,7 +5,9 @@
 #include <memory>
 
 #include "accel/ray_tracer.h"
+#include "backprojection/classify.h"
 #include "backprojection/incremental.h"
+#include "backprojection/verifier.h"
 #include "events/discontinuity_mesh.h"
 #include "scene/builder.h"
 #include "scene/builtin.h"
@@ -77,14 +79,28 @@ struct MeshedScene {
   MeshingStats mesh_stats;
 };
 
-inline std::unique_ptr<MeshedScene> mesh_it(Scene scene) {
+inline std::unique_ptr<MeshedScene> mesh_it(Scene scene, const MeshingOptions& o) {
   auto m = std::make_unique<MeshedScene>();
   m->scene = std::move(scene);
   m->tracer = std::make_unique<RayTracer>(m->scene);
-  MeshingOptions o;
-  o.threads = 1;
   m->dm = build_discontinuity_mesh(m->scene, o, &m->mesh_stats);
   return m;
+}
+
+inline std::unique_ptr<MeshedScene> mesh_it(Scene scene) {
+  MeshingOptions o;
+  o.threads = 1;
+  return mesh_it(std::move(scene), o);
+}
+
+// The verifier run on per-face explicit backprojections: the mesh's completeness alone, without
+// the incremental update rules.
+inline VerifyReport verify_explicit(MeshedScene& m) {
+  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Explicit, 1, nullptr);
+  VerifyOptions vo;
+  vo.points_per_face = 4;
+  vo.threads = 1;
+  return verify_backprojections(m.dm, bps, *m.tracer, vo);
 }
 
 }  // namespace penumbra::testing

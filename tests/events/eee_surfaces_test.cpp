@@ -57,24 +57,12 @@ Scene three_skew_bars_scene() {
 }
 
 std::unique_ptr<testing::MeshedScene> mesh_with(Scene scene, bool eeee, bool eee) {
-  auto m = std::make_unique<testing::MeshedScene>();
-  m->scene = std::move(scene);
-  m->tracer = std::make_unique<RayTracer>(m->scene);
   MeshingOptions o;
   o.threads = 1;
   o.nonemitter_ev = true;
   o.eeee = eeee;
   o.eee = eee;
-  m->dm = build_discontinuity_mesh(m->scene, o, &m->mesh_stats);
-  return m;
-}
-
-VerifyReport verify_explicit(testing::MeshedScene& m) {
-  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Explicit, 1, nullptr);
-  VerifyOptions vo;
-  vo.points_per_face = 4;
-  vo.threads = 1;
-  return verify_backprojections(m.dm, bps, *m.tracer, vo);
+  return testing::mesh_it(std::move(scene), o);
 }
 
 // The line through x meeting the lines of scene edges e1 and e2 (the planes (x, e1), (x, e2)
@@ -193,7 +181,7 @@ TEST(EeeSurfaces, TwoSkewBarsNeedEeEEAndAreCompleteWithThem) {
   EXPECT_GT(c.eeee_surfaces, 0);
   EXPECT_GT(c.eeee_segments, 0);
   EXPECT_EQ(c.dropped, 0);
-  const VerifyReport r0 = verify_explicit(*without), r1 = verify_explicit(*with);
+  const VerifyReport r0 = testing::verify_explicit(*without), r1 = testing::verify_explicit(*with);
   EXPECT_LT(r0.faces_complete, r0.faces_checked) << "the scene needs E_eEE events";
   EXPECT_EQ(r1.faces_complete, r1.faces_checked);
   EXPECT_LE(r1.worst_relative_error, 1e-6);
@@ -224,7 +212,7 @@ TEST(EeeSurfaces, ThreeSkewBarsNeedNonEmitterEeeAndAreCompleteWithThem) {
   EXPECT_GT(c.surfaces, 0);
   EXPECT_GT(c.eee_segments, 0);
   EXPECT_EQ(c.dropped, 0);
-  const VerifyReport r0 = verify_explicit(*without), r1 = verify_explicit(*with);
+  const VerifyReport r0 = testing::verify_explicit(*without), r1 = testing::verify_explicit(*with);
   EXPECT_LT(r0.faces_complete, r0.faces_checked) << "the scene needs non-emitter EEE events";
   EXPECT_EQ(r1.faces_complete, r1.faces_checked);
   EXPECT_LE(r1.worst_relative_error, 1e-6);
@@ -280,13 +268,10 @@ TEST(EeeSurfaces, PeerModelsWithSeveralBlockersAreComplete) {
   for (const char* name : {"eee-test", "four-boxes", "coplanar"}) {
     const fs::path f = dir / (std::string(name) + ".obj");
     if (!fs::exists(f)) GTEST_SKIP() << f << " absent";
-    auto m = std::make_unique<testing::MeshedScene>();
-    m->scene = load_scene(f.string());
-    m->tracer = std::make_unique<RayTracer>(m->scene);
     MeshingOptions o;
     o.nonemitter_ev = o.eeee = o.eee = true;
-    m->dm = build_discontinuity_mesh(m->scene, o, &m->mesh_stats);
-    const VerifyReport r = verify_explicit(*m);
+    const auto m = testing::mesh_it(load_scene(f.string()), o);
+    const VerifyReport r = testing::verify_explicit(*m);
     EXPECT_EQ(r.faces_complete, r.faces_checked) << name;
     EXPECT_LE(r.worst_relative_error, 1e-6) << name;
     EXPECT_EQ(m->mesh_stats.eee.dropped, 0) << name;

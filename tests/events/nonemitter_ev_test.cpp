@@ -45,22 +45,10 @@ Scene skew_plates_scene() {
 }
 
 std::unique_ptr<testing::MeshedScene> mesh_with(Scene scene, bool nonemitter) {
-  auto m = std::make_unique<testing::MeshedScene>();
-  m->scene = std::move(scene);
-  m->tracer = std::make_unique<RayTracer>(m->scene);
   MeshingOptions o;
   o.threads = 1;
   o.nonemitter_ev = nonemitter;
-  m->dm = build_discontinuity_mesh(m->scene, o, &m->mesh_stats);
-  return m;
-}
-
-VerifyReport verify_explicit(testing::MeshedScene& m) {
-  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Explicit, 1, nullptr);
-  VerifyOptions vo;
-  vo.points_per_face = 4;
-  vo.threads = 1;
-  return verify_backprojections(m.dm, bps, *m.tracer, vo);
+  return testing::mesh_it(std::move(scene), o);
 }
 
 // Does the point x of a mesh edge lie on the surface of its generator (v, e): is there a point of
@@ -102,7 +90,7 @@ TEST(NonEmitterEv, TwoPlatesCompleteAndEdgesOnTheirSurfaces) {
   EXPECT_GT(with->mesh_stats.wedges_nonemitter_ev, 0);
   EXPECT_GT(with->mesh_stats.nonemitter_ev_segments, 0);
   EXPECT_GT(with->mesh_stats.nonemitter_ev_edges_examined, 0);
-  const VerifyReport r0 = verify_explicit(*without), r1 = verify_explicit(*with);
+  const VerifyReport r0 = testing::verify_explicit(*without), r1 = testing::verify_explicit(*with);
   EXPECT_LT(r0.faces_complete, r0.faces_checked) << "the scene needs non-emitter EV events";
   EXPECT_EQ(r1.faces_complete, r1.faces_checked);
   EXPECT_LE(r1.worst_relative_error, 1e-6);
@@ -269,7 +257,7 @@ TEST(NonEmitterEv, FaceSeenEdgeOnSplitsTheFloorUnderItsMiddle) {
     if (std::abs(x.y() - 0.5) < 1e-9 && x.x() > 0.3 && x.x() < 0.7) found = true;
   }
   EXPECT_TRUE(found) << "no floor edge on the face's plane under the slab's middle";
-  const VerifyReport r = verify_explicit(*m);
+  const VerifyReport r = testing::verify_explicit(*m);
   EXPECT_EQ(r.faces_complete, r.faces_checked);
   const MeshBackprojections inc = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, nullptr);
   VerifyOptions vo;
@@ -285,7 +273,7 @@ TEST(NonEmitterEv, BuiltinScenesBecomeMoreComplete) {
   for (const char* name : {"table", "cornell"}) {
     const auto without = mesh_with(make_builtin_scene(name), false);
     const auto with = mesh_with(make_builtin_scene(name), true);
-    const VerifyReport r0 = verify_explicit(*without), r1 = verify_explicit(*with);
+    const VerifyReport r0 = testing::verify_explicit(*without), r1 = testing::verify_explicit(*with);
     const long bad0 = r0.faces_checked - r0.faces_complete, bad1 = r1.faces_checked - r1.faces_complete;
     std::printf("%s: incomplete faces %ld/%ld without non-emitter EV, %ld/%ld with\n", name, bad0, r0.faces_checked, bad1,
                 r1.faces_checked);
