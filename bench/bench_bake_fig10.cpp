@@ -140,13 +140,19 @@ int main(int argc, char** argv) {
   int width = 512, height = 384, runs = 3;
   std::vector<std::string> scenes;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--width") && i + 1 < argc) width = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--height") && i + 1 < argc) height = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::atoi(argv[++i]);
-    else scenes.push_back(argv[i]);
+    if (!std::strcmp(argv[i], "--width") && i + 1 < argc)
+      width = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--height") && i + 1 < argc)
+      height = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--runs") && i + 1 < argc)
+      runs = std::atoi(argv[++i]);
+    else
+      scenes.push_back(argv[i]);
   }
   if (scenes.empty()) scenes = {"builtin:table", "builtin:2desks-2chairs"};
-  std::printf("| scene | mesh + bp s | interp s | tensor domains (degrees) | quadratic triangles | --max-error | baked triangles | bake s | baked vs exact | interp vs exact | mesh vs exact |\n");
+  std::printf(
+      "| scene | mesh + bp s | interp s | tensor domains (degrees) | quadratic triangles | --max-error | baked "
+      "triangles | bake s | baked vs exact | interp vs exact | mesh vs exact |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string& spec : scenes) {
     const Scene scene = load_scene(spec);
@@ -169,7 +175,8 @@ int main(int argc, char** argv) {
     const double e_interp = relative_rmse(render(scene, tracer, est.get(), ro, nullptr), exact);
     const double e_mesh = relative_rmse(render(scene, tracer, mesh_est.get(), ro, nullptr), exact);
     std::string degrees;
-    for (const auto& [d, n] : ir.stats.tensor_degrees) degrees += (degrees.empty() ? "" : " ") + std::to_string(d) + ":" + std::to_string(n);
+    for (const auto& [d, n] : ir.stats.tensor_degrees)
+      degrees += (degrees.empty() ? "" : " ") + std::to_string(d) + ":" + std::to_string(n);
     for (double e : {0.02, 0.005, 0.00125}) {
       BakeOptions bo;
       bo.max_error = e;
@@ -183,9 +190,10 @@ int main(int argc, char** argv) {
       const BakedLookup lookup(scene, baked);
       const BakedEstimator be(scene, lookup);
       const double e_baked = relative_rmse(render(scene, tracer, &be, ro, nullptr), exact);
-      std::printf("| %s | %.3f | %.3f | %ld (%s) | %ld | %g | %ld | %.3f | %.2f %% | %.2f %% | %.2f %% |\n", spec.c_str(),
-                  median(t_mesh), median(t_interp), ir.stats.tensor_domains, degrees.c_str(), ir.stats.quadratic_triangles, e,
-                  baked.triangles(), median(t_bake), 100 * e_baked, 100 * e_interp, 100 * e_mesh);
+      std::printf("| %s | %.3f | %.3f | %ld (%s) | %ld | %g | %ld | %.3f | %.2f %% | %.2f %% | %.2f %% |\n",
+                  spec.c_str(), median(t_mesh), median(t_interp), ir.stats.tensor_domains, degrees.c_str(),
+                  ir.stats.quadratic_triangles, e, baked.triangles(), median(t_bake), 100 * e_baked, 100 * e_interp,
+                  100 * e_mesh);
       std::fflush(stdout);
     }
   }

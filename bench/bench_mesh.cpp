@@ -72,7 +72,8 @@ void BM_InsertShadowChains(benchmark::State& state) {
   state.counters["hint_hits"] = double(st.hint_vertex_hits);
   state.counters["walks"] = double(st.walks);
   state.counters["ray_shoots"] = double(st.point_locations);
-  state.counters["t_insert"] = benchmark::Counter(double(inserted), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["t_insert"] =
+      benchmark::Counter(double(inserted), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 }  // namespace

@@ -1,8 +1,8 @@
 // libFuzzer target: insertion into the receiver mesh (mesh/receiver_mesh.cpp, mesh/curve.cpp)
 // of random, often degenerate, segments and conic arcs, with validate() after every insertion
 // (§3.1). The bytes choose a receiver outline, its scale (1e-6 .. 1e6) and offset (up to 1e4
-// times its size from the origin; conics only within 10 sizes, not in the sliver), then up to 48 curves: segments between lattice points (so
-// collinear, coincident, T-junction and through-vertex cases are common), existing vertices,
+// times its size from the origin; conics only within 10 sizes, not in the sliver), then up to 48 curves: segments
+// between lattice points (so collinear, coincident, T-junction and through-vertex cases are common), existing vertices,
 // points a hair off the lattice, pieces of existing edges' supports; ellipses, parabolas and
 // hyperbolas split into x-monotone arcs; conic arcs between two points of an ellipse.
 // Findings: validate() failing, any exception, face areas not summing to the receiver's area,
@@ -33,13 +33,18 @@ struct Bytes {
 
 std::vector<Vec2> outline(int kind) {
   switch (kind % 5) {
-    case 0: return {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-    case 1: return {{0, 0}, {1, 0}, {0.3, 0.9}};
-    case 2: return {{0, 0}, {1, 0}, {1, 0.4}, {0.4, 0.4}, {0.4, 1}, {0, 1}};  // L: non-convex
-    case 3: return {{0, 0}, {1, 0}, {1, 1e-6}, {0, 1e-6}};                    // sliver, aspect 1e-6
+    case 0:
+      return {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    case 1:
+      return {{0, 0}, {1, 0}, {0.3, 0.9}};
+    case 2:
+      return {{0, 0}, {1, 0}, {1, 0.4}, {0.4, 0.4}, {0.4, 1}, {0, 1}};  // L: non-convex
+    case 3:
+      return {{0, 0}, {1, 0}, {1, 1e-6}, {0, 1e-6}};  // sliver, aspect 1e-6
     default: {
       std::vector<Vec2> v;
-      for (int i = 0; i < 7; ++i) v.push_back({0.5 + 0.5 * std::cos(0.2 + 2 * M_PI * i / 7), 0.5 + 0.5 * std::sin(0.2 + 2 * M_PI * i / 7)});
+      for (int i = 0; i < 7; ++i)
+        v.push_back({0.5 + 0.5 * std::cos(0.2 + 2 * M_PI * i / 7), 0.5 + 0.5 * std::sin(0.2 + 2 * M_PI * i / 7)});
       return v;
     }
   }
@@ -54,8 +59,9 @@ int fuzz_mesh_run(const uint8_t* data, size_t size, bool segments_only) {
   const int kind = in.u8();
   const double scale = std::pow(10.0, int(in.u8() % 13) - 6);
   const uint8_t off = in.u8();
-  const Vec2 offset = off % 4 == 0 ? Vec2(0, 0) : Vec2(std::pow(10.0, off % 5) * scale * (off & 16 ? -1 : 1), 
-                                                       std::pow(10.0, off % 5) * scale * (off & 32 ? 3 : -2));
+  const Vec2 offset = off % 4 == 0 ? Vec2(0, 0)
+                                   : Vec2(std::pow(10.0, off % 5) * scale * (off & 16 ? -1 : 1),
+                                          std::pow(10.0, off % 5) * scale * (off & 32 ? 3 : -2));
   auto X = [&](const Vec2& p) -> Vec2 { return offset + scale * p; };
   std::vector<Vec2> ol = outline(kind);
   const double ysq = kind % 5 == 3 ? 1e-6 : 1.0;  // lattice height follows the sliver
@@ -108,8 +114,9 @@ int fuzz_mesh_run(const uint8_t* data, size_t size, bool segments_only) {
       case 2: {  // on the support of an existing edge: overlaps, extensions, repeats
         const Curve& c = m.curve(EdgeHandle(int(in.u8()) % m.num_edges()));
         const double s = (int(in.u8() % 9) - 2) / 4.0, t = (int(in.u8() % 9) - 2) / 4.0;
-        if (c.is_segment()) curves.push_back(Curve::segment(c.source() + s * (c.target() - c.source()),
-                                                            c.source() + t * (c.target() - c.source())));
+        if (c.is_segment())
+          curves.push_back(
+              Curve::segment(c.source() + s * (c.target() - c.source()), c.source() + t * (c.target() - c.source())));
         break;
       }
       case 3: {  // ellipse
@@ -131,7 +138,8 @@ int fuzz_mesh_run(const uint8_t* data, size_t size, bool segments_only) {
         const Conic q = Conic::ellipse(c, rx, ry, ang);
         auto at = [&](double t) {
           const Vec2 l(rx * std::cos(t), ry * std::sin(t));
-          return Vec2(c.x() + std::cos(ang) * l.x() - std::sin(ang) * l.y(), c.y() + std::sin(ang) * l.x() + std::cos(ang) * l.y());
+          return Vec2(c.x() + std::cos(ang) * l.x() - std::sin(ang) * l.y(),
+                      c.y() + std::sin(ang) * l.x() + std::cos(ang) * l.y());
         };
         const double t0 = 6.3 * in.unit(), t1 = 6.3 * in.unit(), tm = 6.3 * in.unit();
         for (const Curve& a : conic_arc_between(q, at(t0), at(t1), at(tm), lo, hi)) curves.push_back(a);
@@ -141,11 +149,11 @@ int fuzz_mesh_run(const uint8_t* data, size_t size, bool segments_only) {
     for (size_t i = 0; i < curves.size(); ++i) {
       if (trace) {
         const Curve& c = curves[i];
-        std::fprintf(stderr, "step %d: %s (%.17g, %.17g) -> (%.17g, %.17g)", step, c.is_arc() ? "arc" : "segment", c.source().x(),
-                     c.source().y(), c.target().x(), c.target().y());
+        std::fprintf(stderr, "step %d: %s (%.17g, %.17g) -> (%.17g, %.17g)", step, c.is_arc() ? "arc" : "segment",
+                     c.source().x(), c.source().y(), c.target().x(), c.target().y());
         if (c.is_arc())
-          std::fprintf(stderr, " conic %.17g %.17g %.17g %.17g %.17g %.17g branch %d", c.conic().a, c.conic().b, c.conic().c,
-                       c.conic().d, c.conic().e, c.conic().f, c.branch());
+          std::fprintf(stderr, " conic %.17g %.17g %.17g %.17g %.17g %.17g branch %d", c.conic().a, c.conic().b,
+                       c.conic().c, c.conic().d, c.conic().e, c.conic().f, c.branch());
         std::fprintf(stderr, "\n");
       }
       Generator g;
@@ -153,9 +161,7 @@ int fuzz_mesh_run(const uint8_t* data, size_t size, bool segments_only) {
       g.surface = step;
       try {
         m.insert(curves[i], g, m.last_hint());
-      } catch (const std::exception& e) {
-        finding("step " + std::to_string(step) + ": insert threw: " + e.what());
-      }
+      } catch (const std::exception& e) { finding("step " + std::to_string(step) + ": insert threw: " + e.what()); }
       const std::string err = m.validate();
       if (!err.empty()) finding("step " + std::to_string(step) + ": invalid mesh after insert: " + err);
     }
@@ -187,8 +193,9 @@ int fuzz_mesh_run(const uint8_t* data, size_t size, bool segments_only) {
     if (r.kind != LocateResult::Kind::Face && thin(f)) continue;
     if (r.kind != LocateResult::Kind::Face || r.face != f)
       finding("interior point of face " + std::to_string(f.i) + " does not locate back to it (" +
-              (r.kind == LocateResult::Kind::Face ? "face " + std::to_string(r.face.i)
-               : r.kind == LocateResult::Kind::Edge ? std::string("on an edge") : std::string("on a vertex")) +
+              (r.kind == LocateResult::Kind::Face   ? "face " + std::to_string(r.face.i)
+               : r.kind == LocateResult::Kind::Edge ? std::string("on an edge")
+                                                    : std::string("on a vertex")) +
               ", area " + std::to_string(m.area(f) / outline_area) + " of the receiver's)");
   }
   return 0;

@@ -4,6 +4,7 @@
 // message is one line naming the file; anything else (another exception, a sanitizer report, a
 // hang) is a finding.
 #pragma once
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -11,7 +12,6 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <unistd.h>
 
 #include "scene/error.h"
 #include "scene/scene.h"
@@ -27,8 +27,9 @@ class ScratchDir {
     // tmpfs when there is one: on ext4 each rewrite of a truncated file flushes it to disk on
     // close, which costs more than parsing it.
     std::error_code ec;
-    const std::filesystem::path base =
-        std::filesystem::is_directory("/dev/shm", ec) ? std::filesystem::path("/dev/shm") : std::filesystem::temp_directory_path();
+    const std::filesystem::path base = std::filesystem::is_directory("/dev/shm", ec)
+                                           ? std::filesystem::path("/dev/shm")
+                                           : std::filesystem::temp_directory_path();
     path_ = (base / "penumbra-fuzz-XXXXXX").string();
     if (!mkdtemp(path_.data())) std::abort();
   }
@@ -80,9 +81,7 @@ void check_contract(Load&& load) {
     const std::string m = e.what();
     if (m.empty() || m.find('\n') != std::string::npos) finding("error message is not one line: " + m);
     if (m.rfind(scratch_dir(), 0) != 0) finding("error message does not start with the file: " + m);
-  } catch (const Finding&) {
-    throw;
-  } catch (const std::exception& e) {
+  } catch (const Finding&) { throw; } catch (const std::exception& e) {
     finding(std::string("exception other than InputError: ") + e.what());
   }
 }

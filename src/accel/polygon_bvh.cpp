@@ -75,7 +75,10 @@ void PolygonBvh::query(const ConvexRegion& region, double tol, std::vector<Polyg
     if (!boxes_overlap(node.box, region.box, tol)) continue;
     bool outside = false;
     for (const auto& pl : region.planes)
-      if (box_min_dot(node.box, pl.normal) > pl.offset + tol) { outside = true; break; }
+      if (box_min_dot(node.box, pl.normal) > pl.offset + tol) {
+        outside = true;
+        break;
+      }
     if (outside) continue;
     if (node.left < 0) {
       for (int k = node.first; k < node.first + node.count; ++k) {
@@ -86,8 +89,14 @@ void PolygonBvh::query(const ConvexRegion& region, double tol, std::vector<Polyg
         for (const auto& pl : region.planes) {
           bool all_out = true;
           for (VertexId v : scene_.polygons[p].vertices)
-            if (pl.normal.dot(scene_.vertices[v]) <= pl.offset + tol) { all_out = false; break; }
-          if (all_out) { out_p = true; break; }
+            if (pl.normal.dot(scene_.vertices[v]) <= pl.offset + tol) {
+              all_out = false;
+              break;
+            }
+          if (all_out) {
+            out_p = true;
+            break;
+          }
         }
         if (!out_p) out.push_back(p);
       }

@@ -15,7 +15,10 @@ namespace penumbra {
 
 // A convex region {x : normal_k . x <= offset_k for all k}, with a bounding box.
 struct ConvexRegion {
-  struct Plane { Vec3 normal; double offset; };
+  struct Plane {
+    Vec3 normal;
+    double offset;
+  };
   std::vector<Plane> planes;
   Bounds3 box;
 };
@@ -25,7 +28,9 @@ struct PyramidQueryStats {
   long polygons_tested = 0;  // polygons whose vertices were tested against the planes
   long polygons_found = 0;   // returned
   PyramidQueryStats& operator+=(const PyramidQueryStats& o) {
-    nodes_visited += o.nodes_visited; polygons_tested += o.polygons_tested; polygons_found += o.polygons_found;
+    nodes_visited += o.nodes_visited;
+    polygons_tested += o.polygons_tested;
+    polygons_found += o.polygons_found;
     return *this;
   }
 };
@@ -34,8 +39,7 @@ class PolygonBvh {
  public:
   explicit PolygonBvh(const Scene& scene);
   // Appends to `out` every polygon that may intersect `region` (each once, in increasing id order).
-  void query(const ConvexRegion& region, double tolerance, std::vector<PolygonId>& out,
-             PyramidQueryStats* stats) const;
+  void query(const ConvexRegion& region, double tolerance, std::vector<PolygonId>& out, PyramidQueryStats* stats) const;
 
  private:
   struct Node {

@@ -26,8 +26,10 @@ Vec3 offset_ray_origin(const Vec3& p, const Vec3& n, const Vec3& w, const Vec3& 
   if (w.dot(n) < 0) offset = -offset;
   Vec3 po = p + offset;
   for (int k = 0; k < 3; ++k) {  // round away from p
-    if (offset[k] > 0) po[k] = std::nextafter(po[k], std::numeric_limits<double>::infinity());
-    else if (offset[k] < 0) po[k] = std::nextafter(po[k], -std::numeric_limits<double>::infinity());
+    if (offset[k] > 0)
+      po[k] = std::nextafter(po[k], std::numeric_limits<double>::infinity());
+    else if (offset[k] < 0)
+      po[k] = std::nextafter(po[k], -std::numeric_limits<double>::infinity());
   }
   return po;
 }
@@ -119,8 +121,7 @@ Hit RayTracer::intersect(const Vec3& origin, const Vec3& dir, double tnear, doub
   const double nd = poly.normal.dot(dir);
   if (std::abs(nd) > 1e-9 * dir.norm()) {
     const double tp = (poly.offset - poly.normal.dot(origin)) / nd;
-    if (std::isfinite(tp) && std::abs(tp - t) <= 1e-3 * (std::abs(t) + extent_ / std::max(dir.norm(), 1e-300)))
-      t = tp;
+    if (std::isfinite(tp) && std::abs(tp - t) <= 1e-3 * (std::abs(t) + extent_ / std::max(dir.norm(), 1e-300))) t = tp;
   }
   h.t = t;
   h.point = origin + t * dir;

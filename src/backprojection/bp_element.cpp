@@ -10,9 +10,12 @@ std::string scene_line_to_string(int line) {
 
 std::string to_string(const BpElement& e) {
   switch (e.type) {
-    case BpElement::Type::EmitterVertex: return "V" + std::to_string(e.a);
-    case BpElement::Type::EmitterEdgeSceneEdge: return "E" + std::to_string(e.a) + "|" + scene_line_to_string(e.b);
-    case BpElement::Type::SceneEdgeSceneEdge: return scene_line_to_string(e.a) + "|" + scene_line_to_string(e.b);
+    case BpElement::Type::EmitterVertex:
+      return "V" + std::to_string(e.a);
+    case BpElement::Type::EmitterEdgeSceneEdge:
+      return "E" + std::to_string(e.a) + "|" + scene_line_to_string(e.b);
+    case BpElement::Type::SceneEdgeSceneEdge:
+      return scene_line_to_string(e.a) + "|" + scene_line_to_string(e.b);
   }
   return "?";
 }

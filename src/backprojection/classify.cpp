@@ -15,7 +15,8 @@ void classify_faces(DiscontinuityMesh& dm, const MeshBackprojections& bps, Class
       const FaceHandle f(fi);
       const FaceBackprojection* bp = bps.of(m, f);
       FaceClass cls = FaceClass::Unknown;
-      if (bp) cls = bp->empty() ? FaceClass::Umbra : (*bp == full[rec.emitter] ? FaceClass::Light : FaceClass::Penumbra);
+      if (bp)
+        cls = bp->empty() ? FaceClass::Umbra : (*bp == full[rec.emitter] ? FaceClass::Light : FaceClass::Penumbra);
       m.set_face_class(f, cls);
       st.light += cls == FaceClass::Light;
       st.penumbra += cls == FaceClass::Penumbra;

@@ -29,7 +29,10 @@ using FT = K::FT;
 // computed directly in it: a lazy DAG per coordinate would pay one std::call_once (a futex
 // syscall in glibc) per node the first time a degenerate predicate asks for exact values.
 using Q = FT::ET;
-CGAL::Sign sign_of(const Q& q) { const int s = sgn(q); return s > 0 ? CGAL::POSITIVE : (s < 0 ? CGAL::NEGATIVE : CGAL::ZERO); }
+CGAL::Sign sign_of(const Q& q) {
+  const int s = sgn(q);
+  return s > 0 ? CGAL::POSITIVE : (s < 0 ? CGAL::NEGATIVE : CGAL::ZERO);
+}
 using Point2 = K::Point_2;
 using Segment2 = K::Segment_2;
 using Polygon2 = CGAL::Polygon_2<K>;
@@ -45,14 +48,19 @@ struct Label {
 bool better(const Label& a, const Label& b) { return a.kind != b.kind ? a.kind < b.kind : a.id < b.id; }
 int scene_line(const Label& l) {
   switch (l.kind) {
-    case Label::SceneEdge: return l.id;
-    case Label::Trace: return plane_trace_id(l.id);
-    default: return kUnknownSceneLine;
+    case Label::SceneEdge:
+      return l.id;
+    case Label::Trace:
+      return plane_trace_id(l.id);
+    default:
+      return kUnknownSceneLine;
   }
 }
 
 // A homogeneous point of the emitter plane's frame: (U/W, V/W) once W > 0.
-struct HPoint { Q U, V, W; };
+struct HPoint {
+  Q U, V, W;
+};
 
 // Sutherland–Hodgman on a homogeneous polygon with per-edge labels (labels[k] is the label of
 // the edge leaving vertex k): keeps f <= 0, decided by exact signs. New boundary pieces along
@@ -85,15 +93,20 @@ void clip(std::vector<HPoint>& pts, std::vector<Label>& labels, F f, Label cut) 
       const size_t b = (a + 1) % n;
       if (sg[a] <= 0) {
         if (sg[b] <= 0) {
-          op.push_back(pts[a]); ol.push_back(labels[a]);
+          op.push_back(pts[a]);
+          ol.push_back(labels[a]);
         } else if (sg[a] < 0) {
-          op.push_back(pts[a]); ol.push_back(labels[a]);
-          op.push_back(cross(a, b)); ol.push_back(cut);
+          op.push_back(pts[a]);
+          ol.push_back(labels[a]);
+          op.push_back(cross(a, b));
+          ol.push_back(cut);
         } else {
-          op.push_back(pts[a]); ol.push_back(cut);
+          op.push_back(pts[a]);
+          ol.push_back(cut);
         }
       } else if (sg[b] < 0) {
-        op.push_back(cross(a, b)); ol.push_back(labels[a]);
+        op.push_back(cross(a, b));
+        ol.push_back(labels[a]);
       }
     }
   }
@@ -168,7 +181,8 @@ std::vector<QLoop> merge_object_loops(std::vector<QLoop> loops) {
       for (size_t j = 0; j < B.size(); ++j)
         if (B.labels[j].kind == Label::SceneEdge && B.labels[j].id == A.labels[i].id &&
             A.same(i, B, (j + 1) % B.size()) && A.same((i + 1) % A.size(), B, j)) {
-          ea = i; eb = j;
+          ea = i;
+          eb = j;
           return true;
         }
     }
@@ -186,12 +200,14 @@ std::vector<QLoop> merge_object_loops(std::vector<QLoop> loops) {
         // A from a+1 round to a (its edge a: u -> v is dropped), then B from b+2 round to b-1.
         for (size_t t = 1; t <= na; ++t) {
           const size_t k = (a + t) % na;
-          M.x.push_back(A.x[k]); M.y.push_back(A.y[k]);
+          M.x.push_back(A.x[k]);
+          M.y.push_back(A.y[k]);
           M.labels.push_back(k == a ? B.labels[(b + 1) % nb] : A.labels[k]);
         }
         for (size_t t = 2; t < nb; ++t) {
           const size_t k = (b + t) % nb;
-          M.x.push_back(B.x[k]); M.y.push_back(B.y[k]);
+          M.x.push_back(B.x[k]);
+          M.y.push_back(B.y[k]);
           M.labels.push_back(B.labels[k]);
         }
         // Remove spikes p -> c -> p.
@@ -218,7 +234,10 @@ std::vector<QLoop> merge_object_loops(std::vector<QLoop> loops) {
         if (M.size() < 3) {  // degenerate (cannot happen for faces of positive area)
           loops.erase(loops.begin() + static_cast<long>(i));
           members.erase(members.begin() + static_cast<long>(i));
-          for (size_t k : mem) { loops.push_back(originals[k]); members.push_back({k}); }
+          for (size_t k : mem) {
+            loops.push_back(originals[k]);
+            members.push_back({k});
+          }
           return loops;  // give up merging this object
         }
         loops[i] = std::move(M);
@@ -239,9 +258,9 @@ std::vector<QLoop> merge_object_loops(std::vector<QLoop> loops) {
 
 struct Frame {
   DropAxisFrame axes;
-  Q n[3];       // emitter normal (the doubles, exactly)
-  Q P[3];       // the point
-  Q dP;         // height of P above the emitter plane (> 0)
+  Q n[3];                     // emitter normal (the doubles, exactly)
+  Q P[3];                     // the point
+  Q dP;                       // height of P above the emitter plane (> 0)
   double bu0, bu1, bv0, bv1;  // box B strictly containing the emitter, in frame coordinates
   explicit Frame(const Vec3& normal) : axes(normal) {}
 };
@@ -260,14 +279,19 @@ std::optional<QLoop> project_blocker(const Frame& fr, std::vector<HPoint> h, std
                                      PolygonId polygon) {
   const Q& dP = fr.dP;
   // In front of (or on) the emitter plane: h(x) >= 0  <=>  W <= d_P.
-  clip(h, labels, [&](const HPoint& p) -> Q { return p.W - dP; }, Label{Label::Trace, polygon});
+  clip(
+      h, labels, [&](const HPoint& p) -> Q { return p.W - dP; }, Label{Label::Trace, polygon});
   // The cone from P over B (W > 0 inside it, except at P itself).
   const Q bu0(fr.bu0), bu1(fr.bu1), bv0(fr.bv0), bv1(fr.bv1);
   const Label cone{Label::Cone, -1};
-  clip(h, labels, [&](const HPoint& p) -> Q { return p.U - bu1 * p.W; }, cone);
-  clip(h, labels, [&](const HPoint& p) -> Q { return bu0 * p.W - p.U; }, cone);
-  clip(h, labels, [&](const HPoint& p) -> Q { return p.V - bv1 * p.W; }, cone);
-  clip(h, labels, [&](const HPoint& p) -> Q { return bv0 * p.W - p.V; }, cone);
+  clip(
+      h, labels, [&](const HPoint& p) -> Q { return p.U - bu1 * p.W; }, cone);
+  clip(
+      h, labels, [&](const HPoint& p) -> Q { return bu0 * p.W - p.U; }, cone);
+  clip(
+      h, labels, [&](const HPoint& p) -> Q { return p.V - bv1 * p.W; }, cone);
+  clip(
+      h, labels, [&](const HPoint& p) -> Q { return bv0 * p.W - p.V; }, cone);
   if (h.size() < 3) return std::nullopt;
   QLoop L;
   for (const HPoint& p : h) {
@@ -309,7 +333,9 @@ std::optional<QLoop> project_blocker(const Frame& fr, std::vector<HPoint> h, std
 bool may_touch_emitter(const std::vector<Vec3>& xs, const Vec3& P, const Vec3& n, double dP, const DropAxisFrame& ax,
                        const std::vector<Vec2>& ev, bool emitter_convex, double bu0, double bu1, double bv0,
                        double bv1) {
-  struct H { double U, V, W; };
+  struct H {
+    double U, V, W;
+  };
   std::vector<H> h, o;
   h.reserve(xs.size() + 5);
   const int i = ax.i, j = ax.j;
@@ -319,7 +345,10 @@ bool may_touch_emitter(const std::vector<Vec3>& xs, const Vec3& P, const Vec3& n
   }
   const double size = std::max(bu1 - bu0, bv1 - bv0);
   const double grow = 1e-6 * size;
-  bu0 -= grow; bu1 += grow; bv0 -= grow; bv1 += grow;
+  bu0 -= grow;
+  bu1 += grow;
+  bv0 -= grow;
+  bv1 += grow;
   auto clipd = [&](auto f) {
     o.clear();
     const size_t m = h.size();
@@ -352,8 +381,16 @@ bool may_touch_emitter(const std::vector<Vec3>& xs, const Vec3& P, const Vec3& n
   // Boxes.
   double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
   double elo[2] = {INFINITY, INFINITY}, ehi[2] = {-INFINITY, -INFINITY};
-  for (const Vec2& p : q) for (int k = 0; k < 2; ++k) { lo[k] = std::min(lo[k], p[k]); hi[k] = std::max(hi[k], p[k]); }
-  for (const Vec2& p : ev) for (int k = 0; k < 2; ++k) { elo[k] = std::min(elo[k], p[k]); ehi[k] = std::max(ehi[k], p[k]); }
+  for (const Vec2& p : q)
+    for (int k = 0; k < 2; ++k) {
+      lo[k] = std::min(lo[k], p[k]);
+      hi[k] = std::max(hi[k], p[k]);
+    }
+  for (const Vec2& p : ev)
+    for (int k = 0; k < 2; ++k) {
+      elo[k] = std::min(elo[k], p[k]);
+      ehi[k] = std::max(ehi[k], p[k]);
+    }
   for (int k = 0; k < 2; ++k)
     if (lo[k] > ehi[k] + eps || hi[k] < elo[k] - eps) return false;
   auto separated_by_edges = [&](const std::vector<Vec2>& poly, const std::vector<Vec2>& other) {
@@ -373,7 +410,10 @@ bool may_touch_emitter(const std::vector<Vec3>& xs, const Vec3& P, const Vec3& n
       const Vec2 out(s * d.y() / len, -s * d.x() / len);  // outward normal
       bool all_out = true;
       for (const Vec2& r : other)
-        if (out.dot(r - p0) <= eps) { all_out = false; break; }
+        if (out.dot(r - p0) <= eps) {
+          all_out = false;
+          break;
+        }
       if (all_out) return true;
     }
     return false;
@@ -388,8 +428,10 @@ bool may_touch_emitter(const std::vector<Vec3>& xs, const Vec3& P, const Vec3& n
     const double scale = d0.norm() * d1.norm();
     if (std::abs(c) <= 1e-12 * scale) continue;
     const int t = c > 0 ? 1 : -1;
-    if (turn == 0) turn = t;
-    else if (t != turn) convex = false;
+    if (turn == 0)
+      turn = t;
+    else if (t != turn)
+      convex = false;
   }
   if (convex && separated_by_edges(q, ev)) return false;
   return true;
@@ -398,9 +440,9 @@ bool may_touch_emitter(const std::vector<Vec3>& xs, const Vec3& P, const Vec3& n
 struct Source {
   Segment2 seg;
   Label label;
-  double a[2], b[2];     // double approximations of the endpoints
-  double nx, ny, c;      // unit normal and offset of the supporting line, in double
-  double err;            // bound on the error of the double distance of a point to that line
+  double a[2], b[2];  // double approximations of the endpoints
+  double nx, ny, c;   // unit normal and offset of the supporting line, in double
+  double err;         // bound on the error of the double distance of a point to that line
 };
 
 // Width of the interval of a lazy number: how far its double value may be from the exact one.
@@ -414,14 +456,18 @@ double width(const Point2& p) { return std::max(width(p.x()), width(p.y())); }
 // the line's direction is off by at most ~2 w / len, so its distance error grows with reach.
 Source make_source(const Point2& a, const Point2& b, Label l, double reach) {
   Source s{Segment2(a, b), l, {}, {}, 0, 0, 0, INFINITY};
-  s.a[0] = CGAL::to_double(a.x()); s.a[1] = CGAL::to_double(a.y());
-  s.b[0] = CGAL::to_double(b.x()); s.b[1] = CGAL::to_double(b.y());
+  s.a[0] = CGAL::to_double(a.x());
+  s.a[1] = CGAL::to_double(a.y());
+  s.b[0] = CGAL::to_double(b.x());
+  s.b[1] = CGAL::to_double(b.y());
   const double dx = s.b[0] - s.a[0], dy = s.b[1] - s.a[1], len = std::hypot(dx, dy);
   if (len > 0) {
-    s.nx = -dy / len; s.ny = dx / len; s.c = s.nx * s.a[0] + s.ny * s.a[1];
+    s.nx = -dy / len;
+    s.ny = dx / len;
+    s.c = s.nx * s.a[0] + s.ny * s.a[1];
     const double w = std::max(width(a), width(b));
-    s.err = 2 * w * (1 + 2 * reach / len) + 8 * std::numeric_limits<double>::epsilon() *
-            (std::abs(s.a[0]) + std::abs(s.a[1]) + reach);
+    s.err = 2 * w * (1 + 2 * reach / len) +
+            8 * std::numeric_limits<double>::epsilon() * (std::abs(s.a[0]) + std::abs(s.a[1]) + reach);
   }
   return s;
 }
@@ -541,9 +587,15 @@ ExplicitBackprojector::ExplicitBackprojector(const Scene& scene, const RayTracer
       volume += poly.normal.dot(scene.vertices[poly.vertices[0]]) * poly.area;
       for (size_t k = 0; k < n && closed; ++k) {
         const Edge& e = scene.edges[poly.edges[k]];
-        if (e.polygons.size() != 2) { closed = false; break; }
+        if (e.polygons.size() != 2) {
+          closed = false;
+          break;
+        }
         const PolygonId q = e.polygons[0] == p ? e.polygons[1] : e.polygons[0];
-        if (q == p || scene.polygons[q].object != o) { closed = false; break; }
+        if (q == p || scene.polygons[q].object != o) {
+          closed = false;
+          break;
+        }
         // Direction of the edge in p and in q must differ.
         const VertexId a = poly.vertices[k], b = poly.vertices[(k + 1) % n];
         const Polygon& pq = scene.polygons[q];
@@ -567,7 +619,11 @@ ExplicitBackprojector::ExplicitBackprojector(const Scene& scene, const RayTracer
         stack.pop_back();
         for (EdgeId e : scene.polygons[p].edges)
           for (PolygonId q : scene.edges[e].polygons)
-            if (!seen[q]) { seen[q] = 1; ++reached; stack.push_back(q); }
+            if (!seen[q]) {
+              seen[q] = 1;
+              ++reached;
+              stack.push_back(q);
+            }
       }
       if (reached != polys.size()) closed = false;
     }
@@ -592,11 +648,16 @@ ExplicitBackprojector::ExplicitBackprojector(const Scene& scene, const RayTracer
     (void)area2;
     double umin = INFINITY, umax = -INFINITY, vmin = INFINITY, vmax = -INFINITY;
     for (const Vec2& q : d.v2) {
-      umin = std::min(umin, q.x()); umax = std::max(umax, q.x());
-      vmin = std::min(vmin, q.y()); vmax = std::max(vmax, q.y());
+      umin = std::min(umin, q.x());
+      umax = std::max(umax, q.x());
+      vmin = std::min(vmin, q.y());
+      vmax = std::max(vmax, q.y());
     }
     const double margin = 0.25 * std::max(umax - umin, vmax - vmin) + 1e-6 * (std::abs(umin) + std::abs(vmin) + 1);
-    d.bu0 = umin - margin; d.bu1 = umax + margin; d.bv0 = vmin - margin; d.bv1 = vmax + margin;
+    d.bu0 = umin - margin;
+    d.bu1 = umax + margin;
+    d.bv0 = vmin - margin;
+    d.bv1 = vmax + margin;
     const double e_off = em.normal.dot(em.vertices[0]);
     d.back_faces_only.assign(no, 0);
     for (ObjectId o = 0; o < no; ++o) {
@@ -617,17 +678,20 @@ namespace {
 struct BlockerRules {
   const Scene& scene;
   const Emitter& em;
-  const std::vector<Vec2>& emitter_2d;     // emitter vertices in the frame
+  const std::vector<Vec2>& emitter_2d;  // emitter vertices in the frame
   bool emitter_convex;
   const std::vector<char>& back_faces_only;  // per object, for this emitter
   const std::vector<int>& orientation;       // per object: +1/-1 closed, 0 open
-  double e_off;  // emitter plane offset (normal . vertex 0)
-  double dP;     // height of P above the emitter plane, in double
-  double tol;    // 1e-9 of the scene size
+  double e_off;                              // emitter plane offset (normal . vertex 0)
+  double dP;                                 // height of P above the emitter plane, in double
+  double tol;                                // 1e-9 of the scene size
 };
 
 // A blocker's exact projection through P and the labels of its edges.
-struct Projected { Polygon2 polygon; std::vector<Label> labels; };
+struct Projected {
+  Polygon2 polygon;
+  std::vector<Label> labels;
+};
 
 // Steps 1–2: every candidate blocker that survives the skip rules, clipped and projected
 // exactly; faces of one object that share edges merged into one loop where that is exact.
@@ -661,7 +725,7 @@ std::vector<Projected> project_blockers(const Frame& fr, const BlockerRules& br,
   for (PolygonId p : candidates) {
     const Polygon& poly = scene.polygons[p];
     const double side = poly.normal.dot(P) - poly.offset;
-    if (std::abs(side) <= br.tol) continue;  // P on its plane
+    if (std::abs(side) <= br.tol) continue;                                                   // P on its plane
     if (br.back_faces_only[poly.object] && br.orientation[poly.object] * side > 0) continue;  // front face
     verts.clear();
     bool in_front = false;
@@ -693,8 +757,10 @@ std::vector<Projected> project_blockers(const Frame& fr, const BlockerRules& br,
         std::vector<Label> tl(3);
         for (int k = 0; k < 3; ++k) {
           const int a = t[k], b = t[(k + 1) % 3];
-          if (b == (a + 1) % n) tl[k] = Label{Label::SceneEdge, poly.edges[a]};
-          else if (a == (b + 1) % n) tl[k] = Label{Label::SceneEdge, poly.edges[b]};
+          if (b == (a + 1) % n)
+            tl[k] = Label{Label::SceneEdge, poly.edges[a]};
+          else if (a == (b + 1) % n)
+            tl[k] = Label{Label::SceneEdge, poly.edges[b]};
         }
         if (auto tp = project_blocker(fr, th, tl, p)) loops.emplace_back(-1, std::move(*tp));
       }
@@ -741,8 +807,8 @@ void label_visible_part(const Frame& fr, const Emitter& em, double e_off, const 
                         BackprojectionInstance& inst) {
   const size_t m = em.vertices.size();
   // Distances in the frame are compared with thr = 1e-9 of the frame's scale.
-  const double frame_scale =
-      std::max({std::abs(fr.bu0), std::abs(fr.bu1), std::abs(fr.bv0), std::abs(fr.bv1), fr.bu1 - fr.bu0, fr.bv1 - fr.bv0});
+  const double frame_scale = std::max(
+      {std::abs(fr.bu0), std::abs(fr.bu1), std::abs(fr.bv0), std::abs(fr.bv1), fr.bu1 - fr.bu0, fr.bv1 - fr.bv0});
   const double thr = 1e-9 * frame_scale;
   const double reach = std::max(fr.bu1 - fr.bu0, fr.bv1 - fr.bv0);
   std::vector<Source> sources;
@@ -775,8 +841,10 @@ void label_visible_part(const Frame& fr, const Emitter& em, double e_off, const 
       if (lin.kind == Label::EmitterEdge && lout.kind == Label::EmitterEdge) {
         const int a = lin.id, b = lout.id;
         int vid = -1;
-        if (b == static_cast<int>((a + 1) % m)) vid = b;
-        else if (a == static_cast<int>((b + 1) % m)) vid = a;
+        if (b == static_cast<int>((a + 1) % m))
+          vid = b;
+        else if (a == static_cast<int>((b + 1) % m))
+          vid = a;
         else {  // not adjacent (cannot happen for a simple emitter): find the vertex by position
           for (size_t q = 0; q < m; ++q)
             if (epts[q] == L.pts[k]) vid = static_cast<int>(q);
@@ -813,7 +881,10 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   inst.emitter = eid;
 
   Frame fr(em.normal);
-  for (int k = 0; k < 3; ++k) { fr.n[k] = Q(em.normal[k]); fr.P[k] = Q(P[k]); }
+  for (int k = 0; k < 3; ++k) {
+    fr.n[k] = Q(em.normal[k]);
+    fr.P[k] = Q(P[k]);
+  }
   // The exact emitter plane: normal em.normal through emitter vertex 0.
   const Vec3& e0 = em.vertices[0];
   fr.dP = fr.n[0] * (fr.P[0] - Q(e0[0])) + fr.n[1] * (fr.P[1] - Q(e0[1])) + fr.n[2] * (fr.P[2] - Q(e0[2]));
@@ -821,7 +892,10 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
     if (stats) *stats += st;
     return inst;
   }
-  fr.bu0 = ed.bu0; fr.bu1 = ed.bu1; fr.bv0 = ed.bv0; fr.bv1 = ed.bv1;
+  fr.bu0 = ed.bu0;
+  fr.bu1 = ed.bu1;
+  fr.bv0 = ed.bv0;
+  fr.bv1 = ed.bv1;
   const double e_off = em.normal.dot(e0);
 
   // 1. Blockers, 2. their projections.
@@ -830,8 +904,8 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   tracer_.polygons_in_pyramid(P, em.vertices, candidates, &qs);
   st.blockers_tested = qs.polygons_found;
   st.nodes_visited = qs.nodes_visited;
-  const BlockerRules rules{scene_, em, ed.v2, ed.convex, ed.back_faces_only, object_orientation_,
-                           e_off, em.normal.dot(P - e0), tol_};
+  const BlockerRules rules{
+      scene_, em, ed.v2, ed.convex, ed.back_faces_only, object_orientation_, e_off, em.normal.dot(P - e0), tol_};
   const std::vector<Projected> projected = project_blockers(fr, rules, P, candidates, st.blockers_projected);
   if (projected.empty()) {
     inst = full_instance(eid, em);

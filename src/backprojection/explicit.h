@@ -62,8 +62,11 @@ class ExplicitBackprojector {
     long nodes_visited = 0;       // BVH nodes of the pyramid queries
     long exact_computations = 0;  // points that needed the CGAL Booleans (others were fully lit)
     Stats& operator+=(const Stats& o) {
-      points += o.points; blockers_tested += o.blockers_tested; blockers_projected += o.blockers_projected;
-      nodes_visited += o.nodes_visited; exact_computations += o.exact_computations;
+      points += o.points;
+      blockers_tested += o.blockers_tested;
+      blockers_projected += o.blockers_projected;
+      nodes_visited += o.nodes_visited;
+      exact_computations += o.exact_computations;
       return *this;
     }
   };
@@ -89,11 +92,11 @@ class ExplicitBackprojector {
     std::vector<Vec2> v2;  // emitter vertices in its frame
     bool convex = false;
     double bu0 = 0, bu1 = 0, bv0 = 0, bv1 = 0;  // box B, strictly containing the emitter
-    std::vector<char> back_faces_only;            // per object
+    std::vector<char> back_faces_only;          // per object
   };
   const Scene& scene_;
   const RayTracer& tracer_;
-  double tol_;  // 1e-9 of the scene size
+  double tol_;                           // 1e-9 of the scene size
   std::vector<int> object_orientation_;  // per object: +1 closed outward, -1 closed inward, 0 open
   std::vector<EmitterData> emitters_;
 };

@@ -25,7 +25,10 @@ void FaceBackprojection::canonicalize() {
       for (size_t i = 0; i < n; ++i) {
         const BpElement& x = l[(s + i) % n];
         const BpElement& y = l[(best + i) % n];
-        if (x < y) { best = s; break; }
+        if (x < y) {
+          best = s;
+          break;
+        }
         if (y < x) break;
       }
     std::rotate(l.begin(), l.begin() + long(best), l.end());
@@ -177,7 +180,8 @@ void BackprojectionEvaluator::positions(const FaceBackprojection& bp, const Vec3
   for (size_t i = 0; i < bp.elements.size(); ++i) s.pos[i] = position(bp.emitter, bp.elements[i], P);
 }
 
-double BackprojectionEvaluator::loop_area(EmitterId k, const FaceBackprojection& bp, int loop, const BpScratch& s) const {
+double BackprojectionEvaluator::loop_area(EmitterId k, const FaceBackprojection& bp, int loop,
+                                          const BpScratch& s) const {
   const int b = bp.loop_begin(loop), e = bp.loop_end[loop];
   Vec3 nv = Vec3::Zero();
   for (int i = b; i < e; ++i) nv += s.pos[i].cross(s.pos[i + 1 < e ? i + 1 : b]);
@@ -215,7 +219,8 @@ double BackprojectionEvaluator::factor(const FaceBackprojection& bp, const Vec3&
   return 0.5 * sum;
 }
 
-RGB BackprojectionEvaluator::irradiance(const FaceBackprojection& bp, const Vec3& P, const Vec3& n, BpScratch& s) const {
+RGB BackprojectionEvaluator::irradiance(const FaceBackprojection& bp, const Vec3& P, const Vec3& n,
+                                        BpScratch& s) const {
   if (bp.empty()) return RGB::Zero();
   return scene_.emitters[bp.emitter].radiance * factor(bp, P, n, s);
 }

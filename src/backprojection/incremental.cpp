@@ -76,9 +76,12 @@ BpMethod parse_bp_method(const std::string& s) {
 
 const char* to_string(BpMethod m) {
   switch (m) {
-    case BpMethod::Incremental: return "incremental";
-    case BpMethod::Explicit: return "explicit";
-    default: return "none";
+    case BpMethod::Incremental:
+      return "incremental";
+    case BpMethod::Explicit:
+      return "explicit";
+    default:
+      return "none";
   }
 }
 
@@ -93,9 +96,12 @@ struct Line {
 
 std::array<Line, 2> lines_of(const BpElement& e, int m) {
   switch (e.type) {
-    case BpElement::Type::EmitterVertex: return {Line{true, (e.a + m - 1) % m}, Line{true, e.a}};
-    case BpElement::Type::EmitterEdgeSceneEdge: return {Line{true, e.a}, Line{false, e.b}};
-    default: return {Line{false, e.a}, Line{false, e.b}};
+    case BpElement::Type::EmitterVertex:
+      return {Line{true, (e.a + m - 1) % m}, Line{true, e.a}};
+    case BpElement::Type::EmitterEdgeSceneEdge:
+      return {Line{true, e.a}, Line{false, e.b}};
+    default:
+      return {Line{false, e.a}, Line{false, e.b}};
   }
 }
 
@@ -144,7 +150,10 @@ struct Work {
     alive.push_back(1);
     return int(el.size()) - 1;
   }
-  void link(int a, int b) { nxt[a] = b; prv[b] = a; }
+  void link(int a, int b) {
+    nxt[a] = b;
+    prv[b] = a;
+  }
   void kill(int i) { alive[i] = 0; }
   // The one line shared by elements i and j, if exactly one.
   std::optional<Line> shared(int i, int j) const {
@@ -229,7 +238,8 @@ std::vector<int> silhouette_at(const Ctx& c, int v, const Vec3& q) {
   if (v < 0 || v >= int(c.adj.vertex_edges.size())) return out;
   for (EdgeId e : c.adj.vertex_edges[v]) {
     const auto& ps = c.scene.edges[e].polygons;
-    if (ps.size() == 1) out.push_back(e);
+    if (ps.size() == 1)
+      out.push_back(e);
     else if (ps.size() == 2) {
       const Polygon& a = c.scene.polygons[ps[0]];
       const Polygon& b = c.scene.polygons[ps[1]];
@@ -415,7 +425,9 @@ bool vertex_corner(const Ctx& c, const Work& w, int v, const Line& L3, Line& L1,
   const auto& at_v = c.adj.vertex_edges[v];
   auto incident = [&](int line) { return line >= 0 && std::find(at_v.begin(), at_v.end(), line) != at_v.end(); };
   std::vector<int> found;
-  auto note = [&](int e) { if (std::find(found.begin(), found.end(), e) == found.end()) found.push_back(e); };
+  auto note = [&](int e) {
+    if (std::find(found.begin(), found.end(), e) == found.end()) found.push_back(e);
+  };
   for (size_t i = 0; i < w.el.size(); ++i) {
     if (!w.alive[i]) continue;
     const auto ls = lines_of(w.el[i], w.m);
@@ -470,7 +482,8 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
       }
       return false;
     }
-    default: return false;
+    default:
+      return false;
   }
 }
 
@@ -517,7 +530,10 @@ std::string IncrementalUpdater::check(const FaceBackprojection& bp, const Vec3& 
   }
   if (total < -eps * size || total > em.area + eps * size) return "area outside [0, emitter area]";
   // No two edges cross properly.
-  struct Seg { Vec2 a, b; int i, j; };
+  struct Seg {
+    Vec2 a, b;
+    int i, j;
+  };
   std::vector<Seg> segs;
   for (int k = 0; k < bp.loops(); ++k) {
     const int b = bp.loop_begin(k), e = bp.loop_end[k];
@@ -712,8 +728,10 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
           const int g = m.neighbour(h).i;
           if (g > 0 && done[g] && crossable(h)) nb = true;
         }
-        if (nb) pick = f, adjacent = true;
-        else if (pick < 0) pick = f;
+        if (nb)
+          pick = f, adjacent = true;
+        else if (pick < 0)
+          pick = f;
       }
       if (pick < 0) break;
       explicit_face(pick);
@@ -721,10 +739,18 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
       if (adjacent) {
         ++s.fallbacks;
         switch (last[pick]) {
-          case IncrementalUpdater::Result::D0: ++s.fallback_d0; break;
-          case IncrementalUpdater::Result::Check: ++s.fallback_check; break;
-          case IncrementalUpdater::Result::Multi: ++s.fallback_multi; break;
-          default: ++s.fallback_no_rule; break;
+          case IncrementalUpdater::Result::D0:
+            ++s.fallback_d0;
+            break;
+          case IncrementalUpdater::Result::Check:
+            ++s.fallback_check;
+            break;
+          case IncrementalUpdater::Result::Multi:
+            ++s.fallback_multi;
+            break;
+          default:
+            ++s.fallback_no_rule;
+            break;
         }
       } else {
         ++s.explicit_starts;
@@ -742,7 +768,8 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
   // Intern serially, in receiver order (deterministic indices).
   for (size_t ri = 0; ri < recs.size(); ++ri) {
     ReceiverMesh& m = *recs[ri].mesh;
-    for (int f = 1; f < m.num_faces(); ++f) m.set_backprojection(FaceHandle(f), out.store.intern(std::move(lists[ri][f])));
+    for (int f = 1; f < m.num_faces(); ++f)
+      m.set_backprojection(FaceHandle(f), out.store.intern(std::move(lists[ri][f])));
     const BackprojectionStats& s = per[ri];
     st.faces += s.faces, st.explicit_faces += s.explicit_faces, st.crossings += s.crossings;
     st.multi_generator += s.multi_generator, st.seeded += s.seeded, st.explicit_starts += s.explicit_starts;

@@ -41,16 +41,16 @@ const char* to_string(BpMethod m);
 struct BackprojectionStats {
   std::string method = "none";
   double time_s = 0;
-  long faces = 0;               // bounded faces given a backprojection
-  long explicit_faces = 0;      // explicit computations (all faces for "explicit")
-  long crossings = 0;           // faces obtained by an incremental update
-  long multi_generator = 0;     // ... of those, across an edge with several generators
-  long seeded = 0;              // faces behind the emitter's plane (empty, no computation)
-  long explicit_starts = 0;     // explicit start faces (one per receiver, or part beyond the emitter plane)
-  long fallbacks = 0;           // faces computed explicitly because no crossing succeeded
+  long faces = 0;            // bounded faces given a backprojection
+  long explicit_faces = 0;   // explicit computations (all faces for "explicit")
+  long crossings = 0;        // faces obtained by an incremental update
+  long multi_generator = 0;  // ... of those, across an edge with several generators
+  long seeded = 0;           // faces behind the emitter's plane (empty, no computation)
+  long explicit_starts = 0;  // explicit start faces (one per receiver, or part beyond the emitter plane)
+  long fallbacks = 0;        // faces computed explicitly because no crossing succeeded
   long fallback_d0 = 0, fallback_no_rule = 0, fallback_check = 0, fallback_multi = 0;  // last reason seen
-  long probe_rejections = 0;    // crossings to all / none of the emitter refused by shadow rays
-  long distinct = 0;            // entries of the shared store
+  long probe_rejections = 0;  // crossings to all / none of the emitter refused by shadow rays
+  long distinct = 0;          // entries of the shared store
   long stored_elements = 0;
   // The classes read from the lists (classify.h) and that stage's time (included in time_s).
   long faces_light = 0, faces_penumbra = 0, faces_umbra = 0, penumbral_groups = 0;

@@ -22,7 +22,10 @@ void rotate_min(BpLoop& loop) {
     for (size_t k = 0; k < n; ++k) {
       const BpElement& x = v[(s + k) % n].element;
       const BpElement& y = v[(best + k) % n].element;
-      if (x < y) { best = s; break; }
+      if (x < y) {
+        best = s;
+        break;
+      }
       if (y < x) break;
     }
   }
@@ -171,7 +174,8 @@ std::string validate(const BackprojectionInstance& inst, const Scene& scene, con
             break;
           case BpElement::Type::SceneEdgeSceneEdge:
             if (!(e.a < e.b)) return where(v) + ": type 3 ids not increasing";
-            if (!on_scene_line(e.a, x) || !on_scene_line(e.b, x)) return where(v) + ": not on the projection of its scene edges";
+            if (!on_scene_line(e.a, x) || !on_scene_line(e.b, x))
+              return where(v) + ": not on the projection of its scene edges";
             break;
         }
       }
@@ -218,8 +222,11 @@ nlohmann::json to_json(const BackprojectionInstance& inst) {
     nlohmann::json a = nlohmann::json::array();
     for (const BpVertex& v : l.vertices)
       a.push_back({{"position", {v.position.x(), v.position.y(), v.position.z()}},
-                   {"element", {{"type", static_cast<int>(v.element.type)}, {"a", v.element.a}, {"b", v.element.b},
-                                {"text", to_string(v.element)}}}});
+                   {"element",
+                    {{"type", static_cast<int>(v.element.type)},
+                     {"a", v.element.a},
+                     {"b", v.element.b},
+                     {"text", to_string(v.element)}}}});
     return a;
   };
   nlohmann::json polys = nlohmann::json::array();
@@ -237,15 +244,19 @@ std::string describe(const BackprojectionInstance& inst, const Scene& scene) {
   o << "emitter " << inst.emitter;
   if (have) o << " '" << scene.emitters[inst.emitter].name << "'";
   o << ": ";
-  if (inst.empty()) o << "not visible (umbra)\n";
-  else if (have && inst.full(scene.emitters[inst.emitter])) o << "fully visible\n";
-  else o << inst.polygons.size() << " visible polygon(s)\n";
+  if (inst.empty())
+    o << "not visible (umbra)\n";
+  else if (have && inst.full(scene.emitters[inst.emitter]))
+    o << "fully visible\n";
+  else
+    o << inst.polygons.size() << " visible polygon(s)\n";
   auto line = [&](int l) {
     std::string s = scene_line_to_string(l);
     if (l >= 0 && l < static_cast<int>(scene.edges.size())) {
       const Edge& e = scene.edges[l];
       s += " (v" + std::to_string(e.v0) + "-v" + std::to_string(e.v1);
-      if (e.object >= 0 && e.object < static_cast<int>(scene.objects.size())) s += " of '" + scene.objects[e.object].name + "'";
+      if (e.object >= 0 && e.object < static_cast<int>(scene.objects.size()))
+        s += " of '" + scene.objects[e.object].name + "'";
       s += ")";
     } else if (is_plane_trace(l)) {
       s += " (trace of polygon " + std::to_string(plane_trace_polygon(l)) + " on the emitter plane)";
@@ -258,11 +269,15 @@ std::string describe(const BackprojectionInstance& inst, const Scene& scene) {
       o << "      (" << fmt(v.position.x()) << ", " << fmt(v.position.y()) << ", " << fmt(v.position.z()) << ")  "
         << to_string(v.element) << "  ";
       switch (v.element.type) {
-        case BpElement::Type::EmitterVertex: o << "type 1: emitter vertex " << v.element.a; break;
+        case BpElement::Type::EmitterVertex:
+          o << "type 1: emitter vertex " << v.element.a;
+          break;
         case BpElement::Type::EmitterEdgeSceneEdge:
-          o << "type 2: emitter edge " << v.element.a << " x scene edge " << line(v.element.b); break;
+          o << "type 2: emitter edge " << v.element.a << " x scene edge " << line(v.element.b);
+          break;
         case BpElement::Type::SceneEdgeSceneEdge:
-          o << "type 3: scene edge " << line(v.element.a) << " x scene edge " << line(v.element.b); break;
+          o << "type 3: scene edge " << line(v.element.a) << " x scene edge " << line(v.element.b);
+          break;
       }
       o << "\n";
     }

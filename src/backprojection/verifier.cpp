@@ -39,9 +39,12 @@ std::string guess_missing(const Scene& scene, const BackprojectionInstance& got,
   bool eee = false, nev = false, trace = false;
   for (const BpElement& e : diff) {
     if (e.type == BpElement::Type::SceneEdgeSceneEdge) {
-      if (is_plane_trace(e.a) || is_plane_trace(e.b)) trace = true;
-      else if (share_vertex(e.a, e.b)) nev = true;
-      else eee = true;
+      if (is_plane_trace(e.a) || is_plane_trace(e.b))
+        trace = true;
+      else if (share_vertex(e.a, e.b))
+        nev = true;
+      else
+        eee = true;
     } else if (e.type == BpElement::Type::EmitterEdgeSceneEdge && is_plane_trace(e.b)) {
       trace = true;
     }
@@ -93,7 +96,9 @@ std::vector<std::vector<Vec3>> region_loops(const BackprojectionInstance& inst, 
           split = true;
         }
     if (split) continue;
-    auto less = [](const Vec3& x, const Vec3& y) { return std::lexicographical_compare(x.data(), x.data() + 3, y.data(), y.data() + 3); };
+    auto less = [](const Vec3& x, const Vec3& y) {
+      return std::lexicographical_compare(x.data(), x.data() + 3, y.data(), y.data() + 3);
+    };
     std::rotate(L.begin(), std::min_element(L.begin(), L.end(), less), L.end());
     out.push_back(std::move(L));
   }
@@ -120,20 +125,31 @@ bool same_region(const BackprojectionInstance& a, const BackprojectionInstance& 
 nlohmann::json VerifyReport::to_json() const {
   nlohmann::json inc = nlohmann::json::array();
   for (const IncompleteFace& f : incomplete)
-    inc.push_back({{"polygon", f.polygon}, {"emitter", f.emitter}, {"face", f.face}, {"class", face_class_name(f.cls)},
-                   {"points", f.points}, {"bad_points", f.bad_points}, {"point", {f.point.x(), f.point.y(), f.point.z()}},
-                   {"stored", f.stored}, {"expected", f.expected}, {"likely_missing", f.likely_missing},
+    inc.push_back({{"polygon", f.polygon},
+                   {"emitter", f.emitter},
+                   {"face", f.face},
+                   {"class", face_class_name(f.cls)},
+                   {"points", f.points},
+                   {"bad_points", f.bad_points},
+                   {"point", {f.point.x(), f.point.y(), f.point.z()}},
+                   {"stored", f.stored},
+                   {"expected", f.expected},
+                   {"likely_missing", f.likely_missing},
                    {"worst_relative_error", f.worst_relative_error}});
-  return {{"faces_checked", faces_checked}, {"faces_complete", faces_complete}, {"points", points},
+  return {{"faces_checked", faces_checked},
+          {"faces_complete", faces_complete},
+          {"points", points},
           {"faces_without_backprojection", faces_without_backprojection},
           {"locate_disagreements", locate_disagreements},
           {"complete_fraction", faces_checked ? double(faces_complete) / double(faces_checked) : 1.0},
-          {"worst_relative_error", worst_relative_error}, {"tolerance", tolerance}, {"pass", pass()},
+          {"worst_relative_error", worst_relative_error},
+          {"tolerance", tolerance},
+          {"pass", pass()},
           {"incomplete", inc}};
 }
 
-VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackprojections& bps, const RayTracer& tracer,
-                                    const VerifyOptions& opt) {
+VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackprojections& bps,
+                                    const RayTracer& tracer, const VerifyOptions& opt) {
   const Scene& scene = dm.scene();
   const ExplicitBackprojector oracle(scene, tracer);
   const BackprojectionEvaluator eval(scene);
@@ -163,7 +179,8 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
       auto inside = [&](const Vec2& q) { return point_in_loops(loops, q) == PolygonSide::Inside; };
       Pcg32 rng(opt.seed, uint64_t(ri) * 1000003u + uint64_t(fi));
       for (int tries = 0; int(pts.size()) < opt.points_per_face && tries < 64 * opt.points_per_face; ++tries) {
-        const Vec2 q(box.lo.x() + rng.uniform() * (box.hi.x() - box.lo.x()), box.lo.y() + rng.uniform() * (box.hi.y() - box.lo.y()));
+        const Vec2 q(box.lo.x() + rng.uniform() * (box.hi.x() - box.lo.x()),
+                     box.lo.y() + rng.uniform() * (box.hi.y() - box.lo.y()));
         const LocateResult r = m.locate(q, f);
         const bool located = r.kind == LocateResult::Kind::Face && r.face == f;
         if (located != inside(q)) ++R.locate_disagreements;
@@ -199,8 +216,10 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
         }
       }
       if (!bp) ++R.faces_without_backprojection;
-      if (bad.bad_points == 0) ++R.faces_complete;
-      else R.incomplete.push_back(bad);
+      if (bad.bad_points == 0)
+        ++R.faces_complete;
+      else
+        R.incomplete.push_back(bad);
     }
   };
   tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);

@@ -39,7 +39,7 @@ struct IncompleteFace {
   int face = -1;
   FaceClass cls = FaceClass::Unknown;
   int points = 0, bad_points = 0;
-  Vec3 point;                  // the first disagreeing point
+  Vec3 point;                    // the first disagreeing point
   std::string stored, expected;  // signatures there: the face's lists, the explicit instance
   std::string likely_missing;
   double worst_relative_error = 0;
@@ -58,7 +58,7 @@ struct VerifyReport {
   nlohmann::json to_json() const;
 };
 
-VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackprojections& bps, const RayTracer& tracer,
-                                    const VerifyOptions& options);
+VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackprojections& bps,
+                                    const RayTracer& tracer, const VerifyOptions& options);
 
 }  // namespace penumbra

@@ -18,9 +18,7 @@ Scene load_and_warn(const std::string& spec) {
   return scene;
 }
 
-void write_json_file(const nlohmann::json& j, const std::string& path) {
-  write_output_text(path, j.dump(2) + "\n");
-}
+void write_json_file(const nlohmann::json& j, const std::string& path) { write_output_text(path, j.dump(2) + "\n"); }
 
 Vec3 parse_point(const std::string& text, const std::string& option) {
   std::stringstream ss(text);
@@ -31,26 +29,32 @@ Vec3 parse_point(const std::string& text, const std::string& option) {
       size_t used = 0;
       v.push_back(std::stod(part, &used));
       if (used != part.size()) throw std::invalid_argument(part);
-    } catch (const std::exception&) {
-      throw InputError(option + ": '" + text + "' is not X,Y,Z");
-    }
+    } catch (const std::exception&) { throw InputError(option + ": '" + text + "' is not X,Y,Z"); }
   }
-  if (v.size() != 3 || !finite(Vec3(v[0], v[1], v[2]))) throw InputError(option + ": '" + text + "' is not three finite numbers X,Y,Z");
+  if (v.size() != 3 || !finite(Vec3(v[0], v[1], v[2])))
+    throw InputError(option + ": '" + text + "' is not three finite numbers X,Y,Z");
   return {v[0], v[1], v[2]};
 }
-
 
 void parse_events(const std::string& list, MeshingOptions& mo) {
   mo.d0 = mo.emitter_ev = mo.nonemitter_ev = mo.eeee = mo.eee = false;
   std::stringstream ss(list);
   for (std::string item; std::getline(ss, item, ',');) {
-    if (item == "d0") mo.d0 = true;
-    else if (item == "emitter-ev") mo.emitter_ev = true;
-    else if (item == "nonemitter-ev") mo.nonemitter_ev = true;
-    else if (item == "eeee") mo.eeee = true;
-    else if (item == "eee") mo.eee = true;
-    else if (item == "all") mo.d0 = mo.emitter_ev = mo.nonemitter_ev = mo.eeee = mo.eee = true;
-    else throw InputError("--events: unknown event type '" + item + "' (known: d0, emitter-ev, nonemitter-ev, eeee, eee, all)");
+    if (item == "d0")
+      mo.d0 = true;
+    else if (item == "emitter-ev")
+      mo.emitter_ev = true;
+    else if (item == "nonemitter-ev")
+      mo.nonemitter_ev = true;
+    else if (item == "eeee")
+      mo.eeee = true;
+    else if (item == "eee")
+      mo.eee = true;
+    else if (item == "all")
+      mo.d0 = mo.emitter_ev = mo.nonemitter_ev = mo.eeee = mo.eee = true;
+    else
+      throw InputError("--events: unknown event type '" + item +
+                       "' (known: d0, emitter-ev, nonemitter-ev, eeee, eee, all)");
   }
 }
 

@@ -27,6 +27,7 @@ Vec3 parse_point(const std::string& text, const std::string& option);
 // --events: "d0,emitter-ev,nonemitter-ev" or "all" sets the event types meshing computes;
 // InputError on an unknown name.
 void parse_events(const std::string& list, MeshingOptions& mo);
-inline constexpr const char* kEventsHelp = "comma-separated event types to compute: d0, emitter-ev, nonemitter-ev, eeee (E_eEE), eee (non-emitter EEE), all";
+inline constexpr const char* kEventsHelp =
+    "comma-separated event types to compute: d0, emitter-ev, nonemitter-ev, eeee (E_eEE), eee (non-emitter EEE), all";
 
 }  // namespace penumbra::cli

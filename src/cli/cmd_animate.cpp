@@ -18,11 +18,16 @@ namespace penumbra::cli {
 namespace {
 
 nlohmann::json phases_json(const FrameStats& f, double writing_s) {
-  return {{"move_s", f.move_s},         {"receivers_s", f.receivers_s},
-          {"wedges_s", f.wedges_s},     {"cast_s", f.cast_s},
-          {"insert_s", f.insert_s},     {"backprojection_s", f.backprojection_s},
-          {"shading_s", f.shading_s},   {"writing_s", writing_s},
-          {"total_s", f.total_s + writing_s}, {"total_without_writing_s", f.total_s},
+  return {{"move_s", f.move_s},
+          {"receivers_s", f.receivers_s},
+          {"wedges_s", f.wedges_s},
+          {"cast_s", f.cast_s},
+          {"insert_s", f.insert_s},
+          {"backprojection_s", f.backprojection_s},
+          {"shading_s", f.shading_s},
+          {"writing_s", writing_s},
+          {"total_s", f.total_s + writing_s},
+          {"total_without_writing_s", f.total_s},
           {"cpu_without_writing_s", f.cpu_s}};
 }
 
@@ -51,7 +56,8 @@ void add_animate_command(CommandLine& cli) {
   sub->add_option("--method", o->r.method,
                   "mesh (discontinuity mesh rebuilt per frame + stored backprojections), explicit, or mc")
       ->check(CLI::IsMember({"mesh", "explicit", "mc"}));
-  sub->add_option("--backprojection", o->bp, "mesh: how the faces' backprojections are computed (incremental or explicit)")
+  sub->add_option("--backprojection", o->bp,
+                  "mesh: how the faces' backprojections are computed (incremental or explicit)")
       ->check(CLI::IsMember({"incremental", "explicit"}));
   sub->add_option("--width", o->r.width, "image width")->check(CLI::Range(1, 65536));
   sub->add_option("--height", o->r.height, "image height")->check(CLI::Range(1, 65536));
@@ -61,10 +67,12 @@ void add_animate_command(CommandLine& cli) {
   sub->add_option("--camera", o->r.camera, "camera name (default: the scene's first)");
   sub->add_option("--threads", o->r.threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
   sub->add_option("--seed", o->r.seed, "mc: random seed (every frame uses it, as `render --seed`)");
-  sub->add_option("--exposure", o->exposure, "PNG: scale before the sRGB curve (default: frame 0's automatic exposure, "
-                                              "kept for every frame)");
+  sub->add_option("--exposure", o->exposure,
+                  "PNG: scale before the sRGB curve (default: frame 0's automatic exposure, "
+                  "kept for every frame)");
   sub->add_option("--stats", o->stats, "write per-frame phase times, their means and the mesh statistics as JSON");
-  sub->add_option("-o,--output", o->out, "frame files: a pattern with one %d, %Nd or %0Nd, .png or .exr (DIR/frame-%04d.png)")
+  sub->add_option("-o,--output", o->out,
+                  "frame files: a pattern with one %d, %Nd or %0Nd, .png or .exr (DIR/frame-%04d.png)")
       ->required();
   cli.add(sub, [o] {
     // Everything that can be wrong with the input is found before any frame is computed.
@@ -101,12 +109,17 @@ void add_animate_command(CommandLine& cli) {
       f["samples_per_pixel"] = fs.render.samples_per_pixel();
       f["shaded_points"] = fs.render.counters.points;
       if (ao.render.method == "mesh")
-        f["mesh"] = {{"receivers", fs.mesh.receivers}, {"faces", fs.mesh.s}, {"light", fs.bp.faces_light},
-                     {"penumbra", fs.bp.faces_penumbra}, {"umbra", fs.bp.faces_umbra},
+        f["mesh"] = {{"receivers", fs.mesh.receivers},
+                     {"faces", fs.mesh.s},
+                     {"light", fs.bp.faces_light},
+                     {"penumbra", fs.bp.faces_penumbra},
+                     {"umbra", fs.bp.faces_umbra},
                      {"penumbral_groups", fs.bp.penumbral_groups},
                      {"wedges", fs.mesh.wedges_emitter_vertex_edge + fs.mesh.wedges_emitter_edge_vertex},
-                     {"event_segments", fs.mesh.event_segments}, {"insertions", fs.mesh.insertions},
-                     {"bp_fallbacks", fs.bp.fallbacks}, {"distinct_backprojections", fs.bp.distinct}};
+                     {"event_segments", fs.mesh.event_segments},
+                     {"insertions", fs.mesh.insertions},
+                     {"bp_fallbacks", fs.bp.fallbacks},
+                     {"distinct_backprojections", fs.bp.distinct}};
       frames.push_back(f);
       sum.move_s += fs.move_s, sum.receivers_s += fs.receivers_s, sum.wedges_s += fs.wedges_s, sum.cast_s += fs.cast_s;
       sum.insert_s += fs.insert_s, sum.backprojection_s += fs.backprojection_s, sum.shading_s += fs.shading_s;
@@ -119,12 +132,20 @@ void add_animate_command(CommandLine& cli) {
     mean.cast_s = sum.cast_s / n, mean.insert_s = sum.insert_s / n, mean.backprojection_s = sum.backprojection_s / n;
     mean.shading_s = sum.shading_s / n, mean.total_s = sum.total_s / n, mean.cpu_s = sum.cpu_s / n;
     if (!o->stats.empty()) {
-      write_json_file({{"scene", scene.source}, {"method", ao.render.method}, {"emitter", scene.emitters[ao.emitter].name},
-                       {"frames", anim.frames()}, {"width", ao.render.width}, {"height", ao.render.height},
-                       {"spp", ao.render.spp}, {"adaptive", ao.render.adaptive},
+      write_json_file({{"scene", scene.source},
+                       {"method", ao.render.method},
+                       {"emitter", scene.emitters[ao.emitter].name},
+                       {"frames", anim.frames()},
+                       {"width", ao.render.width},
+                       {"height", ao.render.height},
+                       {"spp", ao.render.spp},
+                       {"adaptive", ao.render.adaptive},
                        {"threads", ao.render.threads > 0 ? ao.render.threads : tbb::this_task_arena::max_concurrency()},
-                       {"setup", {{"tracer_s", anim.tracer_s()}, {"meshing_index_s", anim.index_s()},
-                                  {"primary_hits_s", anim.primary_s()}, {"primary_hits", anim.primary_hits().size()}}},
+                       {"setup",
+                        {{"tracer_s", anim.tracer_s()},
+                         {"meshing_index_s", anim.index_s()},
+                         {"primary_hits_s", anim.primary_s()},
+                         {"primary_hits", anim.primary_hits().size()}}},
                        {"mean", phases_json(mean, writing_sum / n)},
                        {"fps_without_writing", mean.total_s > 0 ? 1.0 / mean.total_s : 0.0},
                        {"per_frame", frames}},

@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "accel/ray_tracer.h"
-#include "events/discontinuity_mesh.h"
 #include "cli/cli_util.h"
 #include "cli/commands.h"
+#include "events/discontinuity_mesh.h"
 #include "interp/bake.h"
 #include "io/gltf.h"
 #include "io/html_viewer.h"
@@ -39,7 +39,12 @@ struct BakeError {
 // triangles): the baked colour against rho/pi times the explicit irradiance there.
 BakeError measure(const Scene& scene, const RayTracer& tracer, const BakedScene& baked, int k, int threads) {
   const auto exact = make_estimator("explicit", scene, tracer, 1);
-  struct Sample { const BakedMesh* m; size_t t; Vec3 p, n; PolygonId poly; };
+  struct Sample {
+    const BakedMesh* m;
+    size_t t;
+    Vec3 p, n;
+    PolygonId poly;
+  };
   std::vector<Sample> samples;
   for (const BakedMesh& m : baked.meshes) {
     // Triangles grouped by (polygon, side), in order.
@@ -60,7 +65,8 @@ BakeError measure(const Scene& scene, const RayTracer& tracer, const BakedScene&
           const auto& q = m.positions[m.indices[3 * t + c]];
           return Vec3(q[0], q[1], q[2]);
         };
-        for (size_t t = t0; t < t1; ++t) cdf.push_back(total += 0.5 * (vtx(t, 1) - vtx(t, 0)).cross(vtx(t, 2) - vtx(t, 0)).norm());
+        for (size_t t = t0; t < t1; ++t)
+          cdf.push_back(total += 0.5 * (vtx(t, 1) - vtx(t, 0)).cross(vtx(t, 2) - vtx(t, 0)).norm());
         Pcg32 rng(7, uint64_t(p) * 2 + (m.side[t0] < 0));
         for (int s = 0; s < k && total > 0; ++s) {
           const double u = rng.uniform() * total;
@@ -93,7 +99,8 @@ BakeError measure(const Scene& scene, const RayTracer& tracer, const BakedScene&
   });
   BakeError e;
   e.points = long(samples.size());
-  for (size_t i = 0; i < samples.size(); ++i) e.max = std::max(e.max, err[i]), e.rms += err[i] * err[i], e.mean_exact += ref[i];
+  for (size_t i = 0; i < samples.size(); ++i)
+    e.max = std::max(e.max, err[i]), e.rms += err[i] * err[i], e.mean_exact += ref[i];
   if (e.points) e.rms = std::sqrt(e.rms / double(e.points)), e.mean_exact /= double(e.points);
   return e;
 }
@@ -101,7 +108,8 @@ BakeError measure(const Scene& scene, const RayTracer& tracer, const BakedScene&
 }  // namespace
 
 void add_bake_command(CommandLine& cli) {
-  auto* sub = cli.app().add_subcommand("bake", "bake the mesh's interpolants into Gouraud triangles: glTF 2.0 (+ an HTML viewer)");
+  auto* sub = cli.app().add_subcommand(
+      "bake", "bake the mesh's interpolants into Gouraud triangles: glTF 2.0 (+ an HTML viewer)");
   struct Opts {
     std::string spec, out, html, stats, bp = "incremental";
     BakeOptions bake;
@@ -116,19 +124,23 @@ void add_bake_command(CommandLine& cli) {
                   "split triangles until the interpolant is within this of its linear interpolation (relative to each "
                   "receiving side's peak radiance)")
       ->check(CLI::PositiveNumber);
-  sub->add_option("--tolerance", o->interp.tolerance, "interpolant error at check points, relative to each receiver's peak")
+  sub->add_option("--tolerance", o->interp.tolerance,
+                  "interpolant error at check points, relative to each receiver's peak")
       ->check(CLI::PositiveNumber);
   sub->add_option("--backprojection", o->bp, "how the faces' backprojections are computed (incremental or explicit)")
       ->check(CLI::IsMember({"incremental", "explicit"}));
   sub->add_option("--html", o->html, "also write a self-contained HTML viewer (the .glb embedded)");
-  sub->add_option("--width", o->width, "viewer: first-frame width the exposure is computed for")->check(CLI::Range(1, 65536));
+  sub->add_option("--width", o->width, "viewer: first-frame width the exposure is computed for")
+      ->check(CLI::Range(1, 65536));
   sub->add_option("--height", o->height, "viewer: first-frame height")->check(CLI::Range(1, 65536));
   sub->add_option("--exposure", o->exposure, "viewer: scale before the sRGB curve (default: as render -o X.png)");
   sub->add_option("--spp", o->spp, "viewer: samples per pixel of the image the exposure is computed from (as render's)")
       ->check(CLI::Range(1, 1 << 24));
   sub->add_option("--threads", o->interp.threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
-  sub->add_option("--stats", o->stats, "write triangles, timings and the baked colours' error against the exact irradiance");
-  sub->add_option("--stats-points", o->stats_points, "--stats: random points per receiving polygon side")->check(CLI::PositiveNumber);
+  sub->add_option("--stats", o->stats,
+                  "write triangles, timings and the baked colours' error against the exact irradiance");
+  sub->add_option("--stats-points", o->stats_points, "--stats: random points per receiving polygon side")
+      ->check(CLI::PositiveNumber);
   cli.add(sub, [o] {
     const auto t0 = Clock::now();
     check_gltf_path(o->out);
@@ -166,23 +178,38 @@ void add_bake_command(CommandLine& cli) {
       const InterpolantStats& is = ir.stats;
       nlohmann::json degrees = nlohmann::json::object();
       for (const auto& [d, n] : is.tensor_degrees) degrees[std::to_string(d)] = n;
-      const nlohmann::json j{{"scene", scene.source}, {"max_error", o->bake.max_error}, {"tolerance", o->interp.tolerance},
-                             {"triangles", bs.triangles}, {"lit_triangles", bs.lit_triangles},
-                             {"domain_triangles", bs.domain_triangles}, {"vertices", bs.vertices},
-                             {"tensor_domains", is.tensor_domains}, {"tensor_degrees", degrees},
-                             {"quadratic_triangles", is.quadratic_triangles}, {"penumbral_groups", is.penumbral_groups},
-                             {"mesh_s", ir.mesh.mesh_s}, {"bp_s", ir.mesh.bp_stats.time_s}, {"interp_s", is.time_s},
-                             {"bake_s", bake_s}, {"interp_and_bake_s", is.time_s + bake_s}, {"time_s", total},
-                             {"threads", o->interp.threads > 0 ? o->interp.threads : tbb::this_task_arena::max_concurrency()},
-                             {"exposure", exposure}, {"exposure_spp", o->spp}, {"radiance_scale", baked.radiance_scale},
-                             {"error_points", e.points}, {"error_max", e.max}, {"error_rms", e.rms},
-                             {"error_mean_exact", e.mean_exact},
-                             {"error_relative_rms", e.mean_exact > 0 ? e.rms / e.mean_exact : 0.0}};
+      const nlohmann::json j{
+          {"scene", scene.source},
+          {"max_error", o->bake.max_error},
+          {"tolerance", o->interp.tolerance},
+          {"triangles", bs.triangles},
+          {"lit_triangles", bs.lit_triangles},
+          {"domain_triangles", bs.domain_triangles},
+          {"vertices", bs.vertices},
+          {"tensor_domains", is.tensor_domains},
+          {"tensor_degrees", degrees},
+          {"quadratic_triangles", is.quadratic_triangles},
+          {"penumbral_groups", is.penumbral_groups},
+          {"mesh_s", ir.mesh.mesh_s},
+          {"bp_s", ir.mesh.bp_stats.time_s},
+          {"interp_s", is.time_s},
+          {"bake_s", bake_s},
+          {"interp_and_bake_s", is.time_s + bake_s},
+          {"time_s", total},
+          {"threads", o->interp.threads > 0 ? o->interp.threads : tbb::this_task_arena::max_concurrency()},
+          {"exposure", exposure},
+          {"exposure_spp", o->spp},
+          {"radiance_scale", baked.radiance_scale},
+          {"error_points", e.points},
+          {"error_max", e.max},
+          {"error_rms", e.rms},
+          {"error_mean_exact", e.mean_exact},
+          {"error_relative_rms", e.mean_exact > 0 ? e.rms / e.mean_exact : 0.0}};
       files.emplace_back(o->stats, j.dump(2) + "\n");
     }
     write_output_texts(files);
-    std::printf("wrote %s (%ld triangles, %.2f s bake, %.2f s total)%s%s\n", o->out.c_str(), bs.triangles, bake_s, total,
-                o->html.empty() ? "" : " and ", o->html.c_str());
+    std::printf("wrote %s (%ld triangles, %.2f s bake, %.2f s total)%s%s\n", o->out.c_str(), bs.triangles, bake_s,
+                total, o->html.empty() ? "" : " and ", o->html.c_str());
     return 0;
   });
 }

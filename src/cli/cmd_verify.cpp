@@ -17,18 +17,27 @@
 namespace penumbra::cli {
 
 void add_verify_command(CommandLine& cli) {
-  auto* sub = cli.app().add_subcommand("verify", "check every mesh face's backprojection against the explicit one at K points");
-  struct Opts { std::string spec, json, bp = "incremental", events = "all"; int k = 4, threads = 0, show = 10; uint64_t seed = 1; bool report_only = false; double tol = 1e-6; };
+  auto* sub =
+      cli.app().add_subcommand("verify", "check every mesh face's backprojection against the explicit one at K points");
+  struct Opts {
+    std::string spec, json, bp = "incremental", events = "all";
+    int k = 4, threads = 0, show = 10;
+    uint64_t seed = 1;
+    bool report_only = false;
+    double tol = 1e-6;
+  };
   auto o = std::make_shared<Opts>();
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
-  sub->add_option("--points-per-face", o->k, "points checked per face (the interior point, then random ones)")->check(CLI::PositiveNumber);
+  sub->add_option("--points-per-face", o->k, "points checked per face (the interior point, then random ones)")
+      ->check(CLI::PositiveNumber);
   sub->add_option("--backprojection", o->bp, "how the faces' backprojections are computed: incremental or explicit")
       ->check(CLI::IsMember({"incremental", "explicit"}));
   sub->add_option("--events", o->events, kEventsHelp);
   sub->add_option("--tolerance", o->tol, "worst relative irradiance error allowed")->check(CLI::PositiveNumber);
   sub->add_option("--seed", o->seed, "random points' seed");
   sub->add_option("--threads", o->threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
-  sub->add_option("--show", o->show, "incomplete faces listed on stdout (all go to --json)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--show", o->show, "incomplete faces listed on stdout (all go to --json)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--json", o->json, "write the full report as JSON");
   sub->add_flag("--report-only", o->report_only, "always exit 0");
   cli.add(sub, [o] {
@@ -47,11 +56,12 @@ void add_verify_command(CommandLine& cli) {
     VerifyOptions vo;
     vo.points_per_face = o->k, vo.seed = o->seed, vo.threads = o->threads, vo.tolerance = o->tol;
     const VerifyReport r = verify_backprojections(dm, bps, tracer, vo);
-    std::printf("%s: %ld faces checked (%ld points), %ld complete (%.2f%%), worst relative error %.3g (tolerance %.3g); "
-                "backprojection %s, %ld fallbacks; %.2f s\n",
-                scene.source.c_str(), r.faces_checked, r.points, r.faces_complete,
-                r.faces_checked ? 100.0 * double(r.faces_complete) / double(r.faces_checked) : 100.0, r.worst_relative_error,
-                r.tolerance, bst.method.c_str(), bst.fallbacks, seconds_since(t0));
+    std::printf(
+        "%s: %ld faces checked (%ld points), %ld complete (%.2f%%), worst relative error %.3g (tolerance %.3g); "
+        "backprojection %s, %ld fallbacks; %.2f s\n",
+        scene.source.c_str(), r.faces_checked, r.points, r.faces_complete,
+        r.faces_checked ? 100.0 * double(r.faces_complete) / double(r.faces_checked) : 100.0, r.worst_relative_error,
+        r.tolerance, bst.method.c_str(), bst.fallbacks, seconds_since(t0));
     if (r.locate_disagreements)
       std::printf("  warning: point location disagreed with the face boundaries at %ld random points (not used)\n",
                   r.locate_disagreements);
@@ -61,10 +71,12 @@ void add_verify_command(CommandLine& cli) {
         std::printf("  ... %zu incomplete faces in all\n", r.incomplete.size());
         break;
       }
-      std::printf("  incomplete: receiver %d (%s) emitter %d face %d (%s): %d/%d points differ, likely missing: %s\n"
-                  "    stored:   %s\n    explicit: %s\n",
-                  f.polygon, scene.objects[scene.polygons[f.polygon].object].name.c_str(), f.emitter, f.face,
-                  face_class_name(f.cls), f.bad_points, f.points, f.likely_missing.c_str(), f.stored.c_str(), f.expected.c_str());
+      std::printf(
+          "  incomplete: receiver %d (%s) emitter %d face %d (%s): %d/%d points differ, likely missing: %s\n"
+          "    stored:   %s\n    explicit: %s\n",
+          f.polygon, scene.objects[scene.polygons[f.polygon].object].name.c_str(), f.emitter, f.face,
+          face_class_name(f.cls), f.bad_points, f.points, f.likely_missing.c_str(), f.stored.c_str(),
+          f.expected.c_str());
     }
     if (!o->json.empty()) {
       nlohmann::json j = r.to_json();

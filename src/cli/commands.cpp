@@ -13,17 +13,17 @@
 
 #include "accel/ray_tracer.h"
 #include "backprojection/explicit.h"
+#include "backprojection/incremental.h"
 #include "backprojection/instance.h"
-#include "cli/csv.h"
 #include "cli/cli_util.h"
+#include "cli/csv.h"
 #include "io/image.h"
 #include "io/output_file.h"
 #include "io/scene_loader.h"
 #include "render/compare.h"
 #include "render/estimator.h"
-#include "render/mesh_estimator.h"
 #include "render/interp_estimator.h"
-#include "backprojection/incremental.h"
+#include "render/mesh_estimator.h"
 #include "render/renderer.h"
 #include "scene/builtin.h"
 #include "scene/error.h"
@@ -61,23 +61,25 @@ void add_info(CommandLine& cli) {
     const Bounds3 b = s.bounds();
     size_t boundary = 0;
     for (const Edge& e : s.edges) boundary += e.polygons.size() == 1;
-    std::printf("scene     %s\npolygons  %zu\nvertices  %zu\nedges     %zu (%zu boundary)\nobjects   %zu\nemitters  %zu\n",
-                s.source.c_str(), s.polygons.size(), s.vertices.size(), s.edges.size(), boundary, s.objects.size(),
-                s.emitters.size());
+    std::printf(
+        "scene     %s\npolygons  %zu\nvertices  %zu\nedges     %zu (%zu boundary)\nobjects   %zu\nemitters  %zu\n",
+        s.source.c_str(), s.polygons.size(), s.vertices.size(), s.edges.size(), boundary, s.objects.size(),
+        s.emitters.size());
     std::printf("bounds    [%g %g %g] - [%g %g %g]\n", b.lo.x(), b.lo.y(), b.lo.z(), b.hi.x(), b.hi.y(), b.hi.z());
     for (const Emitter& e : s.emitters)
-      std::printf("emitter   %s: %zu vertices, area %g, radiance (%g %g %g)\n", e.name.c_str(), e.vertices.size(), e.area,
-                  e.radiance[0], e.radiance[1], e.radiance[2]);
+      std::printf("emitter   %s: %zu vertices, area %g, radiance (%g %g %g)\n", e.name.c_str(), e.vertices.size(),
+                  e.area, e.radiance[0], e.radiance[1], e.radiance[2]);
     for (const Camera& c : s.cameras)
-      std::printf("camera    %s: eye (%g %g %g) target (%g %g %g) fov %g\n", c.name.c_str(), c.eye.x(), c.eye.y(), c.eye.z(),
-                  c.target.x(), c.target.y(), c.target.z(), c.fov_deg);
+      std::printf("camera    %s: eye (%g %g %g) target (%g %g %g) fov %g\n", c.name.c_str(), c.eye.x(), c.eye.y(),
+                  c.eye.z(), c.target.x(), c.target.y(), c.target.z(), c.fov_deg);
     return 0;
   });
 }
 
 // ---- render -----------------------------------------------------------------------------------
 void add_render(CommandLine& cli) {
-  auto* sub = cli.app().add_subcommand("render", "render an image of direct light with exact (or Monte Carlo) soft shadows");
+  auto* sub =
+      cli.app().add_subcommand("render", "render an image of direct light with exact (or Monte Carlo) soft shadows");
   struct Opts {
     std::string spec, out, stats, quantity = "radiance", bp = "incremental", filter = "box";
     double exposure = 0, filter_radius = 0, filter_alpha = 2;
@@ -89,13 +91,16 @@ void add_render(CommandLine& cli) {
   auto o = std::make_shared<Opts>();
   o->r.spp = kImageSpp;
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
-  sub->add_option("--method", o->r.method,
-                  "explicit (exact backprojection per pixel), mesh (discontinuity mesh + stored backprojections, exact), "
-                  "interp (the mesh's polynomial interpolants, paper 5.2), mc (Monte Carlo), primary (no shadows)")
+  sub->add_option(
+         "--method", o->r.method,
+         "explicit (exact backprojection per pixel), mesh (discontinuity mesh + stored backprojections, exact), "
+         "interp (the mesh's polynomial interpolants, paper 5.2), mc (Monte Carlo), primary (no shadows)")
       ->check(CLI::IsMember({"explicit", "mesh", "interp", "mc", "primary"}));
-  sub->add_option("--tolerance", o->interp.tolerance, "interp: interpolant error at check points, relative to each receiver's peak")
+  sub->add_option("--tolerance", o->interp.tolerance,
+                  "interp: interpolant error at check points, relative to each receiver's peak")
       ->check(CLI::PositiveNumber);
-  sub->add_option("--backprojection", o->bp, "mesh: how the faces' backprojections are computed (incremental or explicit)")
+  sub->add_option("--backprojection", o->bp,
+                  "mesh: how the faces' backprojections are computed (incremental or explicit)")
       ->check(CLI::IsMember({"incremental", "explicit"}));
   sub->add_option("--spp", o->r.spp,
                   "samples per pixel, stratified over its area (mc: one light sample per emitter with each)")
@@ -106,16 +111,19 @@ void add_render(CommandLine& cli) {
       ->check(CLI::PositiveNumber);
   sub->add_option("--filter-alpha", o->filter_alpha, "gaussian falloff alpha (default 2)")->check(CLI::PositiveNumber);
   sub->add_option("--crop", o->crop, "X,Y,W,H: render only that window of the image (same pixels as the full render)")
-      ->delimiter(',')->expected(4);
-  sub->add_flag("--no-adaptive", o->no_adaptive,
-                "exact methods: take all spp samples in every pixel (default: stop after 4 where they share a mesh face "
-                "or backprojection signature)");
+      ->delimiter(',')
+      ->expected(4);
+  sub->add_flag(
+      "--no-adaptive", o->no_adaptive,
+      "exact methods: take all spp samples in every pixel (default: stop after 4 where they share a mesh face "
+      "or backprojection signature)");
   sub->add_option("--width", o->r.width, "image width")->check(CLI::Range(1, 65536));
   sub->add_option("--height", o->r.height, "image height")->check(CLI::Range(1, 65536));
   sub->add_option("--camera", o->r.camera, "camera name (default: the scene's first)");
   sub->add_option("--threads", o->r.threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
   sub->add_option("--seed", o->r.seed, "mc: random seed (output is deterministic for a seed)");
-  sub->add_option("--quantity", o->quantity, "radiance (rho*E/pi) or irradiance (E)")->check(CLI::IsMember({"radiance", "irradiance"}));
+  sub->add_option("--quantity", o->quantity, "radiance (rho*E/pi) or irradiance (E)")
+      ->check(CLI::IsMember({"radiance", "irradiance"}));
   sub->add_option("--exposure", o->exposure, "PNG: scale before the sRGB curve (default: automatic)");
   sub->add_option("--stats", o->stats, "write timings and counts as JSON");
   sub->add_option("-o,--output", o->out, "output image, .exr (linear float) or .png (sRGB)")->required();
@@ -134,12 +142,13 @@ void add_render(CommandLine& cli) {
     std::unique_ptr<IrradianceEstimator> est;
     MeshForRendering mesh;
     InterpForRendering interp;
-    if (o->r.method == "mesh") est = mesh.build(scene, tracer, parse_bp_method(o->bp), o->r.threads);
+    if (o->r.method == "mesh")
+      est = mesh.build(scene, tracer, parse_bp_method(o->bp), o->r.threads);
     else if (o->r.method == "interp") {
       o->interp.threads = o->r.threads;
       est = interp.build(scene, tracer, parse_bp_method(o->bp), o->interp);
-    }
-    else if (o->r.method != "primary") est = make_estimator(o->r.method, scene, tracer, o->r.spp);
+    } else if (o->r.method != "primary")
+      est = make_estimator(o->r.method, scene, tracer, o->r.spp);
     RenderStats st;
     const Image img = render(scene, tracer, est.get(), o->r, &st);
     write_image(img, o->out, o->exposure > 0 ? o->exposure : auto_exposure(img));
@@ -147,19 +156,33 @@ void add_render(CommandLine& cli) {
     if (!o->stats.empty()) {
       const double pts = std::max<long>(1, st.counters.points);
       const MeshForRendering& used = o->r.method == "interp" ? interp.mesh : mesh;
-      write_json_file({{"method", o->r.method}, {"scene", scene.source}, {"width", o->r.width}, {"height", o->r.height},
-                       {"spp", o->r.spp}, {"samples_taken", st.samples_per_pixel()},
-                       {"filter", o->r.filter.name()}, {"filter_radius", o->r.filter.radius},
-                       {"adaptive", o->r.adaptive}, {"pixels_refined", st.pixels_refined},
+      write_json_file({{"method", o->r.method},
+                       {"scene", scene.source},
+                       {"width", o->r.width},
+                       {"height", o->r.height},
+                       {"spp", o->r.spp},
+                       {"samples_taken", st.samples_per_pixel()},
+                       {"filter", o->r.filter.name()},
+                       {"filter_radius", o->r.filter.radius},
+                       {"adaptive", o->r.adaptive},
+                       {"pixels_refined", st.pixels_refined},
                        {"threads", o->r.threads > 0 ? o->r.threads : tbb::this_task_arena::max_concurrency()},
-                       {"seed", o->r.seed}, {"time_s", total}, {"render_s", st.render_s},
-                       {"primary_rays", st.primary_rays}, {"hits", st.hits}, {"shaded_points", st.counters.points},
-                       {"shadow_rays", st.counters.shadow_rays}, {"rays", st.primary_rays + st.counters.shadow_rays},
+                       {"seed", o->r.seed},
+                       {"time_s", total},
+                       {"render_s", st.render_s},
+                       {"primary_rays", st.primary_rays},
+                       {"hits", st.hits},
+                       {"shaded_points", st.counters.points},
+                       {"shadow_rays", st.counters.shadow_rays},
+                       {"rays", st.primary_rays + st.counters.shadow_rays},
                        {"shadow_rays_per_point", st.counters.shadow_rays / pts},
                        {"blockers_tested_per_point", st.counters.blockers_tested / pts},
-                       {"mesh_s", used.mesh_s}, {"bp_s", used.bp_stats.time_s}, {"bp_method", used.bp_stats.method},
+                       {"mesh_s", used.mesh_s},
+                       {"bp_s", used.bp_stats.time_s},
+                       {"bp_method", used.bp_stats.method},
                        {"bp_fallbacks", used.bp_stats.fallbacks},
-                       {"interp_s", interp.stats.time_s}, {"tensor_domains", interp.stats.tensor_domains},
+                       {"interp_s", interp.stats.time_s},
+                       {"tensor_domains", interp.stats.tensor_domains},
                        {"quadratic_triangles", interp.stats.quadratic_triangles}},
                       o->stats);
     }
@@ -172,16 +195,23 @@ void add_render(CommandLine& cli) {
 // ---- irradiance -------------------------------------------------------------------------------
 void add_irradiance(CommandLine& cli) {
   auto* sub = cli.app().add_subcommand("irradiance", "irradiance at points read from CSV (x,y,z,nx,ny,nz)");
-  struct Opts { std::string spec, in, out, method = "explicit"; int spp = 4096; uint64_t seed = 1; int threads = 0; };
+  struct Opts {
+    std::string spec, in, out, method = "explicit";
+    int spp = 4096;
+    uint64_t seed = 1;
+    int threads = 0;
+  };
   auto o = std::make_shared<Opts>();
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
   sub->add_option("--points", o->in, "input CSV with header x,y,z,nx,ny,nz")->required();
-  sub->add_option("--method", o->method, "explicit (exact), mesh (exact, from the discontinuity mesh; points on receivers) or mc")
+  sub->add_option("--method", o->method,
+                  "explicit (exact), mesh (exact, from the discontinuity mesh; points on receivers) or mc")
       ->check(CLI::IsMember({"explicit", "mesh", "mc"}));
   sub->add_option("--spp", o->spp, "mc: samples per point per emitter")->check(CLI::PositiveNumber);
   sub->add_option("--seed", o->seed, "mc: random seed");
   sub->add_option("--threads", o->threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
-  sub->add_option("-o,--output", o->out, "output CSV: the input columns, irradiance, stderr (and per channel)")->required();
+  sub->add_option("-o,--output", o->out, "output CSV: the input columns, irradiance, stderr (and per channel)")
+      ->required();
   cli.add(sub, [o] {
     check_output_path(o->out);  // fail before computing, not after
     const Scene scene = load_and_warn(o->spec);
@@ -210,12 +240,17 @@ void add_irradiance(CommandLine& cli) {
 
 // ---- backprojection ---------------------------------------------------------------------------
 void add_backprojection(CommandLine& cli) {
-  auto* sub = cli.app().add_subcommand("backprojection", "the backprojection instance at a point: the visible part of each emitter");
-  struct Opts { std::string spec, point, normal; bool json = false; };
+  auto* sub = cli.app().add_subcommand("backprojection",
+                                       "the backprojection instance at a point: the visible part of each emitter");
+  struct Opts {
+    std::string spec, point, normal;
+    bool json = false;
+  };
   auto o = std::make_shared<Opts>();
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
   sub->add_option("--point", o->point, "X,Y,Z")->required();
-  sub->add_option("--normal", o->normal, "NX,NY,NZ of the receiving surface for the irradiance (default: facing each emitter)");
+  sub->add_option("--normal", o->normal,
+                  "NX,NY,NZ of the receiving surface for the irradiance (default: facing each emitter)");
   sub->add_flag("--json", o->json, "print JSON instead of text");
   cli.add(sub, [o] {
     const Scene scene = load_and_warn(o->spec);
@@ -244,8 +279,8 @@ void add_backprojection(CommandLine& cli) {
         all.push_back(j);
       } else {
         std::printf("%s", describe(inst, scene).c_str());
-        std::printf("irradiance at (%g %g %g), normal (%g %g %g): %.9g %.9g %.9g\n\n", p.x(), p.y(), p.z(), n.x(), n.y(), n.z(),
-                    e[0], e[1], e[2]);
+        std::printf("irradiance at (%g %g %g), normal (%g %g %g): %.9g %.9g %.9g\n\n", p.x(), p.y(), p.z(), n.x(),
+                    n.y(), n.z(), e[0], e[1], e[2]);
       }
     }
     if (o->json) std::printf("%s\n", all.dump(2).c_str());
@@ -255,8 +290,12 @@ void add_backprojection(CommandLine& cli) {
 
 // ---- compare ----------------------------------------------------------------------------------
 void add_compare(CommandLine& cli) {
-  auto* sub = cli.app().add_subcommand("compare", "RMSE and mean difference between two EXR images (e.g. mc against explicit)");
-  struct Opts { std::string a, b, scene, camera; int downsample = 1; };
+  auto* sub =
+      cli.app().add_subcommand("compare", "RMSE and mean difference between two EXR images (e.g. mc against explicit)");
+  struct Opts {
+    std::string a, b, scene, camera;
+    int downsample = 1;
+  };
   auto o = std::make_shared<Opts>();
   sub->add_option("TEST", o->a, "image to judge (.exr)")->required();
   sub->add_option("REFERENCE", o->b, "reference image (.exr)")->required();
@@ -278,10 +317,16 @@ void add_compare(CommandLine& cli) {
       mask = emitter_pixel_mask(scene, *cam, a.width(), a.height(), 1);
     }
     const ImageDifference d = compare_images(a, b, mask.empty() ? nullptr : &mask);
-    std::printf("%s\n", nlohmann::json({{"test", o->a}, {"reference", o->b}, {"rmse", d.rmse},
-                                        {"relative_rmse", d.relative_rmse}, {"max_abs_diff", d.max_abs_diff},
-                                        {"mean_test", d.mean_test}, {"mean_reference", d.mean_reference},
-                                        {"pixels", d.pixels}}).dump().c_str());
+    std::printf("%s\n", nlohmann::json({{"test", o->a},
+                                        {"reference", o->b},
+                                        {"rmse", d.rmse},
+                                        {"relative_rmse", d.relative_rmse},
+                                        {"max_abs_diff", d.max_abs_diff},
+                                        {"mean_test", d.mean_test},
+                                        {"mean_reference", d.mean_reference},
+                                        {"pixels", d.pixels}})
+                            .dump()
+                            .c_str());
     return 0;
   });
 }
@@ -305,9 +350,7 @@ CommandLine::CommandLine() : app_("penumbra: exact soft shadows from polygonal a
 int CommandLine::run(int argc, char** argv) {
   try {
     app_.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app_.exit(e);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) { return app_.exit(e); } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "penumbra: %s (see penumbra --help)\n", e.what());
     return 2;
   }

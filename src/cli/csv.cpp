@@ -38,7 +38,8 @@ std::vector<ShadingPoint> read_points_csv(const std::string& path) {
     col[k] = -1;
     for (size_t i = 0; i < header.size(); ++i)
       if (header[i] == names[k]) col[k] = int(i);
-    if (col[k] < 0) throw InputError(path + ": line 1: header lacks column '" + names[k] + "' (expected x,y,z,nx,ny,nz)");
+    if (col[k] < 0)
+      throw InputError(path + ": line 1: header lacks column '" + names[k] + "' (expected x,y,z,nx,ny,nz)");
   }
   std::vector<ShadingPoint> pts;
   for (int lineno = 2; std::getline(f, line); ++lineno) {
@@ -52,9 +53,7 @@ std::vector<ShadingPoint> read_points_csv(const std::string& path) {
         size_t used = 0;
         v[k] = std::stod(cells[col[k]], &used);
         if (used != cells[col[k]].size()) throw std::invalid_argument("trailing");
-      } catch (const std::exception&) {
-        throw InputError(where + ": '" + cells[col[k]] + "' is not a number");
-      }
+      } catch (const std::exception&) { throw InputError(where + ": '" + cells[col[k]] + "' is not a number"); }
       if (!std::isfinite(v[k])) throw InputError(where + ": not finite");
     }
     const Vec3 n(v[3], v[4], v[5]);
@@ -64,23 +63,23 @@ std::vector<ShadingPoint> read_points_csv(const std::string& path) {
   return pts;
 }
 
-void write_irradiance_csv(const std::string& path, const std::vector<ShadingPoint>& pts, const std::vector<Estimate>& vals) {
+void write_irradiance_csv(const std::string& path, const std::vector<ShadingPoint>& pts,
+                          const std::vector<Estimate>& vals) {
   bool colour = false;
-  for (const Estimate& e : vals)
-    colour |= e.value[0] != e.value[1] || e.value[1] != e.value[2];
+  for (const Estimate& e : vals) colour |= e.value[0] != e.value[1] || e.value[1] != e.value[2];
   // Formatted in memory, then written whole (io/output_file.h).
   std::string text;
   char buf[512];
   auto out = [&](int n) { text.append(buf, size_t(std::max(0, std::min<int>(n, sizeof buf - 1)))); };
   out(std::snprintf(buf, sizeof buf, "x,y,z,nx,ny,nz,irradiance,stderr%s\n",
-               colour ? ",irradiance_r,irradiance_g,irradiance_b,stderr_r,stderr_g,stderr_b" : ""));
+                    colour ? ",irradiance_r,irradiance_g,irradiance_b,stderr_r,stderr_g,stderr_b" : ""));
   for (size_t i = 0; i < pts.size(); ++i) {
     const ShadingPoint& p = pts[i];
     const Estimate& e = vals[i];
     // A mean of channels has the standard error of the mean of (correlated) channels: bound it
     // by the mean of the channel errors.
-    out(std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", p.p.x(), p.p.y(), p.p.z(), p.n.x(),
-                      p.n.y(), p.n.z(), e.value.mean(), e.stderr_.mean()));
+    out(std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", p.p.x(), p.p.y(), p.p.z(),
+                      p.n.x(), p.n.y(), p.n.z(), e.value.mean(), e.stderr_.mean()));
     if (colour)
       out(std::snprintf(buf, sizeof buf, ",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", e.value[0], e.value[1], e.value[2],
                         e.stderr_[0], e.stderr_[1], e.stderr_[2]));

@@ -13,7 +13,8 @@ bool inside(const std::vector<Vec2>& poly, const Vec2& q) { return point_in_poly
 
 }  // namespace
 
-std::vector<std::pair<double, double>> clip_segment_to_polygon(const Scene& scene, const Polygon& p, const Vec3& a3, const Vec3& b3) {
+std::vector<std::pair<double, double>> clip_segment_to_polygon(const Scene& scene, const Polygon& p, const Vec3& a3,
+                                                               const Vec3& b3) {
   const DropAxisFrame fr(p.normal);
   std::vector<Vec2> poly;
   Bounds3 bb;
@@ -47,13 +48,16 @@ std::vector<std::pair<double, double>> clip_segment_to_polygon(const Scene& scen
       in = u >= 0 && u <= 1 && std::abs(cross2(e, mid - c)) <= 1e-9 * size * e.norm();
     }
     if (!in) continue;
-    if (!out.empty() && out.back().second == ts[i]) out.back().second = ts[i + 1];
-    else out.push_back({ts[i], ts[i + 1]});
+    if (!out.empty() && out.back().second == ts[i])
+      out.back().second = ts[i + 1];
+    else
+      out.push_back({ts[i], ts[i + 1]});
   }
   return out;
 }
 
-std::vector<std::pair<Vec3, Vec3>> plane_trace_on_polygon(const Scene& scene, PolygonId pid, const Vec3& n, double d, double tol) {
+std::vector<std::pair<Vec3, Vec3>> plane_trace_on_polygon(const Scene& scene, PolygonId pid, const Vec3& n, double d,
+                                                          double tol) {
   const Polygon& p = scene.polygons[pid];
   double lo = INFINITY, hi = -INFINITY;
   Vec3 centroid = Vec3::Zero();
@@ -76,11 +80,13 @@ std::vector<std::pair<Vec3, Vec3>> plane_trace_on_polygon(const Scene& scene, Po
   const Vec3 x0 = centroid - ((n.dot(centroid) - d) / n.dot(w)) * w;
   const Vec3 dir = u.normalized() * (2 * box.extent());
   const Vec3 a = x0 - dir, b = x0 + dir;
-  for (const auto& [t0, t1] : clip_segment_to_polygon(scene, p, a, b)) out.push_back({a + t0 * (b - a), a + t1 * (b - a)});
+  for (const auto& [t0, t1] : clip_segment_to_polygon(scene, p, a, b))
+    out.push_back({a + t0 * (b - a), a + t1 * (b - a)});
   return out;
 }
 
-std::vector<ContactSegment> interpenetration_contacts(const Scene& scene, const std::vector<std::pair<ObjectId, ObjectId>>& pairs,
+std::vector<ContactSegment> interpenetration_contacts(const Scene& scene,
+                                                      const std::vector<std::pair<ObjectId, ObjectId>>& pairs,
                                                       double tol) {
   std::vector<ContactSegment> out;
   for (const auto& [oa, ob] : pairs)
@@ -96,7 +102,8 @@ std::vector<ContactSegment> interpenetration_contacts(const Scene& scene, const 
         for (const auto& [a, b] : in_p)
           for (const auto& [c, d] : in_q) {
             const double ta = u.dot(a), tb = u.dot(b), tc = u.dot(c), td = u.dot(d);
-            const double lo = std::max(std::min(ta, tb), std::min(tc, td)), hi = std::min(std::max(ta, tb), std::max(tc, td));
+            const double lo = std::max(std::min(ta, tb), std::min(tc, td)),
+                         hi = std::min(std::max(ta, tb), std::max(tc, td));
             if (!(hi - lo > tol * u.norm())) continue;
             // Points of each polygon's own trace (so each lies on that polygon's plane).
             auto at = [&](const Vec3& x0, const Vec3& x1, double t) {

@@ -22,18 +22,21 @@ std::vector<ContactSegment> d0_contacts(const Scene& scene, const VoxelGrid& gri
 
 // The parts of segment [a, b] (in the polygon's plane) inside polygon p, as parameter
 // intervals of [0, 1]; exposed for tests.
-std::vector<std::pair<double, double>> clip_segment_to_polygon(const Scene& scene, const Polygon& p, const Vec3& a, const Vec3& b);
+std::vector<std::pair<double, double>> clip_segment_to_polygon(const Scene& scene, const Polygon& p, const Vec3& a,
+                                                               const Vec3& b);
 
 // Beyond the paper (which assumes no interpenetration): for each pair of objects that
 // interpenetrate, the segments where a polygon of one passes through a polygon of the other, as
 // contact lines on both (edge id -2 - q for the segment on p where polygon q passes through it).
 // Shadows stay exact on both sides of the line where a blocker enters a receiver.
-std::vector<ContactSegment> interpenetration_contacts(const Scene& scene, const std::vector<std::pair<ObjectId, ObjectId>>& pairs,
+std::vector<ContactSegment> interpenetration_contacts(const Scene& scene,
+                                                      const std::vector<std::pair<ObjectId, ObjectId>>& pairs,
                                                       double tol);
 
 // The trace of the plane n.x = d on polygon p: the parts of the line where the two planes meet
 // that lie inside p (its outline included). Empty when the plane does not cut p by more than
 // `tol` on both sides (absolute), or is parallel to it.
-std::vector<std::pair<Vec3, Vec3>> plane_trace_on_polygon(const Scene& scene, PolygonId p, const Vec3& n, double d, double tol);
+std::vector<std::pair<Vec3, Vec3>> plane_trace_on_polygon(const Scene& scene, PolygonId p, const Vec3& n, double d,
+                                                          double tol);
 
 }  // namespace penumbra

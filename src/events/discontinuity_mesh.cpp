@@ -11,9 +11,9 @@
 
 #include "events/contacts.h"
 #include "events/nonemitter_ev.h"
-#include "scene/builder.h"
 #include "events/voxel_grid.h"
 #include "events/wedge_cast.h"
+#include "scene/builder.h"
 #include "util/progress.h"
 
 namespace penumbra {
@@ -119,7 +119,10 @@ void identify_wedges(const MeshingInputs& in, EmitterContext& c) {
 void cast_wedges(const MeshingInputs& in, EmitterContext& c) {
   const auto t = Clock::now();
   c.events.resize(c.wedges.size());
-  struct Local { CastScratch scratch; CastCounters counters; };
+  struct Local {
+    CastScratch scratch;
+    CastCounters counters;
+  };
   tbb::enumerable_thread_specific<Local> locals;
   auto cast_range = [&](size_t from, size_t to) {
     tbb::parallel_for(tbb::blocked_range<size_t>(from, to, 16), [&](const tbb::blocked_range<size_t>& r) {
@@ -192,16 +195,18 @@ void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext&
   std::vector<EeeSurface> surfaces;
   std::vector<std::array<int, 3>> crossing;
   if (in.opt.eeee)
-    surfaces = eeee_surfaces(in.scene, in.opt.use_grid ? &in.grid : nullptr, c.k, c.wedges, meshes, int(c.wedges.size()), &c.eee,
-                             &crossing);
+    surfaces = eeee_surfaces(in.scene, in.opt.use_grid ? &in.grid : nullptr, c.k, c.wedges, meshes,
+                             int(c.wedges.size()), &c.eee, &crossing);
   if (in.opt.eee) {
     std::vector<EeeSurface> more = nonemitter_eee_surfaces(in.scene, in.adj, in.opt.use_grid ? &in.grid : nullptr, c.k,
                                                            int(c.wedges.size() + surfaces.size()), &c.eee);
     surfaces.insert(surfaces.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
   }
-  insert_eee_surfaces(in.scene, in.eee_caster, surfaces, [&](PolygonId p) { return recs.mesh(c.k, p); }, c.eee);
+  insert_eee_surfaces(
+      in.scene, in.eee_caster, surfaces, [&](PolygonId p) { return recs.mesh(c.k, p); }, c.eee);
   // Coplanar crossing edges: the E_eEE surface is the plane (E, crossing), a wedge.
-  const std::vector<Wedge> planes = eeee_crossing_wedges(in.scene, c.k, crossing, int(c.wedges.size() + surfaces.size()));
+  const std::vector<Wedge> planes =
+      eeee_crossing_wedges(in.scene, c.k, crossing, int(c.wedges.size() + surfaces.size()));
   c.eee.eeee_crossing_wedges += long(planes.size());
   CastScratch scratch;
   CastCounters counters;
@@ -300,8 +305,8 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOpti
   return dm;
 }
 
-DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingSceneIndex& index, const MeshingOptions& opt,
-                                           MeshingStats* stats) {
+DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingSceneIndex& index,
+                                           const MeshingOptions& opt, MeshingStats* stats) {
   const auto t_start = Clock::now();
   MeshingStats st;
   st.n = long(scene.polygons.size());

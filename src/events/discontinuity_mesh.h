@@ -22,14 +22,14 @@
 namespace penumbra {
 
 struct MeshingOptions {
-  bool use_grid = true;    // voxel grid for wedge casting (false: the paper's NoGrid)
-  bool d0 = true;          // D0 contact lines
-  bool emitter_ev = true;  // emitter EV wedges (vertex x edge, edge x vertex)
-  bool nonemitter_ev = true;   // scene vertex x scene edge wedges whose plane cuts the emitter (§3.2.2)
-  bool eeee = false;           // E_eEE surfaces: emitter edge x two skew scene edges (§3.3.1)
-  bool eee = false;            // non-emitter EEE surfaces: three scene edges, cutting the emitter (§3.3.2)
-  int threads = 0;         // 0: all cores
-  bool progress = false;   // progress bar on stderr
+  bool use_grid = true;       // voxel grid for wedge casting (false: the paper's NoGrid)
+  bool d0 = true;             // D0 contact lines
+  bool emitter_ev = true;     // emitter EV wedges (vertex x edge, edge x vertex)
+  bool nonemitter_ev = true;  // scene vertex x scene edge wedges whose plane cuts the emitter (§3.2.2)
+  bool eeee = false;          // E_eEE surfaces: emitter edge x two skew scene edges (§3.3.1)
+  bool eee = false;           // non-emitter EEE surfaces: three scene edges, cutting the emitter (§3.3.2)
+  int threads = 0;            // 0: all cores
+  bool progress = false;      // progress bar on stderr
 };
 
 // One receiver polygon's mesh for one emitter.
@@ -45,7 +45,7 @@ struct ReceiverRecord {
 struct MeshingStats {
   long n = 0, e = 0;  // input polygons, edges
   long emitters = 0;
-  long s = 0;         // bounded mesh faces over all receivers
+  long s = 0;  // bounded mesh faces over all receivers
   long receivers = 0;
   double m_avg = 0;  // segments per wedge in the 2-D visibility step
   long m_max = 0;
@@ -58,7 +58,8 @@ struct MeshingStats {
   std::string grid_resolution;
   // Non-emitter EV surfaces (Table 2): vertices whose pyramid was traced, edges examined in them
   // (EV k = edges / vertices), wedges kept (EV Surf.), identification and casting time.
-  long nonemitter_ev_vertices = 0, nonemitter_ev_edges_examined = 0, wedges_nonemitter_ev = 0, nonemitter_ev_segments = 0;
+  long nonemitter_ev_vertices = 0, nonemitter_ev_edges_examined = 0, wedges_nonemitter_ev = 0,
+       nonemitter_ev_segments = 0;
   double time_nonemitter_ev_s = 0, time_nonemitter_ev_cast_s = 0;
   // E_eEE and non-emitter EEE surfaces (Table 2's Queue EEE, EEE k, EEE Surf., EEE Time).
   EeeCounts eee;
@@ -93,8 +94,8 @@ class DiscontinuityMesh {
   friend DiscontinuityMesh build_discontinuity_mesh(const Scene&, const MeshingSceneIndex&, const MeshingOptions&,
                                                     MeshingStats*);
   const Scene* scene_ = nullptr;
-  std::vector<ReceiverRecord> receivers_;  // ordered by (emitter, polygon)
-  std::vector<int> index_;                 // emitter * n_polygons + polygon -> record, -1 none
+  std::vector<ReceiverRecord> receivers_;   // ordered by (emitter, polygon)
+  std::vector<int> index_;                  // emitter * n_polygons + polygon -> record, -1 none
   std::vector<std::vector<Wedge>> wedges_;  // per emitter
 };
 
@@ -106,7 +107,7 @@ bool receives_from(const Scene& scene, PolygonId p, EmitterId k, double tol, Vec
 DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingOptions& options, MeshingStats* stats);
 // The same with the polygons' index built beforehand (for `scene`'s polygons; its emitters may
 // differ from the scene the index was built with).
-DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingSceneIndex& index, const MeshingOptions& options,
-                                           MeshingStats* stats);
+DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingSceneIndex& index,
+                                           const MeshingOptions& options, MeshingStats* stats);
 
 }  // namespace penumbra

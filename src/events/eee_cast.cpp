@@ -65,7 +65,8 @@ bool inside_polygon(const std::vector<Vec3>& pts, const Vec3& normal, const Vec3
 
 // The t where the rulings cross the boundary of the polygon `pts`: where a boundary edge meets
 // the quadric (a quadratic along the edge: Q is of degree 2), mapped to the first-edge parameter.
-void boundary_breaks(const EeeQuadric& q, const std::vector<Vec3>& pts, double lo, double hi, std::vector<double>& out) {
+void boundary_breaks(const EeeQuadric& q, const std::vector<Vec3>& pts, double lo, double hi,
+                     std::vector<double>& out) {
   for (size_t i = 0; i < pts.size(); ++i) {
     const Vec3 a = pts[i], b = pts[(i + 1) % pts.size()];
     const double f0 = q.eval(a), fh = q.eval(0.5 * (a + b)), f1 = q.eval(b);
@@ -163,7 +164,8 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     Vec3 q, d, o;
     double far;
     for (size_t i = 0; i + 1 < fixed_breaks.size() && !any; ++i)
-      if (fixed_breaks[i + 1] - fixed_breaks[i] > 1e-13) any = ruling_ok(0.5 * (fixed_breaks[i] + fixed_breaks[i + 1]), q, d, o, far);
+      if (fixed_breaks[i + 1] - fixed_breaks[i] > 1e-13)
+        any = ruling_ok(0.5 * (fixed_breaks[i] + fixed_breaks[i + 1]), q, d, o, far);
     if (!any) return;
   }
 
@@ -180,12 +182,18 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
       for (int i = 0; i <= kSamples; ++i) {
         const double t = iv.lo + (iv.hi - iv.lo) * double(i) / kSamples;
         Vec3 q, d;
-        if (!ruling_at(t, q, d)) { have_prev = false; continue; }
+        if (!ruling_at(t, q, d)) {
+          have_prev = false;
+          continue;
+        }
         const Vec3 a = q - (height(q) / em.normal.dot(d)) * d;  // on the emitter plane
         double mu = INFINITY;
         for (int ax = 0; ax < 3; ++ax)
           if (d[ax] != 0) mu = std::min(mu, ((d[ax] > 0 ? box_.hi[ax] : box_.lo[ax]) - a[ax]) / d[ax]);
-        if (!(mu > 0) || !std::isfinite(mu)) { have_prev = false; continue; }
+        if (!(mu > 0) || !std::isfinite(mu)) {
+          have_prev = false;
+          continue;
+        }
         const Vec3 b = a + mu * d;
         if (have_prev) {
           Bounds3 bx;

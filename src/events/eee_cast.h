@@ -63,7 +63,10 @@ struct EeeScratch {
   std::vector<uint32_t> stamp;
   uint32_t query = 0;
   std::vector<PolygonId> candidates, more;
-  struct Piece { PolygonId polygon; double t0, t1; };
+  struct Piece {
+    PolygonId polygon;
+    double t0, t1;
+  };
   std::vector<Piece> pieces;
   std::vector<double> breaks, local;
 };
@@ -72,7 +75,8 @@ class EeeCaster {
  public:
   // `grid` may be null: every polygon is then a candidate.
   EeeCaster(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid);
-  void cast(const EeeSurface& surface, EeeScratch& scratch, EeeCastCounters& counters, std::vector<EeeEvent>& out) const;
+  void cast(const EeeSurface& surface, EeeScratch& scratch, EeeCastCounters& counters,
+            std::vector<EeeEvent>& out) const;
 
  private:
   const Scene& scene_;

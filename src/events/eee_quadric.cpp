@@ -70,7 +70,9 @@ std::optional<EeeQuadric> EeeQuadric::of(const Segment3& e1, const Segment3& e2,
   q.f3_ = linear(d[0].cross(d[2]), p[2]);
   q.f4_ = linear((p[1] - p[0]).cross(d[1]), p[1]);
   // (w.Y - w0)(z.Y - z0) = Y^T (w z^T) Y - (w0 z + z0 w).Y + w0 z0, symmetrized.
-  auto sym = [](const Vec3& a, const Vec3& b) -> Eigen::Matrix3d { return 0.5 * (a * b.transpose() + b * a.transpose()); };
+  auto sym = [](const Vec3& a, const Vec3& b) -> Eigen::Matrix3d {
+    return 0.5 * (a * b.transpose() + b * a.transpose());
+  };
   q.m_ = sym(q.f1_.w, q.f2_.w) - sym(q.f3_.w, q.f4_.w);
   q.g_ = 0.5 * (-(q.f1_.w0 * q.f2_.w + q.f2_.w0 * q.f1_.w) + (q.f3_.w0 * q.f4_.w + q.f4_.w0 * q.f3_.w));
   q.k_ = q.f1_.w0 * q.f2_.w0 - q.f3_.w0 * q.f4_.w0;

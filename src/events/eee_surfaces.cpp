@@ -36,7 +36,8 @@ bool parallel(const Scene& scene, EdgeId a, EdgeId b) {
 bool shadow_edge(const Scene& scene, EmitterId k, EdgeId e, double eps) {
   const Emitter& em = scene.emitters[k];
   const Edge& ed = scene.edges[e];
-  const double ha = em.normal.dot(scene.vertices[ed.v0]) - em.offset, hb = em.normal.dot(scene.vertices[ed.v1]) - em.offset;
+  const double ha = em.normal.dot(scene.vertices[ed.v0]) - em.offset,
+               hb = em.normal.dot(scene.vertices[ed.v1]) - em.offset;
   if (ha <= eps && hb <= eps) return false;
   if (ed.polygons.size() == 1) return true;
   if (ed.polygons.size() != 2) return false;
@@ -103,7 +104,7 @@ bool emitter_on_one_side(const EeeQuadric& q, const Emitter& em) {
     const Vec3 a = em.vertices[i], b = em.vertices[(i + 1) % m];
     const double f0 = q.eval(a), fh = q.eval(0.5 * (a + b)), f1 = q.eval(b);
     const double c2 = 2 * (f1 - 2 * fh + f0), c1 = f1 - f0 - c2;
-    if (c2 == 0) continue;  // linear: no sign change between same-signed ends
+    if (c2 == 0) continue;            // linear: no sign change between same-signed ends
     const double u = -c1 / (2 * c2);  // the extremum along the edge
     if (u > 0 && u < 1 && (f0 + u * (c1 + u * c2)) * f0 <= 0) return false;
   }
@@ -113,7 +114,8 @@ bool emitter_on_one_side(const EeeQuadric& q, const Emitter& em) {
 }  // namespace
 
 void accumulate(EeeCounts& a, const EeeCounts& b) {
-  a.eeee_vertices += b.eeee_vertices, a.eeee_tagged_triples += b.eeee_tagged_triples, a.eeee_surfaces += b.eeee_surfaces;
+  a.eeee_vertices += b.eeee_vertices, a.eeee_tagged_triples += b.eeee_tagged_triples,
+      a.eeee_surfaces += b.eeee_surfaces;
   a.eeee_crossing_wedges += b.eeee_crossing_wedges;
   a.queue += b.queue, a.candidates += b.candidates, a.examined += b.examined;
   a.quadrics += b.quadrics, a.culled += b.culled, a.surfaces += b.surfaces;
@@ -134,8 +136,8 @@ std::vector<Wedge> eeee_crossing_wedges(const Scene& scene, EmitterId k, const s
     const Segment3 s1 = segment_of(scene, e1), s2 = segment_of(scene, e2);
     const Vec3 d1 = s1.b - s1.a, d2 = s2.b - s2.a, c = d1.cross(d2);
     const double cn = c.norm();
-    if (cn <= 1e-9 * d1.norm() * d2.norm()) continue;                        // parallel
-    if (std::abs((s2.a - s1.a).dot(c)) > 1e-9 * cn * scale) continue;       // skew (or not coplanar)
+    if (cn <= 1e-9 * d1.norm() * d2.norm()) continue;                  // parallel
+    if (std::abs((s2.a - s1.a).dot(c)) > 1e-9 * cn * scale) continue;  // skew (or not coplanar)
     // The crossing: s1.a + u d1 = s2.a + v d2, u, v strictly inside.
     const double u = (s2.a - s1.a).cross(d2).dot(c) / (cn * cn), v = (s2.a - s1.a).cross(d1).dot(c) / (cn * cn);
     if (!(u > 1e-9 && u < 1 - 1e-9 && v > 1e-9 && v < 1 - 1e-9)) continue;
@@ -175,8 +177,8 @@ struct VolumeCounts {
   long queue = 0, candidates = 0, examined = 0, quadrics = 0, culled = 0;
 };
 template <class Visit>
-std::vector<std::array<int, 3>> trace_edge_volumes(const Scene& scene, const VoxelGrid* grid, EmitterId k, VolumeCounts& vc,
-                                                   Visit&& visit) {
+std::vector<std::array<int, 3>> trace_edge_volumes(const Scene& scene, const VoxelGrid* grid, EmitterId k,
+                                                   VolumeCounts& vc, Visit&& visit) {
   const Emitter& em = scene.emitters[k];
   const double eps = 1e-9 * std::max(1e-300, scene.bounds().extent());
   const size_t ne = scene.edges.size();
@@ -221,7 +223,10 @@ std::vector<std::array<int, 3>> trace_edge_volumes(const Scene& scene, const Vox
         const Segment3 sx = segment_of(scene, x);
         bool outside = false;
         for (const auto& [n, d] : planes)
-          if (n.dot(sx.a) - d > eps && n.dot(sx.b) - d > eps) { outside = true; break; }
+          if (n.dot(sx.a) - d > eps && n.dot(sx.b) - d > eps) {
+            outside = true;
+            break;
+          }
         if (!outside) L.examined.push_back(x);
       }
       L.c.examined += long(L.examined.size());
@@ -241,16 +246,18 @@ std::vector<std::array<int, 3>> trace_edge_volumes(const Scene& scene, const Vox
 
 }  // namespace
 
-std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid, EmitterId k, const std::vector<Wedge>& wedges,
-                                      const std::vector<const ReceiverMesh*>& meshes, int first_surface_id,
-                                      EeeCounts* counts, std::vector<std::array<int, 3>>* crossing) {
+std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid, EmitterId k,
+                                      const std::vector<Wedge>& wedges, const std::vector<const ReceiverMesh*>& meshes,
+                                      int first_surface_id, EeeCounts* counts,
+                                      std::vector<std::array<int, 3>>* crossing) {
   const auto t0 = Clock::now();
   const Emitter& em = scene.emitters[k];
   const int m = int(em.vertices.size());
   // The wedge of (emitter vertex, scene edge), by its feature ids.
   std::map<std::pair<int, EdgeId>, int> wedge_of;
   for (const Wedge& w : wedges)
-    if (w.generator.type == SurfaceType::EmitterVertexEdge) wedge_of[{w.generator.ids[0], w.generator.ids[1]}] = w.generator.surface;
+    if (w.generator.type == SurfaceType::EmitterVertexEdge)
+      wedge_of[{w.generator.ids[0], w.generator.ids[1]}] = w.generator.surface;
   auto ev_wedge = [&](int tag) -> const Wedge* {
     if (tag < 0 || tag >= int(wedges.size())) return nullptr;
     const Wedge& w = wedges[tag];
@@ -268,7 +275,8 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
         for (size_t j = i + 1; j < tags.size(); ++j) {
           const Wedge* b = ev_wedge(tags[j]);
           if (!b || b->generator.ids[0] != a->generator.ids[0]) continue;
-          const EdgeId e1 = std::min(a->generator.ids[1], b->generator.ids[1]), e2 = std::max(a->generator.ids[1], b->generator.ids[1]);
+          const EdgeId e1 = std::min(a->generator.ids[1], b->generator.ids[1]),
+                       e2 = std::max(a->generator.ids[1], b->generator.ids[1]);
           if (e1 == e2 || adjacent(scene, e1, e2) || parallel(scene, e1, e2)) continue;
           const int s = a->generator.ids[0];
           triples.insert({(s + m - 1) % m, e1, e2});  // s ends the edge before it (t = 1)
@@ -282,15 +290,17 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
   // ruling from the emitter edge crosses at the nearer one.
   const size_t tagged = triples.size();
   VolumeCounts vc;
-  const auto more = trace_edge_volumes(scene, grid, k, vc, [&](EdgeId e, const std::vector<EdgeId>& ex,
-                                                               std::vector<std::array<int, 3>>& found, VolumeCounts&) {
-    for (EdgeId x : ex)
-      for (int E = 0; E < m; ++E) {
-        const std::array<int, 3> key{E, std::min(e, x), std::max(e, x)};
-        const auto q = EeeQuadric::of({em.vertices[E], em.vertices[(E + 1) % m]}, segment_of(scene, key[1]), segment_of(scene, key[2]));
-        if (!q || !q->valid().empty()) found.push_back(key);  // no quadric: maybe a coplanar crossing
-      }
-  });
+  const auto more = trace_edge_volumes(
+      scene, grid, k, vc,
+      [&](EdgeId e, const std::vector<EdgeId>& ex, std::vector<std::array<int, 3>>& found, VolumeCounts&) {
+        for (EdgeId x : ex)
+          for (int E = 0; E < m; ++E) {
+            const std::array<int, 3> key{E, std::min(e, x), std::max(e, x)};
+            const auto q = EeeQuadric::of({em.vertices[E], em.vertices[(E + 1) % m]}, segment_of(scene, key[1]),
+                                          segment_of(scene, key[2]));
+            if (!q || !q->valid().empty()) found.push_back(key);  // no quadric: maybe a coplanar crossing
+          }
+      });
   triples.insert(more.begin(), more.end());
   std::vector<EeeSurface> out;
   auto tag_pair = [&](int s, EdgeId e1, EdgeId e2) -> std::array<int, 2> {
@@ -299,7 +309,8 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
     return {std::min(a->second, b->second), std::max(a->second, b->second)};
   };
   for (const auto& [E, e1, e2] : triples) {
-    const auto q = EeeQuadric::of({em.vertices[E], em.vertices[(E + 1) % m]}, segment_of(scene, e1), segment_of(scene, e2));
+    const auto q =
+        EeeQuadric::of({em.vertices[E], em.vertices[(E + 1) % m]}, segment_of(scene, e1), segment_of(scene, e2));
     if (!q) {
       if (crossing) crossing->push_back({E, e1, e2});
       continue;
@@ -330,21 +341,26 @@ std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneA
   const Emitter& em = scene.emitters[k];
   const EmitterPlane ep(em);
   VolumeCounts vc;
-  const auto keys = trace_edge_volumes(scene, grid, k, vc, [&](EdgeId e, const std::vector<EdgeId>& ex,
-                                                               std::vector<std::array<int, 3>>& found, VolumeCounts& c) {
-    for (size_t i = 0; i < ex.size(); ++i)
-      for (size_t j = i + 1; j < ex.size(); ++j) {
-        const EdgeId a = ex[i], b = ex[j];
-        if (adjacent(scene, a, b) || parallel(scene, a, b)) continue;
-        std::array<int, 3> key{e, a, b};
-        std::sort(key.begin(), key.end());
-        ++c.quadrics;
-        const auto q = EeeQuadric::of(segment_of(scene, key[0]), segment_of(scene, key[1]), segment_of(scene, key[2]));
-        if (!q || q->valid().empty()) continue;
-        if (emitter_on_one_side(*q, em)) { ++c.culled; continue; }
-        if (q->valid_part_meets(ep.frame, ep.outline)) found.push_back(key);
-      }
-  });
+  const auto keys = trace_edge_volumes(
+      scene, grid, k, vc,
+      [&](EdgeId e, const std::vector<EdgeId>& ex, std::vector<std::array<int, 3>>& found, VolumeCounts& c) {
+        for (size_t i = 0; i < ex.size(); ++i)
+          for (size_t j = i + 1; j < ex.size(); ++j) {
+            const EdgeId a = ex[i], b = ex[j];
+            if (adjacent(scene, a, b) || parallel(scene, a, b)) continue;
+            std::array<int, 3> key{e, a, b};
+            std::sort(key.begin(), key.end());
+            ++c.quadrics;
+            const auto q =
+                EeeQuadric::of(segment_of(scene, key[0]), segment_of(scene, key[1]), segment_of(scene, key[2]));
+            if (!q || q->valid().empty()) continue;
+            if (emitter_on_one_side(*q, em)) {
+              ++c.culled;
+              continue;
+            }
+            if (q->valid_part_meets(ep.frame, ep.outline)) found.push_back(key);
+          }
+      });
   std::vector<EeeSurface> out;
   for (const auto& key : keys) {
     const auto q = EeeQuadric::of(segment_of(scene, key[0]), segment_of(scene, key[1]), segment_of(scene, key[2]));
@@ -369,7 +385,10 @@ void insert_eee_surfaces(const Scene& scene, const EeeCaster& caster, const std:
   (void)scene;
   auto t = Clock::now();
   std::vector<std::vector<EeeEvent>> events(surfaces.size());
-  struct Local { EeeScratch scratch; EeeCastCounters counters; };
+  struct Local {
+    EeeScratch scratch;
+    EeeCastCounters counters;
+  };
   tbb::enumerable_thread_specific<Local> locals;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, surfaces.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
     Local& l = locals.local();

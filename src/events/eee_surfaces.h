@@ -49,8 +49,9 @@ void accumulate(EeeCounts& into, const EeeCounts& from);
 // triple whose EV lines never meet visibly on a receiver has no tagged vertex. Surface ids from
 // `first_surface_id`; `grid` may be null.
 // `crossing` (may be null) receives the triples whose scene edges are coplanar and cross.
-std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid, EmitterId k, const std::vector<Wedge>& wedges,
-                                      const std::vector<const ReceiverMesh*>& meshes, int first_surface_id, EeeCounts* counts,
+std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid, EmitterId k,
+                                      const std::vector<Wedge>& wedges, const std::vector<const ReceiverMesh*>& meshes,
+                                      int first_surface_id, EeeCounts* counts,
                                       std::vector<std::array<int, 3>>* crossing = nullptr);
 
 // The degenerate E_eEE triples (E, e1, e2) whose scene edges are coplanar and cross at a point X

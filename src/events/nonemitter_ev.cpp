@@ -158,13 +158,19 @@ class Finder {
         n *= sign;
         bool all_out = true;
         for (VertexId q : p.vertices)
-          if (n.dot(scene_.vertices[q] - pv) >= -tol) { all_out = false; break; }
+          if (n.dot(scene_.vertices[q] - pv) >= -tol) {
+            all_out = false;
+            break;
+          }
         if (all_out) return true;
       }
       bool all_out = true;
       for (VertexId q : p.vertices) {
         const double h = height(scene_.vertices[q]);
-        if (sign > 0 ? (h >= -tol && h <= hv + tol) : h >= hv - tol) { all_out = false; break; }
+        if (sign > 0 ? (h >= -tol && h <= hv + tol) : h >= hv - tol) {
+          all_out = false;
+          break;
+        }
       }
       return all_out;
     };
@@ -194,10 +200,13 @@ class Finder {
         const double len = ab.norm();
         const double cr = a.x() * b.y() - a.y() * b.x();  // twice the signed area of (v, a, b)
         const double along = -a.dot(ab);
-        if (len > 0 && std::abs(cr) <= 1e3 * tol * len && along >= -1e3 * tol * len && along <= len * len + 1e3 * tol * len)
+        if (len > 0 && std::abs(cr) <= 1e3 * tol * len && along >= -1e3 * tol * len &&
+            along <= len * len + 1e3 * tol * len)
           near_boundary = true;
-        if (a.y() <= 0 && b.y() > 0 && cr > 0) ++winding;
-        else if (a.y() > 0 && b.y() <= 0 && cr < 0) --winding;
+        if (a.y() <= 0 && b.y() > 0 && cr > 0)
+          ++winding;
+        else if (a.y() > 0 && b.y() <= 0 && cr < 0)
+          --winding;
       }
       if (winding != 0 && !near_boundary) return true;
     }
@@ -224,7 +233,8 @@ class Finder {
     PolygonId face = -1;
     for (PolygonId f : adj_.vertex_polygons[v]) {
       const Polygon& p = scene_.polygons[f];
-      if (std::abs(p.normal.dot(a) - p.offset) <= 1e-9 * scale_ && std::abs(p.normal.dot(b) - p.offset) <= 1e-9 * scale_) {
+      if (std::abs(p.normal.dot(a) - p.offset) <= 1e-9 * scale_ &&
+          std::abs(p.normal.dot(b) - p.offset) <= 1e-9 * scale_) {
         face = f;
         break;
       }
@@ -274,11 +284,14 @@ class Finder {
     const bool edge_supported = plane_supports_edge(scene_, e, n, d, kTol);
     if (!edge_supported) return;
     // A piece of the chord between two crossings, split at the pole; an end at the pole is flagged.
-    struct Piece { Vec3 q0, q1; bool pole0 = false, pole1 = false; };
+    struct Piece {
+      Vec3 q0, q1;
+      bool pole0 = false, pole1 = false;
+    };
     for (size_t c = 0; c + 1 < xs.size(); c += 2) {
       std::vector<Piece> pieces;
-      const auto &[ua, qa] = xs[c];
-      const auto &[ub, qb] = xs[c + 1];
+      const auto& [ua, qa] = xs[c];
+      const auto& [ub, qb] = xs[c + 1];
       if (!(ub > ua)) continue;
       if (has_pole && u_pole > ua && u_pole < ub) {
         const Vec3 qp = qa + (qb - qa) * ((u_pole - ua) / (ub - ua));
@@ -301,8 +314,10 @@ class Finder {
         // The part of e in front of the emitter.
         if (hb != ha) {
           const double tf = (front_eps_ - ha) / (hb - ha);
-          if (hb > ha) lo = std::max(lo, tf);
-          else hi = std::min(hi, tf);
+          if (hb > ha)
+            lo = std::max(lo, tf);
+          else
+            hi = std::min(hi, tf);
         } else if (ha <= front_eps_) {
           continue;
         }
@@ -313,10 +328,11 @@ class Finder {
         const Vec3 glo = project(pv, hv, elo), ghi = project(pv, hv, ehi);
         if (!glo.allFinite() || !ghi.allFinite() || (ghi - glo).norm() <= 1e-12 * scale_) continue;
         if (!plane_supports_vertex(scene_, adj_, v, n, d, kTol) && !silhouette_vertex_from(scene_, adj_, v, glo) &&
-            !silhouette_vertex_from(scene_, adj_, v, ghi) && !silhouette_vertex_from(scene_, adj_, v, 0.5 * (glo + ghi)))
+            !silhouette_vertex_from(scene_, adj_, v, ghi) &&
+            !silhouette_vertex_from(scene_, adj_, v, 0.5 * (glo + ghi)))
           continue;
         Wedge w = make_wedge(v, e, pv, n, d, glo, ghi);
-        if (hm > hv) {       // v between the emitter and e: the event lies beyond e
+        if (hm > hv) {  // v between the emitter and e: the event lies beyond e
           w.far_edge = true;
           w.far_a = elo, w.far_b = ehi;
         }
@@ -327,8 +343,8 @@ class Finder {
 
   // The face-plane wedges of v: the chord intervals, split where the lines through v along the
   // in-plane edges at v meet the chord, keeping the pieces whose rays leave v outside the faces.
-  void face_plane(VertexId v, const Vec3& pv, double hv, EdgeId e, PolygonId face, const Vec3& n, double d, const Vec3& dl,
-                  const std::vector<std::pair<double, Vec3>>& xs, std::vector<Wedge>& out) const {
+  void face_plane(VertexId v, const Vec3& pv, double hv, EdgeId e, PolygonId face, const Vec3& n, double d,
+                  const Vec3& dl, const std::vector<std::pair<double, Vec3>>& xs, std::vector<Wedge>& out) const {
     std::vector<double> cuts;
     for (EdgeId ev : adj_.vertex_edges[v]) {
       const Edge& ed = scene_.edges[ev];
@@ -346,7 +362,8 @@ class Finder {
         const size_t m = p.vertices.size();
         for (size_t i = 0; i < m; ++i) {
           if (p.vertices[i] != v) continue;
-          const Vec3 en = scene_.vertices[p.vertices[(i + 1) % m]] - pv, ep = scene_.vertices[p.vertices[(i + m - 1) % m]] - pv;
+          const Vec3 en = scene_.vertices[p.vertices[(i + 1) % m]] - pv,
+                     ep = scene_.vertices[p.vertices[(i + m - 1) % m]] - pv;
           auto angle = [&](const Vec3& x) {
             const double a = std::atan2(en.cross(x).dot(p.normal), en.dot(x));
             return a < 0 ? a + 2 * M_PI : a;
@@ -378,7 +395,8 @@ class Finder {
     }
   }
 
-  Wedge make_wedge(VertexId v, EdgeId e, const Vec3& pv, const Vec3& n, double d, const Vec3& g0, const Vec3& g1) const {
+  Wedge make_wedge(VertexId v, EdgeId e, const Vec3& pv, const Vec3& n, double d, const Vec3& g0,
+                   const Vec3& g1) const {
     Wedge w;
     w.generator.type = SurfaceType::NonEmitterEV;
     w.generator.emitter = k_;
@@ -402,8 +420,8 @@ class Finder {
 
 }  // namespace
 
-std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid, EmitterId k,
-                                        int first_surface_id, NonEmitterEvCounts* counts) {
+std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
+                                        EmitterId k, int first_surface_id, NonEmitterEvCounts* counts) {
   const Finder finder(scene, adj, grid, k);
   const Emitter& em = scene.emitters[k];
   const double front_eps = 1e-9 * std::max(1e-300, scene.bounds().extent());

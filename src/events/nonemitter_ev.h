@@ -33,7 +33,7 @@ struct NonEmitterEvCounts {
 
 // The non-emitter EV wedges of emitter k, with surface ids from `first_surface_id` in a fixed
 // order (by vertex, then edge). `grid` may be null (every polygon is a candidate).
-std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid, EmitterId k,
-                                        int first_surface_id, NonEmitterEvCounts* counts);
+std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
+                                        EmitterId k, int first_surface_id, NonEmitterEvCounts* counts);
 
 }  // namespace penumbra

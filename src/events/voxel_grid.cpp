@@ -26,7 +26,8 @@ VoxelGrid::VoxelGrid(const Scene& scene) : n_polygons_(scene.polygons.size()) {
   const Vec3 ext = bounds_.diagonal();
   const double target = std::max(1.0, kCellsPerPolygon * double(n_polygons_));
   const double cell = std::cbrt(ext.prod() / target);
-  for (int a = 0; a < 3; ++a) res_[a] = std::clamp(int(std::ceil(ext[a] / std::max(cell, 1e-300))), 1, kMaxCellsPerAxis);
+  for (int a = 0; a < 3; ++a)
+    res_[a] = std::clamp(int(std::ceil(ext[a] / std::max(cell, 1e-300))), 1, kMaxCellsPerAxis);
   cell_size_ = ext.cwiseQuotient(res_.cast<double>());
 
   // Two passes (count, fill) into a compressed cell -> polygon list.
@@ -56,7 +57,8 @@ VoxelGrid::VoxelGrid(const Scene& scene) : n_polygons_(scene.polygons.size()) {
 namespace {
 
 // Sutherland–Hodgman against lo <= x[axis] <= hi, into `out` (convex in, convex out).
-void clip_slab(const std::vector<Vec3>& in, int axis, double lo, double hi, std::vector<Vec3>& tmp, std::vector<Vec3>& out) {
+void clip_slab(const std::vector<Vec3>& in, int axis, double lo, double hi, std::vector<Vec3>& tmp,
+               std::vector<Vec3>& out) {
   auto clip = [axis](const std::vector<Vec3>& src, double bound, double sign, std::vector<Vec3>& dst) {
     dst.clear();
     const size_t n = src.size();
@@ -89,7 +91,9 @@ void VoxelGrid::polygons_near_convex_polygon(const std::vector<Vec3>& poly, cons
   for (int a = 1; a < 3; ++a)
     if (std::abs(n[a]) > std::abs(n[dom])) dom = a;
   const int a1 = (dom + 1) % 3, a2 = (dom + 2) % 3;
-  auto cell_of = [&](int a, double x) { return std::clamp(int(std::floor((x - bounds_.lo[a]) / cell_size_[a])), 0, res_[a] - 1); };
+  auto cell_of = [&](int a, double x) {
+    return std::clamp(int(std::floor((x - bounds_.lo[a]) / cell_size_[a])), 0, res_[a] - 1);
+  };
   Bounds3 pb;
   for (const Vec3& p : poly) pb.extend(p);
   for (int a = 0; a < 3; ++a)

@@ -31,7 +31,8 @@ class VoxelGrid {
                                     uint32_t& query, std::vector<PolygonId>& out) const;
 
   // Every polygon listed in a voxel that the box overlaps, each once (same scratch rules).
-  void polygons_in_box(const Bounds3& box, std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& out) const;
+  void polygons_in_box(const Bounds3& box, std::vector<uint32_t>& stamp, uint32_t& query,
+                       std::vector<PolygonId>& out) const;
 
   const Bounds3& bounds() const { return bounds_; }
   Eigen::Vector3i resolution() const { return res_; }

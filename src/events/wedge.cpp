@@ -101,7 +101,8 @@ bool plane_supports_edge(const Scene& scene, EdgeId e, const Vec3& n, double, do
   return support_side_edge(scene, e, n, tol) != 2;
 }
 
-bool plane_supports_vertex(const Scene& scene, const SceneAdjacency& adj, VertexId v, const Vec3& n, double, double tol) {
+bool plane_supports_vertex(const Scene& scene, const SceneAdjacency& adj, VertexId v, const Vec3& n, double,
+                           double tol) {
   return support_side_vertex(scene, adj, v, n, tol) != 2;
 }
 

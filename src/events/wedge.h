@@ -58,15 +58,16 @@ struct Wedge {
 bool plane_supports_edge(const Scene& scene, EdgeId e, const Vec3& n, double offset, double tol);
 // ... at vertex v: every incident edge on one side, and no incident polygon with a reflex corner
 // at v (its sector would straddle any plane but its own).
-bool plane_supports_vertex(const Scene& scene, const SceneAdjacency& adj, VertexId v, const Vec3& n, double offset, double tol);
+bool plane_supports_vertex(const Scene& scene, const SceneAdjacency& adj, VertexId v, const Vec3& n, double offset,
+                           double tol);
 
 // Is v on the outline of its object seen from x: a boundary edge at v, or an edge at v whose two
 // polygons face x oppositely.
 bool silhouette_vertex_from(const Scene& scene, const SceneAdjacency& adj, VertexId v, const Vec3& x);
 
 struct WedgeCounts {
-  long candidates = 0;                  // (feature, feature) pairs examined
-  long emitter_vertex_edge = 0;         // real events kept, by type
+  long candidates = 0;           // (feature, feature) pairs examined
+  long emitter_vertex_edge = 0;  // real events kept, by type
   long emitter_edge_vertex = 0;
   long maximal = 0;
 };
@@ -75,7 +76,7 @@ struct WedgeCounts {
 // feature, feature in front of the emitter). `maximal` marks the wedges whose plane separates the
 // emitter from the blocker (the light/penumbra boundary of [CaFu91], §3.2.1). Surface ids are
 // assigned in a deterministic order starting at `first_surface_id`.
-std::vector<Wedge> emitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, EmitterId emitter, int first_surface_id,
-                                     WedgeCounts* counts);
+std::vector<Wedge> emitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, EmitterId emitter,
+                                     int first_surface_id, WedgeCounts* counts);
 
 }  // namespace penumbra

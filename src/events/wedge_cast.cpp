@@ -25,8 +25,10 @@ struct PlaneFrame {
 bool clip_segment(Vec2& a, Vec2& b, const Vec2& p, const Vec2& dir, double sign) {
   const double fa = sign * cross2(dir, a - p), fb = sign * cross2(dir, b - p);
   if (fa < 0 && fb < 0) return false;
-  if (fa < 0) a = a + (b - a) * (fa / (fa - fb));
-  else if (fb < 0) b = b + (a - b) * (fb / (fb - fa));
+  if (fa < 0)
+    a = a + (b - a) * (fa / (fa - fb));
+  else if (fb < 0)
+    b = b + (a - b) * (fb / (fb - fa));
   return true;
 }
 
@@ -106,7 +108,9 @@ bool WedgeCaster::incident(const Wedge& w, PolygonId p) const {
 void WedgeCaster::regions(const Wedge& w, std::vector<std::vector<Vec3>>& out) const {
   out.clear();
   const double far = 4 * scale_;
-  auto extend = [&](const Vec3& from, const Vec3& through) { return Vec3(through + (through - from).normalized() * far); };
+  auto extend = [&](const Vec3& from, const Vec3& through) {
+    return Vec3(through + (through - from).normalized() * far);
+  };
   auto clip_to_box = [&](std::vector<Vec3> poly) {
     for (int a = 0; a < 3 && poly.size() >= 3; ++a) {
       poly = clip_polygon_to_halfspace(poly, Vec3::Unit(a), box_.lo[a]);

@@ -16,7 +16,7 @@ namespace penumbra {
 
 struct EventSegment {
   PolygonId receiver = -1;
-  Vec3 a, b;  // on the receiver's plane, ordered by increasing ray parameter
+  Vec3 a, b;              // on the receiver's plane, ordered by increasing ray parameter
   double t0 = 0, t1 = 0;  // the wedge ray parameters of a and b
 };
 
@@ -34,7 +34,11 @@ struct CastScratch {
   std::vector<uint32_t> stamp;
   uint32_t query = 0;
   std::vector<PolygonId> candidates, more;
-  struct Piece { PolygonId polygon; Vec3 x0, x1; double t0, t1; };
+  struct Piece {
+    PolygonId polygon;
+    Vec3 x0, x1;
+    double t0, t1;
+  };
   std::vector<Piece> pieces;
   std::vector<double> breaks;
   std::vector<std::vector<Vec3>> regions;

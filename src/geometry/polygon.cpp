@@ -59,8 +59,10 @@ std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec3>& pol
   std::vector<int> ring(n);
   for (int k = 0; k < n; ++k) ring[k] = k;
   auto emit = [&](int a, int b, int c) {
-    if (sign > 0) tris.push_back({a, b, c});
-    else tris.push_back({a, c, b});  // keep triangles CCW about `normal` as the input was
+    if (sign > 0)
+      tris.push_back({a, b, c});
+    else
+      tris.push_back({a, c, b});  // keep triangles CCW about `normal` as the input was
   };
   while (ring.size() > 3) {
     const int m = static_cast<int>(ring.size());

@@ -63,8 +63,8 @@ PolygonSide point_in_polygon(const std::vector<Vec2>& poly, const Vec2& q) {
     if (a_above == b_above) {
       // Not crossing the ray's line, but q may lie on the edge (horizontal, or ending at q.y).
       if (a.y() == q.y() || b.y() == q.y()) {
-        if (std::min(a.x(), b.x()) <= q.x() && q.x() <= std::max(a.x(), b.x()) &&
-            std::min(a.y(), b.y()) <= q.y() && q.y() <= std::max(a.y(), b.y()) && orient2d(a, b, q) == 0)
+        if (std::min(a.x(), b.x()) <= q.x() && q.x() <= std::max(a.x(), b.x()) && std::min(a.y(), b.y()) <= q.y() &&
+            q.y() <= std::max(a.y(), b.y()) && orient2d(a, b, q) == 0)
           return PolygonSide::Boundary;
       }
       continue;

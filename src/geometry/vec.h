@@ -15,8 +15,14 @@ using RGB = Eigen::Array3d;
 struct Bounds3 {
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
   Vec3 hi = Vec3::Constant(-std::numeric_limits<double>::infinity());
-  void extend(const Vec3& p) { lo = lo.cwiseMin(p); hi = hi.cwiseMax(p); }
-  void extend(const Bounds3& b) { lo = lo.cwiseMin(b.lo); hi = hi.cwiseMax(b.hi); }
+  void extend(const Vec3& p) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  void extend(const Bounds3& b) {
+    lo = lo.cwiseMin(b.lo);
+    hi = hi.cwiseMax(b.hi);
+  }
   bool empty() const { return !(lo.x() <= hi.x()); }
   Vec3 diagonal() const { return hi - lo; }
   Vec3 center() const { return 0.5 * (lo + hi); }

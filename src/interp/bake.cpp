@@ -96,7 +96,8 @@ class SideBaker {
     for (size_t i = 0; i < base.size(); ++i) {
       ++out.domain_triangles;
       const auto& b = base[i];
-      subdivide(int(i), fr, fn[i], b[0], b[1], b[2], value(fr, fn[i], b[0]), value(fr, fn[i], b[1]), value(fr, fn[i], b[2]), 0);
+      subdivide(int(i), fr, fn[i], b[0], b[1], b[2], value(fr, fn[i], b[0]), value(fr, fn[i], b[1]),
+                value(fr, fn[i], b[2]), 0);
     }
     close_t_junctions(out, fr, fn);
     return out;
@@ -147,7 +148,8 @@ class SideBaker {
   // shows as a crack). Every such corner is inserted into the edge it lies on, with the value of
   // the triangle's own element there; the triangle becomes a fan from its opposite corner (points
   // on one edge) or from its centroid (on more), so the side's triangles meet edge to edge.
-  void close_t_junctions(SideMesh& out, const ReceiverFrame& fr, const std::vector<std::function<double(const Vec2&)>>& fn) {
+  void close_t_junctions(SideMesh& out, const ReceiverFrame& fr,
+                         const std::vector<std::function<double(const Vec2&)>>& fn) {
     struct Key {
       size_t operator()(const Vec2& q) const {
         uint64_t a, b;
@@ -224,10 +226,11 @@ class SideBaker {
     for (size_t i = 1; i < cell_begin.size(); ++i) cell_begin[i] += cell_begin[i - 1];
     {
       std::vector<int> fill(cell_begin.begin(), cell_begin.end() - 1);
-      for (int c : candidates) in_cell[size_t(fill[size_t(gy(corners[size_t(c)].y())) * nx + gx(corners[size_t(c)].x())]++)] = c;
+      for (int c : candidates)
+        in_cell[size_t(fill[size_t(gy(corners[size_t(c)].y())) * nx + gx(corners[size_t(c)].x())]++)] = c;
     }
     const double cell = std::min(cext.x() / nx, cext.y() / ny);
-    const double eps = 1e-9;  // relative to the edge's length
+    const double eps = 1e-9;                 // relative to the edge's length
     std::vector<std::pair<double, int>> on;  // (t, corner) inside one edge
     std::vector<Vec2> ring;
     std::vector<RGB> ring_v;
@@ -256,7 +259,8 @@ class SideBaker {
                   const int c = in_cell[size_t(m)];
                   const Vec2 q = corners[size_t(c)] - a;
                   const double u = q.dot(d) / len2;
-                  if (u > eps && u < 1 - eps && std::abs(q.x() * d.y() - q.y() * d.x()) <= eps * len2) on.emplace_back(u, c);
+                  if (u > eps && u < 1 - eps && std::abs(q.x() * d.y() - q.y() * d.x()) <= eps * len2)
+                    on.emplace_back(u, c);
                 }
               }
             px = cx, py = cy;
@@ -265,7 +269,8 @@ class SideBaker {
         }
         ring.push_back(a), ring_v.push_back(l.v[e]);
         for (const auto& [t, i] : on)
-          ring.push_back(corners[size_t(i)]), ring_v.push_back(value(fr, fn[size_t(l.element)], corners[size_t(i)], &g));
+          ring.push_back(corners[size_t(i)]),
+              ring_v.push_back(value(fr, fn[size_t(l.element)], corners[size_t(i)], &g));
         if (!on.empty()) ++edges_hit, hit_edge = e;
       }
       if (edges_hit == 0) {
@@ -280,20 +285,22 @@ class SideBaker {
           if (Eq()(ring[size_t(k)], l.p[(hit_edge + 2) % 3])) apex = k;
         for (int k = 1; k + 1 < m; ++k) {
           const int i = (apex + k) % m, j = (apex + k + 1) % m;
-          emit(out, fr.to_3d(ring[size_t(apex)]), fr.to_3d(ring[size_t(i)]), fr.to_3d(ring[size_t(j)]), ring_v[size_t(apex)],
-               ring_v[size_t(i)], ring_v[size_t(j)]);
+          emit(out, fr.to_3d(ring[size_t(apex)]), fr.to_3d(ring[size_t(i)]), fr.to_3d(ring[size_t(j)]),
+               ring_v[size_t(apex)], ring_v[size_t(i)], ring_v[size_t(j)]);
         }
         continue;
       }
       const RGB vg = value(fr, fn[size_t(l.element)], g);
       for (int k = 0; k < m; ++k) {
         const int j = (k + 1) % m;
-        emit(out, fr.to_3d(g), fr.to_3d(ring[size_t(k)]), fr.to_3d(ring[size_t(j)]), vg, ring_v[size_t(k)], ring_v[size_t(j)]);
+        emit(out, fr.to_3d(g), fr.to_3d(ring[size_t(k)]), fr.to_3d(ring[size_t(j)]), vg, ring_v[size_t(k)],
+             ring_v[size_t(j)]);
       }
     }
     leaves_.clear();
   }
-  void emit(SideMesh& out, const Vec3& a, const Vec3& b, const Vec3& c, const RGB& va, const RGB& vb, const RGB& vc) const {
+  void emit(SideMesh& out, const Vec3& a, const Vec3& b, const Vec3& c, const RGB& va, const RGB& vb,
+            const RGB& vc) const {
     // A sliver whose float corners coincide has no area to show; dropped, the edges of its
     // neighbours still meet (its two long edges are one edge used twice).
     if (f3(a) == f3(b) || f3(b) == f3(c) || f3(c) == f3(a)) return;

@@ -49,10 +49,10 @@ struct BakedScene {
   std::vector<BakedMesh> meshes;  // one per object with polygons
   std::vector<BakedEmitter> emitters;
   std::vector<Camera> cameras;
-  Vec3 up = Vec3::UnitZ();         // the first camera's up: glTF viewers expect +Y
-  double extent = 1;               // scene bounding-box diagonal (camera clip planes)
-  double radiance_scale = 1;       // max vertex radiance (glTF COLOR_0 = colour / scale)
-  double exposure = 1;             // what `render -o X.png` would apply (set by the caller)
+  Vec3 up = Vec3::UnitZ();    // the first camera's up: glTF viewers expect +Y
+  double extent = 1;          // scene bounding-box diagonal (camera clip planes)
+  double radiance_scale = 1;  // max vertex radiance (glTF COLOR_0 = colour / scale)
+  double exposure = 1;        // what `render -o X.png` would apply (set by the caller)
   long triangles() const;
 };
 

@@ -28,15 +28,18 @@ bool segment_meets_open_rect(const Vec2& a, const Vec2& b, const Rect2& r, doubl
   double t0 = 0, t1 = 1;
   const Vec2 d = b - a;
   const double p[4] = {-d.x(), d.x(), -d.y(), d.y()};
-  const double q[4] = {a.x() - (r.lo.x() + eps), (r.hi.x() - eps) - a.x(), a.y() - (r.lo.y() + eps), (r.hi.y() - eps) - a.y()};
+  const double q[4] = {a.x() - (r.lo.x() + eps), (r.hi.x() - eps) - a.x(), a.y() - (r.lo.y() + eps),
+                       (r.hi.y() - eps) - a.y()};
   for (int i = 0; i < 4; ++i) {
     if (p[i] == 0) {
       if (q[i] <= 0) return false;
       continue;
     }
     const double t = q[i] / p[i];
-    if (p[i] < 0) t0 = std::max(t0, t);
-    else t1 = std::min(t1, t);
+    if (p[i] < 0)
+      t0 = std::max(t0, t);
+    else
+      t1 = std::min(t1, t);
     if (t0 >= t1) return false;
   }
   return true;
@@ -63,7 +66,13 @@ class InterpolantBuilder {
  public:
   InterpolantBuilder(const Scene& scene, const ReceiverRecord& rec, const MeshBackprojections& bps,
                      const BackprojectionEvaluator& eval, const InterpolantOptions& o, InterpolantStats& st)
-      : scene_(scene), rec_(rec), m_(*rec.mesh), bps_(bps), eval_(eval), o_(o), st_(st),
+      : scene_(scene),
+        rec_(rec),
+        m_(*rec.mesh),
+        bps_(bps),
+        eval_(eval),
+        o_(o),
+        st_(st),
         full_(full_lists(rec.emitter, scene.emitters[rec.emitter])) {
     full_.canonicalize();
     const Emitter& e = scene.emitters[rec.emitter];
@@ -80,7 +89,8 @@ class InterpolantBuilder {
     double peak = 0;
     for (int j = 0; j <= 16; ++j)
       for (int i = 0; i <= 16; ++i)
-        peak = std::max(peak, F(&full_, box_.lo + Vec2(i / 16.0 * (box_.hi.x() - box_.lo.x()), j / 16.0 * (box_.hi.y() - box_.lo.y()))));
+        peak = std::max(peak, F(&full_, box_.lo + Vec2(i / 16.0 * (box_.hi.x() - box_.lo.x()),
+                                                       j / 16.0 * (box_.hi.y() - box_.lo.y()))));
     out.peak_ = peak;
     if (!(peak > 0)) return out;
     tol_ = o_.tolerance * peak;
@@ -169,11 +179,13 @@ class InterpolantBuilder {
         bool good = true;
         for (const Rect2& d : dark_)
           if (d.lo.x() < cell.hi.x() - eps && d.hi.x() > cell.lo.x() + eps && d.lo.y() < cell.hi.y() - eps &&
-              d.hi.y() > cell.lo.y() + eps) { good = false; break; }
+              d.hi.y() > cell.lo.y() + eps) {
+            good = false;
+            break;
+          }
         const Vec2 corners[4] = {cell.lo, {cell.hi.x(), cell.lo.y()}, cell.hi, {cell.lo.x(), cell.hi.y()}};
         // Inside the outline: corners inside (nudged in) and no outline edge through the cell.
-        for (int k = 0; good && k < 4; ++k)
-          good = in_polygon(ol, corners[k] + 1e-6 * (cell.centre() - corners[k]));
+        for (int k = 0; good && k < 4; ++k) good = in_polygon(ol, corners[k] + 1e-6 * (cell.centre() - corners[k]));
         for (size_t k = 0, l = ol.size() - 1; good && k < ol.size(); l = k++)
           good = !segment_meets_open_rect(ol[l], ol[k], cell, eps);
         // Wholly on one side of the emitter plane.
@@ -187,12 +199,18 @@ class InterpolantBuilder {
         ok[size_t(j) * nx + i] = good ? (side >= 0 ? 1 : 2) : 0;
       }
     // Merge: runs along x in each row, then equal runs in consecutive rows.
-    struct Run { int i0, i1, j0, j1; char kind; };
+    struct Run {
+      int i0, i1, j0, j1;
+      char kind;
+    };
     std::vector<Run> open, done;
     for (int j = 0; j < ny; ++j) {
       std::vector<Run> row;
       for (int i = 0; i < nx;) {
-        if (!ok[size_t(j) * nx + i]) { ++i; continue; }
+        if (!ok[size_t(j) * nx + i]) {
+          ++i;
+          continue;
+        }
         const char kind = ok[size_t(j) * nx + i];
         int k = i;
         while (k < nx && ok[size_t(j) * nx + k] == kind) ++k;
@@ -201,8 +219,12 @@ class InterpolantBuilder {
       }
       std::vector<Run> next;
       for (Run r : row) {
-        auto it = std::find_if(open.begin(), open.end(), [&](const Run& o) { return o.i0 == r.i0 && o.i1 == r.i1 && o.kind == r.kind; });
-        if (it != open.end()) { r.j0 = it->j0; open.erase(it); }
+        auto it = std::find_if(open.begin(), open.end(),
+                               [&](const Run& o) { return o.i0 == r.i0 && o.i1 == r.i1 && o.kind == r.kind; });
+        if (it != open.end()) {
+          r.j0 = it->j0;
+          open.erase(it);
+        }
         next.push_back(r);
       }
       for (const Run& o : open) done.push_back(o);
@@ -233,7 +255,8 @@ class InterpolantBuilder {
       double err = 0;
       for (size_t k = 0; k < checks.size(); ++k) err = std::max(err, std::abs(t(checks[k]) - exact[k]));
       // And between the nodes, where an interpolant's error peaks.
-      const std::vector<double> xs = TensorInterpolant::nodes(r.lo.x(), r.hi.x(), n), ys = TensorInterpolant::nodes(r.lo.y(), r.hi.y(), n);
+      const std::vector<double> xs = TensorInterpolant::nodes(r.lo.x(), r.hi.x(), n),
+                                ys = TensorInterpolant::nodes(r.lo.y(), r.hi.y(), n);
       for (int j = 0; j < n && err <= 0.5 * tol_; ++j)
         for (int i = 0; i < n && err <= 0.5 * tol_; ++i) {
           const Vec2 q(0.5 * (xs[i] + xs[i + 1]), 0.5 * (ys[j] + ys[j + 1]));
@@ -246,8 +269,10 @@ class InterpolantBuilder {
       return accept_tensor(std::move(t), out);
     }
     Rect2 a = r, b = r;
-    if (r.size().x() >= r.size().y()) a.hi.x() = b.lo.x() = r.centre().x();
-    else a.hi.y() = b.lo.y() = r.centre().y();
+    if (r.size().x() >= r.size().y())
+      a.hi.x() = b.lo.x() = r.centre().x();
+    else
+      a.hi.y() = b.lo.y() = r.centre().y();
     fit_tensor(a, depth + 1, out);
     fit_tensor(b, depth + 1, out);
   }
@@ -283,7 +308,8 @@ class InterpolantBuilder {
     for (const TensorInterpolant& t : out.tensor_) covered += t.domain().size().x() * t.domain().size().y();
     double outline_area = 0;
     const auto& ol = m_.outline();
-    for (size_t k = 0, l = ol.size() - 1; k < ol.size(); l = k++) outline_area += ol[l].x() * ol[k].y() - ol[k].x() * ol[l].y();
+    for (size_t k = 0, l = ol.size() - 1; k < ol.size(); l = k++)
+      outline_area += ol[l].x() * ol[k].y() - ol[k].x() * ol[l].y();
     outline_area = 0.5 * std::abs(outline_area);
     if (covered >= outline_area * (1 - 1e-9)) return;
 
@@ -297,7 +323,8 @@ class InterpolantBuilder {
       const Box2 cb = c.bbox();
       bool inside_tensor = false;
       for (const TensorInterpolant& t : out.tensor_)
-        if (t.domain().contains(cb.lo, -1e-9 * diag_) && t.domain().contains(cb.hi, -1e-9 * diag_)) inside_tensor = true;
+        if (t.domain().contains(cb.lo, -1e-9 * diag_) && t.domain().contains(cb.hi, -1e-9 * diag_))
+          inside_tensor = true;
       if (inside_tensor) continue;
       const std::vector<Vec2> pl = polygonize(c);
       for (size_t i = 0; i + 1 < pl.size(); ++i) constrain(pl[i], pl[i + 1]);
@@ -359,9 +386,9 @@ class InterpolantBuilder {
     auto fn = [&](const Vec2& q) { return F(bp, q); };
     QuadraticTriangle q(a, b, c, fn);
     // Check points: the centroid, and two rings of three between it and the corners / edges.
-    static constexpr double kChecks[7][3] = {{1 / 3., 1 / 3., 1 / 3.}, {2 / 3., 1 / 6., 1 / 6.}, {1 / 6., 2 / 3., 1 / 6.},
-                                             {1 / 6., 1 / 6., 2 / 3.}, {1 / 6., 5 / 12., 5 / 12.}, {5 / 12., 1 / 6., 5 / 12.},
-                                             {5 / 12., 5 / 12., 1 / 6.}};
+    static constexpr double kChecks[7][3] = {
+        {1 / 3., 1 / 3., 1 / 3.},   {2 / 3., 1 / 6., 1 / 6.},   {1 / 6., 2 / 3., 1 / 6.},  {1 / 6., 1 / 6., 2 / 3.},
+        {1 / 6., 5 / 12., 5 / 12.}, {5 / 12., 1 / 6., 5 / 12.}, {5 / 12., 5 / 12., 1 / 6.}};
     double err = 0;
     for (const auto& w : kChecks) {
       const Vec2 p = w[0] * a + w[1] * b + w[2] * c;

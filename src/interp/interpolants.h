@@ -9,8 +9,8 @@
 //     cells; the cells that lie inside the outline, meet no such box and lie wholly in front of
 //     the emitter are regular unoccluded regions. Runs of cells are merged into rectangles. Each
 //     gets a TensorInterpolant of the lowest degree whose error at check points (a 10 x 10 grid
-//     of cell centres and the centres between nodes) is under half the tolerance, as in [DrFi93]; a rectangle that needs more
-//     than the maximal degree is halved along its longer side and fitted again.
+//     of cell centres and the centres between nodes) is under half the tolerance, as in [DrFi93]; a rectangle that
+//     needs more than the maximal degree is halved along its longer side and fitted again.
 //  3. The rest of the receiver (penumbral group boxes, the light left around them, cells cut by
 //     the outline or by the emitter plane) is triangulated by a constrained Delaunay
 //     triangulation (CGAL) whose constraints are the mesh edges (curved edges polygonized within
@@ -33,23 +33,23 @@
 namespace penumbra {
 
 struct InterpolantOptions {
-  double tolerance = 1e-3;       // max |interpolant - exact F| at check points, / receiver peak
-  int max_tensor_degree = 8;     // per axis
-  int max_depth = 6;             // rectangle halvings / triangle 1-to-4 splits
+  double tolerance = 1e-3;        // max |interpolant - exact F| at check points, / receiver peak
+  int max_tensor_degree = 8;      // per axis
+  int max_depth = 6;              // rectangle halvings / triangle 1-to-4 splits
   double chord_tolerance = 1e-3;  // curved edges polygonized within this x receiver diagonal
-  int threads = 0;               // 0: all cores
+  int threads = 0;                // 0: all cores
 };
 
 struct InterpolantStats {
-  long receivers = 0;              // receiver records given interpolants (peak > 0)
+  long receivers = 0;  // receiver records given interpolants (peak > 0)
   long penumbral_groups = 0;
   long tensor_domains = 0;         // rectangles after halvings
   long tensor_over_tolerance = 0;  // ... fitted at the maximal degree and depth, still over
   std::map<int, long> tensor_degrees;
-  long base_triangles = 0;         // constrained triangulation, inside the quadratic region
-  long quadratic_triangles = 0;    // after 1-to-4 splits
+  long base_triangles = 0;       // constrained triangulation, inside the quadratic region
+  long quadratic_triangles = 0;  // after 1-to-4 splits
   long quadratic_over_tolerance = 0;
-  long exact_evaluations = 0;      // backprojection evaluations (Eq. 1) for nodes and checks
+  long exact_evaluations = 0;                  // backprojection evaluations (Eq. 1) for nodes and checks
   double tensor_area = 0, quadratic_area = 0;  // m^2 of receiver covered by each kind
   double time_s = 0;
 };
@@ -85,12 +85,14 @@ class ReceiverInterpolant {
 class InterpolantSet {
  public:
   // dm and bps must outlive the set; bps must have been computed for dm.
-  static InterpolantSet build(const DiscontinuityMesh& dm, const MeshBackprojections& bps, const InterpolantOptions& options,
-                              InterpolantStats* stats);
+  static InterpolantSet build(const DiscontinuityMesh& dm, const MeshBackprojections& bps,
+                              const InterpolantOptions& options, InterpolantStats* stats);
   const DiscontinuityMesh& mesh() const { return *dm_; }
   // Parallel to mesh().receivers().
   const std::vector<ReceiverInterpolant>& receivers() const { return receivers_; }
-  const ReceiverInterpolant& of(const ReceiverRecord& r) const { return receivers_[size_t(&r - dm_->receivers().data())]; }
+  const ReceiverInterpolant& of(const ReceiverRecord& r) const {
+    return receivers_[size_t(&r - dm_->receivers().data())];
+  }
   // Irradiance E at p on `polygon` with receiving normal n, summed over emitters (emitters
   // behind p or on the other side of the polygon give nothing).
   RGB irradiance(PolygonId polygon, const Vec3& p, const Vec3& n) const;

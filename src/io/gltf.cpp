@@ -49,7 +49,9 @@ int add_vec3(tinygltf::Model& m, const std::vector<std::array<float, 3>>& v, boo
     a.minValues = {INFINITY, INFINITY, INFINITY};
     a.maxValues = {-INFINITY, -INFINITY, -INFINITY};
     for (const auto& p : v)
-      for (int k = 0; k < 3; ++k) a.minValues[k] = std::min(a.minValues[k], double(p[k])), a.maxValues[k] = std::max(a.maxValues[k], double(p[k]));
+      for (int k = 0; k < 3; ++k)
+        a.minValues[k] = std::min(a.minValues[k], double(p[k])),
+        a.maxValues[k] = std::max(a.maxValues[k], double(p[k]));
   }
   m.accessors.push_back(a);
   return int(m.accessors.size()) - 1;
@@ -149,7 +151,11 @@ std::string to_gltf(const BakedScene& baked, bool binary) {
     m.materials.push_back(mat);
     tinygltf::Primitive p;
     p.attributes["POSITION"] = add_vec3(m, e.positions, true);
-    p.attributes["NORMAL"] = add_vec3(m, std::vector<std::array<float, 3>>(e.positions.size(), {float(e.normal.x()), float(e.normal.y()), float(e.normal.z())}), false);
+    p.attributes["NORMAL"] =
+        add_vec3(m,
+                 std::vector<std::array<float, 3>>(e.positions.size(),
+                                                   {float(e.normal.x()), float(e.normal.y()), float(e.normal.z())}),
+                 false);
     p.material = int(m.materials.size()) - 1;
     add_mesh_node(m, root, e.name, "emitter:" + e.name, p);
   }
@@ -181,8 +187,8 @@ std::string to_gltf(const BakedScene& baked, bool binary) {
   m.nodes.push_back(root);
   scene.nodes = {int(m.nodes.size()) - 1};
   scene.extras = Value(Value::Object{{"penumbra", Value(Value::Object{{"radiance_scale", Value(baked.radiance_scale)},
-                                                                       {"exposure", Value(baked.exposure)},
-                                                                       {"up", vec3_value(baked.up)}})}});
+                                                                      {"exposure", Value(baked.exposure)},
+                                                                      {"up", vec3_value(baked.up)}})}});
   m.scenes.push_back(scene);
   m.defaultScene = 0;
   m.buffers[0].uri.clear();
@@ -201,7 +207,8 @@ void write_gltf(const BakedScene& baked, const std::string& path) {
 bool read_gltf(const std::string& path, tinygltf::Model* model, std::string* err) {
   tinygltf::TinyGLTF io;
   std::string warn;
-  return ends_with(path, ".glb") ? io.LoadBinaryFromFile(model, err, &warn, path) : io.LoadASCIIFromFile(model, err, &warn, path);
+  return ends_with(path, ".glb") ? io.LoadBinaryFromFile(model, err, &warn, path)
+                                 : io.LoadASCIIFromFile(model, err, &warn, path);
 }
 
 }  // namespace penumbra

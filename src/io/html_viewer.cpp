@@ -67,7 +67,10 @@ std::string viewer_html(const std::string& title, const std::string& glb, const 
     << "</title>\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
        "<style>html,body{margin:0;height:100%;overflow:hidden;background:#000}canvas{display:block}</style>\n"
        "</head><body>\n<script id=\"penumbra-glb\" type=\"application/octet-stream\">"
-    << base64(glb) << "</script>\n<script>\n" << code << "\n</script>\n<script>PenumbraViewer.start(document.getElementById('penumbra-glb').textContent);</script>\n</body></html>\n";
+    << base64(glb) << "</script>\n<script>\n"
+    << code
+    << "\n</script>\n<script>PenumbraViewer.start(document.getElementById('penumbra-glb').textContent);</script>\n</"
+       "body></html>\n";
   return f.str();
 }
 

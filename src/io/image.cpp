@@ -54,16 +54,15 @@ void write_exr(const Image& image, const std::string& path) {
     Imf::OutputFile file(path.c_str(), header);
     file.setFrameBuffer(fb);
     file.writePixels(h);
-  } catch (const std::exception& e) {
-    throw InputError(path + ": cannot write EXR (" + e.what() + ")");
-  }
+  } catch (const std::exception& e) { throw InputError(path + ": cannot write EXR (" + e.what() + ")"); }
 }
 
 }  // namespace
 
 void check_image_path(const std::string& path) {
   const std::string ext = extension(path);
-  if (ext != ".exr" && ext != ".png") throw InputError(path + ": unknown image format '" + ext + "' (use .exr or .png)");
+  if (ext != ".exr" && ext != ".png")
+    throw InputError(path + ": unknown image format '" + ext + "' (use .exr or .png)");
 }
 
 void write_image(const Image& image, const std::string& path, double exposure) {
@@ -102,9 +101,7 @@ Image read_exr(const std::string& path) {
         img.at(x, y) = RGB(ch[0][i], ch[1][i], ch[2][i]);
       }
     return img;
-  } catch (const std::exception& e) {
-    throw InputError(path + ": cannot read EXR (" + e.what() + ")");
-  }
+  } catch (const std::exception& e) { throw InputError(path + ": cannot read EXR (" + e.what() + ")"); }
 }
 
 }  // namespace penumbra

@@ -31,8 +31,7 @@ void check_output_path(const std::string& path) {
   if (writes_in_place(path)) return;
   const fs::path dir = parent_of(path);
   if (!fs::is_directory(dir, ec)) throw InputError(path + ": cannot write: no directory " + dir.string());
-  if (::access(dir.c_str(), W_OK) != 0)
-    throw InputError(path + ": cannot write: " + std::strerror(errno));
+  if (::access(dir.c_str(), W_OK) != 0) throw InputError(path + ": cannot write: " + std::strerror(errno));
 }
 
 void write_output_file(const std::string& path, const std::function<void(const std::string& target)>& write) {
@@ -77,7 +76,7 @@ void write_output_text(const std::string& path, const std::string& text) {
 
 void write_output_texts(const std::vector<std::pair<std::string, std::string>>& files) {
   for (const auto& f : files) check_output_path(f.first);
-  OutputFileSet set;  // removes its temporaries unless committed
+  OutputFileSet set;                                        // removes its temporaries unless committed
   std::vector<std::pair<std::string, std::string>> staged;  // temporary, destination
   try {
     for (const auto& [path, text] : files)

@@ -76,8 +76,10 @@ struct Reader {
     check_keys(j, path, {"scale", "rotate_deg", "translate"});
     Vec3 s = Vec3::Ones(), r = Vec3::Zero(), t = Vec3::Zero();
     if (j.contains("scale")) {
-      if (j["scale"].is_number()) s = Vec3::Constant(number(j["scale"], path + ".scale"));
-      else s = vec3(j["scale"], path + ".scale");
+      if (j["scale"].is_number())
+        s = Vec3::Constant(number(j["scale"], path + ".scale"));
+      else
+        s = vec3(j["scale"], path + ".scale");
       if (!finite(s) || (s.array() == 0).any()) fail(path + ".scale", "scale must be finite and non-zero");
     }
     if (j.contains("rotate_deg")) r = vec3(j["rotate_deg"], path + ".rotate_deg");
@@ -126,7 +128,12 @@ Scene load_json_scene_impl(const std::string& path) {
     size_t line = 1, col = 1;
     const size_t upto = std::min<size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
     for (size_t i = 0; i < upto; ++i) {
-      if (text[i] == '\n') { ++line; col = 1; } else { ++col; }
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
     }
     std::string what = e.what();
     const size_t colon = what.find(": ", what.find("parse error"));
@@ -183,9 +190,7 @@ Scene load_json_scene_impl(const std::string& path) {
       ObjData data;
       try {
         data = read_obj(file);
-      } catch (const InputError& e) {
-        throw InputError(path + ": " + at + ".obj: " + e.what());
-      }
+      } catch (const InputError& e) { throw InputError(path + ": " + at + ".obj: " + e.what()); }
       ObjAddOptions opt;
       opt.name_prefix = name + "/";
       opt.reflectance_override = has_refl ? &refl : nullptr;

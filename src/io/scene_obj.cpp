@@ -113,15 +113,16 @@ PrePass pre_pass(const std::string& path, const std::string& text) {
         if (!parse_int(parts[0], idx) || idx == 0) fail(path, lineno, "bad face vertex index '" + t + "'");
         const long nv = static_cast<long>(pp.vertices.size());
         if ((idx > 0 && idx > nv) || (idx < 0 && -idx > nv))
-          fail(path, lineno, "face refers to vertex " + std::to_string(idx) + " but only " + std::to_string(nv) +
-                                 " are defined");
+          fail(path, lineno,
+               "face refers to vertex " + std::to_string(idx) + " but only " + std::to_string(nv) + " are defined");
         long other;
         if (!parts[1].empty() && !parse_int(parts[1], other)) fail(path, lineno, "bad texture index in '" + t + "'");
         if (!parts[2].empty()) {
           if (!parse_int(parts[2], other) || other == 0) fail(path, lineno, "bad normal index in '" + t + "'");
           if ((other > 0 && other > normals) || (other < 0 && -other > normals))
-            fail(path, lineno, "face refers to normal " + std::to_string(other) + " but only " +
-                                   std::to_string(normals) + " are defined");
+            fail(path, lineno,
+                 "face refers to normal " + std::to_string(other) + " but only " + std::to_string(normals) +
+                     " are defined");
         }
       }
       pp.face_lines.push_back(lineno);
@@ -213,8 +214,10 @@ ObjData read_obj(const std::string& path) {
     const size_t used = data.groups.size() - first_group;
     for (size_t g = first_group; g < data.groups.size(); ++g) {
       ObjGroup& grp = data.groups[g];
-      if (grp.name.empty()) grp.name = grp.material.empty() ? "obj" : grp.material;
-      else if (used > 1 && !grp.material.empty()) grp.name += "/" + grp.material;
+      if (grp.name.empty())
+        grp.name = grp.material.empty() ? "obj" : grp.material;
+      else if (used > 1 && !grp.material.empty())
+        grp.name += "/" + grp.material;
     }
   }
   return data;
@@ -225,7 +228,11 @@ void add_obj(SceneBuilder& builder, const ObjData& data, const std::string& file
   for (const std::string& w : data.warnings) builder.warn(at(w));
   // Emitter faces of one material, oriented (below) and merged where adjacent and coplanar:
   // a disc fanned into triangles is one polygonal light, not many (scene/builder.h).
-  struct EmitterFaces { const ObjGroup* group; std::vector<std::vector<Vec3>> faces; std::vector<int> lines; };
+  struct EmitterFaces {
+    const ObjGroup* group;
+    std::vector<std::vector<Vec3>> faces;
+    std::vector<int> lines;
+  };
   std::vector<EmitterFaces> emitter_faces;
   std::map<std::string, int> emitter_count;
   int flipped = 0;
@@ -263,7 +270,7 @@ void add_obj(SceneBuilder& builder, const ObjData& data, const std::string& file
     const ObjectId o = builder.add_object(opt.name_prefix + g.name, refl, opt.two_sided);
     for (const ObjFace& f : g.faces)
       builder.add_polygon_lenient(o, xf(f.vertices),
-                          at(f.line > 0 ? "line " + std::to_string(f.line) : "object '" + g.name + "'"));
+                                  at(f.line > 0 ? "line " + std::to_string(f.line) : "object '" + g.name + "'"));
   }
   std::vector<std::vector<MergedFace>> merged;
   for (const EmitterFaces& ef : emitter_faces) {
@@ -279,9 +286,11 @@ void add_obj(SceneBuilder& builder, const ObjData& data, const std::string& file
     const ObjGroup& g = *ef.group;
     for (const MergedFace& mf : merged[i]) {
       const int k = emitter_index[g.material]++;
-      const std::string name = opt.name_prefix + g.material + (emitter_count[g.material] > 1 ? "#" + std::to_string(k) : "");
+      const std::string name =
+          opt.name_prefix + g.material + (emitter_count[g.material] > 1 ? "#" + std::to_string(k) : "");
       const int line = ef.lines[mf.faces[0]];
-      builder.add_emitter(name, mf.vertices, g.radiance, at(line > 0 ? "line " + std::to_string(line) : "emitter '" + name + "'"));
+      builder.add_emitter(name, mf.vertices, g.radiance,
+                          at(line > 0 ? "line " + std::to_string(line) : "emitter '" + name + "'"));
     }
   }
   if (flipped > 0)

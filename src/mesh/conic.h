@@ -19,9 +19,7 @@ struct Conic {
     const double x = p.x(), y = p.y();
     return (a * x + b * y + d) * x + (c * y + e) * y + f;
   }
-  Vec2 grad(const Vec2& p) const {
-    return Vec2(2 * a * p.x() + b * p.y() + d, b * p.x() + 2 * c * p.y() + e);
-  }
+  Vec2 grad(const Vec2& p) const { return Vec2(2 * a * p.x() + b * p.y() + d, b * p.x() + 2 * c * p.y() + e); }
   // Scaled so the largest |coefficient| is 1 (predicates and tolerances see a fixed scale).
   Conic normalized() const;
   // Same zero set: proportional coefficients (after normalization, to relative tolerance).

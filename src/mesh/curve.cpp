@@ -60,13 +60,21 @@ void proots(const Poly& p, int deg, double lo, double hi, std::vector<double>& o
   for (size_t i = 0; i + 1 < pts.size(); ++i) {
     double a = pts[i], b = pts[i + 1];
     double fa = peval(p, deg, a), fb = peval(p, deg, b);
-    if (fa == 0) { out.push_back(a); continue; }
+    if (fa == 0) {
+      out.push_back(a);
+      continue;
+    }
     if ((fa < 0) != (fb < 0) && fb != 0) {
       for (int it = 0; it < 200 && b - a > 0; ++it) {
         const double m = 0.5 * (a + b);
         if (m <= a || m >= b) break;
         const double fm = peval(p, deg, m);
-        if ((fm < 0) == (fa < 0)) { a = m; fa = fm; } else { b = m; }
+        if ((fm < 0) == (fa < 0)) {
+          a = m;
+          fa = fm;
+        } else {
+          b = m;
+        }
       }
       out.push_back(0.5 * (a + b));
     }
@@ -92,14 +100,22 @@ const std::vector<std::pair<double, double>>& gauss_legendre() {
       double x = std::cos(M_PI * (i - 0.25) / (n + 0.5)), dp = 0;
       for (int it = 0; it < 100; ++it) {
         double p0 = 1, p1 = x;
-        for (int k = 2; k <= n; ++k) { const double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k; p0 = p1; p1 = p2; }
+        for (int k = 2; k <= n; ++k) {
+          const double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k;
+          p0 = p1;
+          p1 = p2;
+        }
         dp = n * (x * p1 - p0) / (x * x - 1);
         const double dx = p1 / dp;
         x -= dx;
         if (std::abs(dx) < 1e-16) break;
       }
       double p0 = 1, p1 = x;
-      for (int k = 2; k <= n; ++k) { const double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k; p0 = p1; p1 = p2; }
+      for (int k = 2; k <= n; ++k) {
+        const double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+      }
       dp = n * (x * p1 - p0) / (x * x - 1);
       t.push_back({0.5 * (x + 1), 1.0 / ((1 - x * x) * dp * dp)});
     }
@@ -217,7 +233,11 @@ std::vector<Curve> conic_arc_between(const Conic& q, const Vec2& p0, const Vec2&
     for (int i = 0; i < int(arcs.size()); ++i) {
       double uu;
       const double d = arcs[i].distance(p, &uu);
-      if (d <= bd) { bd = d; best = i; *u = uu; }
+      if (d <= bd) {
+        bd = d;
+        best = i;
+        *u = uu;
+      }
     }
     return best;
   };
@@ -235,7 +255,8 @@ std::vector<Curve> conic_arc_between(const Conic& q, const Vec2& p0, const Vec2&
       const Curve& c = arcs[cur];
       // Does the target lie ahead on this arc?
       const bool ahead1 = cur == a1 && (dir > 0 ? u1 > ustart : u1 < ustart);
-      if (cur == am && (dir > 0 ? um >= ustart && (!ahead1 || um <= u1) : um <= ustart && (!ahead1 || um >= u1))) seen_mid = true;
+      if (cur == am && (dir > 0 ? um >= ustart && (!ahead1 || um <= u1) : um <= ustart && (!ahead1 || um >= u1)))
+        seen_mid = true;
       if (ahead1) {
         out.push_back(c.sub(start, p1));
         if (seen_mid) return out;
@@ -283,7 +304,10 @@ Curve Curve::arc_through(const Conic& q0, const Vec2& s, const Vec2& t, const Ve
   double bd = std::numeric_limits<double>::infinity();
   for (int br : {1, -1}) {
     double y;
-    if (q.y_at(hint.x(), br, &y) && std::abs(y - hint.y()) < bd) { bd = std::abs(y - hint.y()); best = br; }
+    if (q.y_at(hint.x(), br, &y) && std::abs(y - hint.y()) < bd) {
+      bd = std::abs(y - hint.y());
+      best = br;
+    }
   }
   return arc(q, s, t, best);
 }
@@ -395,7 +419,10 @@ double Curve::distance(const Vec2& p, double* u) const {
     return (p - (s_ + t * d)).norm();
   }
   double best = (p - s_).norm(), bu = 0;
-  if ((p - t_).norm() < best) { best = (p - t_).norm(); bu = 1; }
+  if ((p - t_).norm() < best) {
+    best = (p - t_).norm();
+    bu = 1;
+  }
   Vec2 r = p;
   for (int it = 0; it < 6; ++it) {
     const Vec2 g = q_.grad(r);
@@ -408,7 +435,10 @@ double Curve::distance(const Vec2& p, double* u) const {
     if (x > xmin() && x < xmax()) {
       const Vec2 c(x, y_at_x(x));
       const double dd = (p - c).norm();
-      if (dd < best) { best = dd; bu = (x - s_.x()) / dx; }
+      if (dd < best) {
+        best = dd;
+        bu = (x - s_.x()) / dx;
+      }
     }
   }
   if (u) *u = bu;
@@ -482,7 +512,11 @@ double Curve::length_estimate() const {
   if (is_segment()) return (t_ - s_).norm();
   double l = 0;
   Vec2 p = s_;
-  for (int i = 1; i <= 16; ++i) { const Vec2 q = point_at(i / 16.0); l += (q - p).norm(); p = q; }
+  for (int i = 1; i <= 16; ++i) {
+    const Vec2 q = point_at(i / 16.0);
+    l += (q - p).norm();
+    p = q;
+  }
   return l;
 }
 
@@ -528,8 +562,13 @@ Vec2 polish(const Conic& q1, const Conic* q2, const Vec2& lp, const Vec2& ld, Ve
   auto eval = [&](const Vec2& P, double& f1, Vec2& g1, double& f2, Vec2& g2) {
     f1 = q1.eval(P);
     g1 = q1.grad(P);
-    if (q2) { f2 = q2->eval(P); g2 = q2->grad(P); }
-    else { f2 = cross2(ld, P - lp); g2 = Vec2(-ld.y(), ld.x()); }
+    if (q2) {
+      f2 = q2->eval(P);
+      g2 = q2->grad(P);
+    } else {
+      f2 = cross2(ld, P - lp);
+      g2 = Vec2(-ld.y(), ld.x());
+    }
     const double n1 = g1.norm(), n2 = g2.norm();
     return (n1 > 0 ? std::abs(f1) / n1 : std::abs(f1)) + (n2 > 0 ? std::abs(f2) / n2 : std::abs(f2));
   };
@@ -545,7 +584,12 @@ Vec2 polish(const Conic& q1, const Conic* q2, const Vec2& lp, const Vec2& ld, Ve
     Vec2 k1, k2;
     const double r = eval(Y, h1, k1, h2, k2);
     if (!(r < res)) break;
-    X = Y; res = r; f1 = h1; f2 = h2; g1 = k1; g2 = k2;
+    X = Y;
+    res = r;
+    f1 = h1;
+    f2 = h2;
+    g1 = k1;
+    g2 = k2;
   }
   return X;
 }
@@ -571,8 +615,11 @@ void seg_arc(const Curve& s, const Curve& c, bool swapped, std::vector<CurveHit>
     if (disc >= 0) {
       const double sq = std::sqrt(disc);
       const double qq = -0.5 * (be + (be >= 0 ? sq : -sq));
-      if (qq != 0) { lam.push_back(qq / al); lam.push_back(ga / qq); }
-      else lam.push_back(-be / (2 * al));
+      if (qq != 0) {
+        lam.push_back(qq / al);
+        lam.push_back(ga / qq);
+      } else
+        lam.push_back(-be / (2 * al));
     }
   }
   const double len = w.norm();
@@ -583,8 +630,10 @@ void seg_arc(const Curve& s, const Curve& c, bool swapped, std::vector<CurveHit>
     if (!on_arc(c, X, 1e-9 * (len + c.length_estimate()))) continue;
     const double ls = std::clamp(w.squaredNorm() > 0 ? (X - p).dot(w) / w.squaredNorm() : 0.0, 0.0, 1.0);
     const double uc = arc_param(c, X);
-    if (swapped) out.push_back({uc, ls, X});
-    else out.push_back({ls, uc, X});
+    if (swapped)
+      out.push_back({uc, ls, X});
+    else
+      out.push_back({ls, uc, X});
   }
 }
 
@@ -638,10 +687,14 @@ void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
 
 void intersect(const Curve& a, const Curve& b, std::vector<CurveHit>& out) {
   const size_t first = out.size();
-  if (a.is_segment() && b.is_segment()) seg_seg(a, b, out);
-  else if (a.is_segment()) seg_arc(a, b, false, out);
-  else if (b.is_segment()) seg_arc(b, a, true, out);
-  else arc_arc(a, b, out);
+  if (a.is_segment() && b.is_segment())
+    seg_seg(a, b, out);
+  else if (a.is_segment())
+    seg_arc(a, b, false, out);
+  else if (b.is_segment())
+    seg_arc(b, a, true, out);
+  else
+    arc_arc(a, b, out);
   auto dir = [](const Curve& c, const Vec2& X) -> Vec2 {
     if (c.is_segment()) return (c.target() - c.source()).normalized();
     const Vec2 g = c.conic().grad(X);

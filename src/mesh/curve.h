@@ -14,7 +14,10 @@ namespace penumbra {
 struct Box2 {
   Vec2 lo = Vec2::Constant(std::numeric_limits<double>::infinity());
   Vec2 hi = Vec2::Constant(-std::numeric_limits<double>::infinity());
-  void extend(const Vec2& p) { lo = lo.cwiseMin(p); hi = hi.cwiseMax(p); }
+  void extend(const Vec2& p) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
   Box2 inflated(double r) const { return {lo - Vec2::Constant(r), hi + Vec2::Constant(r)}; }
   bool overlaps(const Box2& o) const {
     return lo.x() <= o.hi.x() && o.lo.x() <= hi.x() && lo.y() <= o.hi.y() && o.lo.y() <= hi.y();

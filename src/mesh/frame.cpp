@@ -23,14 +23,22 @@ ReceiverFrame ReceiverFrame::for_polygon(const std::vector<Vec3>& vertices, cons
 
 std::string_view to_string(SurfaceType t) {
   switch (t) {
-    case SurfaceType::D0Contact: return "D0Contact";
-    case SurfaceType::EmitterVertexEdge: return "EmitterVertexEdge";
-    case SurfaceType::EmitterEdgeVertex: return "EmitterEdgeVertex";
-    case SurfaceType::NonEmitterEV: return "NonEmitterEV";
-    case SurfaceType::EeEE: return "EeEE";
-    case SurfaceType::EEE: return "EEE";
-    case SurfaceType::EmitterPlane: return "EmitterPlane";
-    case SurfaceType::PolygonBoundary: return "PolygonBoundary";
+    case SurfaceType::D0Contact:
+      return "D0Contact";
+    case SurfaceType::EmitterVertexEdge:
+      return "EmitterVertexEdge";
+    case SurfaceType::EmitterEdgeVertex:
+      return "EmitterEdgeVertex";
+    case SurfaceType::NonEmitterEV:
+      return "NonEmitterEV";
+    case SurfaceType::EeEE:
+      return "EeEE";
+    case SurfaceType::EEE:
+      return "EEE";
+    case SurfaceType::EmitterPlane:
+      return "EmitterPlane";
+    case SurfaceType::PolygonBoundary:
+      return "PolygonBoundary";
   }
   return "?";
 }

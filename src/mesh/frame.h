@@ -12,7 +12,10 @@ struct ReceiverFrame {
   Vec3 origin = Vec3::Zero();
   Vec3 u = Vec3::UnitX(), v = Vec3::UnitY(), normal = Vec3::UnitZ();
 
-  Vec2 to_2d(const Vec3& p) const { const Vec3 d = p - origin; return Vec2(d.dot(u), d.dot(v)); }
+  Vec2 to_2d(const Vec3& p) const {
+    const Vec3 d = p - origin;
+    return Vec2(d.dot(u), d.dot(v));
+  }
   Vec3 to_3d(const Vec2& q) const { return origin + q.x() * u + q.y() * v; }
   // Signed distance of p from the plane (positive on the normal side).
   double height(const Vec3& p) const { return (p - origin).dot(normal); }

@@ -28,10 +28,10 @@ std::string_view to_string(SurfaceType t);
 
 struct Generator {
   SurfaceType type = SurfaceType::PolygonBoundary;
-  int emitter = -1;              // emitter index (-1: none, e.g. the polygon boundary)
+  int emitter = -1;                    // emitter index (-1: none, e.g. the polygon boundary)
   std::array<int, 3> ids{-1, -1, -1};  // feature ids as listed for `type`
-  int surface = -1;              // wedge / surface id of the caster (-1: none); the vertex tag
-  bool maximal = false;          // set by the event stage for maximal EV surfaces (§3.2.1)
+  int surface = -1;                    // wedge / surface id of the caster (-1: none); the vertex tag
+  bool maximal = false;                // set by the event stage for maximal EV surfaces (§3.2.1)
 
   auto operator<=>(const Generator&) const = default;
   bool operator==(const Generator&) const = default;

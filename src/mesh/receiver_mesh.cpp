@@ -65,8 +65,8 @@ void ReceiverMesh::init(const std::vector<Vec2>& outline_in) {
     grid_add(e);
   }
   for (int i = 0; i < n; ++i) {
-    link(2 * i, 2 * ((i + 1) % n));              // inside runs CCW
-    link(2 * ((i + 1) % n) + 1, 2 * i + 1);      // outside runs CW
+    link(2 * i, 2 * ((i + 1) % n));          // inside runs CCW
+    link(2 * ((i + 1) % n) + 1, 2 * i + 1);  // outside runs CW
   }
   ccbs_[inside].rep = 0;
   ccbs_[inside].size = n;
@@ -96,8 +96,10 @@ int ReceiverMesh::new_ccb(int face, bool outer) {
   ccbs_.push_back(c);
   ccb_stamp_.push_back(0);
   const int id = int(ccbs_.size()) - 1;
-  if (outer) faces_[face].outer = id;
-  else add_inner(face, id);
+  if (outer)
+    faces_[face].outer = id;
+  else
+    add_inner(face, id);
   return id;
 }
 
@@ -154,7 +156,10 @@ void ReceiverMesh::grid_visit_box(const Box2& b, F&& fn) const {
 
 template <class F>
 void ReceiverMesh::grid_visit(const Curve& c, double pad, F&& fn) const {
-  if (c.is_arc()) { grid_visit_box(c.bbox().inflated(pad), fn); return; }
+  if (c.is_arc()) {
+    grid_visit_box(c.bbox().inflated(pad), fn);
+    return;
+  }
   // Segments: per row of cells, only the columns the (padded) segment can reach.
   const Grid& g = grid_;
   const Vec2 s = c.source(), t = c.target();
@@ -170,7 +175,8 @@ void ReceiverMesh::grid_visit(const Curve& c, double pad, F&& fn) const {
       xa = std::min(s.x(), t.x());
       xb = std::max(s.x(), t.x());
     } else {
-      const double ua = std::clamp((ra - pad - s.y()) / dy, 0.0, 1.0), ub = std::clamp((rb + pad - s.y()) / dy, 0.0, 1.0);
+      const double ua = std::clamp((ra - pad - s.y()) / dy, 0.0, 1.0),
+                   ub = std::clamp((rb + pad - s.y()) / dy, 0.0, 1.0);
       xa = std::min(s.x() + ua * dx, s.x() + ub * dx);
       xb = std::max(s.x() + ua * dx, s.x() + ub * dx);
     }
@@ -194,7 +200,10 @@ void ReceiverMesh::edges_near(const Curve& c, double pad, std::vector<int>& out)
   const int st = ++stamp_;
   grid_visit(c, pad, [&](int cell) {
     for (int e : grid_.cells[cell])
-      if (edge_stamp_[e] != st) { edge_stamp_[e] = st; out.push_back(e); }
+      if (edge_stamp_[e] != st) {
+        edge_stamp_[e] = st;
+        out.push_back(e);
+      }
   });
 }
 
@@ -255,9 +264,15 @@ int ReceiverMesh::find_pred(int v, const DirKey& d) const {
   do {
     const DirKey k = dir_key(o);
     if (compare_dirs(p, d, k, false) < 0) {
-      if (best_after < 0 || compare_dirs(p, k, k_after, false) < 0) { best_after = o; k_after = k; }
+      if (best_after < 0 || compare_dirs(p, k, k_after, false) < 0) {
+        best_after = o;
+        k_after = k;
+      }
     }
-    if (best_min < 0 || compare_dirs(p, k, k_min, false) < 0) { best_min = o; k_min = k; }
+    if (best_min < 0 || compare_dirs(p, k, k_min, false) < 0) {
+      best_min = o;
+      k_min = k;
+    }
     o = hes_[o ^ 1].next;  // clockwise neighbour
   } while (o != o0);
   const int a = best_after >= 0 ? best_after : best_min;
@@ -407,8 +422,8 @@ int ReceiverMesh::insert_edge(int u, int v, const Curve& c, const GeneratorList&
     const int cx = hes_[x].ccb, cx2 = hes_[x2].ccb;
     if (ccbs_[cx].face != ccbs_[cx2].face) {
       std::ostringstream os;
-      os << "ReceiverMesh::insert: edge ends lie in different faces (" << ccbs_[cx].face << " vs "
-         << ccbs_[cx2].face << ") at (" << verts_[u].p.transpose() << ") -> (" << verts_[v].p.transpose() << ")";
+      os << "ReceiverMesh::insert: edge ends lie in different faces (" << ccbs_[cx].face << " vs " << ccbs_[cx2].face
+         << ") at (" << verts_[u].p.transpose() << ") -> (" << verts_[v].p.transpose() << ")";
       throw std::logic_error(os.str());
     }
     const int b = hes_[x].next, b2 = hes_[x2].next;
@@ -420,7 +435,12 @@ int ReceiverMesh::insert_edge(int u, int v, const Curve& c, const GeneratorList&
       ++stats_.ccb_merges;
       int keep = cx, drop = cx2, from = b2, to = x2;
       const bool swap = ccbs_[cx2].outer || (!ccbs_[cx].outer && ccbs_[cx2].size > ccbs_[cx].size);
-      if (swap) { keep = cx2; drop = cx; from = b; to = x; }
+      if (swap) {
+        keep = cx2;
+        drop = cx;
+        from = b;
+        to = x;
+      }
       for (int k = from;; k = hes_[k].next) {
         hes_[k].ccb = keep;
         if (k == to) break;
@@ -450,18 +470,33 @@ void ReceiverMesh::after_cycle_split(int old_ccb, int a, int b) {
   int pa = a, pb = b, na = 0, nb = 0;
   int small = -1;
   while (true) {
-    pa = hes_[pa].next; ++na;
-    if (pa == a) { small = a; break; }
-    pb = hes_[pb].next; ++nb;
-    if (pb == b) { small = b; break; }
+    pa = hes_[pa].next;
+    ++na;
+    if (pa == a) {
+      small = a;
+      break;
+    }
+    pb = hes_[pb].next;
+    ++nb;
+    if (pb == b) {
+      small = b;
+      break;
+    }
   }
   const int nsmall = small == a ? na : nb;
   const int large = small == a ? b : a;
   const int nlarge = ccbs_[old_ccb].size - nsmall;
   const int f = ccbs_[old_ccb].face;
   int newcyc, keepcyc, nnew;
-  if (ccbs_[old_ccb].outer || cycle_is_ccw(small)) { newcyc = small; keepcyc = large; nnew = nsmall; }
-  else { newcyc = large; keepcyc = small; nnew = nlarge; }
+  if (ccbs_[old_ccb].outer || cycle_is_ccw(small)) {
+    newcyc = small;
+    keepcyc = large;
+    nnew = nsmall;
+  } else {
+    newcyc = large;
+    keepcyc = small;
+    nnew = nlarge;
+  }
   const int nf = new_face(f);
   const int nc = new_ccb(nf, true);
   Box2 nbox;
@@ -558,7 +593,11 @@ int ReceiverMesh::ray_shoot_face(const Vec2& p) const {
       }
       if (!above) continue;
       const double y = c.y_at_x(p.x());
-      if (best < 0) { best = e; by = y; continue; }
+      if (best < 0) {
+        best = e;
+        by = y;
+        continue;
+      }
       if (e == best) continue;
       bool lower;
       const int below = c.is_segment() && edges_[best].curve.is_segment() ? segment_below(c, edges_[best].curve) : 0;
@@ -577,15 +616,20 @@ int ReceiverMesh::ray_shoot_face(const Vec2& p) const {
           const Vec2& ra = fa ? c.target() : c.source();
           const Vec2& lb = fb ? cb.source() : cb.target();
           const Vec2& rb = fb ? cb.target() : cb.source();
-          if (la == lb) lower = orient2d(la, ra, rb) > 0;
-          else lower = y < by;
+          if (la == lb)
+            lower = orient2d(la, ra, rb) > 0;
+          else
+            lower = y < by;
         } else if (std::abs(cr) > 1e-12) {
           lower = cr > 0;
         } else {
           lower = c.curvature_out(fa) < cb.curvature_out(fb);
         }
       }
-      if (lower) { best = e; by = y; }
+      if (lower) {
+        best = e;
+        by = y;
+      }
     }
     const double top = g.box.lo.y() + (iy + 1) * g.ch;
     if (best >= 0 && by <= top) break;
@@ -620,7 +664,10 @@ LocateResult ReceiverMesh::locate(const Vec2& p, FaceHandle hint_face, LocateScr
       }
     }
     const double d = edges_[e].curve.distance(p, nullptr);
-    if (d <= best) { best = d; best_e = e; }
+    if (d <= best) {
+      best = d;
+      best_e = e;
+    }
   }
   if (best_e >= 0) {
     r.kind = LocateResult::Kind::Edge;
@@ -630,9 +677,11 @@ LocateResult ReceiverMesh::locate(const Vec2& p, FaceHandle hint_face, LocateScr
   r.kind = LocateResult::Kind::Face;
   if (hint_face.valid() && hint_face.i != 0 && hint_face.i < int(faces_.size())) {
     try {
-      if (point_in_face(hint_face.i, p, 512)) { r.face = hint_face; return r; }
-    } catch (const std::length_error&) {
-    }
+      if (point_in_face(hint_face.i, p, 512)) {
+        r.face = hint_face;
+        return r;
+      }
+    } catch (const std::length_error&) {}
   }
   r.face = FaceHandle(ray_shoot_face(p));
   return r;
@@ -675,7 +724,10 @@ int ReceiverMesh::walk_face(const Vec2& q, int start, int* steps) const {
           hits.clear();
           intersect(s, edges_[e].curve, hits);
           for (const auto& hit : hits)
-            if (hit.ua > std::max(u_start, u_from + (again ? u_again : 0.0)) && hit.ua < bu) { bu = hit.ua; bh = h; }
+            if (hit.ua > std::max(u_start, u_from + (again ? u_again : 0.0)) && hit.ua < bu) {
+              bu = hit.ua;
+              bh = h;
+            }
         }
         h = hes_[h].next;
       } while (h != h0);
@@ -698,7 +750,10 @@ int ReceiverMesh::locate_lonely_face(const Vec2& q, const InsertHint& hint) {
     int steps = 0;
     const int f = walk_face(q, hes_[hint.last.i ^ 1].origin, &steps);
     stats_.walk_steps += steps;
-    if (f >= 0) { ++stats_.walks; return f; }
+    if (f >= 0) {
+      ++stats_.walks;
+      return f;
+    }
   }
   ++stats_.point_locations;
   return ray_shoot_face(q);
@@ -723,13 +778,16 @@ InsertResult ReceiverMesh::insert(const Curve& c_in, const Generator& g, const I
     }
     c = c.sub(s, t);
   }
-  if ((c.target() - c.source()).norm() <= eps_ || !std::isfinite(c.source().x() + c.source().y() + c.target().x() + c.target().y()))
+  if ((c.target() - c.source()).norm() <= eps_ ||
+      !std::isfinite(c.source().x() + c.source().y() + c.target().x() + c.target().y()))
     return res;
   // The hint's end vertex, read before this insertion splits anything.
   const int hint_vertex = hint.last.valid() && hint.last.i < int(hes_.size()) ? hes_[hint.last.i ^ 1].origin : -1;
-  if (!c.bbox().overlaps(box_.inflated(eps_))) { ++stats_.clipped_pieces; return res; }
+  if (!c.bbox().overlaps(box_.inflated(eps_))) {
+    ++stats_.clipped_pieces;
+    return res;
+  }
   if (edges_.size() > 4 * grid_.cells.size() && grid_.nx < 1024) grid_build(grid_.nx * 2, grid_.ny * 2);
-
 
   // The stages (§3.1): where c meets the mesh, which of its pieces lie in the receiver, the
   // vertices at their ends, then each piece merged or linked in.
@@ -780,11 +838,16 @@ std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c)
     double bd = eps_, bu = 0;
     for (int e : cand) {
       const Curve& ec = edges_[e].curve;
-      if (ec.is_segment() && !in_box(Box2{ec.source().cwiseMin(ec.target()), ec.source().cwiseMax(ec.target())}.inflated(eps_), P))
+      if (ec.is_segment() &&
+          !in_box(Box2{ec.source().cwiseMin(ec.target()), ec.source().cwiseMax(ec.target())}.inflated(eps_), P))
         continue;
       double ue;
       const double d = ec.distance(P, &ue);
-      if (d <= bd) { bd = d; be = e; bu = ue; }
+      if (d <= bd) {
+        bd = d;
+        be = e;
+        bu = ue;
+      }
     }
     // A T-junction moves the new curve's end onto the edge, never the edge onto the end: a
     // split at P itself bent the edge by up to the snap distance (an outline edge so bent took
@@ -809,7 +872,10 @@ std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c)
     for (int e : cand)
       for (int h : {2 * e, 2 * e + 1}) {
         const int v = hes_[h].origin;
-        if (vert_stamp_[v] != st) { vert_stamp_[v] = st; near_verts.push_back(v); }
+        if (vert_stamp_[v] != st) {
+          vert_stamp_[v] = st;
+          near_verts.push_back(v);
+        }
       }
   }
   auto by_u = [](const CurveEvent& a, const CurveEvent& b) { return a.u < b.u || (a.u == b.u && a.rank < b.rank); };
@@ -837,7 +903,10 @@ std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c)
   }
   std::sort(ev.begin(), ev.end(), by_u);
   // The pieces whose crossings are sought, with their parameter range on c.
-  struct Piece { Curve curve; double u0, u1; };
+  struct Piece {
+    Curve curve;
+    double u0, u1;
+  };
   std::vector<Piece> pieces;
   if (routed) {
     for (size_t k = 0; k + 1 < ev.size(); ++k)
@@ -883,7 +952,11 @@ std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c)
           if ((X - P).norm() <= r) {
             at_end = true;
             for (size_t k = 0; k < n_anchors; ++k)  // a free end becomes a T-junction on e, as above
-              if (ev[k].v < 0 && ev[k].rank == 2 && ev[k].u == double(end)) { ev[k].rank = 1; ev[k].e = e; ev[k].p = X; }
+              if (ev[k].v < 0 && ev[k].rank == 2 && ev[k].u == double(end)) {
+                ev[k].rank = 1;
+                ev[k].e = e;
+                ev[k].p = X;
+              }
           }
         }
         // A crossing of two segments is exact in sign and merges with nothing; one with an arc
@@ -903,7 +976,11 @@ std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c)
       const bool same = (x.v >= 0 && x.v == y.v) || x.p == y.p ||
                         (radius > 0 && (x.p - y.p).norm() <= radius && !(x.rank == 0 && y.rank == 0));
       if (same) {
-        if (x.rank < y.rank) { const double u = y.u; y = x; y.u = std::min(u, x.u); }
+        if (x.rank < y.rank) {
+          const double u = y.u;
+          y = x;
+          y.u = std::min(u, x.u);
+        }
         continue;
       }
     }
@@ -922,8 +999,10 @@ std::vector<char> ReceiverMesh::clip(const Curve& c, const std::vector<CurveEven
     if (m[i].v >= 0 && m[i].v == m[i + 1].v) continue;
     if ((m[i + 1].p - m[i].p).norm() <= 0) continue;
     const Curve piece = c.sub(m[i].p, m[i + 1].p);
-    if (inside_or_on_outline(piece.midpoint())) keep[i] = 1;
-    else ++stats_.clipped_pieces;
+    if (inside_or_on_outline(piece.midpoint()))
+      keep[i] = 1;
+    else
+      ++stats_.clipped_pieces;
   }
   return keep;
 }
@@ -947,7 +1026,10 @@ void ReceiverMesh::split(std::vector<CurveEvent>& m, const std::vector<char>& ke
   });
   int cur_orig = -1, cur = -1;
   for (auto& [ue, i] : order) {
-    if (m[i].e != cur_orig) { cur_orig = m[i].e; cur = m[i].e; }
+    if (m[i].e != cur_orig) {
+      cur_orig = m[i].e;
+      cur = m[i].e;
+    }
     const int w = split_edge(cur, m[i].p);
     m[i].v = w;
     cur = int(edges_.size()) - 1;  // the tail part carries the rest of the original edge
@@ -959,8 +1041,8 @@ void ReceiverMesh::split(std::vector<CurveEvent>& m, const std::vector<char>& ke
 // Stage 4 (place): each kept piece either falls on an existing edge between the same two
 // vertices on the same support (its generator merges in) or becomes a new edge, which links
 // into the rotation at its ends and may close a chain (a face split) or join two CCBs.
-void ReceiverMesh::place(const Curve& c, const Generator& g, const std::vector<CurveEvent>& m, const std::vector<char>& keep,
-                         const InsertHint& hint, int hint_vertex, InsertResult& res) {
+void ReceiverMesh::place(const Curve& c, const Generator& g, const std::vector<CurveEvent>& m,
+                         const std::vector<char>& keep, const InsertHint& hint, int hint_vertex, InsertResult& res) {
   const int n = int(m.size());
   const GeneratorList gl{g};
   int last = -1;
@@ -979,7 +1061,10 @@ void ReceiverMesh::place(const Curve& c, const Generator& g, const std::vector<C
         if (hes_[o ^ 1].origin == v) {
           const Curve& ec = edges_[o >> 1].curve;
           if (ec.same_support(piece) &&
-              (piece.is_segment() || (ec.midpoint() - piece.midpoint()).norm() <= 1e3 * eps_)) { overlap = o; break; }
+              (piece.is_segment() || (ec.midpoint() - piece.midpoint()).norm() <= 1e3 * eps_)) {
+            overlap = o;
+            break;
+          }
         }
         o = hes_[o ^ 1].next;
       } while (o != verts_[u].out);
@@ -1042,7 +1127,10 @@ std::vector<HalfedgeHandle> ReceiverMesh::boundary_halfedges(FaceHandle f) const
   std::vector<HalfedgeHandle> r;
   auto walk = [&](int h0) {
     int h = h0;
-    do { r.push_back(HalfedgeHandle(h)); h = hes_[h].next; } while (h != h0);
+    do {
+      r.push_back(HalfedgeHandle(h));
+      h = hes_[h].next;
+    } while (h != h0);
   };
   if (faces_[f.i].outer >= 0) walk(ccbs_[faces_[f.i].outer].rep);
   for (int c : faces_[f.i].inner) walk(ccbs_[c].rep);
@@ -1075,7 +1163,8 @@ double ReceiverMesh::area(FaceHandle f) const {
   for (HalfedgeHandle h : boundary_halfedges(f)) {
     const Curve& c = edges_[h.i >> 1].curve;
     const double dx = c.target().x() - c.source().x();
-    const double I = c.is_segment() ? 0.5 * ((c.source().y() - y0) + (c.target().y() - y0)) * dx : c.integral_y_dx() - y0 * dx;
+    const double I =
+        c.is_segment() ? 0.5 * ((c.source().y() - y0) + (c.target().y() - y0)) * dx : c.integral_y_dx() - y0 * dx;
     a -= (h.i & 1) ? -I : I;
   }
   return a;
@@ -1089,7 +1178,11 @@ Vec2 ReceiverMesh::interior_point(FaceHandle f) const {
   for (HalfedgeHandle h : hs) {
     const int e = h.i >> 1;
     ys.push_back(verts_[hes_[h.i].origin].p.y());
-    if (edges_[e].curve.is_arc()) { const Box2 b = edges_[e].curve.bbox(); ys.push_back(b.lo.y()); ys.push_back(b.hi.y()); }
+    if (edges_[e].curve.is_arc()) {
+      const Box2 b = edges_[e].curve.bbox();
+      ys.push_back(b.lo.y());
+      ys.push_back(b.hi.y());
+    }
     es.push_back(e);
   }
   std::sort(es.begin(), es.end());
@@ -1115,8 +1208,8 @@ Vec2 ReceiverMesh::interior_point(FaceHandle f) const {
   for (const auto& [y, half_gap] : lines) {
     xs.clear();
     for (int e : es) {
-      const bool both = hes_[2 * e].ccb == hes_[2 * e + 1].ccb ||
-                        ccbs_[hes_[2 * e].ccb].face == ccbs_[hes_[2 * e + 1].ccb].face;
+      const bool both =
+          hes_[2 * e].ccb == hes_[2 * e + 1].ccb || ccbs_[hes_[2 * e].ccb].face == ccbs_[hes_[2 * e + 1].ccb].face;
       tmp.clear();
       edges_[e].curve.xs_at_y(y, tmp);
       for (double x : tmp) xs.push_back({x, both ? 0 : 1});
@@ -1126,7 +1219,10 @@ Vec2 ReceiverMesh::interior_point(FaceHandle f) const {
     for (size_t i = 0; i + 1 < xs.size(); ++i) {
       parity ^= xs[i].second;
       const double w = std::min(0.5 * (xs[i + 1].first - xs[i].first), half_gap);
-      if (parity && w > best_w) { best_w = w; best = Vec2(0.5 * (xs[i].first + xs[i + 1].first), y); }
+      if (parity && w > best_w) {
+        best_w = w;
+        best = Vec2(0.5 * (xs[i].first + xs[i + 1].first), y);
+      }
     }
   }
   return best;
@@ -1155,74 +1251,142 @@ std::string ReceiverMesh::validate() const {
   // Half-edge links.
   for (int h = 0; h < H; ++h) {
     const auto& r = hes_[h];
-    if (r.next < 0 || r.prev < 0 || r.next >= H || r.prev >= H) { err << "half-edge " << h << " unlinked"; return err.str(); }
-    if (hes_[r.next].prev != h || hes_[r.prev].next != h) { err << "next/prev mismatch at half-edge " << h; return err.str(); }
-    if (hes_[r.next].origin != hes_[h ^ 1].origin) { err << "next of " << h << " does not leave its target"; return err.str(); }
-    if (r.origin == hes_[h ^ 1].origin) { err << "edge " << (h >> 1) << " is a loop"; return err.str(); }
-    if (r.ccb < 0 || r.ccb >= int(ccbs_.size()) || !ccbs_[r.ccb].alive) { err << "half-edge " << h << " in a dead CCB"; return err.str(); }
-    if (hes_[r.next].ccb != r.ccb) { err << "CCB label changes along cycle at " << h; return err.str(); }
+    if (r.next < 0 || r.prev < 0 || r.next >= H || r.prev >= H) {
+      err << "half-edge " << h << " unlinked";
+      return err.str();
+    }
+    if (hes_[r.next].prev != h || hes_[r.prev].next != h) {
+      err << "next/prev mismatch at half-edge " << h;
+      return err.str();
+    }
+    if (hes_[r.next].origin != hes_[h ^ 1].origin) {
+      err << "next of " << h << " does not leave its target";
+      return err.str();
+    }
+    if (r.origin == hes_[h ^ 1].origin) {
+      err << "edge " << (h >> 1) << " is a loop";
+      return err.str();
+    }
+    if (r.ccb < 0 || r.ccb >= int(ccbs_.size()) || !ccbs_[r.ccb].alive) {
+      err << "half-edge " << h << " in a dead CCB";
+      return err.str();
+    }
+    if (hes_[r.next].ccb != r.ccb) {
+      err << "CCB label changes along cycle at " << h;
+      return err.str();
+    }
   }
   // CCBs and faces.
   long total = 0;
   for (int c = 0; c < int(ccbs_.size()); ++c) {
     const CcbRec& C = ccbs_[c];
     if (!C.alive) continue;
-    if (C.rep < 0 || hes_[C.rep].ccb != c) { err << "CCB " << c << " representative not in it"; return err.str(); }
+    if (C.rep < 0 || hes_[C.rep].ccb != c) {
+      err << "CCB " << c << " representative not in it";
+      return err.str();
+    }
     int n = 0, h = C.rep;
-    do { ++n; h = hes_[h].next; } while (h != C.rep && n <= H);
-    if (n != C.size) { err << "CCB " << c << " size " << C.size << " but cycle has " << n; return err.str(); }
+    do {
+      ++n;
+      h = hes_[h].next;
+    } while (h != C.rep && n <= H);
+    if (n != C.size) {
+      err << "CCB " << c << " size " << C.size << " but cycle has " << n;
+      return err.str();
+    }
     total += n;
     const FaceRec& F = faces_[C.face];
     if (C.outer ? F.outer != c : (C.slot < 0 || C.slot >= int(F.inner.size()) || F.inner[C.slot] != c)) {
-      err << "CCB " << c << " not listed by its face " << C.face; return err.str();
+      err << "CCB " << c << " not listed by its face " << C.face;
+      return err.str();
     }
     if (cycle_is_ccw(C.rep) != C.outer) {
-      err << "CCB " << c << " of face " << C.face << (C.outer ? " is outer but clockwise" : " is a hole but counter-clockwise");
+      err << "CCB " << c << " of face " << C.face
+          << (C.outer ? " is outer but clockwise" : " is a hole but counter-clockwise");
       return err.str();
     }
   }
-  if (total != H) { err << "CCBs cover " << total << " of " << H << " half-edges"; return err.str(); }
+  if (total != H) {
+    err << "CCBs cover " << total << " of " << H << " half-edges";
+    return err.str();
+  }
   if (faces_[0].outer >= 0) return "unbounded face has an outer boundary";
   for (int f = 1; f < int(faces_.size()); ++f) {
     const FaceRec& F = faces_[f];
-    if (F.outer < 0 || ccbs_[F.outer].face != f) { err << "face " << f << " without outer boundary"; return err.str(); }
+    if (F.outer < 0 || ccbs_[F.outer].face != f) {
+      err << "face " << f << " without outer boundary";
+      return err.str();
+    }
     for (int c : F.inner) {
-      if (ccbs_[c].face != f) { err << "face " << f << " lists foreign hole " << c; return err.str(); }
+      if (ccbs_[c].face != f) {
+        err << "face " << f << " lists foreign hole " << c;
+        return err.str();
+      }
       if (winding(ccbs_[F.outer].rep, verts_[hes_[ccbs_[c].rep].origin].p) == 0) {
-        err << "hole " << c << " of face " << f << " lies outside its outer boundary"; return err.str();
+        err << "hole " << c << " of face " << f << " lies outside its outer boundary";
+        return err.str();
       }
     }
-    if (!(area(FaceHandle(f)) > 0)) { err << "face " << f << " has area " << area(FaceHandle(f)); return err.str(); }
+    if (!(area(FaceHandle(f)) > 0)) {
+      err << "face " << f << " has area " << area(FaceHandle(f));
+      return err.str();
+    }
   }
   // Vertices: outgoing half-edge, rotation order, tags.
   for (int v = 0; v < V; ++v) {
     const int o0 = verts_[v].out;
-    if (o0 < 0 || hes_[o0].origin != v) { err << "vertex " << v << " has no valid outgoing half-edge"; return err.str(); }
+    if (o0 < 0 || hes_[o0].origin != v) {
+      err << "vertex " << v << " has no valid outgoing half-edge";
+      return err.str();
+    }
     int descents = 0, deg = 0, o = o0;
     do {
       const int ccw = hes_[hes_[o].prev].next == o ? (hes_[o].prev ^ 1) : -1;  // counter-clockwise neighbour
-      if (ccw < 0 || hes_[ccw].origin != v) { err << "rotation at vertex " << v << " broken"; return err.str(); }
+      if (ccw < 0 || hes_[ccw].origin != v) {
+        err << "rotation at vertex " << v << " broken";
+        return err.str();
+      }
       if (compare_dirs(verts_[v].p, dir_key(ccw), dir_key(o), false) < 0) ++descents;
       if (compare_dirs(verts_[v].p, dir_key(ccw), dir_key(o), false) == 0 && ccw != o) {
-        err << "overlapping edges at vertex " << v; return err.str();
+        err << "overlapping edges at vertex " << v;
+        return err.str();
       }
       ++deg;
       o = hes_[o ^ 1].next;
-      if (deg > H) { err << "rotation at vertex " << v << " does not close"; return err.str(); }
+      if (deg > H) {
+        err << "rotation at vertex " << v << " does not close";
+        return err.str();
+      }
     } while (o != o0);
-    if (deg >= 2 && descents != 1) { err << "edges around vertex " << v << " not in angular order"; return err.str(); }
-    if (!std::is_sorted(verts_[v].tags.begin(), verts_[v].tags.end())) { err << "vertex " << v << " tags unsorted"; return err.str(); }
-    if (!inside_or_on_outline(verts_[v].p)) { err << "vertex " << v << " outside the receiver"; return err.str(); }
+    if (deg >= 2 && descents != 1) {
+      err << "edges around vertex " << v << " not in angular order";
+      return err.str();
+    }
+    if (!std::is_sorted(verts_[v].tags.begin(), verts_[v].tags.end())) {
+      err << "vertex " << v << " tags unsorted";
+      return err.str();
+    }
+    if (!inside_or_on_outline(verts_[v].p)) {
+      err << "vertex " << v << " outside the receiver";
+      return err.str();
+    }
   }
   // Edges: generators, inside the receiver, no crossings.
   std::vector<CurveHit> hits;
   for (int e = 0; e < E; ++e) {
-    if (!generators_canonical(edges_[e].gens)) { err << "edge " << e << " generator list not canonical"; return err.str(); }
+    if (!generators_canonical(edges_[e].gens)) {
+      err << "edge " << e << " generator list not canonical";
+      return err.str();
+    }
     const Curve& c = edges_[e].curve;
     if (c.source() != verts_[hes_[2 * e].origin].p || c.target() != verts_[hes_[2 * e + 1].origin].p) {
-      err << "edge " << e << " curve ends differ from its vertices"; return err.str();
+      err << "edge " << e << " curve ends differ from its vertices";
+      return err.str();
     }
-    if (!inside_or_on_outline(c.midpoint())) { err << "edge " << e << " outside the receiver"; return err.str(); }
+    if (!inside_or_on_outline(c.midpoint())) {
+      err << "edge " << e << " outside the receiver";
+      return err.str();
+    }
     std::vector<int> near;
     grid_edges_near(c, 0.0, near);
     std::sort(near.begin(), near.end());
@@ -1238,14 +1402,18 @@ std::string ReceiverMesh::validate() const {
           if ((verts_[hes_[h].origin].p - hit.p).norm() <= r) at_shared = true;
         for (int h : {2 * e2, 2 * e2 + 1})
           if ((verts_[hes_[h].origin].p - hit.p).norm() <= r) at_shared = true;
-        if (!at_shared) { err << "edges " << e << " and " << e2 << " cross at (" << hit.p.transpose() << ")"; return err.str(); }
+        if (!at_shared) {
+          err << "edges " << e << " and " << e2 << " cross at (" << hit.p.transpose() << ")";
+          return err.str();
+        }
       }
       if (c.is_segment() && edges_[e2].curve.is_segment()) {
         for (int h : {2 * e2, 2 * e2 + 1}) {
           const Vec2& w = verts_[hes_[h].origin].p;
           if (w == c.source() || w == c.target()) continue;
           if (orient2d(c.source(), c.target(), w) == 0 && c.distance(w, nullptr) == 0) {
-            err << "vertex " << hes_[h].origin << " lies inside edge " << e; return err.str();
+            err << "vertex " << hes_[h].origin << " lies inside edge " << e;
+            return err.str();
           }
         }
       }
@@ -1254,11 +1422,17 @@ std::string ReceiverMesh::validate() const {
   // Euler: V - E + F = 1 + (connected components), F counting the unbounded face.
   std::vector<int> uf(V);
   std::iota(uf.begin(), uf.end(), 0);
-  auto find = [&](int x) { while (uf[x] != x) x = uf[x] = uf[uf[x]]; return x; };
+  auto find = [&](int x) {
+    while (uf[x] != x) x = uf[x] = uf[uf[x]];
+    return x;
+  };
   int comps = V;
   for (int e = 0; e < E; ++e) {
     const int a = find(hes_[2 * e].origin), b = find(hes_[2 * e + 1].origin);
-    if (a != b) { uf[a] = b; --comps; }
+    if (a != b) {
+      uf[a] = b;
+      --comps;
+    }
   }
   if (V - E + int(faces_.size()) != 1 + comps) {
     err << "Euler relation fails: V=" << V << " E=" << E << " F=" << faces_.size() << " components=" << comps;

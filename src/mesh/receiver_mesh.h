@@ -53,10 +53,14 @@ enum class FaceClass : unsigned char { Unknown, Light, Penumbra, Umbra };
 // "light", "penumbra", "umbra" or "unknown": the names of the mesh file (docs/MESH_FORMAT.md).
 constexpr const char* face_class_name(FaceClass c) {
   switch (c) {
-    case FaceClass::Light: return "light";
-    case FaceClass::Penumbra: return "penumbra";
-    case FaceClass::Umbra: return "umbra";
-    default: return "unknown";
+    case FaceClass::Light:
+      return "light";
+    case FaceClass::Penumbra:
+      return "penumbra";
+    case FaceClass::Umbra:
+      return "umbra";
+    default:
+      return "unknown";
   }
 }
 
@@ -214,12 +218,34 @@ class ReceiverMesh {
   std::string validate() const;
 
  private:
-  struct VertexRec { Vec2 p; int out = -1; std::vector<int> tags; };
-  struct HalfedgeRec { int origin = -1, next = -1, prev = -1, ccb = -1; };
-  struct EdgeRec { Curve curve; GeneratorList gens; };
-  struct CcbRec { int rep = -1, face = -1, size = 0, slot = -1; bool outer = false, alive = true; };
-  struct FaceRec { int outer = -1; std::vector<int> inner; FaceClass cls = FaceClass::Unknown; int bp = -1; };
-  struct DirKey { Vec2 t; double curv = 0; bool seg = true; Vec2 other; };
+  struct VertexRec {
+    Vec2 p;
+    int out = -1;
+    std::vector<int> tags;
+  };
+  struct HalfedgeRec {
+    int origin = -1, next = -1, prev = -1, ccb = -1;
+  };
+  struct EdgeRec {
+    Curve curve;
+    GeneratorList gens;
+  };
+  struct CcbRec {
+    int rep = -1, face = -1, size = 0, slot = -1;
+    bool outer = false, alive = true;
+  };
+  struct FaceRec {
+    int outer = -1;
+    std::vector<int> inner;
+    FaceClass cls = FaceClass::Unknown;
+    int bp = -1;
+  };
+  struct DirKey {
+    Vec2 t;
+    double curv = 0;
+    bool seg = true;
+    Vec2 other;
+  };
   struct Grid {
     Box2 box;
     int nx = 1, ny = 1;
@@ -231,7 +257,14 @@ class ReceiverMesh {
   // the curve; an existing vertex v (rank 0), a point splitting edge e (rank 1: a crossing or a
   // T-junction) or a free point (rank 2); r is its snap radius (larger for near-tangent
   // crossings). Stage 3 fills v for every event it keeps.
-  struct CurveEvent { double u; int v; int e; Vec2 p; int rank; double r = 0; };
+  struct CurveEvent {
+    double u;
+    int v;
+    int e;
+    Vec2 p;
+    int rank;
+    double r = 0;
+  };
 
   void init(const std::vector<Vec2>& outline);
   // insert()'s stages, in order (see receiver_mesh.cpp)
@@ -250,7 +283,10 @@ class ReceiverMesh {
   int split_edge(int e, const Vec2& x);
   int insert_edge(int u, int v, const Curve& c, const GeneratorList& g, int lonely_face);
   void after_cycle_split(int old_ccb, int start_a, int start_b);
-  void link(int a, int b) { hes_[a].next = b; hes_[b].prev = a; }
+  void link(int a, int b) {
+    hes_[a].next = b;
+    hes_[b].prev = a;
+  }
   // geometry helpers
   DirKey dir_key(int h) const;
   DirKey dir_key(const Curve& c_from_v) const;
@@ -266,8 +302,10 @@ class ReceiverMesh {
   // grid
   void grid_build(int nx, int ny);
   void grid_add(int e);
-  template <class F> void grid_visit(const Curve& c, double pad, F&& fn) const;
-  template <class F> void grid_visit_box(const Box2& b, F&& fn) const;
+  template <class F>
+  void grid_visit(const Curve& c, double pad, F&& fn) const;
+  template <class F>
+  void grid_visit_box(const Box2& b, F&& fn) const;
   void grid_edges_near(const Curve& c, double pad, std::vector<int>& out) const;  // may repeat
   void edges_near(const Curve& c, double pad, std::vector<int>& out);             // each once
   void add_tag(int v, int tag);

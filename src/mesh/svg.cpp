@@ -5,29 +5,40 @@
 #include <sstream>
 #include <stdexcept>
 
-
 namespace penumbra {
 
 const char* svg_colour(SurfaceType t) {
   switch (t) {
-    case SurfaceType::D0Contact: return "#7b3294";
-    case SurfaceType::EmitterVertexEdge: return "#d7191c";
-    case SurfaceType::EmitterEdgeVertex: return "#2c7bb6";
-    case SurfaceType::NonEmitterEV: return "#1a9641";
-    case SurfaceType::EeEE: return "#fdae61";
-    case SurfaceType::EEE: return "#e7298a";
-    case SurfaceType::EmitterPlane: return "#999999";
-    case SurfaceType::PolygonBoundary: return "#000000";
+    case SurfaceType::D0Contact:
+      return "#7b3294";
+    case SurfaceType::EmitterVertexEdge:
+      return "#d7191c";
+    case SurfaceType::EmitterEdgeVertex:
+      return "#2c7bb6";
+    case SurfaceType::NonEmitterEV:
+      return "#1a9641";
+    case SurfaceType::EeEE:
+      return "#fdae61";
+    case SurfaceType::EEE:
+      return "#e7298a";
+    case SurfaceType::EmitterPlane:
+      return "#999999";
+    case SurfaceType::PolygonBoundary:
+      return "#000000";
   }
   return "#888888";
 }
 
 const char* svg_colour(FaceClass c) {
   switch (c) {
-    case FaceClass::Unknown: return "none";
-    case FaceClass::Light: return "#fff6c8";
-    case FaceClass::Penumbra: return "#b4b4b4";
-    case FaceClass::Umbra: return "#4a4a4a";
+    case FaceClass::Unknown:
+      return "none";
+    case FaceClass::Light:
+      return "#fff6c8";
+    case FaceClass::Penumbra:
+      return "#b4b4b4";
+    case FaceClass::Umbra:
+      return "#4a4a4a";
   }
   return "none";
 }
@@ -60,7 +71,10 @@ std::string mesh_to_svg(const ReceiverMesh& m, const SvgOptions& opt) {
     const GeneratorList& g = m.generators(EdgeHandle(e));
     SurfaceType t = g.empty() ? SurfaceType::PolygonBoundary : g.front().type;
     for (const Generator& x : g)
-      if (x.type != SurfaceType::PolygonBoundary) { t = x.type; break; }
+      if (x.type != SurfaceType::PolygonBoundary) {
+        t = x.type;
+        break;
+      }
     pts.clear();
     m.curve(EdgeHandle(e)).polyline(pts, opt.samples_per_arc);
     o << "<path stroke=\"" << svg_colour(t) << "\" stroke-width=\"" << opt.stroke_px << "\" d=\"";

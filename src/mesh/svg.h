@@ -9,7 +9,7 @@
 namespace penumbra {
 
 struct SvgOptions {
-  double width_px = 800;   // picture width; height follows the receiver's aspect ratio
+  double width_px = 800;  // picture width; height follows the receiver's aspect ratio
   int samples_per_arc = 48;
   double stroke_px = 1.2;
   bool legend = true;

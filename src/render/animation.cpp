@@ -1,7 +1,7 @@
 #include "render/animation.h"
 
-#include <chrono>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <ctime>
 #include <sstream>
@@ -45,12 +45,11 @@ LightPath parse_light_path(const std::string& text) {
       double x = NAN;
       try {
         x = std::stod(part, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
+      } catch (const std::exception&) { used = 0; }
       // stod skips leading blanks; trailing characters make the number invalid.
       if (used == 0 || part.find_first_not_of(" \t", used) != std::string::npos || !std::isfinite(x))
-        throw InputError("--path: keyframe " + std::to_string(i) + " '" + key + "': '" + part + "' is not a finite number");
+        throw InputError("--path: keyframe " + std::to_string(i) + " '" + key + "': '" + part +
+                         "' is not a finite number");
       v.push_back(x);
     }
     if (v.size() != 3 || (!key.empty() && key.back() == ','))
@@ -101,8 +100,10 @@ EmitterId find_emitter(const Scene& scene, const std::string& spec) {
 
 Animation::Animation(const Scene& scene, const AnimationOptions& o) : scene_(scene), options_(o) {
   const std::string& m = o.render.method;
-  if (m != "mesh" && m != "explicit" && m != "mc") throw InputError("animate: unknown method '" + m + "' (mesh, explicit or mc)");
-  if (o.emitter < 0 || o.emitter >= EmitterId(scene.emitters.size())) throw InputError("animate: no emitter " + std::to_string(o.emitter));
+  if (m != "mesh" && m != "explicit" && m != "mc")
+    throw InputError("animate: unknown method '" + m + "' (mesh, explicit or mc)");
+  if (o.emitter < 0 || o.emitter >= EmitterId(scene.emitters.size()))
+    throw InputError("animate: no emitter " + std::to_string(o.emitter));
   if (o.frames < 1) throw InputError("--frames: must be at least 1");
   if (o.path.keys.empty()) throw InputError("--path: no keyframes");
   // The primary hits of every sample are kept (56 bytes each, the filter's band included).

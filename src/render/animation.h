@@ -57,13 +57,13 @@ struct AnimationOptions {
 // One frame's phases (seconds) and counts.
 struct FrameStats {
   Vec3 offset = Vec3::Zero();
-  double move_s = 0;      // the scene with the emitter moved
+  double move_s = 0;       // the scene with the emitter moved
   double receivers_s = 0;  // mesh: the rest (receiver records, emitter-plane traces, the estimator's face tables)
   double wedges_s = 0, cast_s = 0, insert_s = 0;  // mesh: paper §3.2
-  double backprojection_s = 0;  // mesh: the faces' backprojections and classes (§4.1)
-  double shading_s = 0;         // estimator set-up and the pixel loop over the cached hits
-  double total_s = 0;           // all of the above
-  double cpu_s = 0;             // process CPU time over the frame, all threads (std::clock)
+  double backprojection_s = 0;                    // mesh: the faces' backprojections and classes (§4.1)
+  double shading_s = 0;                           // estimator set-up and the pixel loop over the cached hits
+  double total_s = 0;                             // all of the above
+  double cpu_s = 0;                               // process CPU time over the frame, all threads (std::clock)
   MeshingStats mesh;
   BackprojectionStats bp;
   RenderStats render;

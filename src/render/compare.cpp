@@ -10,8 +10,8 @@ namespace penumbra {
 
 ImageDifference compare_images(const Image& a, const Image& b, const std::vector<bool>* exclude) {
   if (a.width() != b.width() || a.height() != b.height())
-    throw InputError("images differ in size (" + std::to_string(a.width()) + "x" + std::to_string(a.height()) + " and " +
-                     std::to_string(b.width()) + "x" + std::to_string(b.height()) + ")");
+    throw InputError("images differ in size (" + std::to_string(a.width()) + "x" + std::to_string(a.height()) +
+                     " and " + std::to_string(b.width()) + "x" + std::to_string(b.height()) + ")");
   ImageDifference d;
   double sum_sq = 0;
   for (size_t i = 0; i < a.pixels().size(); ++i) {

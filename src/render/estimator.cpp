@@ -23,7 +23,8 @@ class ExplicitEstimator final : public IrradianceEstimator {
   }
   // Region: the backprojection signatures of all emitters, hashed (same polygon + same
   // signatures = same combinatorics of the visible part: no discontinuity edge was told apart).
-  SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample&, Pcg32&, EstimatorCounters& counters) const override {
+  SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample&, Pcg32&,
+                                 EstimatorCounters& counters) const override {
     return shade_with_region([&](uint64_t* region) { return shade(x, counters, region); });
   }
 

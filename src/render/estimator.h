@@ -25,7 +25,7 @@ struct ShadingPoint {
 };
 
 struct Estimate {
-  RGB value = RGB::Zero();   // irradiance E, summed over emitters
+  RGB value = RGB::Zero();    // irradiance E, summed over emitters
   RGB stderr_ = RGB::Zero();  // standard error (0 for exact methods)
 };
 

@@ -26,8 +26,8 @@ std::unique_ptr<IrradianceEstimator> make_interp_estimator(const InterpolantSet&
   return std::make_unique<InterpEstimator>(set);
 }
 
-std::unique_ptr<IrradianceEstimator> InterpForRendering::build(const Scene& scene, const RayTracer& tracer, BpMethod method,
-                                                               const InterpolantOptions& options) {
+std::unique_ptr<IrradianceEstimator> InterpForRendering::build(const Scene& scene, const RayTracer& tracer,
+                                                               BpMethod method, const InterpolantOptions& options) {
   mesh.build(scene, tracer, method, options.threads);
   interpolants = InterpolantSet::build(mesh.dm, mesh.bps, options, &stats);
   return make_interp_estimator(interpolants);

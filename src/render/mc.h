@@ -45,7 +45,8 @@ class MonteCarloEstimator final : public IrradianceEstimator {
   std::vector<EmitterSampler> samplers_;
   // Eq. 1's integrand for the light point (u, v) of emitter k, divided by its density: A cos cos / r^2
   // (0 when facing away or occluded).
-  double sample_emitter(size_t k, const Vec3& origin, const Vec3& n, double u, double v, EstimatorCounters& counters) const;
+  double sample_emitter(size_t k, const Vec3& origin, const Vec3& n, double u, double v,
+                        EstimatorCounters& counters) const;
 };
 
 }  // namespace penumbra

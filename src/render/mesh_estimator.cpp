@@ -2,9 +2,9 @@
 
 #include <tbb/enumerable_thread_specific.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <algorithm>
 
 #include "backprojection/classify.h"
 #include "geometry/predicates.h"
@@ -15,7 +15,9 @@ FaceHandle locate_face(const ReceiverMesh& m, const Vec2& p, FaceHandle hint, Lo
   const LocateResult r = m.locate(p, hint, scratch);
   FaceHandle f;
   switch (r.kind) {
-    case LocateResult::Kind::Face: f = r.face; break;
+    case LocateResult::Kind::Face:
+      f = r.face;
+      break;
     case LocateResult::Kind::Edge:
       f = m.face(r.halfedge);
       if (f == m.unbounded_face()) f = m.neighbour(r.halfedge);
@@ -54,7 +56,8 @@ class MeshEstimator final : public IrradianceEstimator {
         for (HalfedgeHandle h : m.boundary_halfedges(FaceHandle(f))) {
           if (!m.curve(m.edge(h)).is_segment()) g.straight = false;
           const int nb = m.neighbour(h).i;
-          if (nb > 0 && std::find(g.neighbours.begin(), g.neighbours.end(), nb) == g.neighbours.end()) g.neighbours.push_back(nb);
+          if (nb > 0 && std::find(g.neighbours.begin(), g.neighbours.end(), nb) == g.neighbours.end())
+            g.neighbours.push_back(nb);
         }
         g.loops = m.boundary_polylines(FaceHandle(f), 1);
         for (const auto& l : g.loops)
@@ -69,7 +72,8 @@ class MeshEstimator final : public IrradianceEstimator {
   }
   // Region: the face found on each emitter's receiver mesh (paper §5.1: irradiance is smooth
   // inside a face of the discontinuity mesh).
-  SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample&, Pcg32&, EstimatorCounters& counters) const override {
+  SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample&, Pcg32&,
+                                 EstimatorCounters& counters) const override {
     return shade_with_region([&](uint64_t* region) { return shade(x, counters, region); });
   }
 
@@ -154,19 +158,21 @@ class MeshEstimator final : public IrradianceEstimator {
   const MeshBackprojections& bps_;
   BackprojectionEvaluator eval_;
   mutable tbb::enumerable_thread_specific<Local> local_;
-  std::vector<std::vector<FaceGeom>> faces_;       // per record, per face
-  std::vector<Vec2> centroid_;                     // per record: of the outline's vertices
-  std::vector<double> size_;                       // per record: the outline's box diagonal
+  std::vector<std::vector<FaceGeom>> faces_;  // per record, per face
+  std::vector<Vec2> centroid_;                // per record: of the outline's vertices
+  std::vector<double> size_;                  // per record: the outline's box diagonal
 };
 
 }  // namespace
 
-std::unique_ptr<IrradianceEstimator> MeshForRendering::build(const Scene& scene, const RayTracer& tracer, BpMethod method,
-                                                             int threads, const MeshingSceneIndex* index) {
+std::unique_ptr<IrradianceEstimator> MeshForRendering::build(const Scene& scene, const RayTracer& tracer,
+                                                             BpMethod method, int threads,
+                                                             const MeshingSceneIndex* index) {
   const auto t0 = std::chrono::steady_clock::now();
   MeshingOptions mo;
   mo.threads = threads;
-  dm = index ? build_discontinuity_mesh(scene, *index, mo, &mesh_stats) : build_discontinuity_mesh(scene, mo, &mesh_stats);
+  dm = index ? build_discontinuity_mesh(scene, *index, mo, &mesh_stats)
+             : build_discontinuity_mesh(scene, mo, &mesh_stats);
   mesh_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   bps = compute_backprojections(dm, tracer, method, threads, &bp_stats);
   return make_mesh_estimator(scene, dm, bps);

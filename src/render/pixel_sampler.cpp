@@ -76,7 +76,8 @@ PixelSampler::PixelSampler(int n, uint64_t seed) : n_(n), seed_(seed) {
 }
 
 uint32_t PixelSampler::scramble_key(int x, int y, int dim, uint32_t salt) const {
-  return uint32_t(mix64(seed_ ^ mix64((uint64_t(uint32_t(x)) << 32 | uint32_t(y)) ^ mix64(uint64_t(dim) << 32 | salt))));
+  return uint32_t(
+      mix64(seed_ ^ mix64((uint64_t(uint32_t(x)) << 32 | uint32_t(y)) ^ mix64(uint64_t(dim) << 32 | salt))));
 }
 
 double PixelSampler::point(int i, int dim, uint32_t key) const {

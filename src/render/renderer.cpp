@@ -5,9 +5,9 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include <chrono>
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <vector>
 
@@ -24,7 +24,8 @@
 
 namespace penumbra {
 
-bool shading_point_from_hit(const Scene& scene, PolygonId polygon, const Vec3& p, const Vec3& ray_dir, ShadingPoint& out) {
+bool shading_point_from_hit(const Scene& scene, PolygonId polygon, const Vec3& p, const Vec3& ray_dir,
+                            ShadingPoint& out) {
   const Polygon& poly = scene.polygons[polygon];
   Vec3 n = poly.normal;
   if (n.dot(ray_dir) > 0) {
@@ -58,7 +59,9 @@ RGB emitter_seen(const Scene& scene, const Vec3& origin, const Vec3& dir, double
 
 namespace {
 
-uint64_t mix_region(uint64_t a, uint64_t b) { return (a ^ (b + 0x9e3779b97f4a7c15ULL + (a << 6) + (a >> 2))) * 0x100000001b3ULL; }
+uint64_t mix_region(uint64_t a, uint64_t b) {
+  return (a ^ (b + 0x9e3779b97f4a7c15ULL + (a << 6) + (a >> 2))) * 0x100000001b3ULL;
+}
 
 // Regions of samples that see no receiver: they are constant over any pixel they fill.
 constexpr uint64_t kRegionMiss = 0x51ed27a1ULL, kRegionBack = 0x7f4a7c15ULL, kRegionEmitter = 0x2545f491ULL;
@@ -113,8 +116,10 @@ std::vector<bool> emitter_pixel_mask(const Scene& scene, const Camera& cam, int 
     }
     if (!(lo[0] <= hi[0])) continue;
     const auto clampi = [](double v, int n) { return int(std::clamp(v, -1.0, double(n))); };
-    const int x0 = std::max(0, clampi(std::floor(lo[0]), width) - grow), x1 = std::min(width - 1, clampi(std::floor(hi[0]), width) + grow);
-    const int y0 = std::max(0, clampi(std::floor(lo[1]), height) - grow), y1 = std::min(height - 1, clampi(std::floor(hi[1]), height) + grow);
+    const int x0 = std::max(0, clampi(std::floor(lo[0]), width) - grow),
+              x1 = std::min(width - 1, clampi(std::floor(hi[0]), width) + grow);
+    const int y0 = std::max(0, clampi(std::floor(lo[1]), height) - grow),
+              y1 = std::min(height - 1, clampi(std::floor(hi[1]), height) + grow);
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) mask[size_t(y) * width + x] = true;
   }
@@ -139,9 +144,9 @@ SampledWindow sampled_window(const RenderOptions& o) {
   w.ox = cropped ? o.crop.x : 0, w.oy = cropped ? o.crop.y : 0;
   w.W = cropped ? o.crop.width : o.width, w.H = cropped ? o.crop.height : o.height;
   if (cropped && (w.ox < 0 || w.oy < 0 || w.W <= 0 || w.H <= 0 || w.ox + w.W > o.width || w.oy + w.H > o.height))
-    throw InputError("render: crop window " + std::to_string(w.W) + "x" + std::to_string(w.H) + " at " + std::to_string(w.ox) +
-                     "," + std::to_string(w.oy) + " is not inside the " + std::to_string(o.width) + "x" +
-                     std::to_string(o.height) + " image");
+    throw InputError("render: crop window " + std::to_string(w.W) + "x" + std::to_string(w.H) + " at " +
+                     std::to_string(w.ox) + "," + std::to_string(w.oy) + " is not inside the " +
+                     std::to_string(o.width) + "x" + std::to_string(o.height) + " image");
   w.reach = o.filter.reach();
   w.ring = w.reach + 1;
   w.rows = w.H + 2 * w.reach, w.cols = w.W + 2 * w.reach;
@@ -166,9 +171,10 @@ Ray primary_ray(const PinholeCamera& camera, const PixelSampler& sampler, const 
 }  // namespace
 
 bool PrimaryHits::matches(const RenderOptions& o) const {
-  return !samples_.empty() && o.width == key_.width && o.height == key_.height && o.spp == key_.spp && o.seed == key_.seed &&
-         o.camera == key_.camera && o.filter.reach() == key_.filter.reach() && o.crop.x == key_.crop.x &&
-         o.crop.y == key_.crop.y && o.crop.width == key_.crop.width && o.crop.height == key_.crop.height;
+  return !samples_.empty() && o.width == key_.width && o.height == key_.height && o.spp == key_.spp &&
+         o.seed == key_.seed && o.camera == key_.camera && o.filter.reach() == key_.filter.reach() &&
+         o.crop.x == key_.crop.x && o.crop.y == key_.crop.y && o.crop.width == key_.crop.width &&
+         o.crop.height == key_.crop.height;
 }
 
 PrimaryHits trace_primary_hits(const Scene& scene, const RayTracer& tracer, const RenderOptions& o) {
@@ -200,8 +206,8 @@ PrimaryHits trace_primary_hits(const Scene& scene, const RayTracer& tracer, cons
   return g;
 }
 
-Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* estimator,
-             const RenderOptions& o, RenderStats* stats, const PrimaryHits* hits) {
+Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* estimator, const RenderOptions& o,
+             RenderStats* stats, const PrimaryHits* hits) {
   const SampledWindow win = sampled_window(o);
   const PinholeCamera camera = render_camera(scene, o);
   if (hits && !hits->matches(o)) throw std::logic_error("render: the primary hits were traced with other options");
@@ -273,7 +279,9 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
     if (!estimator->exact())
       for (size_t k = 0; k < emitters; ++k) local.light_uv[k] = sampler.light(px + ox, py + oy, i, int(k));
     // A stream per (pixel, sample) for estimators that draw their own numbers.
-    Pcg32 rng(o.seed, (uint64_t(uint32_t(py + oy + reach)) << 40 ^ uint64_t(uint32_t(px + ox + reach)) << 20) * uint64_t(n) + uint64_t(i));
+    Pcg32 rng(o.seed,
+              (uint64_t(uint32_t(py + oy + reach)) << 40 ^ uint64_t(uint32_t(px + ox + reach)) << 20) * uint64_t(n) +
+                  uint64_t(i));
     const SampleEstimate se = estimator->estimate_sample(sp, PixelSample{local.light_uv}, rng, local.c);
     out.value = o.quantity == Quantity::Radiance ? RGB(rho * se.estimate.value / M_PI) : se.estimate.value;
     out.region = se.region == kNoRegion ? kNoRegion : mix_region(se.region, side);
@@ -361,7 +369,8 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
           if (in_cell(i)) (m < kAdaptiveStart ? own[size_t(m)] = i : 0), ++m;
         // (The pixel itself, level 0, was found not smooth already.)
         bool smooth_cell = level > 0 && m == kAdaptiveStart && smp[size_t(own[0])].region != kNoRegion;
-        for (int k = 1; k < m && smooth_cell; ++k) smooth_cell = smp[size_t(own[size_t(k)])].region == smp[size_t(own[0])].region;
+        for (int k = 1; k < m && smooth_cell; ++k)
+          smooth_cell = smp[size_t(own[size_t(k)])].region == smp[size_t(own[0])].region;
         const uint64_t region = m ? smp[size_t(own[0])].region : kNoRegion;
         for (int i = 0; i < n && smooth_cell; ++i)
           if (taken[size_t(i)] && inside(smp[size_t(i)].pos - Vec2(px, py), x0, y0, size, size))
@@ -407,7 +416,8 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
           if (adaptive) {
             const FirstSample* f = first_of(px, py);
             for (; have < start; ++have)
-              smp[size_t(have)] = {Vec2(px, py) + sampler.position(key, have), f[have].value.cast<double>(), f[have].region};
+              smp[size_t(have)] = {Vec2(px, py) + sampler.position(key, have), f[have].value.cast<double>(),
+                                   f[have].region};
           }
           std::fill(local.acc.begin(), local.acc.end(), 0.0);
           // Splat (pbrt-v3 Film::AddSample) samples [0, m), first in double for this pixel.

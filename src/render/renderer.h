@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "render/image.h"
 #include "render/estimator.h"
+#include "render/image.h"
 #include "render/pixel_sampler.h"
 
 namespace penumbra {
@@ -34,10 +34,12 @@ inline constexpr int kImageSpp = 64;
 struct RenderOptions {
   std::string method = "explicit";  // explicit | mc | mesh | primary
   int width = 512, height = 512;
-  int spp = 1;             // samples per pixel, every method (the CLI's default: kImageSpp)
-  PixelFilter filter;      // pbrt's box of radius 0.5 by default
-  bool adaptive = true;    // only where the estimator reports regions
-  struct Crop { int x = 0, y = 0, width = 0, height = 0; } crop;  // width 0: the whole image
+  int spp = 1;           // samples per pixel, every method (the CLI's default: kImageSpp)
+  PixelFilter filter;    // pbrt's box of radius 0.5 by default
+  bool adaptive = true;  // only where the estimator reports regions
+  struct Crop {
+    int x = 0, y = 0, width = 0, height = 0;
+  } crop;              // width 0: the whole image
   std::string camera;  // empty: the scene's first camera
   int threads = 0;     // 0: all cores
   uint64_t seed = 1;
@@ -49,9 +51,9 @@ struct RenderStats {
   double render_s = 0;  // pixel loop only
   long primary_rays = 0;
   long hits = 0;
-  long samples = 0;          // pixel samples shaded (primary rays)
-  long pixels_sampled = 0;   // image pixels plus the border band the filter reaches
-  long pixels_refined = 0;   // adaptive: pixels that took more than their first samples
+  long samples = 0;         // pixel samples shaded (primary rays)
+  long pixels_sampled = 0;  // image pixels plus the border band the filter reaches
+  long pixels_refined = 0;  // adaptive: pixels that took more than their first samples
   EstimatorCounters counters;
   double samples_per_pixel() const { return pixels_sampled ? double(samples) / double(pixels_sampled) : 0.0; }
 };
@@ -61,7 +63,8 @@ inline constexpr int kAdaptiveStart = 4;
 
 // The receiving side of a primary hit: the polygon normal facing the ray, or nothing when the
 // ray sees the back of a one-sided polygon (which then stays black).
-bool shading_point_from_hit(const Scene& scene, PolygonId polygon, const Vec3& p, const Vec3& ray_dir, ShadingPoint& out);
+bool shading_point_from_hit(const Scene& scene, PolygonId polygon, const Vec3& p, const Vec3& ray_dir,
+                            ShadingPoint& out);
 
 // Radiance of the first emitter front face hit before distance `tmax`, or zero.
 RGB emitter_seen(const Scene& scene, const Vec3& origin, const Vec3& dir, double tmax);
@@ -81,9 +84,9 @@ std::vector<bool> emitter_pixel_mask(const Scene& scene, const Camera& camera, i
 class PrimaryHits {
  public:
   struct Sample {
-    Vec3 dir;       // unit, from the camera's eye
-    Vec2 pos;       // in window coordinates (render's splatting)
-    double t;       // INFINITY: the ray hits nothing
+    Vec3 dir;           // unit, from the camera's eye
+    Vec2 pos;           // in window coordinates (render's splatting)
+    double t;           // INFINITY: the ray hits nothing
     PolygonId polygon;  // -1: the ray hits nothing
   };
   PrimaryHits() = default;

@@ -44,8 +44,8 @@ Bounds3 bounds_of(const std::vector<Vec3>& v) {
 }
 
 bool on_segment(const Vec2& a, const Vec2& b, const Vec2& p) {
-  return std::min(a.x(), b.x()) <= p.x() && p.x() <= std::max(a.x(), b.x()) &&
-         std::min(a.y(), b.y()) <= p.y() && p.y() <= std::max(a.y(), b.y());
+  return std::min(a.x(), b.x()) <= p.x() && p.x() <= std::max(a.x(), b.x()) && std::min(a.y(), b.y()) <= p.y() &&
+         p.y() <= std::max(a.y(), b.y());
 }
 
 // Closed segments ab and cd share a point (exact orientations).
@@ -80,8 +80,7 @@ std::string self_intersection(const std::vector<Vec2>& p) {
     const Vec2 &a = p[i], &b = p[(i + 1) % n], &c = p[(i + 2) % n];
     // Adjacent edges folding back on themselves (a zero-width spike).
     if (orient2d(a, b, c) == 0 && (b - a).dot(c - b) < 0)
-      return "self-intersecting (edges " + std::to_string(i) + " and " + std::to_string((i + 1) % n) +
-             " fold back)";
+      return "self-intersecting (edges " + std::to_string(i) + " and " + std::to_string((i + 1) % n) + " fold back)";
     for (size_t j = i + 2; j < n; ++j) {
       if (i == 0 && j == n - 1) continue;  // adjacent through the wrap-around
       if (segments_meet(a, b, p[j], p[(j + 1) % n]))
@@ -110,12 +109,10 @@ std::string check_polygon(const std::vector<Vec3>& in, Checked& out) {
   const double rep = 1e-9 * size;
   for (const Vec3& p : in)
     if (out.vertices.empty() || (p - out.vertices.back()).norm() > rep) out.vertices.push_back(p);
-  while (out.vertices.size() > 1 && (out.vertices.back() - out.vertices.front()).norm() <= rep)
-    out.vertices.pop_back();
+  while (out.vertices.size() > 1 && (out.vertices.back() - out.vertices.front()).norm() <= rep) out.vertices.pop_back();
   out.dropped = static_cast<int>(in.size() - out.vertices.size());
   const auto& v = out.vertices;
-  if (v.size() < 3)
-    return "fewer than 3 distinct vertices (" + std::to_string(v.size()) + " after dropping repeats)";
+  if (v.size() < 3) return "fewer than 3 distinct vertices (" + std::to_string(v.size()) + " after dropping repeats)";
   Vec3 n = newell(v);
   const double area = 0.5 * n.norm();
   if (!(area > SceneBuilder::kAreaRelTol * size * size)) {
@@ -288,8 +285,7 @@ void SceneBuilder::add_polygon(ObjectId object, const std::vector<Vec3>& vertice
   ++polygons_per_object_[object];
 }
 
-void SceneBuilder::add_polygon_lenient(ObjectId object, const std::vector<Vec3>& vertices,
-                                              const std::string& where) {
+void SceneBuilder::add_polygon_lenient(ObjectId object, const std::vector<Vec3>& vertices, const std::string& where) {
   if (object < 0 || object >= object_count()) throw std::logic_error("SceneBuilder: bad object id");
   Checked c;
   const std::string problem = check_polygon(vertices, c);
@@ -343,7 +339,8 @@ void SceneBuilder::add_hexahedron(ObjectId object, const Vec3 (&c)[8], const std
                                        {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (int i = 0; i < 6; ++i) {
     const auto& f = kFaces[i];
-    add_polygon(object, {c[f[0]], c[f[1]], c[f[2]], c[f[3]]}, where.empty() ? "" : where + " face " + std::to_string(i));
+    add_polygon(object, {c[f[0]], c[f[1]], c[f[2]], c[f[3]]},
+                where.empty() ? "" : where + " face " + std::to_string(i));
   }
 }
 
@@ -352,8 +349,7 @@ void SceneBuilder::add_box(ObjectId object, const Vec3& lo, const Vec3& hi, cons
   if (!finite(lo) || !finite(hi)) fail(at, "box corner has a non-finite coordinate (NaN or inf)");
   if (!(lo.array() < hi.array()).all()) fail(at, "box min must be below max on every axis (zero volume)");
   Vec3 c[8];
-  for (int i = 0; i < 8; ++i)
-    c[i] = Vec3(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
+  for (int i = 0; i < 8; ++i) c[i] = Vec3(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
   add_hexahedron(object, c, where);
 }
 
@@ -390,9 +386,11 @@ void SceneBuilder::add_camera(const Camera& camera) {
   if (!finite(camera.eye) || !finite(camera.target) || !finite(camera.up) || !std::isfinite(camera.fov_deg))
     fail("camera '" + camera.name + "'", "non-finite value");
   if ((camera.target - camera.eye).norm() <= 0) fail("camera '" + camera.name + "'", "eye and target coincide");
-  if ((camera.target - camera.eye).cross(camera.up).norm() <= 1e-12 * (camera.target - camera.eye).norm() * camera.up.norm())
+  if ((camera.target - camera.eye).cross(camera.up).norm() <=
+      1e-12 * (camera.target - camera.eye).norm() * camera.up.norm())
     fail("camera '" + camera.name + "'", "up is parallel to the view direction (or zero)");
-  if (!(camera.fov_deg > 0 && camera.fov_deg < 180)) fail("camera '" + camera.name + "'", "fov_deg must be in (0, 180)");
+  if (!(camera.fov_deg > 0 && camera.fov_deg < 180))
+    fail("camera '" + camera.name + "'", "fov_deg must be in (0, 180)");
   scene_.cameras.push_back(camera);
 }
 
@@ -496,22 +494,30 @@ void SceneBuilder::drop_emitters_facing_away(double tol) {
     for (const Polygon& p : s.polygons) {
       bool in_front = false;
       for (VertexId v : p.vertices)
-        if (e.normal.dot(s.vertices[v]) - e.offset > tol) { in_front = true; break; }
+        if (e.normal.dot(s.vertices[v]) - e.offset > tol) {
+          in_front = true;
+          break;
+        }
       if (!in_front) continue;
       bool sees = s.objects[p.object].two_sided;
       for (size_t i = 0; !sees && i < e.vertices.size(); ++i)
         if (p.normal.dot(e.vertices[i]) - p.offset > tol) sees = true;
-      if (sees) { faces = true; break; }
+      if (sees) {
+        faces = true;
+        break;
+      }
     }
-    if (faces) facing.push_back(std::move(e));
-    else if (away++ == 0) first_away = e.name;
+    if (faces)
+      facing.push_back(std::move(e));
+    else if (away++ == 0)
+      first_away = e.name;
   }
   // A light that faces no receiver lights nothing: the back faces of a closed light box, or a
   // reversed winding. Skipped with one warning; a scene left without any light is an error.
-  const std::string away_problem = "faces no receiver polygon (check its vertex order: it emits on its counter-clockwise side)";
+  const std::string away_problem =
+      "faces no receiver polygon (check its vertex order: it emits on its counter-clockwise side)";
   if (facing.empty()) fail("emitter '" + first_away + "'", away_problem + "; no emitter is left");
-  if (away > 0)
-    warn(std::to_string(away) + " emitter(s) skipped, first: emitter '" + first_away + "' " + away_problem);
+  if (away > 0) warn(std::to_string(away) + " emitter(s) skipped, first: emitter '" + first_away + "' " + away_problem);
   s.emitters = std::move(facing);
 }
 
@@ -542,8 +548,8 @@ void SceneBuilder::warn_emitters_on_receivers(double diag, double tol) {
           overlap = orient2d(a, b, c) * orient2d(a, b, d) < 0 && orient2d(c, d, a) * orient2d(c, d, b) < 0;
         }
       if (overlap) {
-        warn("emitter '" + e.name + "' lies on polygon " + std::to_string(pi) + " of object '" + s.objects[p.object].name +
-             "' (coplanar and overlapping); move the light slightly off the surface");
+        warn("emitter '" + e.name + "' lies on polygon " + std::to_string(pi) + " of object '" +
+             s.objects[p.object].name + "' (coplanar and overlapping); move the light slightly off the surface");
         break;
       }
     }
@@ -621,7 +627,8 @@ std::vector<std::pair<ObjectId, ObjectId>> interpenetrating_objects(const Scene&
     const Vec3 lo = pb[p].lo - Vec3::Constant(tol), hi = pb[p].hi + Vec3::Constant(tol);
     for (int z = cell_of(lo, 2); z <= cell_of(hi, 2); ++z)
       for (int y = cell_of(lo, 1); y <= cell_of(hi, 1); ++y)
-        for (int x = cell_of(lo, 0); x <= cell_of(hi, 0); ++x) grid[index(x, y, z)].push_back(static_cast<PolygonId>(p));
+        for (int x = cell_of(lo, 0); x <= cell_of(hi, 0); ++x)
+          grid[index(x, y, z)].push_back(static_cast<PolygonId>(p));
   }
   std::vector<int> stamp(s.polygons.size(), -1);
   std::map<std::pair<ObjectId, ObjectId>, bool> found;
@@ -642,7 +649,8 @@ std::vector<std::pair<ObjectId, ObjectId>> interpenetrating_objects(const Scene&
             if (poly.object == e.object) continue;
             const auto key = std::minmax(e.object, poly.object);
             if (found.count(key)) continue;
-            if ((eb.lo.array() > pb[p].hi.array() + tol).any() || (eb.hi.array() < pb[p].lo.array() - tol).any()) continue;
+            if ((eb.lo.array() > pb[p].hi.array() + tol).any() || (eb.hi.array() < pb[p].lo.array() - tol).any())
+              continue;
             const double da = poly.normal.dot(a) - poly.offset, db = poly.normal.dot(b) - poly.offset;
             if (!((da > tol && db < -tol) || (da < -tol && db > tol))) continue;
             const Vec3 x3 = a + (b - a) * (da / (da - db));
@@ -733,7 +741,8 @@ std::vector<std::pair<ObjectId, ObjectId>> objects_inside_solids(const Scene& s,
     for (auto it = first; it != order.end() && ob[*it].lo.x() <= ob[b].hi.x() + tol; ++it) {
       const int a = *it;
       if (a == b || ob[a].empty()) continue;
-      if ((ob[a].lo.array() < ob[b].lo.array() - tol).any() || (ob[a].hi.array() > ob[b].hi.array() + tol).any()) continue;
+      if ((ob[a].lo.array() < ob[b].lo.array() - tol).any() || (ob[a].hi.array() > ob[b].hi.array() + tol).any())
+        continue;
       // A vertex of a strictly inside b (not on b's surface) means their volumes overlap.
       const Object& oa = s.objects[a];
       int tested = 0;
@@ -742,7 +751,10 @@ std::vector<std::pair<ObjectId, ObjectId>> objects_inside_solids(const Scene& s,
         const Vec3 q = s.vertex(s.polygons[oa.polygons[k]], 0);
         bool on_surface = false;
         for (PolygonId pid : s.objects[b].polygons)
-          if (on_polygon(s, s.polygons[pid], q, tol) != 0) { on_surface = true; break; }
+          if (on_polygon(s, s.polygons[pid], q, tol) != 0) {
+            on_surface = true;
+            break;
+          }
         if (on_surface) continue;
         ++tested;
         for (const Vec3& d : dirs) {
@@ -841,7 +853,8 @@ std::vector<MergedFace> merge_coplanar_faces(const std::vector<std::vector<Vec3>
     std::rotate(loop.begin(), std::min_element(loop.begin(), loop.end()), loop.end());
     std::vector<Vec3> poly;
     for (size_t i = 0; i < loop.size(); ++i) {
-      const Vec3 &a = pts[loop[(i + loop.size() - 1) % loop.size()]], &b = pts[loop[i]], &c = pts[loop[(i + 1) % loop.size()]];
+      const Vec3 &a = pts[loop[(i + loop.size() - 1) % loop.size()]], &b = pts[loop[i]],
+                 &c = pts[loop[(i + 1) % loop.size()]];
       const Vec3 u = b - a, w = c - b;
       if (u.cross(w).norm() <= 1e-12 * u.norm() * w.norm() && u.dot(w) > 0) continue;
       poly.push_back(b);

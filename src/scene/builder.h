@@ -71,7 +71,11 @@ class SceneBuilder {
   void warn_interpenetration(double diag, double tol);
 
   std::string source_;
-  struct RawPolygon { ObjectId object; std::vector<Vec3> vertices; std::string where; };
+  struct RawPolygon {
+    ObjectId object;
+    std::vector<Vec3> vertices;
+    std::string where;
+  };
   std::vector<RawPolygon> raw_;
   std::vector<int> polygons_per_object_;
   bool check_interpenetration_ = true;

@@ -53,7 +53,8 @@ Scene make_simple() {
   p.box_object("parallelepiped", RGB::Constant(0.6), {-0.6, -0.4, 1.0}, {0.6, 0.4, 1.5});
   // Light at z = 3, beyond the box on both of its horizontal axes (u > 0.6, v > 0.4 in the box
   // frame) and above its top: no face plane cuts it. Clockwise seen from above = facing down.
-  b.add_emitter("light", {p.at({1.2, 0.9, 3.0}), p.at({1.4, 1.5, 3.0}), p.at({1.8, 1.0, 3.0})}, RGB::Constant(10.0), "");
+  b.add_emitter("light", {p.at({1.2, 0.9, 3.0}), p.at({1.4, 1.5, 3.0}), p.at({1.8, 1.0, 3.0})}, RGB::Constant(10.0),
+                "");
   b.add_camera(camera("default", {0.5, -8.0, 5.0}, {0.0, 0.0, 0.6}, Vec3::UnitZ(), 45));
   return b.build();
 }
@@ -76,7 +77,8 @@ Scene make_table() {
   Parts q{b};
   q.xf = place(2.3, 1.9, 20);
   q.box_object("book", RGB(0.6, 0.1, 0.1), {-0.15, -0.11, 0.77}, {0.15, 0.11, 0.81});
-  p.extrude(p.object("wedge", RGB(0.3, 0.4, 0.6)), {{2.6, 2.2, 0.77}, {2.9, 2.2, 0.77}, {2.6, 2.2, 0.95}}, {0, 0.15, 0});
+  p.extrude(p.object("wedge", RGB(0.3, 0.4, 0.6)), {{2.6, 2.2, 0.77}, {2.9, 2.2, 0.77}, {2.6, 2.2, 0.95}},
+            {0, 0.15, 0});
   builtin::add_ceiling_light(b, "ceiling-light", 2.1, 2.7, 1.9, 2.3, 2.99, RGB::Constant(20.0));
   b.add_camera(camera("default", {2.5, 0.15, 1.7}, {2.5, 2.0, 0.6}, Vec3::UnitZ(), 60));
   return b.build();
@@ -110,7 +112,8 @@ Scene make_desks(const std::string& name, int desks, int chairs, double light_sc
     double x0 = 1.9, x1 = 2.9, y0 = 2.3, y1 = 2.8;
     if (desks != 1) x0 = 2.9, x1 = 4.1, y0 = 2.3, y1 = 2.9;
     if (light_scale != 1.0) {
-      const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1), rx = 0.5 * (x1 - x0) * light_scale, ry = 0.5 * (y1 - y0) * light_scale;
+      const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1), rx = 0.5 * (x1 - x0) * light_scale,
+                   ry = 0.5 * (y1 - y0) * light_scale;
       x0 = cx - rx, x1 = cx + rx, y0 = cy - ry, y1 = cy + ry;
     }
     builtin::add_ceiling_light(b, "ceiling-light", x0, x1, y0, y1, h - 0.01, RGB::Constant(15.0));
@@ -142,13 +145,18 @@ Scene make_cornell() {
     for (int j = 0; j < 3; ++j)
       for (int i = 0; i < 3; ++i) {
         if (i == 1 && j == 1) continue;  // the light's opening
-        b.add_polygon(o, {{xs[i], 548.8, zs[j]}, {xs[i + 1], 548.8, zs[j]}, {xs[i + 1], 548.8, zs[j + 1]}, {xs[i], 548.8, zs[j + 1]}}, "");
+        b.add_polygon(o,
+                      {{xs[i], 548.8, zs[j]},
+                       {xs[i + 1], 548.8, zs[j]},
+                       {xs[i + 1], 548.8, zs[j + 1]},
+                       {xs[i], 548.8, zs[j + 1]}},
+                      "");
       }
   }
   obj("back-wall", white, {{{549.6, 0, 559.2}, {0, 0, 559.2}, {0, 548.8, 559.2}, {556, 548.8, 559.2}}});
   obj("right-wall", green, {{{0, 0, 559.2}, {0, 0, 0}, {0, 548.8, 0}, {0, 548.8, 559.2}}});
-  obj("left-wall", red, {{{552.8, 0, 0}, {549.6, 0, 559.2}, {556, 548.8, 559.2}},
-                         {{552.8, 0, 0}, {556, 548.8, 559.2}, {556, 548.8, 0}}});
+  obj("left-wall", red,
+      {{{552.8, 0, 0}, {549.6, 0, 559.2}, {556, 548.8, 559.2}}, {{552.8, 0, 0}, {556, 548.8, 559.2}, {556, 548.8, 0}}});
   obj("short-block", white,
       {{{130, 165, 65}, {82, 165, 225}, {240, 165, 272}, {290, 165, 114}},
        {{290, 0, 114}, {290, 165, 114}, {240, 165, 272}, {240, 0, 272}},
@@ -161,8 +169,8 @@ Scene make_cornell() {
        {{472, 0, 406}, {472, 330, 406}, {314, 330, 456}, {314, 0, 456}},
        {{314, 0, 456}, {314, 330, 456}, {265, 330, 296}, {265, 0, 296}},
        {{265, 0, 296}, {265, 330, 296}, {423, 330, 247}, {423, 0, 247}}});
-  b.add_emitter("light", {{343, 548.8, 227}, {343, 548.8, 332}, {213, 548.8, 332}, {213, 548.8, 227}},
-                RGB(17, 12, 4), "");
+  b.add_emitter("light", {{343, 548.8, 227}, {343, 548.8, 332}, {213, 548.8, 332}, {213, 548.8, 227}}, RGB(17, 12, 4),
+                "");
   // Published camera: focal length 35 mm, film 25 mm: fov = 2 atan(12.5 / 35) = 39.3 degrees.
   b.add_camera(camera("default", {278, 273, -800}, {278, 273, 0}, Vec3::UnitY(), 39.3));
   return b.build();
@@ -187,8 +195,8 @@ Scene make_office(int n) {
   builtin::add_room(b, "room", kWall, {0, 0, 0}, {w, d, h}, 2 * cols, 2 * rows, cols, rows);
   for (int i = 0; i < n; ++i) {
     const int c = i % cols, r = i / cols;
-    const double turn = 20 * (hash01(2 * i + 1) - 0.5);         // desk: +-10 degrees
-    const double chair_turn = 50 * (hash01(2 * i + 2) - 0.5);   // chair: +-25 degrees
+    const double turn = 20 * (hash01(2 * i + 1) - 0.5);        // desk: +-10 degrees
+    const double chair_turn = 50 * (hash01(2 * i + 2) - 0.5);  // chair: +-25 degrees
     Parts p{b};
     // Desk centre (0.7, 0.35 local) at the cell's (1.25, 1.5).
     p.xf = place(c * cell + 1.25, r * cell + 1.5, turn) * Eigen::Translation3d(-0.7, -0.35, 0);
@@ -207,7 +215,8 @@ Scene make_office(int n) {
     }
   // From high in a front corner, looking down the diagonal: the front row's desks and their
   // shadows are seen from above instead of cut by the image edge.
-  b.add_camera(camera("default", {0.1, 0.1, h - 0.15}, {0.6 * std::min(w, 12.0), 0.6 * std::min(d, 12.0), 0.0}, Vec3::UnitZ(), 76));
+  b.add_camera(camera("default", {0.1, 0.1, h - 0.15}, {0.6 * std::min(w, 12.0), 0.6 * std::min(d, 12.0), 0.0},
+                      Vec3::UnitZ(), 76));
   return b.build();
 }
 
@@ -242,7 +251,8 @@ Scene make_builtin_scene(const std::string& name) {
     }
   if (name.rfind("office-", 0) == 0) {
     const std::string digits = name.substr(7);
-    const bool ok = !digits.empty() && digits.size() <= 4 && digits.find_first_not_of("0123456789") == std::string::npos;
+    const bool ok =
+        !digits.empty() && digits.size() <= 4 && digits.find_first_not_of("0123456789") == std::string::npos;
     const int n = ok ? std::stoi(digits) : 0;
     if (!ok || n < 1 || n > 1000) throw InputError("builtin:" + name + ": office-N needs N between 1 and 1000");
     return make_office(n);

@@ -8,7 +8,10 @@
 
 namespace penumbra {
 
-struct BuiltinInfo { std::string name; std::string description; };
+struct BuiltinInfo {
+  std::string name;
+  std::string description;
+};
 std::vector<BuiltinInfo> builtin_scenes();  // office-N listed once as "office-N"
 // name without the "builtin:" prefix; throws InputError for an unknown name.
 Scene make_builtin_scene(const std::string& name);

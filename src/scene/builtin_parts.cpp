@@ -64,8 +64,8 @@ void Parts::box(ObjectId o, const Vec3& lo, const Vec3& hi) const {
   hex(o, c);
 }
 
-void Parts::sheared(ObjectId o, double x0, double x1, double y0, double y1, double z0, double z1, double dx,
-                    double dy, double taper, int mx, int my, int mz) const {
+void Parts::sheared(ObjectId o, double x0, double x1, double y0, double y1, double z0, double z1, double dx, double dy,
+                    double taper, int mx, int my, int mz) const {
   Vec3 c[8];
   for (int i = 0; i < 8; ++i) {
     const bool top = i & 4;
@@ -93,8 +93,8 @@ void Parts::extrude(ObjectId o, std::vector<Vec3> poly, const Vec3& d) const {
   }
 }
 
-ObjectId add_room(SceneBuilder& b, const std::string& name, const RGB& refl, const Vec3& lo, const Vec3& hi,
-                  int fx, int fy, int cx, int cy) {
+ObjectId add_room(SceneBuilder& b, const std::string& name, const RGB& refl, const Vec3& lo, const Vec3& hi, int fx,
+                  int fy, int cx, int cy) {
   const ObjectId o = b.add_object(name, refl, false);
   auto grid = [](double a, double c, int n, int i) { return i == n ? c : a + (c - a) * i / n; };
   for (int j = 0; j < fy; ++j)
@@ -134,8 +134,8 @@ ObjectId add_room(SceneBuilder& b, const std::string& name, const RGB& refl, con
   return o;
 }
 
-void add_ceiling_light(SceneBuilder& b, const std::string& name, double x0, double x1, double y0, double y1,
-                       double z, const RGB& radiance) {
+void add_ceiling_light(SceneBuilder& b, const std::string& name, double x0, double x1, double y0, double y1, double z,
+                       const RGB& radiance) {
   // Clockwise seen from above: the normal points down.
   b.add_emitter(name, {{x0, y0, z}, {x0, y1, z}, {x1, y1, z}, {x1, y0, z}}, radiance, "");
 }

@@ -29,8 +29,8 @@ struct Parts {
   void box(ObjectId o, const Vec3& lo, const Vec3& hi) const;
   // Horizontal rectangle [x0,x1]x[y0,y1] at z0, swept up to z1 while shifting by (dx, dy) and
   // optionally shrinking by `taper` on every side (frustum): slanted, non-axis-aligned faces.
-  void sheared(ObjectId o, double x0, double x1, double y0, double y1, double z0, double z1, double dx,
-               double dy, double taper = 0, int mx = 1, int my = 1, int mz = 1) const;
+  void sheared(ObjectId o, double x0, double x1, double y0, double y1, double z0, double z1, double dx, double dy,
+               double taper = 0, int mx = 1, int my = 1, int mz = 1) const;
   // Prism: planar polygon (local) extruded along d (local); caps + side quads, not subdivided.
   void extrude(ObjectId o, std::vector<Vec3> poly, const Vec3& d) const;
   // New object made of one part.
@@ -43,12 +43,12 @@ struct Parts {
 
 // A closed room [lo, hi] (z up) seen from inside: floor grid fx x fy quads, ceiling grid cx x cy,
 // 4 walls whose bottom/top edges carry the grid vertices (no T-junctions).
-ObjectId add_room(SceneBuilder& b, const std::string& name, const RGB& refl, const Vec3& lo, const Vec3& hi,
-                  int fx, int fy, int cx, int cy);
+ObjectId add_room(SceneBuilder& b, const std::string& name, const RGB& refl, const Vec3& lo, const Vec3& hi, int fx,
+                  int fy, int cx, int cy);
 
 // Horizontal rectangular emitter facing down at height z.
-void add_ceiling_light(SceneBuilder& b, const std::string& name, double x0, double x1, double y0, double y1,
-                       double z, const RGB& radiance);
+void add_ceiling_light(SceneBuilder& b, const std::string& name, double x0, double x1, double y0, double y1, double z,
+                       const RGB& radiance);
 
 // Furniture (local frame: floor at z = 0). Desk: front-left corner at the origin, 1.4 x 0.7 m,
 // front towards -y. Chair: centred at the origin, facing +y.

@@ -48,19 +48,22 @@ std::vector<std::string> scene_invariant_violations(const Scene& s, size_t limit
       }
       ++uses[e];
       const Edge& edge = s.edges[e];
-      if (edge.v0 != std::min(a, b) || edge.v1 != std::max(a, b)) bad(at + "edge " + std::to_string(e) + " does not join its vertices");
+      if (edge.v0 != std::min(a, b) || edge.v1 != std::max(a, b))
+        bad(at + "edge " + std::to_string(e) + " does not join its vertices");
       if (edge.object != poly.object) bad(at + "edge " + std::to_string(e) + " of another object");
       if (std::find(edge.polygons.begin(), edge.polygons.end(), p) == edge.polygons.end())
         bad(at + "edge " + std::to_string(e) + " does not list the polygon");
     }
-    if (std::abs(0.5 * newell.norm() - poly.area) > 1e-9 * std::max(poly.area, diag * diag * 1e-12)) bad(at + "area mismatch");
+    if (std::abs(0.5 * newell.norm() - poly.area) > 1e-9 * std::max(poly.area, diag * diag * 1e-12))
+      bad(at + "area mismatch");
     if (newell.dot(poly.normal) <= 0) bad(at + "normal against the vertex order");
   }
   for (int e = 0; e < ne; ++e) {
     const Edge& edge = s.edges[e];
     if (!(edge.v0 < edge.v1)) bad("edge " + std::to_string(e) + ": v0 >= v1");
     if (edge.polygons.empty()) bad("edge " + std::to_string(e) + ": no polygons");
-    if (static_cast<int>(edge.polygons.size()) != uses[e]) bad("edge " + std::to_string(e) + ": polygon list differs from use");
+    if (static_cast<int>(edge.polygons.size()) != uses[e])
+      bad("edge " + std::to_string(e) + ": polygon list differs from use");
   }
   for (int o = 0; o < no; ++o)
     for (PolygonId p : s.objects[o].polygons)

@@ -30,7 +30,8 @@ struct Agreement {
 
 // Uniform random points of every receiver polygon: locate the face, evaluate its stored lists
 // (Eq. 1), compare with the explicit backprojection's irradiance at the same point.
-Agreement mesh_vs_explicit(const testing::MeshedScene& m, const MeshBackprojections& bps, int per_receiver, uint64_t seed) {
+Agreement mesh_vs_explicit(const testing::MeshedScene& m, const MeshBackprojections& bps, int per_receiver,
+                           uint64_t seed) {
   const Scene& s = m.scene;
   const ExplicitBackprojector oracle(s, *m.tracer);
   const BackprojectionEvaluator eval(s);
@@ -125,8 +126,10 @@ TEST(ExactCauses, BlockerSharingAnEdgeOrAVertexWithTheLight) {
     sb.add_polygon(floor, {{-4, -4, 0}, {4, -4, 0}, {4, 4, 0}, {-4, 4, 0}}, "floor");
     sb.add_emitter("light", {a, b, c}, RGB::Constant(10), "light");
     const ObjectId o = sb.add_object("blocker", RGB::Constant(0.5), true);
-    if (shared == 2) sb.add_polygon(o, {a, b, Vec3(0.05, 0.6, 0.55)}, "hinged");
-    else sb.add_polygon(o, {b, Vec3(0.5, 0.2, 0.6), Vec3(0.1, 0.45, 0.5)}, "corner");
+    if (shared == 2)
+      sb.add_polygon(o, {a, b, Vec3(0.05, 0.6, 0.55)}, "hinged");
+    else
+      sb.add_polygon(o, {b, Vec3(0.5, 0.2, 0.6), Vec3(0.1, 0.45, 0.5)}, "corner");
     Scene s = sb.build();
     ASSERT_LT(s.emitters[0].normal.z(), 0);
     SCOPED_TRACE(s.source);
@@ -166,7 +169,8 @@ TEST(ExactCauses, BoxThroughTheFloor) {
 TEST(ExactModels, SingleBlockerPeerModels) {
   const fs::path dir = fs::path(testing::shared_dir()) / "scenes" / "peer-models";
   if (!fs::exists(dir)) GTEST_SKIP() << dir << " absent";
-  for (const char* name : {"adjacent", "light-split", "backface-light", "contact-shadow", "circle-light", "penetrating-cube"}) {
+  for (const char* name :
+       {"adjacent", "light-split", "backface-light", "contact-shadow", "circle-light", "penetrating-cube"}) {
     const fs::path f = dir / (std::string(name) + ".obj");
     if (!fs::exists(f)) continue;
     SCOPED_TRACE(name);
@@ -259,9 +263,9 @@ Scene random_prism_scene(uint64_t seed, bool* usable) {
   for (int i = 0; i < m; ++i) ang.push_back(U(rng) * 2 * M_PI);
   std::sort(ang.begin(), ang.end());
   const double h = 0.2 + 0.4 * U(rng);
-  Eigen::Matrix3d R = (Eigen::AngleAxisd(U(rng) * 2 * M_PI, Vec3::UnitZ()) *
-                       Eigen::AngleAxisd(U(rng) * M_PI / 3, Vec3::UnitX()))
-                          .toRotationMatrix();
+  Eigen::Matrix3d R =
+      (Eigen::AngleAxisd(U(rng) * 2 * M_PI, Vec3::UnitZ()) * Eigen::AngleAxisd(U(rng) * M_PI / 3, Vec3::UnitX()))
+          .toRotationMatrix();
   const Vec3 at(U(rng) - 0.5, U(rng) - 0.5, 0.8 + 0.6 * U(rng));
   std::vector<Vec3> lo, hi;
   for (double a : ang) {

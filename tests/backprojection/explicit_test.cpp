@@ -58,7 +58,8 @@ BackprojectionInstance make(std::vector<BpPolygon> polys) {
   i.polygons = std::move(polys);
   return i;
 }
-const BpLoop kEmitterLoop = loop({E::emitter_vertex(0), E::emitter_vertex(1), E::emitter_vertex(2), E::emitter_vertex(3)});
+const BpLoop kEmitterLoop =
+    loop({E::emitter_vertex(0), E::emitter_vertex(1), E::emitter_vertex(2), E::emitter_vertex(3)});
 
 struct Bp {
   Scene scene;
@@ -135,10 +136,10 @@ TEST(ExplicitBackprojection, BlockerCoveringOneCornerGivesType2Vertices) {
   Bp r(f.b.build());
   const EdgeId eX = r.e(Vec3(0.75, -1, 2), Vec3(0.75, 0.75, 2));  // projects to x = 0.5
   const EdgeId eY = r.e(Vec3(0.75, 0.75, 2), Vec3(-1, 0.75, 2));  // projects to y = 0.5
-  const auto want = make({{loop({E::emitter_edge_scene_edge(0, eY), E::emitter_vertex(1), E::emitter_vertex(2),
-                                 E::emitter_vertex(3), E::emitter_edge_scene_edge(3, eX),
-                                 E::scene_edge_scene_edge(eX, eY)}),
-                           {}}});
+  const auto want =
+      make({{loop({E::emitter_edge_scene_edge(0, eY), E::emitter_vertex(1), E::emitter_vertex(2), E::emitter_vertex(3),
+                   E::emitter_edge_scene_edge(3, eX), E::scene_edge_scene_edge(eX, eY)}),
+             {}}});
   const auto inst = r.at(kP);
   expect_signature(inst, want, r.scene);
   const double want_E = 3 * (factor(rect_z(0, 2, 0, 2, 4, true)) - factor(rect_z(0, 0.5, 0, 0.5, 4, true)));
@@ -155,7 +156,7 @@ TEST(ExplicitBackprojection, BlockerCoveringOneCornerGivesType2Vertices) {
 
 TEST(ExplicitBackprojection, TwoOverlappingBlockersGiveType3Crossings) {
   Fixture f;
-  f.quad(0.7, 1.1, 0.7, 1.1, 2);        // -> [0.4, 1.2]^2
+  f.quad(0.7, 1.1, 0.7, 1.1, 2);          // -> [0.4, 1.2]^2
   f.quad(1.025, 1.125, 1.025, 1.125, 1);  // scale 4 -> [1.1, 1.5]^2
   Bp r(f.b.build());
   auto q1 = [](double x, double y) { return Vec3(x, y, 2); };
@@ -164,10 +165,10 @@ TEST(ExplicitBackprojection, TwoOverlappingBlockersGiveType3Crossings) {
   const EdgeId r1 = r.e(q1(1.1, 0.7), q1(1.1, 1.1)), t1 = r.e(q1(1.1, 1.1), q1(0.7, 1.1));
   const EdgeId l2 = r.e(q2(1.025, 1.125), q2(1.025, 1.025)), b2 = r.e(q2(1.025, 1.025), q2(1.125, 1.025));
   const EdgeId r2 = r.e(q2(1.125, 1.025), q2(1.125, 1.125)), t2 = r.e(q2(1.125, 1.125), q2(1.025, 1.125));
-  const auto hole = loop({E::scene_edge_scene_edge(l1, b1), E::scene_edge_scene_edge(b1, r1),
-                          E::scene_edge_scene_edge(r1, b2), E::scene_edge_scene_edge(b2, r2),
-                          E::scene_edge_scene_edge(r2, t2), E::scene_edge_scene_edge(t2, l2),
-                          E::scene_edge_scene_edge(l2, t1), E::scene_edge_scene_edge(t1, l1)});
+  const auto hole =
+      loop({E::scene_edge_scene_edge(l1, b1), E::scene_edge_scene_edge(b1, r1), E::scene_edge_scene_edge(r1, b2),
+            E::scene_edge_scene_edge(b2, r2), E::scene_edge_scene_edge(r2, t2), E::scene_edge_scene_edge(t2, l2),
+            E::scene_edge_scene_edge(l2, t1), E::scene_edge_scene_edge(t1, l1)});
   expect_signature(r.at(kP), make({{kEmitterLoop, {hole}}}), r.scene);
 }
 
@@ -214,7 +215,8 @@ TEST(ExplicitBackprojection, DegenerateBlockerEdgeThroughEmitterVertices) {
   f.b.add_polygon(o, {{2.5, -0.5, 2}, {3, 3, 2}, {-0.5, 2.5, 2}}, "tri");
   Bp r(f.b.build());
   const EdgeId d = r.e(Vec3(2.5, -0.5, 2), Vec3(-0.5, 2.5, 2));
-  const auto want = make({{loop({E::emitter_vertex(0), E::emitter_edge_scene_edge(0, d), E::emitter_edge_scene_edge(3, d)}), {}}});
+  const auto want =
+      make({{loop({E::emitter_vertex(0), E::emitter_edge_scene_edge(0, d), E::emitter_edge_scene_edge(3, d)}), {}}});
   const auto inst = r.at(kP);
   expect_signature(inst, want, r.scene);
   EXPECT_NEAR(irradiance(inst, r.scene.emitters[0], kP, Vec3::UnitZ())[0],
@@ -295,15 +297,16 @@ TEST(ExplicitBackprojection, DegeneratePointOnShadowBoundary) {
   Fixture f;
   f.quad(0.5, 0.75, 0.75, 1.25, 2);  // -> [0, 0.5] x [0.5, 1.5]
   // And one whose projection touches the emitter from outside along E2 (x' = 2): no effect.
-  f.quad(1.5, 2.0, 1.25, 1.5, 2);    // -> [2, 3] x [1.5, 2]
+  f.quad(1.5, 2.0, 1.25, 1.5, 2);  // -> [2, 3] x [1.5, 2]
   Bp r(f.b.build());
   auto p = [](double x, double y) { return Vec3(x, y, 2); };
   const EdgeId bB = r.e(p(0.5, 0.75), p(0.75, 0.75)), bR = r.e(p(0.75, 0.75), p(0.75, 1.25));
   const EdgeId bT = r.e(p(0.75, 1.25), p(0.5, 1.25));
-  const auto want = make({{loop({E::emitter_vertex(0), E::emitter_edge_scene_edge(0, bB), E::scene_edge_scene_edge(bB, bR),
-                                 E::scene_edge_scene_edge(bR, bT), E::emitter_edge_scene_edge(0, bT), E::emitter_vertex(1),
-                                 E::emitter_vertex(2), E::emitter_vertex(3)}),
-                           {}}});
+  const auto want =
+      make({{loop({E::emitter_vertex(0), E::emitter_edge_scene_edge(0, bB), E::scene_edge_scene_edge(bB, bR),
+                   E::scene_edge_scene_edge(bR, bT), E::emitter_edge_scene_edge(0, bT), E::emitter_vertex(1),
+                   E::emitter_vertex(2), E::emitter_vertex(3)}),
+             {}}});
   expect_signature(r.at(kP), want, r.scene);
 }
 
@@ -330,7 +333,9 @@ Scene mc_scene() {
   const ObjectId tilt = b.add_object("tilted", RGB::Constant(0.5), true);
   b.add_polygon(tilt, {{1.2, 1.4, 1.2}, {1.9, 1.5, 1.6}, {1.7, 2.1, 1.8}, {1.0, 2.0, 1.4}}, "tilted");
   // A non-convex (L-shaped) blocker.
-  b.add_polygon(tilt, {{-0.4, 1.0, 1.7}, {0.3, 1.0, 1.7}, {0.3, 1.3, 1.7}, {0.0, 1.3, 1.7}, {0.0, 1.9, 1.7}, {-0.4, 1.9, 1.7}}, "L");
+  b.add_polygon(
+      tilt, {{-0.4, 1.0, 1.7}, {0.3, 1.0, 1.7}, {0.3, 1.3, 1.7}, {0.0, 1.3, 1.7}, {0.0, 1.9, 1.7}, {-0.4, 1.9, 1.7}},
+      "L");
   // A wall crossing the emitter plane near the light.
   const ObjectId wall = b.add_object("wall", RGB::Constant(0.5), true);
   b.add_polygon(wall, {{2.2, -1, 1.0}, {2.2, 3, 1.0}, {2.2, 3, 3.5}, {2.2, -1, 3.5}}, "wall");
@@ -342,11 +347,13 @@ Scene mc_scene() {
   return b.build();
 }
 
-struct McResult { double mean, se; };
+struct McResult {
+  double mean, se;
+};
 
 // Uniform area sampling of the (rectangular) emitter with RayTracer::occluded.
-McResult monte_carlo(const RayTracer& rt, const Emitter& em, const Vec3& P, const Vec3& n, const Vec3& origin,
-                     int N, std::mt19937_64& rng) {
+McResult monte_carlo(const RayTracer& rt, const Emitter& em, const Vec3& P, const Vec3& n, const Vec3& origin, int N,
+                     std::mt19937_64& rng) {
   std::uniform_real_distribution<double> U(0, 1);
   const Vec3 o = em.vertices[0], a = em.vertices[1] - o, b = em.vertices[3] - o;
   const double area = a.cross(b).norm();

@@ -32,8 +32,8 @@ TEST(VerifyCli, ExitCodesAndReport) {
 TEST(MeshCli, BackprojectionStatsAndLists) {
   const std::string d = temp_dir("meshbp");
   for (const char* m : {"incremental", "explicit", "none"}) {
-    const RunResult r = run_penumbra(std::string("mesh builtin:simple --threads 1 --backprojection ") + m + " --stats " + d +
-                                         "/s.json -o " + d + "/m.json",
+    const RunResult r = run_penumbra(std::string("mesh builtin:simple --threads 1 --backprojection ") + m +
+                                         " --stats " + d + "/s.json -o " + d + "/m.json",
                                      d);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto s = nlohmann::json::parse(slurp(d + "/s.json"));

@@ -33,8 +33,8 @@ TEST(FaceBackprojection, EvaluationReproducesExplicitInstance) {
   int shadowed = 0;
   const Bounds3 bb = scene.bounds();
   for (int i = 0; i < 400; ++i) {
-    const Vec3 P(bb.lo.x() + rng.uniform() * (bb.hi.x() - bb.lo.x()), bb.lo.y() + rng.uniform() * (bb.hi.y() - bb.lo.y()),
-                 bb.lo.z() + 1e-3);
+    const Vec3 P(bb.lo.x() + rng.uniform() * (bb.hi.x() - bb.lo.x()),
+                 bb.lo.y() + rng.uniform() * (bb.hi.y() - bb.lo.y()), bb.lo.z() + 1e-3);
     const Vec3 n = Vec3::UnitZ();
     for (EmitterId k = 0; k < EmitterId(scene.emitters.size()); ++k) {
       const BackprojectionInstance inst = ex.compute(k, P);
@@ -105,8 +105,8 @@ std::map<std::string, int> check_every_crossing(const testing::MeshedScene& m, i
 
 // Fig. 7 and Fig. 8 on a small rotated plate whose shadow passes through every configuration:
 // an emitter corner cut off (P1) and restored (P1'), a corner triangle vanishing (P2) and
-// appearing (P2'), an edge swinging across a corner (P4, P4'), the plate's corner notching an emitter edge (P5', P5), and the projection
-// turning into a hole or back (the splices P3, P3').
+// appearing (P2'), an edge swinging across a corner (P4, P4'), the plate's corner notching an emitter edge (P5', P5),
+// and the projection turning into a hole or back (the splices P3, P3').
 TEST(IncrementalRules, EachSpliceAgreesWithExplicitOnBothSides) {
   std::map<std::string, int> all;
   int crossings = 0;
@@ -114,7 +114,8 @@ TEST(IncrementalRules, EachSpliceAgreesWithExplicitOnBothSides) {
     const auto m = mesh_it(testing::rotated_plate_scene(0.2, 1.0, angle));
     for (auto& [k, v] : check_every_crossing(*m, &crossings)) all[k] += v;
   }
-  for (const char* r : {"P1 ", "P1' ", "P2 ", "P2' ", "P3 ", "P3' ", "P4 ", "P4' ", "P5 ", "P5' "}) EXPECT_GT(all[r], 0) << "rule " << r << " never used";
+  for (const char* r : {"P1 ", "P1' ", "P2 ", "P2' ", "P3 ", "P3' ", "P4 ", "P4' ", "P5 ", "P5' "})
+    EXPECT_GT(all[r], 0) << "rule " << r << " never used";
   EXPECT_GT(crossings, 50);
   std::string seen;
   for (auto& [k, v] : all) seen += "[" + k + "] x" + std::to_string(v) + " ";

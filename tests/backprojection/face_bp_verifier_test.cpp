@@ -42,7 +42,8 @@ TEST(Verifier, FindsAPlantedError) {
   for (const ReceiverRecord& r : m->dm.receivers())
     for (int f = 1; f < r.mesh->num_faces() && !target; ++f) {
       const FaceBackprojection* b = bps.of(*r.mesh, FaceHandle(f));
-      if (r.mesh->face_class(FaceHandle(f)) == FaceClass::Penumbra && b && b->loop_end[0] > 3) target = &r, face = FaceHandle(f);
+      if (r.mesh->face_class(FaceHandle(f)) == FaceClass::Penumbra && b && b->loop_end[0] > 3)
+        target = &r, face = FaceHandle(f);
     }
   ASSERT_NE(target, nullptr);
   FaceBackprojection bad = *bps.of(*target->mesh, face);

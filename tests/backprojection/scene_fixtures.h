@@ -35,7 +35,8 @@ inline EdgeId edge_between(const Scene& s, const Vec3& a, const Vec3& b) {
   for (EdgeId e = 0; e < static_cast<EdgeId>(s.edges.size()); ++e) {
     const Vec3& p = s.vertices[s.edges[e].v0];
     const Vec3& q = s.vertices[s.edges[e].v1];
-    if (((p - a).norm() < 1e-12 && (q - b).norm() < 1e-12) || ((p - b).norm() < 1e-12 && (q - a).norm() < 1e-12)) return e;
+    if (((p - a).norm() < 1e-12 && (q - b).norm() < 1e-12) || ((p - b).norm() < 1e-12 && (q - a).norm() < 1e-12))
+      return e;
   }
   return -1;
 }

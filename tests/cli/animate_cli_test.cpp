@@ -49,7 +49,8 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"path_nan", "--path nan,0,0 --frames 3 -o {D}/f%d.png", "--path"},
                       BadCase{"frames_zero", "--path 0,0,0 --frames 0 -o {D}/f%d.png", "--frames"},
                       BadCase{"frames_negative", "--path 0,0,0 --frames -4 -o {D}/f%d.png", "--frames"},
-                      BadCase{"emitter_name", "--path 0,0,0 --frames 2 --emitter nosuch -o {D}/f%d.png", "no emitter 'nosuch'"},
+                      BadCase{"emitter_name", "--path 0,0,0 --frames 2 --emitter nosuch -o {D}/f%d.png",
+                              "no emitter 'nosuch'"},
                       BadCase{"emitter_index", "--path 0,0,0 --frames 2 --emitter 3 -o {D}/f%d.png", "no emitter '3'"},
                       BadCase{"pattern_none", "--path 0,0,0 --frames 2 -o {D}/frame.png", "has no %d"},
                       BadCase{"pattern_two", "--path 0,0,0 --frames 2 -o {D}/f%d-%d.png", "more than one"},
@@ -61,9 +62,8 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(AnimateCli, PrimaryHitsTooLargeIsBadInput) {
   const std::string dir = temp_dir("animate-spp");
-  const RunResult r = run_penumbra("animate builtin:simple --path 0,0,0 --frames 2 --width 8192 --height 8192 --spp 64 -o " +
-                                       dir + "/f%d.png",
-                                   dir);
+  const RunResult r = run_penumbra(
+      "animate builtin:simple --path 0,0,0 --frames 2 --width 8192 --height 8192 --spp 64 -o " + dir + "/f%d.png", dir);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find("--spp"), std::string::npos) << r.err;
@@ -72,9 +72,11 @@ TEST(AnimateCli, PrimaryHitsTooLargeIsBadInput) {
 
 TEST(AnimateCli, WritesEveryFrameAndStatistics) {
   const std::string dir = temp_dir("animate-good");
-  const RunResult r = run_penumbra("animate builtin:simple --path '0,0,0;0.4,0.2,0' --frames 3 --width 32 --height 24 "
-                                   "--threads 2 --stats " + dir + "/stats.json -o " + dir + "/frame-%03d.exr",
-                                   dir);
+  const RunResult r = run_penumbra(
+      "animate builtin:simple --path '0,0,0;0.4,0.2,0' --frames 3 --width 32 --height 24 "
+      "--threads 2 --stats " +
+          dir + "/stats.json -o " + dir + "/frame-%03d.exr",
+      dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"frame-000.exr", "frame-001.exr", "frame-002.exr"}) EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
   EXPECT_EQ(files_in(dir), 4u) << "three frames and the statistics, no temporaries";
@@ -91,8 +93,8 @@ TEST(AnimateCli, WritesEveryFrameAndStatistics) {
 TEST(AnimateCli, AFrameThatCannotBeWrittenLeavesNoFrames) {
   const std::string dir = temp_dir("animate-fail");
   fs::create_directories(dir + "/f2.png");  // frame 2's name is taken by a directory
-  const RunResult r = run_penumbra(
-      "animate builtin:simple --path 0,0,0 --frames 4 --width 16 --height 12 -o " + dir + "/f%d.png", dir);
+  const RunResult r =
+      run_penumbra("animate builtin:simple --path 0,0,0 --frames 4 --width 16 --height 12 -o " + dir + "/f%d.png", dir);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find("f2.png"), std::string::npos) << r.err;

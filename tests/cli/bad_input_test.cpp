@@ -11,10 +11,10 @@ namespace {
 
 struct BadCase {
   const char* name;
-  const char* file;     // written into the scratch dir ("" for none)
+  const char* file;  // written into the scratch dir ("" for none)
   const char* content;
-  const char* args;     // {F} = path of the file, {D} = scratch dir
-  const char* expect;   // substring of the message (besides the file name)
+  const char* args;    // {F} = path of the file, {D} = scratch dir
+  const char* expect;  // substring of the message (besides the file name)
 };
 
 std::string subst(std::string s, const std::string& f, const std::string& d) {
@@ -39,15 +39,22 @@ TEST_P(BadInput, ExitsTwoWithOneLineNamingTheFile) {
   EXPECT_NE(r.err.find(c.expect), std::string::npos) << "expected '" << c.expect << "' in: " << r.err;
 }
 
-std::string json_with(const std::string& objects) { return std::string("{\"objects\": [") + objects + "], " + kLight + "}"; }
+std::string json_with(const std::string& objects) {
+  return std::string("{\"objects\": [") + objects + "], " + kLight + "}";
+}
 
 const std::string kFloor = R"({"name": "floor", "polygons": [[[-2,-2,0],[3,-2,0],[3,3,0],[-2,3,0]]]})";
 const std::string kInf = json_with(R"({"name": "bad", "polygons": [[[0,0,0],[1,0,0],[1e999,1,0]]]})");
 const std::string kTwo = json_with(kFloor + R"(, {"name": "bad", "polygons": [[[0,0,0.5],[1,0,0.5]]]})");
 const std::string kZero = json_with(kFloor + R"(, {"name": "bad", "polygons": [[[0,0,0.5],[1,0,0.5],[2,0,0.5]]]})");
-const std::string kWarp = json_with(kFloor + R"(, {"name": "bad", "polygons": [[[0,0,0.5],[1,0,0.5],[1,1,0.9],[0,1,0.5]]]})");
-const std::string kUpward = R"({"objects": [)" + kFloor + R"(], "emitters": [{"name": "lamp", "polygon": [[0,0,2],[1,0,2],[1,1,2],[0,1,2]], "radiance": 5}]})";
-const std::string kDark = R"({"objects": [)" + kFloor + R"(], "emitters": [{"name": "lamp", "polygon": [[0,0,2],[0,1,2],[1,1,2],[1,0,2]], "radiance": 0}]})";
+const std::string kWarp =
+    json_with(kFloor + R"(, {"name": "bad", "polygons": [[[0,0,0.5],[1,0,0.5],[1,1,0.9],[0,1,0.5]]]})");
+const std::string kUpward =
+    R"({"objects": [)" + kFloor +
+    R"(], "emitters": [{"name": "lamp", "polygon": [[0,0,2],[1,0,2],[1,1,2],[0,1,2]], "radiance": 5}]})";
+const std::string kDark =
+    R"({"objects": [)" + kFloor +
+    R"(], "emitters": [{"name": "lamp", "polygon": [[0,0,2],[0,1,2],[1,1,2],[1,0,2]], "radiance": 0}]})";
 
 std::vector<BadCase> cases() {
   static const std::string up = kUpward, inf = kInf, two = kTwo, zero = kZero, warp = kWarp, dark = kDark;
@@ -65,12 +72,14 @@ std::vector<BadCase> cases() {
       {"malformed_obj", "broken.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 9\n", "info {F}", "broken.obj"},
       {"unknown_builtin", "", "", "info builtin:no-such-scene", "no-such-scene"},
       {"bad_point", "", "", "backprojection builtin:simple --point 1,2", "--point"},
-      {"bad_csv", "pts.csv", "x,y,z,nx,ny,nz\n0,0,0,0,0,1\n1,2,oops,0,0,1\n", "irradiance builtin:simple --points {F} -o {D}/o.csv", "line 3"},
+      {"bad_csv", "pts.csv", "x,y,z,nx,ny,nz\n0,0,0,0,0,1\n1,2,oops,0,0,1\n",
+       "irradiance builtin:simple --points {F} -o {D}/o.csv", "line 3"},
       {"bad_image_format", "", "", "render builtin:simple --width 8 --height 8 -o {D}/x.bmp", ".bmp"},
       {"unknown_option", "", "", "render builtin:simple --frobnicate -o {D}/x.png", "frobnicate"},
       {"bad_method", "", "", "render builtin:simple --method magic -o {D}/x.png", "magic"},
       {"bad_filter", "", "", "render builtin:simple --filter mitchell -o {D}/x.png", "mitchell"},
-      {"crop_outside", "", "", "render builtin:simple --width 8 --height 8 --crop 4,4,8,2 --spp 1 -o {D}/x.png", "crop"},
+      {"crop_outside", "", "", "render builtin:simple --width 8 --height 8 --crop 4,4,8,2 --spp 1 -o {D}/x.png",
+       "crop"},
       {"bad_crop", "", "", "render builtin:simple --crop 1,2 -o {D}/x.png", "crop"},
       {"zero_spp", "", "", "render builtin:simple --spp 0 -o {D}/x.png", "spp"},
   };

@@ -1,12 +1,12 @@
 // Helpers for end-to-end tests that run the penumbra binary.
 #pragma once
+#include <sys/wait.h>
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include "test_paths.h"
 

@@ -25,7 +25,8 @@ std::optional<std::pair<double, double>> transversal_through(const Vec3& q, cons
   const double den_s = n.dot(d2);
   const Vec3 m = (e2.a - q).cross(d2);  // normal of the plane (q, L2)
   const double den_r = m.dot(d3);
-  if (std::abs(den_s) < 1e-12 * n.norm() * d2.norm() || std::abs(den_r) < 1e-12 * m.norm() * d3.norm()) return std::nullopt;
+  if (std::abs(den_s) < 1e-12 * n.norm() * d2.norm() || std::abs(den_r) < 1e-12 * m.norm() * d3.norm())
+    return std::nullopt;
   return std::make_pair(n.dot(q - e2.a) / den_s, m.dot(q - e3.a) / den_r);
 }
 
@@ -57,10 +58,9 @@ TEST(EeeQuadric, PointsOnRulingsSatisfyEquation2) {
       const Vec3 x = on1 + ul(rng) * (on3 - on1);
       EXPECT_LE(std::abs(q->eval(x)), 1e-9 * q->magnitude(x)) << "trial " << trial;
       // The world coefficients of Eq. 2 give the same zero (relative to the sum of their terms).
-      const double terms[10] = {c[0] * x.x() * x.x(), c[1] * x.y() * x.y(), c[2] * x.z() * x.z(),
-                                c[3] * x.y() * x.z(), c[4] * x.x() * x.z(), c[5] * x.x() * x.y(),
-                                c[6] * x.x(),         c[7] * x.y(),         c[8] * x.z(),
-                                c[9]};
+      const double terms[10] = {
+          c[0] * x.x() * x.x(), c[1] * x.y() * x.y(), c[2] * x.z() * x.z(), c[3] * x.y() * x.z(), c[4] * x.x() * x.z(),
+          c[5] * x.x() * x.y(), c[6] * x.x(),         c[7] * x.y(),         c[8] * x.z(),         c[9]};
       double sum = 0, abs_sum = 0;
       for (double v : terms) sum += v, abs_sum += std::abs(v);
       EXPECT_LE(std::abs(sum), 1e-9 * abs_sum);
@@ -136,11 +136,8 @@ TEST(EeeQuadric, ValidRegionAgreesWithBruteForceOverRulings) {
       const bool brute = sr && sr->first > 0 && sr->first < 1 && sr->second > 0 && sr->second < 1;
       // Samples within a hair of an interval end may go either way.
       bool near_end = false;
-      for (const ParamInterval& v : q->valid())
-        near_end |= std::abs(t - v.lo) < 1e-6 || std::abs(t - v.hi) < 1e-6;
-      if (!near_end) {
-        EXPECT_EQ(q->is_valid(t), brute) << "trial " << trial << " t " << t;
-      }
+      for (const ParamInterval& v : q->valid()) near_end |= std::abs(t - v.lo) < 1e-6 || std::abs(t - v.hi) < 1e-6;
+      if (!near_end) { EXPECT_EQ(q->is_valid(t), brute) << "trial " << trial << " t " << t; }
       valid_samples += brute;
     }
     (valid_samples ? with_valid : without)++;
@@ -209,9 +206,7 @@ TEST(EeeQuadric, ValidPartMeetsEmitterAgreesWithDenseRulings) {
       }
     const bool got = q->valid_part_meets(f, square);
     // Dense sampling can miss only a sliver; it never sees a hit that is not there.
-    if (brute) {
-      EXPECT_TRUE(got) << "trial " << trial;
-    }
+    if (brute) { EXPECT_TRUE(got) << "trial " << trial; }
     disagreements += got != brute;
     (got ? yes : no)++;
   }
@@ -223,7 +218,7 @@ TEST(EeeQuadric, ValidPartMeetsEmitterAgreesWithDenseRulings) {
 TEST(EeeQuadric, DegenerateTriplesHaveNoQuadric) {
   const Segment3 a{{0, 0, 0}, {1, 0, 0}}, b{{0, 1, 1}, {0, 2, 1}}, c{{1, 1, 2}, {1, 1, 3}};
   EXPECT_TRUE(EeeQuadric::of(a, b, c));
-  EXPECT_FALSE(EeeQuadric::of(a, {{0, 1, 0}, {2, 1, 0}}, c));  // parallel to a
+  EXPECT_FALSE(EeeQuadric::of(a, {{0, 1, 0}, {2, 1, 0}}, c));       // parallel to a
   EXPECT_FALSE(EeeQuadric::of(a, {{0.5, -1, 0}, {0.5, 1, 0}}, c));  // meets a
 }
 
@@ -233,7 +228,8 @@ TEST(EeeQuadric, InvariantUnderTranslationAndScale) {
     const Triple tr = random_triple(rng);
     const auto q = EeeQuadric::of(tr.e1, tr.e2, tr.e3);
     if (!q) continue;
-    for (const auto& [shift, scale] : {std::pair{Vec3(1e6, -2e6, 5e5), 1.0}, std::pair{Vec3(0, 0, 0), 1e-5}, std::pair{Vec3(3e3, 0, 0), 1e4}}) {
+    for (const auto& [shift, scale] :
+         {std::pair{Vec3(1e6, -2e6, 5e5), 1.0}, std::pair{Vec3(0, 0, 0), 1e-5}, std::pair{Vec3(3e3, 0, 0), 1e4}}) {
       auto map = [&](const Segment3& s) { return Segment3{s.a * scale + shift, s.b * scale + shift}; };
       const auto m = EeeQuadric::of(map(tr.e1), map(tr.e2), map(tr.e3));
       ASSERT_TRUE(m);

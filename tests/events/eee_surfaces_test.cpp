@@ -27,8 +27,8 @@ void add_bar(SceneBuilder& b, const std::string& name, const Vec3& centre, doubl
   std::vector<Vec3> q;
   for (auto [u, v] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
     const double x = 0.5 * length * u, y = 0.5 * width * v;
-    q.push_back(Vec3(centre.x() + std::cos(angle) * x - std::sin(angle) * y, centre.y() + std::sin(angle) * x + std::cos(angle) * y,
-                     centre.z() + tilt * x));
+    q.push_back(Vec3(centre.x() + std::cos(angle) * x - std::sin(angle) * y,
+                     centre.y() + std::sin(angle) * x + std::cos(angle) * y, centre.z() + tilt * x));
   }
   b.add_polygon(o, q, name);
 }
@@ -128,7 +128,8 @@ int check_edges_on_surfaces(const testing::MeshedScene& m, SurfaceType type) {
           EXPECT_TRUE(on_eeee_surface(m.scene, em, g.ids[0], g.ids[1], g.ids[2], x, 1e-7))
               << "E" << g.ids[0] << " e" << g.ids[1] << " e" << g.ids[2];
         else
-          EXPECT_TRUE(on_eee_surface(m.scene, em, g.ids, x, 1e-7)) << "e" << g.ids[0] << " e" << g.ids[1] << " e" << g.ids[2];
+          EXPECT_TRUE(on_eee_surface(m.scene, em, g.ids, x, 1e-7))
+              << "e" << g.ids[0] << " e" << g.ids[1] << " e" << g.ids[2];
         ++checked;
       }
     }
@@ -163,7 +164,8 @@ void check_incremental_across(const testing::MeshedScene& m, SurfaceType type, i
         const auto r = dir == 0 ? up.cross(la, gens, qa, qb, out, &rule) : up.cross(lb, gens, qb, qa, out, &rule);
         const FaceBackprojection& want = dir == 0 ? lb : la;
         ++*crossings;
-        EXPECT_EQ(int(r), int(IncrementalUpdater::Result::Ok)) << "from " << (dir ? lb : la).text() << " to " << want.text();
+        EXPECT_EQ(int(r), int(IncrementalUpdater::Result::Ok))
+            << "from " << (dir ? lb : la).text() << " to " << want.text();
         if (r == IncrementalUpdater::Result::Ok) {
           EXPECT_EQ(out.text(), want.text()) << "rule " << rule;
           *agree += out.text() == want.text();
@@ -190,8 +192,9 @@ TEST(EeeSurfaces, TwoSkewBarsNeedEeEEAndAreCompleteWithThem) {
   EXPECT_EQ(all->mesh_stats.eee.surfaces, 0);
   EXPECT_GT(check_edges_on_surfaces(*with, SurfaceType::EeEE), 2);
   for (const ReceiverRecord& rec : with->dm.receivers()) EXPECT_EQ(rec.mesh->validate(), "");
-  std::printf("two skew bars: %ld E_eEE surfaces, %ld pieces; complete %ld/%ld without, %ld/%ld with\n", c.eeee_surfaces,
-              c.eeee_segments, r0.faces_complete, r0.faces_checked, r1.faces_complete, r1.faces_checked);
+  std::printf("two skew bars: %ld E_eEE surfaces, %ld pieces; complete %ld/%ld without, %ld/%ld with\n",
+              c.eeee_surfaces, c.eeee_segments, r0.faces_complete, r0.faces_checked, r1.faces_complete,
+              r1.faces_checked);
 }
 
 TEST(EeeSurfaces, IncrementalUpdateAcrossEeEECurvesAgreesWithExplicit) {
@@ -218,10 +221,11 @@ TEST(EeeSurfaces, ThreeSkewBarsNeedNonEmitterEeeAndAreCompleteWithThem) {
   EXPECT_LE(r1.worst_relative_error, 1e-6);
   EXPECT_GT(check_edges_on_surfaces(*with, SurfaceType::EEE), 0);
   for (const ReceiverRecord& rec : with->dm.receivers()) EXPECT_EQ(rec.mesh->validate(), "");
-  std::printf("three skew bars: %ld queued, %ld examined, %ld quadrics (%ld culled), %ld EEE surfaces, %ld pieces; complete "
-              "%ld/%ld without, %ld/%ld with\n",
-              c.queue, c.examined, c.quadrics, c.culled, c.surfaces, c.eee_segments, r0.faces_complete, r0.faces_checked,
-              r1.faces_complete, r1.faces_checked);
+  std::printf(
+      "three skew bars: %ld queued, %ld examined, %ld quadrics (%ld culled), %ld EEE surfaces, %ld pieces; complete "
+      "%ld/%ld without, %ld/%ld with\n",
+      c.queue, c.examined, c.quadrics, c.culled, c.surfaces, c.eee_segments, r0.faces_complete, r0.faces_checked,
+      r1.faces_complete, r1.faces_checked);
 }
 
 TEST(EeeSurfaces, IncrementalUpdateAcrossEeeCurvesAgreesWithExplicit) {
@@ -275,8 +279,10 @@ TEST(EeeSurfaces, PeerModelsWithSeveralBlockersAreComplete) {
     EXPECT_EQ(r.faces_complete, r.faces_checked) << name;
     EXPECT_LE(r.worst_relative_error, 1e-6) << name;
     EXPECT_EQ(m->mesh_stats.eee.dropped, 0) << name;
-    if (std::string(name) == "coplanar") EXPECT_GT(m->mesh_stats.eee.eeee_crossing_wedges, 0);
-    else EXPECT_GT(m->mesh_stats.eee.eeee_surfaces, 0) << name;
+    if (std::string(name) == "coplanar")
+      EXPECT_GT(m->mesh_stats.eee.eeee_crossing_wedges, 0);
+    else
+      EXPECT_GT(m->mesh_stats.eee.eeee_surfaces, 0) << name;
   }
 }
 

@@ -82,7 +82,8 @@ void expect_edges_on_wedge_planes(const Meshed& m) {
 }
 
 void expect_valid(const Meshed& m) {
-  for (const ReceiverRecord& r : m.mesh.receivers()) EXPECT_EQ(r.mesh->validate(), "") << m.scene.source << " receiver " << r.polygon;
+  for (const ReceiverRecord& r : m.mesh.receivers())
+    EXPECT_EQ(r.mesh->validate(), "") << m.scene.source << " receiver " << r.polygon;
 }
 
 // A square plate [0.3,0.7]^2 at z = 1 under the light [0,1]^2 at z = 2. From light vertex
@@ -193,14 +194,16 @@ Disagreements classification_disagreements(const Meshed& m, int per_face) {
       for (const auto& loop : mesh.boundary_polylines(f, 8))
         for (const Vec2& q : loop) box.extend(q);
       for (int tries = 0; tries < 200 && int(pts.size()) < per_face; ++tries) {
-        const Vec2 q(box.lo.x() + rng.uniform() * (box.hi.x() - box.lo.x()), box.lo.y() + rng.uniform() * (box.hi.y() - box.lo.y()));
+        const Vec2 q(box.lo.x() + rng.uniform() * (box.hi.x() - box.lo.x()),
+                     box.lo.y() + rng.uniform() * (box.hi.y() - box.lo.y()));
         const LocateResult lr = mesh.locate(q);
         if (lr.kind == LocateResult::Kind::Face && lr.face == f) pts.push_back(q);
       }
       const BackprojectionInstance at_face = bp.compute(r.emitter, mesh.frame().to_3d(mesh.interior_point(f)));
       for (const Vec2& q : pts) {
         const BackprojectionInstance inst = bp.compute(r.emitter, mesh.frame().to_3d(q));
-        const FaceClass truth = inst.empty() ? FaceClass::Umbra : (inst.full(em) ? FaceClass::Light : FaceClass::Penumbra);
+        const FaceClass truth =
+            inst.empty() ? FaceClass::Umbra : (inst.full(em) ? FaceClass::Light : FaceClass::Penumbra);
         const FaceClass cls = mesh.face_class(f);
         ++d.checked;
         if (truth == cls) continue;
@@ -213,8 +216,8 @@ Disagreements classification_disagreements(const Meshed& m, int per_face) {
                             (stored && may_vanish_at_later_event(eval.instance(*stored, mesh.frame().to_3d(q))));
         (blamed ? (light_wrong ? d.light_eee : d.umbra_eee) : (light_wrong ? d.light : d.umbra))++;
         if (!blamed && d.light + d.umbra <= 5)
-          ADD_FAILURE() << m.scene.source << ": receiver " << r.polygon << " face " << fi << " classified "
-                        << int(cls) << " but the point " << mesh.frame().to_3d(q).transpose() << " is " << int(truth) << " ("
+          ADD_FAILURE() << m.scene.source << ": receiver " << r.polygon << " face " << fi << " classified " << int(cls)
+                        << " but the point " << mesh.frame().to_3d(q).transpose() << " is " << int(truth) << " ("
                         << inst.signature() << "; at the face's interior point " << at_face.signature() << ")";
       }
     }
@@ -258,10 +261,11 @@ TEST_P(BuiltinMeshing, ValidClassifiedAndOnWedgePlanes) {
     EXPECT_EQ(d.umbra_eee + d.light_eee, 0);  // all its events are emitter EV
   }
   EXPECT_GT(m->bp_stats.faces_penumbra, 0);
-  std::printf("%s: n=%ld s=%ld light=%ld penumbra=%ld umbra=%ld; %ld points checked, %ld umbra/penumbra and %ld "
-              "light/penumbra disagreements due to later event types; %.3f s\n", GetParam().c_str(), m->stats.n, m->stats.s,
-              m->bp_stats.faces_light, m->bp_stats.faces_penumbra, m->bp_stats.faces_umbra, d.checked, d.umbra_eee,
-              d.light_eee, m->stats.time_s);
+  std::printf(
+      "%s: n=%ld s=%ld light=%ld penumbra=%ld umbra=%ld; %ld points checked, %ld umbra/penumbra and %ld "
+      "light/penumbra disagreements due to later event types; %.3f s\n",
+      GetParam().c_str(), m->stats.n, m->stats.s, m->bp_stats.faces_light, m->bp_stats.faces_penumbra,
+      m->bp_stats.faces_umbra, d.checked, d.umbra_eee, d.light_eee, m->stats.time_s);
 }
 
 TEST_P(BuiltinMeshing, GridAndNoGridGiveIdenticalMeshes) {
@@ -285,10 +289,12 @@ TEST_P(BuiltinMeshing, GridAndNoGridGiveIdenticalMeshes) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Builtins, BuiltinMeshing,
-                         ::testing::Values("simple", "table", "desk", "desk-chair", "2desks", "2desks-2chairs", "cornell", "office-1"),
+                         ::testing::Values("simple", "table", "desk", "desk-chair", "2desks", "2desks-2chairs",
+                                           "cornell", "office-1"),
                          [](const auto& i) {
                            std::string s = i.param;
-                           for (char& ch : s) if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           for (char& ch : s)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
                            return s;
                          });
 

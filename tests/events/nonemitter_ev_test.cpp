@@ -143,8 +143,8 @@ TEST(NonEmitterEv, IncrementalUpdateAcrossEdgesAgreesWithExplicit) {
         const FaceBackprojection& want = dir == 0 ? lb : la;
         ++crossings;
         EXPECT_EQ(int(r), int(IncrementalUpdater::Result::Ok))
-            << "edge " << e << " v" << gens[0].ids[0] << " e" << gens[0].ids[1] << " from " << (dir ? lb : la).text() << " to "
-            << want.text();
+            << "edge " << e << " v" << gens[0].ids[0] << " e" << gens[0].ids[1] << " from " << (dir ? lb : la).text()
+            << " to " << want.text();
         if (r == IncrementalUpdater::Result::Ok) {
           EXPECT_EQ(out.text(), want.text()) << "rule " << rule;
           agree += out.text() == want.text();
@@ -185,7 +185,8 @@ TEST(NonEmitterEv, VerticesRestingOnAnotherObjectGiveNoWedge) {
       EXPECT_NEAR(std::abs(w.normal.dot(scene.polygons[f].normal)), 1, 1e-12) << "a fan in its face's plane";
     }
     double lo = INFINITY, hi = -INFINITY;
-    for (const Vec3& s : em.vertices) lo = std::min(lo, w.normal.dot(s) - w.offset), hi = std::max(hi, w.normal.dot(s) - w.offset);
+    for (const Vec3& s : em.vertices)
+      lo = std::min(lo, w.normal.dot(s) - w.offset), hi = std::max(hi, w.normal.dot(s) - w.offset);
     EXPECT_TRUE(lo < 0 && hi > 0) << "the plane must cut the emitter";
     EXPECT_NEAR(w.normal.dot(w.blk_a) - w.offset, 0, 1e-12);
     EXPECT_NEAR(em.normal.dot(w.gen_a) - em.offset, 0, 1e-9);  // origins on the emitter
@@ -209,7 +210,8 @@ TEST(NonEmitterEv, WedgesInvariantUnderTranslationWithPoleInTheChord) {
     Vec3 c[8];
     for (int i = 0; i < 8; ++i)
       c[i] = testing::rot_z(Vec3((i & 1) ? 0.25 : 0.0, (i & 2) ? 0.2 : 0.0, (i & 4) ? (k ? 0.9 : 0.6) : 0.0), 0.1, 0.1,
-                            k ? 0.5 : -0.3) + Vec3(k ? 0.55 : 0.15, k ? 0.45 : 0.2, 0);
+                            k ? 0.5 : -0.3) +
+             Vec3(k ? 0.55 : 0.15, k ? 0.45 : 0.2, 0);
     b.add_hexahedron(box, c, k ? "box1" : "box0");
   }
   const Scene base = b.build();
@@ -275,8 +277,8 @@ TEST(NonEmitterEv, BuiltinScenesBecomeMoreComplete) {
     const auto with = mesh_with(make_builtin_scene(name), true);
     const VerifyReport r0 = testing::verify_explicit(*without), r1 = testing::verify_explicit(*with);
     const long bad0 = r0.faces_checked - r0.faces_complete, bad1 = r1.faces_checked - r1.faces_complete;
-    std::printf("%s: incomplete faces %ld/%ld without non-emitter EV, %ld/%ld with\n", name, bad0, r0.faces_checked, bad1,
-                r1.faces_checked);
+    std::printf("%s: incomplete faces %ld/%ld without non-emitter EV, %ld/%ld with\n", name, bad0, r0.faces_checked,
+                bad1, r1.faces_checked);
     EXPECT_LT(2 * bad1, bad0) << name;
   }
 }

@@ -97,9 +97,9 @@ TEST_P(VoxelGridOracle, BoxCandidatesContainEveryPolygonMet) {
     std::vector<PolygonId> got;
     grid.polygons_in_box(q, stamp, query, got);
     const std::set<PolygonId> have(got.begin(), got.end());
-    const std::vector<std::pair<Vec3, double>> h{
-        {Vec3::UnitX(), q.lo.x()}, {-Vec3::UnitX(), -q.hi.x()}, {Vec3::UnitY(), q.lo.y()},
-        {-Vec3::UnitY(), -q.hi.y()}, {Vec3::UnitZ(), q.lo.z()}, {-Vec3::UnitZ(), -q.hi.z()}};
+    const std::vector<std::pair<Vec3, double>> h{{Vec3::UnitX(), q.lo.x()}, {-Vec3::UnitX(), -q.hi.x()},
+                                                 {Vec3::UnitY(), q.lo.y()}, {-Vec3::UnitY(), -q.hi.y()},
+                                                 {Vec3::UnitZ(), q.lo.z()}, {-Vec3::UnitZ(), -q.hi.z()}};
     for (PolygonId p = 0; p < PolygonId(scene.polygons.size()); ++p)
       if (meets(polygon_points(scene, scene.polygons[p]), h)) {
         EXPECT_TRUE(have.count(p)) << GetParam() << " trial " << trial << ": polygon " << p << " is in the box";

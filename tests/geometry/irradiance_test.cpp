@@ -81,8 +81,8 @@ TEST(Irradiance, PerpendicularRectangleClosedForm) {
 
 TEST(Irradiance, FullHemisphereLimit) {
   // A huge ceiling: F -> 1, factor -> pi.
-  EXPECT_NEAR(polygon_irradiance_factor(ceiling_rect(-1e6, 1e6, -1e6, 1e6, 1), Vec3::Zero(), Vec3::UnitZ()),
-              M_PI, 1e-5);
+  EXPECT_NEAR(polygon_irradiance_factor(ceiling_rect(-1e6, 1e6, -1e6, 1e6, 1), Vec3::Zero(), Vec3::UnitZ()), M_PI,
+              1e-5);
 }
 
 TEST(Irradiance, HorizonClippingHalfBelowTangentPlane) {
@@ -182,7 +182,8 @@ TEST(Irradiance, NoNaNOnEmitterPlaneAndDegenerateEdges) {
   EXPECT_EQ(polygon_irradiance_factor(wall_rect(0, 1, -1, 0, 1), Vec3::Zero(), Vec3::UnitZ()), 0.0);
   // Fewer than three vertices, zero-area polygons.
   EXPECT_EQ(polygon_irradiance_factor(std::vector<Vec3>{{0, 0, 1}, {1, 0, 1}}, Vec3::Zero(), Vec3::UnitZ()), 0.0);
-  EXPECT_EQ(polygon_irradiance_factor(std::vector<Vec3>{{0, 0, 1}, {1, 0, 1}, {2, 0, 1}}, Vec3::Zero(), Vec3::UnitZ()), 0.0);
+  EXPECT_EQ(polygon_irradiance_factor(std::vector<Vec3>{{0, 0, 1}, {1, 0, 1}, {2, 0, 1}}, Vec3::Zero(), Vec3::UnitZ()),
+            0.0);
   // Inf / NaN point: never crash; result may be NaN only for NaN input.
   EXPECT_NO_THROW(polygon_irradiance_factor(r, Vec3(NAN, 0, 0), Vec3::UnitZ()));
 }
@@ -209,7 +210,7 @@ bool point_in_polygon_2d(const std::vector<Vec3>& poly, double x, double y) {  /
 
 TEST(Triangulation, NonConvexCoversPolygonExactly) {
   // A comb with collinear vertices, given CW and CCW about +z.
-  std::vector<Vec3> comb = {{0, 0, 0}, {5, 0, 0}, {5, 3, 0}, {4, 3, 0}, {4, 1, 0}, {3, 1, 0}, {3, 3, 0},
+  std::vector<Vec3> comb = {{0, 0, 0}, {5, 0, 0}, {5, 3, 0}, {4, 3, 0}, {4, 1, 0}, {3, 1, 0},  {3, 3, 0},
                             {2, 3, 0}, {2, 1, 0}, {1, 1, 0}, {1, 3, 0}, {0, 3, 0}, {0, 1.5, 0}};
   for (int flip = 0; flip < 2; ++flip) {
     std::vector<Vec3> poly = comb;

@@ -25,7 +25,8 @@ int exact_orient2d(const Vec2& a, const Vec2& b, const Vec2& c) {
 int exact_orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
   Q u[3], v[3], w[3];
   for (int k = 0; k < 3; ++k) u[k] = Q(b[k]) - Q(a[k]), v[k] = Q(c[k]) - Q(a[k]), w[k] = Q(d[k]) - Q(a[k]);
-  return sign(w[0] * (u[1] * v[2] - u[2] * v[1]) + w[1] * (u[2] * v[0] - u[0] * v[2]) + w[2] * (u[0] * v[1] - u[1] * v[0]));
+  return sign(w[0] * (u[1] * v[2] - u[2] * v[1]) + w[1] * (u[2] * v[0] - u[0] * v[2]) +
+              w[2] * (u[0] * v[1] - u[1] * v[0]));
 }
 
 }  // namespace
@@ -117,7 +118,8 @@ TEST(Predicates, PointInPolygonOnSlantedEdgesIsExact) {
         const int o = exact_orient2d(tri[k], tri[(k + 1) % 3], q);
         left += o > 0, on += o == 0;
       }
-      const PolygonSide want = left == 3 ? PolygonSide::Inside : (left + on == 3 ? PolygonSide::Boundary : PolygonSide::Outside);
+      const PolygonSide want =
+          left == 3 ? PolygonSide::Inside : (left + on == 3 ? PolygonSide::Boundary : PolygonSide::Outside);
       EXPECT_EQ(point_in_polygon(tri, q), want) << di << " " << dj;
     }
 }
@@ -125,7 +127,7 @@ TEST(Predicates, PointInPolygonOnSlantedEdgesIsExact) {
 TEST(Predicates, PointInLoopsWithAHole) {
   const std::vector<std::vector<Vec2>> ring = {{{0, 0}, {4, 0}, {4, 4}, {0, 4}}, {{1, 1}, {1, 3}, {3, 3}, {3, 1}}};
   EXPECT_EQ(point_in_loops(ring, Vec2(0.5, 0.5)), PolygonSide::Inside);
-  EXPECT_EQ(point_in_loops(ring, Vec2(2, 2)), PolygonSide::Outside);  // in the hole
+  EXPECT_EQ(point_in_loops(ring, Vec2(2, 2)), PolygonSide::Outside);   // in the hole
   EXPECT_EQ(point_in_loops(ring, Vec2(1, 2)), PolygonSide::Boundary);  // on the hole's edge
   EXPECT_EQ(point_in_loops(ring, Vec2(5, 2)), PolygonSide::Outside);
 }

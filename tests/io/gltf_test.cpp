@@ -5,14 +5,14 @@
 #define TINYGLTF_NO_STB_IMAGE
 #define TINYGLTF_NO_STB_IMAGE_WRITE
 #define TINYGLTF_NO_EXTERNAL_IMAGE
-#include <tiny_gltf.h>
 #include <gtest/gtest.h>
+#include <tiny_gltf.h>
 
 #include <algorithm>
 #include <array>
 #include <cstring>
-#include <map>
 #include <filesystem>
+#include <map>
 
 #include "accel/ray_tracer.h"
 #include "cli/test_support.h"
@@ -83,7 +83,8 @@ TEST(Gltf, BakeReadBackHasMeshesCamerasAndInterpolantColours) {
     for (size_t t = 0; t < idx.size() / 3; t += 1) {
       const PolygonId poly = bm->polygon[t];
       Vec3 v[3];
-      for (int k = 0; k < 3; ++k) v[k] = Vec3(pos[3 * idx[3 * t + k]], pos[3 * idx[3 * t + k] + 1], pos[3 * idx[3 * t + k] + 2]);
+      for (int k = 0; k < 3; ++k)
+        v[k] = Vec3(pos[3 * idx[3 * t + k]], pos[3 * idx[3 * t + k] + 1], pos[3 * idx[3 * t + k] + 2]);
       const Vec3 centre = (v[0] + v[1] + v[2]) / 3.0;
       for (int k = 0; k < 3; ++k) {
         const uint32_t i = idx[3 * t + k];
@@ -193,7 +194,8 @@ void expect_watertight(const Scene& scene, const BakedScene& baked, const std::s
 
 TEST(Gltf, BakedSidesAreWatertight) {
   for (const std::string spec : {"builtin:table", "two-lights"}) {
-    const Scene scene = spec == "two-lights" ? load_scene(io_test::write_in("gltf", "two-lights.json", kTwoLights)) : load_scene(spec);
+    const Scene scene =
+        spec == "two-lights" ? load_scene(io_test::write_in("gltf", "two-lights.json", kTwoLights)) : load_scene(spec);
     const RayTracer tracer(scene);
     InterpForRendering ir;
     ir.build(scene, tracer, BpMethod::Incremental, InterpolantOptions());
@@ -210,12 +212,14 @@ TEST(Gltf, BakedSidesAreWatertight) {
 TEST(Gltf, FailedStatsOrHtmlLeavesNoGlb) {
   const std::string d = penumbra::testing::temp_dir("bake-partial");
   for (const std::string extra : {"--stats /dev/full", "--html /dev/full"}) {
-    const auto bundle = std::filesystem::path(penumbra::testing::penumbra_binary()).parent_path() / "viewer/penumbra-viewer.js";
+    const auto bundle =
+        std::filesystem::path(penumbra::testing::penumbra_binary()).parent_path() / "viewer/penumbra-viewer.js";
     if (extra.find("html") != std::string::npos && !std::filesystem::exists(bundle))
       continue;  // --html needs the bundle (checked before the work: a different failure)
     const std::string glb = d + "/x.glb";
     std::filesystem::remove(glb);
-    const auto r = penumbra::testing::run_penumbra("bake builtin:simple --spp 1 --width 32 --height 32 -o " + glb + " " + extra, d);
+    const auto r = penumbra::testing::run_penumbra(
+        "bake builtin:simple --spp 1 --width 32 --height 32 -o " + glb + " " + extra, d);
     EXPECT_EQ(r.exit_code, 2) << extra << ": " << r.err;
     EXPECT_NE(r.err.find("/dev/full"), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(glb)) << extra;

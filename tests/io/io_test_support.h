@@ -7,8 +7,8 @@
 #include <gtest/gtest.h>
 
 #include "io/scene_loader.h"
-#include "test_paths.h"
 #include "scene/error.h"
+#include "test_paths.h"
 
 namespace penumbra::io_test {
 
@@ -27,9 +27,7 @@ inline std::string write_in(const std::string& dir, const std::string& name, con
 inline std::string error_of(const std::string& path) {
   try {
     load_scene(path);
-  } catch (const InputError& e) {
-    return e.what();
-  }
+  } catch (const InputError& e) { return e.what(); }
   return "(no error)";
 }
 

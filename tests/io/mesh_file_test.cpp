@@ -11,7 +11,8 @@ namespace {
 
 std::string mesh_file(const std::string& scene, const std::string& extra, int threads, const std::string& dir) {
   const std::string out = dir + "/mesh-" + std::to_string(threads) + ".json";
-  const RunResult r = run_penumbra("mesh " + scene + " " + extra + " --threads " + std::to_string(threads) + " -o " + out, dir);
+  const RunResult r =
+      run_penumbra("mesh " + scene + " " + extra + " --threads " + std::to_string(threads) + " -o " + out, dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return slurp(out);
 }

@@ -1,7 +1,7 @@
 // JSON scenes: the documented example, transforms, and every bad input giving a
 // one-line InputError that names the file and the place.
-#include "io_test_support.h"
 #include <gtest/gtest.h>
+#include "io_test_support.h"
 
 #include <filesystem>
 #include <fstream>
@@ -18,7 +18,9 @@ namespace fs = std::filesystem;
 
 using io_test::data;
 using io_test::error_of;
-std::string write(const std::string& name, const std::string& text) { return io_test::write_in("penumbra_json_test", name, text); }
+std::string write(const std::string& name, const std::string& text) {
+  return io_test::write_in("penumbra_json_test", name, text);
+}
 
 const char* kFloorAndLamp = R"(
   {"name": "floor", "polygons": [[[0,0,0],[4,0,0],[4,4,0],[0,4,0]]]}],
@@ -65,7 +67,8 @@ TEST(JsonScene, DocumentedExampleLoads) {
 TEST(JsonScene, TransformsKeepBoxesOutward) {
   const std::string p = write("xf.json", std::string(R"({"objects": [
     {"name": "b", "box": {"min": [0,0,0], "max": [1,2,3]},
-     "transform": {"scale": [2, -1, 1], "rotate_deg": [10, 20, 30], "translate": [1, 1, 1]}},)") + kFloorAndLamp);
+     "transform": {"scale": [2, -1, 1], "rotate_deg": [10, 20, 30], "translate": [1, 1, 1]}},)") +
+                                             kFloorAndLamp);
   const Scene s = load_scene(p);
   Vec3 c = Vec3::Zero();
   int k = 0;
@@ -89,7 +92,8 @@ TEST(JsonScene, DefaultCameraWhenNoneGiven) {
 
 TEST(JsonScene, UnknownKeysWarn) {
   const Scene s = load_scene(write("unknown.json", std::string(R"({"colour": 1, "objects": [
-    {"name": "x", "polygons": [[[0,0,1],[1,0,1],[0,1,1]]], "shiny": true},)") + kFloorAndLamp));
+    {"name": "x", "polygons": [[[0,0,1],[1,0,1],[0,1,1]]], "shiny": true},)") +
+                                                       kFloorAndLamp));
   ASSERT_EQ(s.warnings.size(), 2u);
   EXPECT_NE(s.warnings[0].find("unknown.json: unknown key 'colour'"), std::string::npos) << s.warnings[0];
   EXPECT_NE(s.warnings[1].find("unknown.json: objects[0]: unknown key 'shiny'"), std::string::npos) << s.warnings[1];
@@ -136,16 +140,20 @@ TEST(JsonScene, BadInputsGiveOneLineErrors) {
        "objects[0] 'c' polygon 0: self-intersecting"},
       {"zero radiance", scene(floor, R"({"name": "lamp", "polygon": [[1,1,2],[1,2,2],[2,2,2]], "radiance": 0})"),
        "emitters[0] 'lamp': emitter has no radiance"},
-      {"negative radiance", scene(floor, R"({"name": "lamp", "polygon": [[1,1,2],[1,2,2],[2,2,2]], "radiance": [1,-1,1]})"),
+      {"negative radiance",
+       scene(floor, R"({"name": "lamp", "polygon": [[1,1,2],[1,2,2],[2,2,2]], "radiance": [1,-1,1]})"),
        "emitters[0] 'lamp': emitter radiance must be finite and >= 0"},
-      {"emitter no polygon", scene(floor, R"({"name": "lamp", "radiance": 1})"), "emitters[0]: missing key \"polygon\""},
+      {"emitter no polygon", scene(floor, R"({"name": "lamp", "radiance": 1})"),
+       "emitters[0]: missing key \"polygon\""},
       {"no emitters", scene(floor, ""), "the scene has no emitters"},
       {"no polygons", scene("", lamp), "the scene has no polygons"},
       {"missing obj", scene(R"({"name": "chair", "obj": "nowhere.obj"})", lamp), "objects[0].obj: "},
-      {"camera up parallel", R"({"objects": [)" + floor + R"(], "emitters": [)" + lamp +
-                                 R"(], "cameras": [{"eye": [0,0,5], "target": [0,0,0], "up": [0,0,1]}]})",
+      {"camera up parallel",
+       R"({"objects": [)" + floor + R"(], "emitters": [)" + lamp +
+           R"(], "cameras": [{"eye": [0,0,5], "target": [0,0,0], "up": [0,0,1]}]})",
        "camera 'default': up is parallel"},
-      {"camera without eye", R"({"objects": [)" + floor + R"(], "emitters": [)" + lamp + R"(], "cameras": [{"target": [0,0,0]}]})",
+      {"camera without eye",
+       R"({"objects": [)" + floor + R"(], "emitters": [)" + lamp + R"(], "cameras": [{"target": [0,0,0]}]})",
        "cameras[0]: missing key \"eye\""},
   };
   for (const Bad& c : cases) {

@@ -1,7 +1,7 @@
 // OBJ + MTL scenes: welding of repeated vertices, Ke emitters, Kd reflectance,
 // groups as objects, malformed files with line numbers, and the real scenes in ../shared.
-#include "io_test_support.h"
 #include <gtest/gtest.h>
+#include "io_test_support.h"
 
 #include <filesystem>
 #include <fstream>
@@ -18,7 +18,9 @@ namespace fs = std::filesystem;
 fs::path shared() { return fs::path(penumbra::testing::shared_dir()) / "scenes"; }
 using io_test::data;
 using io_test::error_of;
-std::string write(const std::string& name, const std::string& text) { return io_test::write_in("penumbra_obj_test", name, text); }
+std::string write(const std::string& name, const std::string& text) {
+  return io_test::write_in("penumbra_obj_test", name, text);
+}
 
 TEST(ObjScene, SeparateQuadsOfACubeAreWelded) {
   const Scene s = load_scene(data("cube-quads.obj"));

@@ -22,7 +22,8 @@ TEST(ConicStress, RandomArcsAndSegments) {
     const Vec2 lo(0, 0), hi(1, 1);
     const int ne = 1 + int(rng() % 4);
     for (int i = 0; i < ne; ++i) {
-      const Conic q = Conic::ellipse(Vec2(-0.1 + 1.2 * U(rng), -0.1 + 1.2 * U(rng)), 0.05 + 0.3 * U(rng), 0.05 + 0.3 * U(rng), 3 * U(rng));
+      const Conic q = Conic::ellipse(Vec2(-0.1 + 1.2 * U(rng), -0.1 + 1.2 * U(rng)), 0.05 + 0.3 * U(rng),
+                                     0.05 + 0.3 * U(rng), 3 * U(rng));
       for (const Curve& c : x_monotone_arcs(q, lo - Vec2(0.5, 0.5), hi + Vec2(0.5, 0.5))) curves.push_back(c);
     }
     if (rng() % 2) {  // a parabola or a hyperbola, rotated and shifted
@@ -32,7 +33,8 @@ TEST(ConicStress, RandomArcsAndSegments) {
     }
     const int ns = 2 + int(rng() % 7);
     for (int i = 0; i < ns; ++i)
-      curves.push_back(Curve::segment(Vec2(-0.2 + 1.4 * U(rng), -0.2 + 1.4 * U(rng)), Vec2(-0.2 + 1.4 * U(rng), -0.2 + 1.4 * U(rng))));
+      curves.push_back(Curve::segment(Vec2(-0.2 + 1.4 * U(rng), -0.2 + 1.4 * U(rng)),
+                                      Vec2(-0.2 + 1.4 * U(rng), -0.2 + 1.4 * U(rng))));
     std::shuffle(curves.begin(), curves.end(), rng);
     ReceiverMesh::Options opt;
     opt.validate_each_insert = true;
@@ -53,9 +55,7 @@ TEST(ConicStress, RandomArcsAndSegments) {
         if (r.kind != LocateResult::Kind::Face || r.face != FaceHandle(f))
           err = "interior point of face " + std::to_string(f) + " locates elsewhere";
       }
-    } catch (const std::exception& e) {
-      err = e.what();
-    }
+    } catch (const std::exception& e) { err = e.what(); }
     if (!err.empty()) {
       ++failures;
       ADD_FAILURE() << "seed " << seed << " (" << curves.size() << " curves): " << err;

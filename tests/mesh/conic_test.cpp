@@ -15,7 +15,9 @@ using namespace penumbra;
 
 namespace {
 
-std::vector<Vec2> square(double lo = 0, double hi = 1) { return {Vec2(lo, lo), Vec2(hi, lo), Vec2(hi, hi), Vec2(lo, hi)}; }
+std::vector<Vec2> square(double lo = 0, double hi = 1) {
+  return {Vec2(lo, lo), Vec2(hi, lo), Vec2(hi, hi), Vec2(lo, hi)};
+}
 ReceiverMesh::Options checked() {
   ReceiverMesh::Options o;
   o.validate_each_insert = true;
@@ -62,7 +64,12 @@ std::vector<double> crossings(const Ell& e, G&& g) {
     if ((f0 < 0) == (f1 < 0)) continue;
     for (int k = 0; k < 100; ++k) {
       const double tm = 0.5 * (t0 + t1), fm = g(e.at(tm));
-      if ((fm < 0) == (f0 < 0)) { t0 = tm; f0 = fm; } else { t1 = tm; }
+      if ((fm < 0) == (f0 < 0)) {
+        t0 = tm;
+        f0 = fm;
+      } else {
+        t1 = tm;
+      }
     }
     r.push_back(0.5 * (t0 + t1));
   }
@@ -98,7 +105,8 @@ double clipped_square_area(const Vec2& n, double k) {
     if ((fp > 0) != (fq > 0)) out.push_back(p + fp / (fp - fq) * (q - p));
   }
   double a = 0;
-  for (size_t i = 0; i < out.size(); ++i) a += 0.5 * (out[i].x() * out[(i + 1) % out.size()].y() - out[(i + 1) % out.size()].x() * out[i].y());
+  for (size_t i = 0; i < out.size(); ++i)
+    a += 0.5 * (out[i].x() * out[(i + 1) % out.size()].y() - out[(i + 1) % out.size()].x() * out[i].y());
   return a;
 }
 
@@ -222,7 +230,10 @@ TEST(ConicArcs, EllipsesCutByChords) {
     ASSERT_EQ(t.size(), 2u);
     // The ellipse part on the positive side: its arc plus the chord back (Green's theorem).
     double t0 = t[0], t1 = t[1];
-    if (n.dot(e.at(0.5 * (t0 + t1))) - kk < 0) { std::swap(t0, t1); t1 += 2 * M_PI; }
+    if (n.dot(e.at(0.5 * (t0 + t1))) - kk < 0) {
+      std::swap(t0, t1);
+      t1 += 2 * M_PI;
+    }
     const Vec2 A = e.at(t0), B = e.at(t1);
     const double pos = e.green(t0, t1) + 0.5 * (B.x() * A.y() - A.x() * B.y());
     const double sq_pos = clipped_square_area(n, kk);
@@ -244,8 +255,9 @@ TEST(ConicArcs, TwoEllipsesCrossing) {
     const std::vector<double> t2 = crossings(e2, [&](const Vec2& p) { return e1.F(p); });
     if (t1.size() != 2 || t2.size() != 2) continue;  // keep to two crossing points
     bool inside_box = true;
-    for (double t = 0; t < 6.3; t += 0.1) inside_box = inside_box && e1.at(t).minCoeff() > 0.01 && e1.at(t).maxCoeff() < 0.99 &&
-                                                       e2.at(t).minCoeff() > 0.01 && e2.at(t).maxCoeff() < 0.99;
+    for (double t = 0; t < 6.3; t += 0.1)
+      inside_box = inside_box && e1.at(t).minCoeff() > 0.01 && e1.at(t).maxCoeff() < 0.99 &&
+                   e2.at(t).minCoeff() > 0.01 && e2.at(t).maxCoeff() < 0.99;
     if (!inside_box) continue;
     ++tested;
     ReceiverMesh m(square(), checked());
@@ -255,7 +267,10 @@ TEST(ConicArcs, TwoEllipsesCrossing) {
     // Lens = arc of e1 inside e2 + arc of e2 inside e1, both counter-clockwise.
     auto inner_arc = [](const Ell& e, const std::vector<double>& t, const Ell& other) {
       double a = t[0], b = t[1];
-      if (other.F(e.at(0.5 * (a + b))) > 0) { std::swap(a, b); b += 2 * M_PI; }
+      if (other.F(e.at(0.5 * (a + b))) > 0) {
+        std::swap(a, b);
+        b += 2 * M_PI;
+      }
       return e.green(a, b);
     };
     const double lens = inner_arc(e1, t1, e2) + inner_arc(e2, t2, e1);
@@ -276,7 +291,7 @@ TEST(ConicArcs, ParabolaAndLine) {
   EXPECT_EQ(m.validate(), "");
   const double sh = std::sqrt(h), seg = 4.0 / 3.0 * h * sh;
   const double above_inside = 2.2 - 2 * (h * sh + (1 - h * sh) / 3);  // y > max(x^2, h)
-  const double side = (1 - h * sh) / 3 - h * (1 - sh);                 // x^2 > y > h, one side
+  const double side = (1 - h * sh) / 3 - h * (1 - sh);                // x^2 > y > h, one side
   const double below = 2.4 - seg - above_inside - 2 * side;
   expect_areas(m, {seg, above_inside, side, side, below});
 }
@@ -300,7 +315,9 @@ TEST(ConicArcs, HyperbolaBranches) {
     const double ang = M_PI / 6;
     const Vec2 t(5, 5);
     const Conic hyp = Conic{1, 0, -1, 0, 0, -1}.transformed(ang, t);
-    auto R = [&](const Vec2& p) -> Vec2 { return Vec2(std::cos(ang) * p.x() - std::sin(ang) * p.y(), std::sin(ang) * p.x() + std::cos(ang) * p.y()) + t; };
+    auto R = [&](const Vec2& p) -> Vec2 {
+      return Vec2(std::cos(ang) * p.x() - std::sin(ang) * p.y(), std::sin(ang) * p.x() + std::cos(ang) * p.y()) + t;
+    };
     ReceiverMesh m(square(0, 10), checked());
     insert_conic(m, hyp, Vec2(0, 0), Vec2(10, 10), 1);
     m.insert(Curve::segment(R(Vec2(2, -3)), R(Vec2(2, 3))), gen(2, SurfaceType::EmitterVertexEdge));
@@ -348,7 +365,10 @@ TEST(ConicArcs, PointLocationMatchesDensePolyline) {
     for (int f = 1; f < m.num_faces(); ++f) {
       bool in = wind(polys[f][0], p) != 0;
       for (size_t h = 1; h < polys[f].size() && in; ++h) in = wind(polys[f][h], p) == 0;
-      if (in) { ref = f; ++count; }
+      if (in) {
+        ref = f;
+        ++count;
+      }
     }
     ASSERT_EQ(count, 1) << "reference ambiguous at " << p.transpose();
     const LocateResult r = m.locate(p, prev);  // coherent queries walk from the previous face
@@ -407,7 +427,8 @@ TEST(ConicArcs, SegmentsThroughAndTangentAtVerticalTangent) {
   const Ell e{Vec2(0.5, 0.5), 0.3, 0.2, 0.0};
   insert_conic(m, e.conic(), Vec2(0, 0), Vec2(1, 1), 1);
   m.insert(Curve::segment(Vec2(0.0, 0.5), Vec2(1.0, 0.5)), gen(2, SurfaceType::EmitterVertexEdge));  // through both
-  m.insert(Curve::segment(Vec2(0.8, 0.1), Vec2(0.8, 0.9)), gen(3, SurfaceType::EmitterVertexEdge));  // tangent at (0.8, .5)
+  m.insert(Curve::segment(Vec2(0.8, 0.1), Vec2(0.8, 0.9)),
+           gen(3, SurfaceType::EmitterVertexEdge));  // tangent at (0.8, .5)
   EXPECT_EQ(m.validate(), "");
   // The tangent segment touches the ellipse only at (0.8, 0.5): two dangly edges there.
   expect_areas(m, {e.area() / 2, e.area() / 2, 0.5 - e.area() / 2, 0.5 - e.area() / 2}, 1e-12);
@@ -415,7 +436,10 @@ TEST(ConicArcs, SegmentsThroughAndTangentAtVerticalTangent) {
   ASSERT_EQ(v.kind, LocateResult::Kind::Vertex);
   int degree = 0;
   HalfedgeHandle h = m.out_halfedge(v.vertex);
-  do { ++degree; h = m.next(m.twin(h)); } while (h != m.out_halfedge(v.vertex));
+  do {
+    ++degree;
+    h = m.next(m.twin(h));
+  } while (h != m.out_halfedge(v.vertex));
   EXPECT_EQ(degree, 6);
   EXPECT_EQ(m.num_vertices(), 4 + 2 + 2 + 2);
 }
@@ -425,17 +449,38 @@ TEST(ConicArcs, SegmentsThroughAndTangentAtVerticalTangent) {
 // three circles through one point. Each must validate, its areas must sum to the receiver's,
 // and interior points must locate back.
 TEST(ConicArcs, DegenerateTangenciesAndConcurrency) {
-  struct Case { const char* name; std::vector<Ell> ells; std::vector<std::pair<Vec2, Vec2>> segs; std::vector<double> areas; };
+  struct Case {
+    const char* name;
+    std::vector<Ell> ells;
+    std::vector<std::pair<Vec2, Vec2>> segs;
+    std::vector<double> areas;
+  };
   const double r = 0.2;
   const double s3 = std::sqrt(3.0);
   const std::vector<Case> cases = {
-      {"tangent line at top", {{Vec2(0.5, 0.5), r, r, 0}}, {{Vec2(0, 0.7), Vec2(1, 0.7)}}, {M_PI * r * r, 0.7 - M_PI * r * r, 0.3}},
+      {"tangent line at top",
+       {{Vec2(0.5, 0.5), r, r, 0}},
+       {{Vec2(0, 0.7), Vec2(1, 0.7)}},
+       {M_PI * r * r, 0.7 - M_PI * r * r, 0.3}},
       {"tangent line, rotated ellipse", {{Vec2(0.5, 0.5), 0.3, 0.1, 0.7}}, {}, {}},
-      {"external tangency", {{Vec2(0.3, 0.5), r, r, 0}, {Vec2(0.7, 0.5), r, r, 0}}, {}, {M_PI * r * r, M_PI * r * r, 1 - 2 * M_PI * r * r}},
-      {"internal tangency", {{Vec2(0.5, 0.5), 0.3, 0.3, 0}, {Vec2(0.6, 0.5), r, r, 0}}, {},
+      {"external tangency",
+       {{Vec2(0.3, 0.5), r, r, 0}, {Vec2(0.7, 0.5), r, r, 0}},
+       {},
+       {M_PI * r * r, M_PI * r * r, 1 - 2 * M_PI * r * r}},
+      {"internal tangency",
+       {{Vec2(0.5, 0.5), 0.3, 0.3, 0}, {Vec2(0.6, 0.5), r, r, 0}},
+       {},
        {M_PI * r * r, M_PI * (0.09 - r * r), 1 - M_PI * 0.09}},
-      {"line through both crossings", {{Vec2(0.4, 0.5), r, r, 0}, {Vec2(0.6, 0.5), r, r, 0}}, {{Vec2(0.5, 0), Vec2(0.5, 1)}}, {}},
-      {"three circles through one point", {{Vec2(0.5 - r, 0.5), r, r, 0}, {Vec2(0.5 + r / 2, 0.5 + r * s3 / 2), r, r, 0}, {Vec2(0.5 + r / 2, 0.5 - r * s3 / 2), r, r, 0}}, {}, {}},
+      {"line through both crossings",
+       {{Vec2(0.4, 0.5), r, r, 0}, {Vec2(0.6, 0.5), r, r, 0}},
+       {{Vec2(0.5, 0), Vec2(0.5, 1)}},
+       {}},
+      {"three circles through one point",
+       {{Vec2(0.5 - r, 0.5), r, r, 0},
+        {Vec2(0.5 + r / 2, 0.5 + r * s3 / 2), r, r, 0},
+        {Vec2(0.5 + r / 2, 0.5 - r * s3 / 2), r, r, 0}},
+       {},
+       {}},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
@@ -475,8 +520,7 @@ TEST(ConicArcs, ArcBetweenPointsThroughAThird) {
   const Ell e{Vec2(0.5, 0.5), 0.35, 0.2, 0.4};
   const double ta = 0.3, tb = 2.2;
   for (const double tm : {1.2, 4.0}) {  // the short way round and the long way round
-    const std::vector<Curve> arcs =
-        conic_arc_between(e.conic(), e.at(ta), e.at(tb), e.at(tm), Vec2(0, 0), Vec2(1, 1));
+    const std::vector<Curve> arcs = conic_arc_between(e.conic(), e.at(ta), e.at(tb), e.at(tm), Vec2(0, 0), Vec2(1, 1));
     ASSERT_FALSE(arcs.empty()) << tm;
     EXPECT_NEAR((arcs.front().source() - e.at(ta)).norm(), 0, 1e-15);
     EXPECT_NEAR((arcs.back().target() - e.at(tb)).norm(), 0, 1e-15);

@@ -211,7 +211,8 @@ TEST(MeshBasic, ConcurrentLocateWithOwnScratchMatchesSerial) {
   ReceiverMesh m(unit_square(), checked());
   for (int i = 0; i < 24; ++i) {  // a fan of chords and a grid of short segments: many faces
     const double a = 0.13 * i;
-    m.insert(Curve::segment(Vec2(0.5 + 0.7 * std::cos(a), 0.5 + 0.7 * std::sin(a)), Vec2(0.5 - 0.7 * std::cos(a + 0.4), 0.5 - 0.7 * std::sin(a + 0.4))),
+    m.insert(Curve::segment(Vec2(0.5 + 0.7 * std::cos(a), 0.5 + 0.7 * std::sin(a)),
+                            Vec2(0.5 - 0.7 * std::cos(a + 0.4), 0.5 - 0.7 * std::sin(a + 0.4))),
              gen(i));
   }
   ASSERT_EQ(m.validate(), "");

@@ -13,9 +13,9 @@
 #include <CGAL/Arrangement_2.h>
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Polygon_2.h>
-#include <random>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 #include <set>
 
 #include "mesh/receiver_mesh.h"
@@ -94,7 +94,10 @@ Summary cgal_summary(const std::vector<Vec2>& outline, const std::vector<std::pa
     K::FT a = 0;
     auto add = [&](Arr::Ccb_halfedge_circulator c) {
       auto c0 = c;
-      do { a += (c->source()->point().x() * c->target()->point().y() - c->target()->point().x() * c->source()->point().y()); } while (++c != c0);
+      do {
+        a +=
+            (c->source()->point().x() * c->target()->point().y() - c->target()->point().x() * c->source()->point().y());
+      } while (++c != c0);
     };
     add(f->outer_ccb());
     for (auto h = f->inner_ccbs_begin(); h != f->inner_ccbs_end(); ++h) add(*h);
@@ -114,7 +117,9 @@ Summary mesh_summary(const ReceiverMesh& m) {
   return s;
 }
 
-double dist_point_segment(const Vec2& p, const Vec2& a, const Vec2& b) { return Curve::segment(a, b).distance(p, nullptr); }
+double dist_point_segment(const Vec2& p, const Vec2& a, const Vec2& b) {
+  return Curve::segment(a, b).distance(p, nullptr);
+}
 
 bool on_outline(const std::vector<Vec2>& o, const Vec2& p, double tol) {
   for (size_t i = 0; i < o.size(); ++i)
@@ -136,8 +141,10 @@ std::string check_generators(const ReceiverMesh& m, const std::vector<std::pair<
         expect.insert(i);
     }
     for (const Generator& g : m.generators(EdgeHandle(e))) {
-      if (g.type == SurfaceType::PolygonBoundary) ++boundary;
-      else got.insert(g.surface);
+      if (g.type == SurfaceType::PolygonBoundary)
+        ++boundary;
+      else
+        got.insert(g.surface);
     }
     const bool ob = on_outline(m.outline(), c.midpoint(), tol) && on_outline(m.outline(), c.source(), tol) &&
                     on_outline(m.outline(), c.target(), tol);
@@ -201,10 +208,22 @@ Case make_case(Kind kind, unsigned seed) {
       if (kind == Kind::Degenerate && !all.empty() && rng() % 2) {
         const auto& [s, t] = all[rng() % all.size()];
         switch (rng() % 4) {
-          case 0: a = s; b = t; if (rng() % 2) std::swap(a, b); break;                       // repeated
-          case 1: a = s + 0.25 * (t - s); b = s + 0.75 * (t - s); break;                     // inner overlap
-          case 2: a = s + 0.5 * (t - s); b = s + 1.5 * (t - s); break;                       // partial overlap
-          case 3: a = s + 0.5 * (t - s); break;                                              // T-junction / through
+          case 0:
+            a = s;
+            b = t;
+            if (rng() % 2) std::swap(a, b);
+            break;  // repeated
+          case 1:
+            a = s + 0.25 * (t - s);
+            b = s + 0.75 * (t - s);
+            break;  // inner overlap
+          case 2:
+            a = s + 0.5 * (t - s);
+            b = s + 1.5 * (t - s);
+            break;  // partial overlap
+          case 3:
+            a = s + 0.5 * (t - s);
+            break;  // T-junction / through
         }
       }
       if (a == b) continue;
@@ -213,8 +232,10 @@ Case make_case(Kind kind, unsigned seed) {
     }
     if (kind == Kind::Grid) {  // plus a grid-aligned closed chain
       const double x0 = double(rng() % k) / k, y0 = double(rng() % k) / k, w = 1.0 / k;
-      groups.push_back({{Vec2(x0, y0), Vec2(x0 + w, y0)}, {Vec2(x0 + w, y0), Vec2(x0 + w, y0 + w)},
-                        {Vec2(x0 + w, y0 + w), Vec2(x0, y0 + w)}, {Vec2(x0, y0 + w), Vec2(x0, y0)}});
+      groups.push_back({{Vec2(x0, y0), Vec2(x0 + w, y0)},
+                        {Vec2(x0 + w, y0), Vec2(x0 + w, y0 + w)},
+                        {Vec2(x0 + w, y0 + w), Vec2(x0, y0 + w)},
+                        {Vec2(x0, y0 + w), Vec2(x0, y0)}});
     }
   }
   std::shuffle(groups.begin(), groups.end(), rng);
@@ -253,15 +274,14 @@ void run_cases(Kind kind, int count, unsigned seed0) {
         Generator g;
         g.type = SurfaceType::EmitterVertexEdge;
         g.surface = int(s);
-        const auto r = m.insert(Curve::segment(c.segs[s].first, c.segs[s].second), g, c.continues[s] ? hint : InsertHint());
+        const auto r =
+            m.insert(Curve::segment(c.segs[s].first, c.segs[s].second), g, c.continues[s] ? hint : InsertHint());
         hint = r.hint;
         err = m.validate();
         if (err.empty()) err = check_generators(m, c.segs, int(s) + 1);
         if (!err.empty()) err = "after segment " + std::to_string(s) + ": " + err;
       }
-    } catch (const std::exception& ex) {
-      err = ex.what();
-    }
+    } catch (const std::exception& ex) { err = ex.what(); }
     if (err.empty()) {
       const Summary a = mesh_summary(m), b = cgal_summary(c.outline, c.segs);
       if (a.V != b.V || a.E != b.E || a.F != b.F) {
@@ -322,9 +342,7 @@ TEST(MeshOracle, ManyScatteredShadowPolygons) {
       segs.push_back({p[i], p[(i + 1) % nv]});
       h = m.insert(Curve::segment(p[i], p[(i + 1) % nv]), g, h).hint;
     }
-    if (k % 100 == 99) {
-      ASSERT_EQ(m.validate(), "") << "after polygon " << k;
-    }
+    if (k % 100 == 99) { ASSERT_EQ(m.validate(), "") << "after polygon " << k; }
   }
   ASSERT_EQ(check_generators(m, segs, int(segs.size())), "");
   const Summary a = mesh_summary(m), b = cgal_summary(square(), segs);

@@ -26,7 +26,8 @@ TEST(MeshSvg, EdgesColouredByGeneratorFacesByClass) {
   Generator eee;
   eee.type = SurfaceType::EEE;
   eee.surface = 2;
-  for (const Curve& a : x_monotone_arcs(Conic::ellipse(Vec2(1.3, 0.5), 0.4, 0.3), Vec2(0, 0), Vec2(2, 1))) m.insert(a, eee);
+  for (const Curve& a : x_monotone_arcs(Conic::ellipse(Vec2(1.3, 0.5), 0.4, 0.3), Vec2(0, 0), Vec2(2, 1)))
+    m.insert(a, eee);
   ASSERT_EQ(m.validate(), "");
   m.set_face_class(m.locate(Vec2(0.2, 0.5)).face, FaceClass::Light);
   m.set_face_class(m.locate(Vec2(1.3, 0.5)).face, FaceClass::Umbra);

@@ -63,8 +63,8 @@ double worst_relative(const Image& a, const Image& b) {
   return worst;
 }
 
-std::unique_ptr<IrradianceEstimator> estimator_for(const std::string& method, const Scene& scene, const RayTracer& tracer,
-                                                   int spp, MeshForRendering& mesh) {
+std::unique_ptr<IrradianceEstimator> estimator_for(const std::string& method, const Scene& scene,
+                                                   const RayTracer& tracer, int spp, MeshForRendering& mesh) {
   if (method == "mesh") return mesh.build(scene, tracer, BpMethod::Incremental, 2);
   return make_estimator(method, scene, tracer, spp);
 }
@@ -151,7 +151,8 @@ Completeness verify_every_frame(const Scene& base, const std::string& path, int 
     EXPECT_EQ(r.faces_complete, f.faces_complete) << base.source << " frame " << i;
     EXPECT_EQ(r.worst_relative_error, f.worst_relative_error) << base.source << " frame " << i;
     EXPECT_EQ(r.locate_disagreements, 0);
-    const MeshBackprojections per_face = compute_backprojections(mesh.dm, anim.tracer(), BpMethod::Explicit, 0, nullptr);
+    const MeshBackprojections per_face =
+        compute_backprojections(mesh.dm, anim.tracer(), BpMethod::Explicit, 0, nullptr);
     const VerifyReport e = verify_backprojections(mesh.dm, per_face, anim.tracer(), vo);
     c.faces += r.faces_checked, c.complete += r.faces_complete, c.complete_explicit += e.faces_complete;
     c.frames_complete += r.pass();

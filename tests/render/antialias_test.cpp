@@ -54,7 +54,8 @@ struct HalfPlane {
     const Vec2 n(std::cos(t), std::sin(t)), u(-n.y(), n.x());
     Vec2 r0, r1, rin;
     const Vec2 q0 = c * n - 0.5 * u, q1 = c * n + 0.5 * u, qi = (c + 0.5) * n;
-    cam.project({q0.x(), q0.y(), 10}, r0), cam.project({q1.x(), q1.y(), 10}, r1), cam.project({qi.x(), qi.y(), 10}, rin);
+    cam.project({q0.x(), q0.y(), 10}, r0), cam.project({q1.x(), q1.y(), 10}, r1),
+        cam.project({qi.x(), qi.y(), 10}, rin);
     const Vec2 dir = r1 - r0;
     a = -dir.y(), bb = dir.x(), d = a * r0.x() + bb * r0.y();
     if (a * rin.x() + bb * rin.y() < d) a = -a, bb = -bb, d = -d;
@@ -66,14 +67,16 @@ struct HalfPlane {
 double covered(const PixelFilter& f, double a, double b, double d, int x, int y) {
   const double cx = x + 0.5, cy = y + 0.5;
   if (f.kind == PixelFilter::Kind::Box && f.radius == 0.5) {
-    const std::vector<Vec3> sq{{cx - 0.5, cy - 0.5, 0}, {cx + 0.5, cy - 0.5, 0}, {cx + 0.5, cy + 0.5, 0}, {cx - 0.5, cy + 0.5, 0}};
+    const std::vector<Vec3> sq{
+        {cx - 0.5, cy - 0.5, 0}, {cx + 0.5, cy - 0.5, 0}, {cx + 0.5, cy + 0.5, 0}, {cx - 0.5, cy + 0.5, 0}};
     const auto in = clip_polygon_to_halfspace(sq, Vec3(a, b, 0), d);
     return in.size() < 3 ? 0.0 : polygon_area(in);
   }
   // pbrt's filters are separable: weight(dx, dy) = g(dx) g(dy) / g(0).
   const int m = 800;
   std::vector<double> g(m), off(m);
-  for (int i = 0; i < m; ++i) off[size_t(i)] = f.radius * (2.0 * (i + 0.5) / m - 1.0), g[size_t(i)] = f.weight(off[size_t(i)], 0);
+  for (int i = 0; i < m; ++i)
+    off[size_t(i)] = f.radius * (2.0 * (i + 0.5) / m - 1.0), g[size_t(i)] = f.weight(off[size_t(i)], 0);
   double wsum = 0, csum = 0;
   for (int j = 0; j < m; ++j)
     for (int i = 0; i < m; ++i) {
@@ -121,15 +124,17 @@ void expect_half_plane_converges(const PixelFilter& filter) {
         }
     }
     err.push_back(std::sqrt(sum / (3.0 * edge)));
-    std::printf("%s N=%4d: RMS error of the covered fraction over %d edge pixels %.5f (worst %.4f)\n", filter.name().c_str(), n,
-                edge, err.back(), worst);
+    std::printf("%s N=%4d: RMS error of the covered fraction over %d edge pixels %.5f (worst %.4f)\n",
+                filter.name().c_str(), n, edge, err.back(), worst);
   }
   for (size_t i = 1; i < err.size(); ++i) EXPECT_LT(err[i], err[i - 1]) << filter.name() << " step " << i;
   EXPECT_LT(err.back(), 0.004) << filter.name();
   EXPECT_LT(err.back(), err.front() / 20) << filter.name();  // 256x the samples
 }
 
-TEST(AntiAliasing, HalfPlaneEdgeConvergesToCoveredFractionBox) { expect_half_plane_converges(PixelFilter::make("box")); }
+TEST(AntiAliasing, HalfPlaneEdgeConvergesToCoveredFractionBox) {
+  expect_half_plane_converges(PixelFilter::make("box"));
+}
 TEST(AntiAliasing, HalfPlaneEdgeConvergesToCoveredFractionGaussian) {
   expect_half_plane_converges(PixelFilter::make("gaussian"));
 }
@@ -170,7 +175,8 @@ TEST(AntiAliasing, PixelSamplesAreStratified) {
 
 // The exact value of pixel (x, y): the explicit method integrated over the pixel's area with
 // 4096 stratified samples (box filter), at image size w x h.
-double explicit_pixel(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator& ex, int w, int h, int x, int y) {
+double explicit_pixel(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator& ex, int w, int h, int x,
+                      int y) {
   const PinholeCamera cam(scene.cameras.front(), w, h);
   const PixelSampler s(4096, 99);
   double sum = 0;
@@ -231,7 +237,8 @@ TEST(AntiAliasing, MonteCarloPenumbraPixelsConvergeLikeAStratifiedEstimator) {
     for (int seed = 1; seed <= seeds; ++seed) {
       o.seed = uint64_t(seed) * 1000 + uint64_t(n);
       const Image img = render(scene, tracer, mc.get(), o, nullptr);
-      for (size_t i = 0; i < pix.size(); ++i) sum += std::pow((img.at(pix[i][0], pix[i][1]).mean() - truth[i]) / truth[i], 2);
+      for (size_t i = 0; i < pix.size(); ++i)
+        sum += std::pow((img.at(pix[i][0], pix[i][1]).mean() - truth[i]) / truth[i], 2);
     }
     err.push_back(std::sqrt(sum / double(seeds * pix.size())));
     std::printf("mc N=%4d: relative RMS error over %zu penumbra pixels %.5f\n", n, pix.size(), err.back());
@@ -254,8 +261,8 @@ double relative_rmse(const Image& a, const Image& b) {
   return rmse(a, b) / mean;
 }
 
-void expect_adaptive_matches_full(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* est, int w, int h,
-                                  int spp, double max_fraction, const std::string& what) {
+void expect_adaptive_matches_full(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* est, int w,
+                                  int h, int spp, double max_fraction, const std::string& what) {
   RenderOptions o;
   o.width = w, o.height = h, o.spp = spp, o.threads = 2;
   RenderStats sa, sf;
@@ -264,8 +271,10 @@ void expect_adaptive_matches_full(const Scene& scene, const RayTracer& tracer, c
   o.adaptive = false;
   const Image f = render(scene, tracer, est, o, &sf);
   const double e = relative_rmse(a, f);
-  std::printf("%s: adaptive vs full at N=%d: relative RMSE %.2e, %.2f samples per pixel (full %.0f), %ld of %ld pixels refined\n",
-              what.c_str(), spp, e, sa.samples_per_pixel(), sf.samples_per_pixel(), sa.pixels_refined, sa.pixels_sampled);
+  std::printf(
+      "%s: adaptive vs full at N=%d: relative RMSE %.2e, %.2f samples per pixel (full %.0f), %ld of %ld pixels "
+      "refined\n",
+      what.c_str(), spp, e, sa.samples_per_pixel(), sf.samples_per_pixel(), sa.pixels_refined, sa.pixels_sampled);
   EXPECT_LT(e, 1e-3) << what;
   EXPECT_LT(sa.samples_per_pixel(), max_fraction * sf.samples_per_pixel()) << what;
   EXPECT_DOUBLE_EQ(sf.samples_per_pixel(), double(spp));
@@ -334,8 +343,8 @@ namespace {
 TEST(AntiAliasingCli, StatsReportSamplesAndFilter) {
   const std::string d = penumbra::testing::temp_dir("aa-stats");
   const auto r = penumbra::testing::run_penumbra(
-      "render builtin:cornell --method mesh --spp 16 --filter gaussian --width 24 --height 24 --stats " + d + "/s.json -o " + d +
-          "/a.exr",
+      "render builtin:cornell --method mesh --spp 16 --filter gaussian --width 24 --height 24 --stats " + d +
+          "/s.json -o " + d + "/a.exr",
       d);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(penumbra::testing::slurp(d + "/s.json"));
@@ -343,8 +352,10 @@ TEST(AntiAliasingCli, StatsReportSamplesAndFilter) {
   EXPECT_EQ(j.at("filter"), "gaussian");
   EXPECT_GT(j.at("samples_taken").get<double>(), 4.0);
   EXPECT_LT(j.at("samples_taken").get<double>(), 16.0);
-  for (const char* key : {"method", "render_s", "primary_rays", "shaded_points", "mesh_s", "bp_s"}) EXPECT_TRUE(j.contains(key)) << key;
-  const auto c = penumbra::testing::run_penumbra("compare " + d + "/a.exr " + d + "/a.exr --exclude-emitters builtin:cornell", d);
+  for (const char* key : {"method", "render_s", "primary_rays", "shaded_points", "mesh_s", "bp_s"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  const auto c =
+      penumbra::testing::run_penumbra("compare " + d + "/a.exr " + d + "/a.exr --exclude-emitters builtin:cornell", d);
   ASSERT_EQ(c.exit_code, 0) << c.err;
   const auto cj = nlohmann::json::parse(c.out);
   EXPECT_EQ(cj.at("rmse"), 0.0);

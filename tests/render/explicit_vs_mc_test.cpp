@@ -112,7 +112,8 @@ TEST(ExplicitVsMonteCarlo, CornellImagesAgreeWithinNoise) {
   EXPECT_LT(rmse(ex, m1), 1.25 * noise);
   EXPECT_LT(rmse(ex, m2), 1.25 * noise);
   double sum_ex = 0, sum_mc = 0;
-  for (size_t i = 0; i < ex.pixels().size(); ++i) sum_ex += ex.pixels()[i].sum(), sum_mc += 0.5 * (m1.pixels()[i] + m2.pixels()[i]).sum();
+  for (size_t i = 0; i < ex.pixels().size(); ++i)
+    sum_ex += ex.pixels()[i].sum(), sum_mc += 0.5 * (m1.pixels()[i] + m2.pixels()[i]).sum();
   EXPECT_NEAR(sum_mc / sum_ex, 1.0, 0.01);
 }
 

@@ -126,7 +126,9 @@ TEST(Interpolant, TableDomainsAgainstExactIrradiance) {
         Pcg32 rng(1, 0);
         EstimatorCounters c;
         const double f_exact = exact->estimate({P, rec.normal, rec.polygon}, rng, c).value[0] / em.radiance[0];
-        EXPECT_NEAR(in.factor(q), f_exact, o.tolerance * in.peak()) << "polygon " << rec.polygon << " P " << P.transpose() << " rect " << r.lo.transpose() << " / " << r.hi.transpose()  << " deg " << t.degree() << " n " << rec.normal.transpose() << " peak " << in.peak();
+        EXPECT_NEAR(in.factor(q), f_exact, o.tolerance * in.peak())
+            << "polygon " << rec.polygon << " P " << P.transpose() << " rect " << r.lo.transpose() << " / "
+            << r.hi.transpose() << " deg " << t.degree() << " n " << rec.normal.transpose() << " peak " << in.peak();
         ++checked;
       }
     }
@@ -136,8 +138,8 @@ TEST(Interpolant, TableDomainsAgainstExactIrradiance) {
       for (int k = 0; k < 6; k += 5) {  // a corner and a midpoint
         const Vec3 P = rec.mesh->frame().to_3d(tri.q.node(k));
         const double full = eval.factor(full_lists(rec.emitter, em), P, rec.normal, scratch);
-        const double f = em.normal.dot(P) <= em.offset ? 0.0
-                                                       : std::clamp(eval.factor(*bp, P, rec.normal, scratch), 0.0, full);
+        const double f =
+            em.normal.dot(P) <= em.offset ? 0.0 : std::clamp(eval.factor(*bp, P, rec.normal, scratch), 0.0, full);
         EXPECT_NEAR(tri.q.value(k), f, 1e-15 + 1e-12 * std::abs(f));
       }
     }
@@ -194,13 +196,15 @@ TEST_P(InterpRenderAll, ReportsErrorAgainstMeshAndExplicit) {
   const Image m = render(scene, tracer, mesh.get(), o, nullptr);
   const Image x = render(scene, tracer, exp.get(), o, nullptr);
   const ImageError em = image_error(a, m), ex = image_error(a, x), mx = image_error(m, x);
-  std::printf("%s: interp vs mesh %.4f, interp vs explicit %.4f (mesh vs explicit %.4f), %ld tensor domains, %ld triangles\n",
-              GetParam(), em.relative(), ex.relative(), mx.relative(), ir.stats.tensor_domains, ir.stats.quadratic_triangles);
+  std::printf(
+      "%s: interp vs mesh %.4f, interp vs explicit %.4f (mesh vs explicit %.4f), %ld tensor domains, %ld triangles\n",
+      GetParam(), em.relative(), ex.relative(), mx.relative(), ir.stats.tensor_domains, ir.stats.quadratic_triangles);
   // Not worse than the mesh it interpolates by more than 1 % of the image mean.
   EXPECT_LE(ex.relative(), mx.relative() + 0.01);
 }
 INSTANTIATE_TEST_SUITE_P(Builtin, InterpRenderAll,
-                         ::testing::Values("simple", "table", "desk", "desk-chair", "2desks", "2desks-2chairs", "cornell"),
+                         ::testing::Values("simple", "table", "desk", "desk-chair", "2desks", "2desks-2chairs",
+                                           "cornell"),
                          [](const auto& i) {
                            std::string s = i.param;
                            for (char& c : s)

@@ -21,8 +21,8 @@ namespace penumbra {
 namespace {
 
 // Rows first .. first + rows - 1 of each of 4 strips 128 rows apart.
-double strips_error(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* est, const Image& ref, int spp,
-                    int first, int rows, const std::string& what) {
+double strips_error(const Scene& scene, const RayTracer& tracer, const IrradianceEstimator* est, const Image& ref,
+                    int spp, int first, int rows, const std::string& what) {
   RenderOptions o;
   o.width = o.height = 512;
   o.spp = spp;
@@ -48,8 +48,8 @@ double strips_error(const Scene& scene, const RayTracer& tracer, const Irradianc
     n += d.pixels;
   }
   const double e = std::sqrt(sum_sq / double(n)) / (sum_ref / double(n));
-  std::printf("%s %d spp, 4 strips of %d rows (%ld pixels): relative RMSE %.3f %% (%.1f samples per pixel)\n", what.c_str(),
-              spp, rows, n, 100 * e, samples / 4);
+  std::printf("%s %d spp, 4 strips of %d rows (%ld pixels): relative RMSE %.3f %% (%.1f samples per pixel)\n",
+              what.c_str(), spp, rows, n, 100 * e, samples / 4);
   return e;
 }
 
@@ -94,7 +94,8 @@ TEST_F(PbrtReference, PixelGridMatchesPbrt) {
     for (int sx = -1; sx <= 1; ++sx) {
       Image ours(kSize, kSize), part(kSize, kSize);
       for (int y = 0; y < kSize; ++y)
-        for (int x = 0; x < kSize; ++x) ours.at(x, y) = img.at(x + 1 + sx, y + 1 + sy), part.at(x, y) = ref.at(w.x + x, w.y + y);
+        for (int x = 0; x < kSize; ++x)
+          ours.at(x, y) = img.at(x + 1 + sx, y + 1 + sy), part.at(x, y) = ref.at(w.x + x, w.y + y);
       err[sy + 1][sx + 1] = compare_images(ours, part).relative_rmse;
     }
   for (int sy = 0; sy < 3; ++sy)

@@ -196,17 +196,17 @@ TEST_P(Degeneracy, MeshValidAndVerified) {
     }
     for (const ReceiverRecord& r : m->dm.receivers()) EXPECT_EQ(r.mesh->validate(), "") << "receiver " << r.polygon;
     const VerifyReport rep = verify_mesh(*m, 4);
-    std::printf("[ report   ] %s (%s): %ld faces (%ld light, %ld penumbra, %ld umbra), %ld of %ld complete, worst error %.3g\n",
-                c.name, mname, m->stats.s, m->bp_stats.faces_light, m->bp_stats.faces_penumbra, m->bp_stats.faces_umbra,
-                rep.faces_complete, rep.faces_checked, rep.worst_relative_error);
+    std::printf(
+        "[ report   ] %s (%s): %ld faces (%ld light, %ld penumbra, %ld umbra), %ld of %ld complete, worst error %.3g\n",
+        c.name, mname, m->stats.s, m->bp_stats.faces_light, m->bp_stats.faces_penumbra, m->bp_stats.faces_umbra,
+        rep.faces_complete, rep.faces_checked, rep.worst_relative_error);
     for (const IncompleteFace& f : rep.incomplete)
       std::printf("[ report   ]   incomplete: receiver %d face %d: %s\n", f.polygon, f.face, f.likely_missing.c_str());
     // rep.locate_disagreements is not checked: it also counts points within the snap distance
     // of an edge (locate answers "edge" there), frequent in the thin faces these scenes make.
-    const bool check = c.expect == Expect::Verified || (c.expect == Expect::ExplicitVerified && method == BpMethod::Explicit);
-    if (check) {
-      EXPECT_TRUE(rep.pass()) << rep.faces_complete << " of " << rep.faces_checked << " complete";
-    }
+    const bool check =
+        c.expect == Expect::Verified || (c.expect == Expect::ExplicitVerified && method == BpMethod::Explicit);
+    if (check) { EXPECT_TRUE(rep.pass()) << rep.faces_complete << " of " << rep.faces_checked << " complete"; }
   }
 }
 

@@ -20,7 +20,8 @@ namespace {
 using Target = int (*)(const uint8_t*, size_t);
 
 void replay(const std::string& target, Target run) {
-  const std::filesystem::path dir = std::filesystem::path(penumbra::testing::source_dir()) / "tests/robustness/fuzz_inputs" / target;
+  const std::filesystem::path dir =
+      std::filesystem::path(penumbra::testing::source_dir()) / "tests/robustness/fuzz_inputs" / target;
   int n = 0;
   if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "no saved inputs for " << target << " (nothing found yet)";
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
@@ -29,9 +30,7 @@ void replay(const std::string& target, Target run) {
     SCOPED_TRACE(e.path().filename().string());
     try {
       run(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
-    } catch (const std::exception& ex) {
-      ADD_FAILURE() << ex.what();
-    }
+    } catch (const std::exception& ex) { ADD_FAILURE() << ex.what(); }
     ++n;
   }
   EXPECT_GT(n, 0) << "the folder of saved inputs for " << target << " is empty";

@@ -39,7 +39,8 @@ Scene box_over_tilted_plate() {
   const double ang = 25.0 * M_PI / 180.0;
   for (int i = 0; i < 8; ++i) {
     const double x = (i & 1) ? 0.8 : -0.8, y = (i & 2) ? 0.7 : -0.7;
-    c[i] = {0.5 + std::cos(ang) * x - std::sin(ang) * y, 0.5 + std::sin(ang) * x + std::cos(ang) * y, (i & 4) ? 1.1 : 0.8};
+    c[i] = {0.5 + std::cos(ang) * x - std::sin(ang) * y, 0.5 + std::sin(ang) * x + std::cos(ang) * y,
+            (i & 4) ? 1.1 : 0.8};
   }
   b.add_hexahedron(box, c, "box");
   return b.build();
@@ -66,13 +67,15 @@ std::vector<Similarity> similarities(double size) {
       {"rotate 180 y", rot(180, Vec3::UnitY())},
       {"rotate 270 z", rot(270, Vec3::UnitZ())},
       {"rotate 90 x, 90 z, scale 1e-3, translate 1e3 sizes",
-       Affine3d(Translation3d(Vec3(-0.3, 0.07, 1.0) * 1e3 * size * 1e-3)) * rot(90, Vec3::UnitZ()) * rot(90, Vec3::UnitX()) *
-           Affine3d(Scaling(1e-3))},
+       Affine3d(Translation3d(Vec3(-0.3, 0.07, 1.0) * 1e3 * size * 1e-3)) * rot(90, Vec3::UnitZ()) *
+           rot(90, Vec3::UnitX()) * Affine3d(Scaling(1e-3))},
   };
 }
 
 // Points where irradiance is compared: each bounded face's interior point on its receiver.
-struct Probe { Vec3 p, n; };
+struct Probe {
+  Vec3 p, n;
+};
 std::vector<Probe> probes(const Meshed& m, size_t limit) {
   std::vector<Probe> out;
   for (const ReceiverRecord& r : m.dm.receivers())
@@ -87,15 +90,14 @@ void expect_invariant(const Scene& base, bool complete, size_t max_probes = 60) 
   const auto ref = mesh_with_backprojections(base);
   const VerifyReport ref_report = verify_mesh(*ref);
   const MeshSummary want = summarize(*ref, ref_report, complete);
-  if (complete) {
-    EXPECT_TRUE(ref_report.pass()) << ref_report.faces_complete << " of " << ref_report.faces_checked;
-  }
+  if (complete) { EXPECT_TRUE(ref_report.pass()) << ref_report.faces_complete << " of " << ref_report.faces_checked; }
   // What is compared, printed per scene and similarity: bounded faces summed over every
   // (receiver polygon, emitter) mesh, and of those the umbra faces (classes from the explicit
   // backprojection at each face).
   auto report_counts = [](const std::string& what, const Meshed& m) {
-    std::printf("[ report   ] %s: %ld faces on %ld receiver meshes (%ld light, %ld penumbra, %ld umbra)\n", what.c_str(), m.stats.s,
-                m.stats.receivers, m.bp_stats.faces_light, m.bp_stats.faces_penumbra, m.bp_stats.faces_umbra);
+    std::printf("[ report   ] %s: %ld faces on %ld receiver meshes (%ld light, %ld penumbra, %ld umbra)\n",
+                what.c_str(), m.stats.s, m.stats.receivers, m.bp_stats.faces_light, m.bp_stats.faces_penumbra,
+                m.bp_stats.faces_umbra);
   };
   report_counts(base.source, *ref);
   const double size = ref->scene.bounds().extent();
@@ -107,9 +109,7 @@ void expect_invariant(const Scene& base, bool complete, size_t max_probes = 60) 
     ASSERT_EQ(moved->scene.vertices.size(), ref->scene.vertices.size());
     ASSERT_EQ(moved->scene.edges.size(), ref->scene.edges.size());
     const VerifyReport report = verify_mesh(*moved);
-    if (complete) {
-      EXPECT_TRUE(report.pass()) << report.faces_complete << " of " << report.faces_checked;
-    }
+    if (complete) { EXPECT_TRUE(report.pass()) << report.faces_complete << " of " << report.faces_checked; }
     const MeshSummary got = summarize(*moved, report, complete);
     report_counts(base.source + ", " + s.name, *moved);
     EXPECT_EQ(face_count(got), face_count(want));
@@ -139,7 +139,8 @@ TEST_P(InvarianceShared, MeshAndIrradiance) {
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " absent";
   expect_invariant(load_scene(path), true);
 }
-INSTANTIATE_TEST_SUITE_P(PeerModels, InvarianceShared, ::testing::Values("contact-shadow", "circle-light", "backface-light"));
+INSTANTIATE_TEST_SUITE_P(PeerModels, InvarianceShared,
+                         ::testing::Values("contact-shadow", "circle-light", "backface-light"));
 
 }  // namespace
 }  // namespace penumbra::testing

@@ -37,7 +37,8 @@ std::vector<std::string> stray_files(const std::string& dir, std::vector<std::st
   keep.push_back("stderr.txt");
   std::vector<std::string> out;
   for (const auto& e : fs::directory_iterator(dir))
-    if (std::find(keep.begin(), keep.end(), e.path().filename().string()) == keep.end()) out.push_back(e.path().filename().string());
+    if (std::find(keep.begin(), keep.end(), e.path().filename().string()) == keep.end())
+      out.push_back(e.path().filename().string());
   return out;
 }
 

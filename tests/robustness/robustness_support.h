@@ -5,10 +5,10 @@
 #include <Eigen/Geometry>
 
 #include <map>
-#include <set>
-#include <tuple>
 #include <memory>
+#include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "accel/ray_tracer.h"
@@ -107,15 +107,22 @@ inline std::string summary_difference(const MeshSummary& a, const MeshSummary& b
   std::string d;
   for (const auto& [k, va] : a) {
     auto it = b.find(k);
-    if (it == b.end()) { d += "receiver " + std::to_string(k.first) + " missing; "; continue; }
+    if (it == b.end()) {
+      d += "receiver " + std::to_string(k.first) + " missing; ";
+      continue;
+    }
     if (va == it->second) continue;
-    d += "receiver " + std::to_string(k.first) + "/" + std::to_string(k.second) + ": " + std::to_string(va.size()) + " vs " +
-         std::to_string(it->second.size()) + " faces";
+    d += "receiver " + std::to_string(k.first) + "/" + std::to_string(k.second) + ": " + std::to_string(va.size()) +
+         " vs " + std::to_string(it->second.size()) + " faces";
     std::vector<std::string> only_a, only_b;
     std::set_difference(va.begin(), va.end(), it->second.begin(), it->second.end(), std::back_inserter(only_a));
     std::set_difference(it->second.begin(), it->second.end(), va.begin(), va.end(), std::back_inserter(only_b));
-    if (!only_a.empty()) d += " (only before: " + only_a.front() + (only_a.size() > 1 ? " +" + std::to_string(only_a.size() - 1) : "") + ")";
-    if (!only_b.empty()) d += " (only after: " + only_b.front() + (only_b.size() > 1 ? " +" + std::to_string(only_b.size() - 1) : "") + ")";
+    if (!only_a.empty())
+      d += " (only before: " + only_a.front() + (only_a.size() > 1 ? " +" + std::to_string(only_a.size() - 1) : "") +
+           ")";
+    if (!only_b.empty())
+      d +=
+          " (only after: " + only_b.front() + (only_b.size() > 1 ? " +" + std::to_string(only_b.size() - 1) : "") + ")";
     d += "; ";
   }
   for (const auto& [k, vb] : b)

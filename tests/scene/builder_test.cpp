@@ -36,9 +36,7 @@ SceneBuilder with_floor(const std::string& src = "test.json") {
 std::string error_of(const std::function<void()>& f) {
   try {
     f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
+  } catch (const InputError& e) { return e.what(); }
   return "(no error)";
 }
 
@@ -161,7 +159,8 @@ TEST(SceneBuilder, BadPolygonsGiveOneLineErrorsNamingSourceAndPlace) {
 
 TEST(SceneBuilder, EmitterRadianceValidated) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (const RGB& r : {RGB(0, 0, 0), RGB(-1, 1, 1), RGB(nan, 1, 1), RGB(1, 1, std::numeric_limits<double>::infinity())}) {
+  for (const RGB& r :
+       {RGB(0, 0, 0), RGB(-1, 1, 1), RGB(nan, 1, 1), RGB(1, 1, std::numeric_limits<double>::infinity())}) {
     SceneBuilder b("lights.json");
     const std::string m = error_of([&] { b.add_emitter("lamp", kLight, r, ""); });
     EXPECT_EQ(m.rfind("lights.json: emitter 'lamp': ", 0), 0u) << m;
@@ -215,7 +214,9 @@ TEST(SceneBuilder, EmitterFacingNothingIsSkippedWithAWarning) {
 
 // Faces as merge_coplanar_faces gets them from a file: corners of a unit grid at height z,
 // counter-clockwise about -z (lights facing down).
-std::vector<Vec3> down_square(double x, double y, double z) { return {{x, y, z}, {x, y + 1, z}, {x + 1, y + 1, z}, {x + 1, y, z}}; }
+std::vector<Vec3> down_square(double x, double y, double z) {
+  return {{x, y, z}, {x, y + 1, z}, {x + 1, y + 1, z}, {x + 1, y, z}};
+}
 
 TEST(MergeCoplanarFaces, FanDiscSquareAndLShapeBecomeOnePolygon) {
   {  // an octagon fanned from vertex 0 into 6 triangles
@@ -270,7 +271,8 @@ TEST(SceneBuilder, EmitterOnAReceiverWarns) {
     b.add_emitter("lamp", kLight, RGB::Constant(10), "");  // in the ceiling's plane, inside it
     const Scene s = b.build();
     ASSERT_EQ(s.warnings.size(), 1u);
-    EXPECT_NE(s.warnings[0].find("emitter 'lamp' lies on polygon 0 of object 'ceiling'"), std::string::npos) << s.warnings[0];
+    EXPECT_NE(s.warnings[0].find("emitter 'lamp' lies on polygon 0 of object 'ceiling'"), std::string::npos)
+        << s.warnings[0];
   }
   {
     // A light in the opening of a ceiling (sharing its edges) is fine.
@@ -315,7 +317,8 @@ TEST(SceneBuilder, InterpenetrationWarnsButTouchingDoesNot) {
     std::string all;
     for (const std::string& w : s.warnings) all += w + "\n";
     EXPECT_NE(all.find("object 'gem' is (partly) inside the closed object 'crate'"), std::string::npos) << all;
-    EXPECT_NE(all.find("object 'touching-inside' is (partly) inside the closed object 'crate'"), std::string::npos) << all;
+    EXPECT_NE(all.find("object 'touching-inside' is (partly) inside the closed object 'crate'"), std::string::npos)
+        << all;
     EXPECT_EQ(all.find("'floor'"), std::string::npos) << all;  // resting on the floor is fine
   }
   {
@@ -348,7 +351,9 @@ TEST(SceneBuilder, BoxIsClosedAndOutward) {
   EXPECT_NEAR(area, 2 * (1 * 2 + 1 * 4 + 2 * 4), 1e-12);
   SceneBuilder b2("flat.json");
   const ObjectId f = b2.add_object("flat", RGB::Constant(0.5), false);
-  EXPECT_NE(error_of([&] { b2.add_box(f, {0, 0, 0}, {1, 0, 1}, ""); }).find("flat.json: object 'flat' box: box min must be below max"),
+  EXPECT_NE(error_of([&] {
+              b2.add_box(f, {0, 0, 0}, {1, 0, 1}, "");
+            }).find("flat.json: object 'flat' box: box min must be below max"),
             std::string::npos);
 }
 

@@ -28,22 +28,26 @@ TEST_P(OfficeCamera, FramesDesksAndChairs) {
   int checked = 0;
   for (const Object& o : s.objects) {
     const std::string& n = o.name;
-    const bool furniture = n.size() >= 8 && (n.compare(n.size() - 8, 8, "desk-top") == 0 || n.find("chair-seat") != std::string::npos);
+    const bool furniture =
+        n.size() >= 8 && (n.compare(n.size() - 8, 8, "desk-top") == 0 || n.find("chair-seat") != std::string::npos);
     if (!furniture) continue;
     for (PolygonId p : o.polygons)
       for (VertexId v : s.polygons[p].vertices)
         for (double aspect : {1.0, 4.0 / 3.0}) {
           Vec2 q;
           ASSERT_TRUE(project(c, aspect, s.vertices[v], q)) << n;
-          EXPECT_LE(std::abs(q.x()), 0.98) << GetParam() << ": " << n << " leaves the image sideways (aspect " << aspect << ")";
-          EXPECT_LE(std::abs(q.y()), 0.98) << GetParam() << ": " << n << " leaves the image vertically (aspect " << aspect << ")";
+          EXPECT_LE(std::abs(q.x()), 0.98)
+              << GetParam() << ": " << n << " leaves the image sideways (aspect " << aspect << ")";
+          EXPECT_LE(std::abs(q.y()), 0.98)
+              << GetParam() << ": " << n << " leaves the image vertically (aspect " << aspect << ")";
           ++checked;
         }
   }
   EXPECT_GT(checked, 16);
   EXPECT_LT(c.target.z(), c.eye.z());  // looking down at the floor and the furniture's shadows
 }
-INSTANTIATE_TEST_SUITE_P(Builtin, OfficeCamera, ::testing::Values("desk", "desk-chair", "2desks", "2desks-2chairs", "office-4"),
+INSTANTIATE_TEST_SUITE_P(Builtin, OfficeCamera,
+                         ::testing::Values("desk", "desk-chair", "2desks", "2desks-2chairs", "office-4"),
                          [](const auto& i) {
                            std::string s = i.param;
                            for (char& ch : s)

@@ -18,7 +18,8 @@ struct Target {
   const char* name;
   int n;  // the paper's input polygon count (Tables 1 and 3); simple counts its light
 };
-const Target kTargets[] = {{"simple", 19}, {"table", 55}, {"desk", 187}, {"desk-chair", 331}, {"2desks", 349}, {"2desks-2chairs", 601}};
+const Target kTargets[] = {{"simple", 19},      {"table", 55},   {"desk", 187},
+                           {"desk-chair", 331}, {"2desks", 349}, {"2desks-2chairs", 601}};
 
 TEST(Builtin, CountsCloseToThePaper) {
   for (const Target& t : kTargets) {
@@ -135,7 +136,8 @@ TEST(Builtin, SimpleSceneHasNoFacePlaneCuttingTheLight) {
   // The box floats over the floor, and the light is above the box.
   double lo = 1e9, hi = -1e9;
   for (PolygonId p : box.polygons)
-    for (VertexId v : s.polygons[p].vertices) lo = std::min(lo, s.vertices[v].z()), hi = std::max(hi, s.vertices[v].z());
+    for (VertexId v : s.polygons[p].vertices)
+      lo = std::min(lo, s.vertices[v].z()), hi = std::max(hi, s.vertices[v].z());
   EXPECT_GT(lo, 0.5);
   EXPECT_GT(light.vertices[0].z(), hi);
   EXPECT_NEAR((light.normal + Vec3::UnitZ()).norm(), 0, 1e-12);
@@ -206,7 +208,8 @@ TEST(Builtin, OfficeScalesPast100kPolygons) {
   for (const Edge& e : s.edges) single += e.polygons.size() != 2;
   EXPECT_EQ(single, 0);
   // Counts grow linearly with N.
-  const size_t n10 = make_builtin_scene("office-10").polygons.size(), n20 = make_builtin_scene("office-20").polygons.size();
+  const size_t n10 = make_builtin_scene("office-10").polygons.size(),
+               n20 = make_builtin_scene("office-20").polygons.size();
   EXPECT_NEAR(double(n20) / n10, 2.0, 0.1);
 }
 
