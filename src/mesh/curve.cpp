@@ -670,12 +670,46 @@ void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
     xs.push_back(0.5 * (xs0[i] + xs0[j - 1]));
     i = j;
   }
-  for (double x : xs) {
-    const double xc = std::clamp(x, lo, hi);
+  // Whether the arcs cross at a root is decided by the sign of y1 - y2 on either side of it:
+  // the arcs are graphs over [lo, hi] and every zero of y1 - y2 is a root of R, so the sign is
+  // constant between consecutive roots, and a change of sign is a crossing however inexact the
+  // root. (The roots are only known to the rounding of R's O(1) coefficients, which cancel to
+  // ~1e-12 near short arcs, and near a vertical tangent y(x) multiplies an error in x by the
+  // slope: testing |y1 - y2| at the root against the arcs' length dropped real crossings, and
+  // the unsplit pieces ran across the edge — "edge ends lie in different faces" on office-1.)
+  // A root without a change of sign is a touching point, kept when the arcs meet there to 1e-6
+  // of their length, or a root of other branches.
+  auto gap = [&](double x) { return c1.y_at_x(x) - c2.y_at_x(x); };
+  auto sgn = [](double v) { return (v > 0) - (v < 0); };
+  const int n = int(xs.size());
+  for (int k = 0; k < n; ++k) {
+    const double x = xs[k], xc = std::clamp(x, lo, hi);
+    // Samples strictly between neighbouring roots (the range's ends are no witnesses: arcs that
+    // share an end point have y1 - y2 of rounding's sign there).
+    const double left = 0.5 * ((k == 0 ? lo : std::clamp(xs[k - 1], lo, hi)) + xc);
+    const double right = 0.5 * (xc + (k + 1 == n ? hi : std::clamp(xs[k + 1], lo, hi)));
+    const bool inside = lo < left && left < xc && xc < right && right < hi;
+    const int sl = inside ? sgn(gap(left)) : 0, sr = inside ? sgn(gap(right)) : 0;
+    const bool crossing = sl != 0 && sr != 0 && sl != sr;
     Vec2 X(xc, 0.5 * (c1.y_at_x(xc) + c2.y_at_x(xc)));
-    if (std::abs(c1.y_at_x(xc) - c2.y_at_x(xc)) > 1e-6 * (L + 1e-300)) continue;
+    if (!crossing && std::abs(c1.y_at_x(xc) - c2.y_at_x(xc)) > 1e-6 * (L + 1e-300)) continue;
     X = polish(q1, &q2, X, X, X);
-    if (!on_arc(c1, X, slack) || !on_arc(c2, X, slack)) continue;
+    if (crossing && !(X.x() >= left && X.x() <= right && on_arc(c1, X, 0.0) && on_arc(c2, X, 0.0))) {
+      // Newton left the bracket (or the branch): bisect the sign change, y from the flatter arc.
+      double a = left, b = right;
+      for (int it = 0; it < 200; ++it) {
+        const double m = 0.5 * (a + b);
+        if (m <= a || m >= b) break;
+        (sgn(gap(m)) == sl ? a : b) = m;
+      }
+      const double xm = 0.5 * (a + b);
+      auto slope = [&](const Curve& c) {
+        const Vec2 g = c.conic().grad(Vec2(xm, c.y_at_x(xm)));
+        return std::abs(g.x()) / (std::abs(g.y()) + 1e-300);
+      };
+      X = Vec2(xm, (slope(c1) <= slope(c2) ? c1 : c2).y_at_x(xm));
+    }
+    if (!crossing && (!on_arc(c1, X, slack) || !on_arc(c2, X, slack))) continue;
     bool dup = false;
     for (const auto& h : out) dup = dup || (h.p - X).norm() <= 3e-7 * L;
     if (dup) continue;
