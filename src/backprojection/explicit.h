@@ -1,6 +1,6 @@
 // Explicit backprojection (paper §2 "Computing the backprojection instance" and §4): the exact
 // visible part of an emitter from a point P, computed from scratch, the oracle every later
-// method (the incremental backprojection of §4.1, the mesh faces of later issues) is compared to.
+// method (the incremental backprojection of §4.1, the mesh faces' lists) is compared to.
 //
 // Method, for emitter E with plane Π and a point P strictly in front of it:
 //  1. Blockers: RayTracer::polygons_in_pyramid(P, E) — every polygon that may meet the pyramid

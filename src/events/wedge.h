@@ -3,7 +3,7 @@
 // feature, beyond the feature:
 //   - emitter vertex s × scene edge e   (EmitterVertexEdge): rays from s through the points of e;
 //   - emitter edge E × scene vertex v   (EmitterEdgeVertex): rays from the points of E through v;
-//   - (issue: non-emitter EV) scene vertex × scene edge, cast the same way.
+//   - scene vertex × scene edge (NonEmitterEV, events/nonemitter_ev.h), cast the same way.
 // Both are described uniformly as a one-parameter family of rays R(t), t in [0, 1]: origin O(t),
 // through the blocker feature point F(t) (ray parameter lambda = 1 there). A wedge is a real
 // visual event where its plane *supports* the blocker at the feature (all of the object's faces

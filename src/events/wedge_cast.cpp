@@ -4,11 +4,10 @@
 #include <cmath>
 
 #include "geometry/polygon.h"
+#include "geometry/predicates.h"
 
 namespace penumbra {
 namespace {
-
-inline double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
 // 2-D frame of the wedge plane, centred at the projection centre.
 struct PlaneFrame {
@@ -62,6 +61,18 @@ void plane_cut(const Scene& scene, const Polygon& p, const Vec3& n, double d, do
   std::sort(xs.begin(), xs.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   for (size_t i = 0; i + 1 < xs.size(); i += 2)
     if (xs[i + 1].first > xs[i].first) out.push_back({xs[i].second, xs[i + 1].second});
+}
+
+// Does the blocker vertex of an emitter-edge x vertex wedge lie strictly inside polygon p (within
+// tol of its plane), whose plane is not the wedge's: every ray of the wedge crosses p there.
+bool rests_inside(const Scene& scene, PolygonId pid, const Wedge& w, double tol) {
+  const Polygon& p = scene.polygons[pid];
+  const Vec3& v = w.blk_a;
+  if (std::abs(p.normal.dot(v) - p.offset) > tol || std::abs(p.normal.dot(w.normal)) >= 1 - 1e-12) return false;
+  const DropAxisFrame fr(p.normal);
+  std::vector<Vec2> q;
+  for (VertexId x : p.vertices) q.push_back(fr.to2(scene.vertices[x]));
+  return point_in_polygon(q, fr.to2(v)) == PolygonSide::Inside;
 }
 
 }  // namespace
@@ -161,6 +172,13 @@ void WedgeCaster::cast(const Wedge& w, CastScratch& s, CastCounters& counters, s
   auto origin2 = [&](double t) { return vgen ? Vec2(0, 0) : Vec2(A2 + t * L); };
   auto feature2 = [&](double t) { return vgen ? Vec2(A2 + t * L) : Vec2(0, 0); };
   const double tol = 1e-9 * scale_;
+  // A blocker vertex resting strictly inside another object's polygon (a box standing on a
+  // table, one box on another): every ray of the wedge crosses that polygon at the vertex, a
+  // contact that ends the event (NOTES §1: only the visible part is an event). Its cut passes
+  // through the projection centre, so the 2-D step below would see it on one ray only.
+  if (!vgen)
+    for (PolygonId pid : s.candidates)
+      if (!incident(w, pid) && rests_inside(scene_, pid, w, tol)) return;
   s.pieces.clear();
   std::vector<std::pair<Vec3, Vec3>>& cuts = s.cuts;
   long tested = 0;

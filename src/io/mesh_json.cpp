@@ -64,6 +64,7 @@ nlohmann::json mesh_to_json(const DiscontinuityMesh& dm, const MeshBackprojectio
       nlohmann::json ej = {
           {"vertices", {m.origin(h).i, m.target(h).i}}, {"type", std::string(to_string(type))}, {"generators", g}};
       if (m.curve(eh).is_arc()) {
+        line.clear();  // polyline() appends
         m.curve(eh).polyline(line, 32);
         nlohmann::json pl = nlohmann::json::array();
         for (const Vec2& q : line) pl.push_back(vec3(fr.to_3d(q)));

@@ -36,28 +36,47 @@ bool shading_point_from_hit(const Scene& scene, PolygonId polygon, const Vec3& p
   return true;
 }
 
-RGB emitter_seen(const Scene& scene, const Vec3& origin, const Vec3& dir, double tmax) {
-  RGB best = RGB::Zero();
-  for (const Emitter& e : scene.emitters) {
-    const double denom = e.normal.dot(dir);
-    if (denom >= 0) continue;  // back side or parallel: emitters emit on their front only
-    const double t = (e.offset - e.normal.dot(origin)) / denom;
-    if (!(t > 0 && t < tmax)) continue;
-    const Vec3 q = origin + t * dir;
-    // Crossing-number test in the emitter plane (the emitter may be non-convex).
-    const Vec3 u = (e.vertices[1] - e.vertices[0]).normalized(), v = e.normal.cross(u);
-    std::vector<Vec2> e2;
-    e2.reserve(e.vertices.size());
-    for (const Vec3& x : e.vertices) e2.emplace_back((x - q).dot(u), (x - q).dot(v));
-    if (point_in_polygon(e2, Vec2::Zero()) == PolygonSide::Inside) {
-      best = e.radiance;
-      tmax = t;
+namespace {
+
+// The emitters' front faces as primary rays see them, each projected once per render into a
+// 2-D frame of its plane (origin at its first vertex), so the per-ray test allocates nothing.
+class EmitterFronts {
+ public:
+  explicit EmitterFronts(const Scene& scene) {
+    for (const Emitter& e : scene.emitters) {
+      Front f{&e, e.vertices[0], (e.vertices[1] - e.vertices[0]).normalized(), Vec3::Zero(), {}};
+      f.v = e.normal.cross(f.u);
+      for (const Vec3& x : e.vertices) f.outline.push_back(f.to2(x));
+      fronts_.push_back(std::move(f));
     }
   }
-  return best;
-}
+  // Radiance of the first emitter front face hit before distance `tmax`, or zero.
+  RGB seen(const Vec3& origin, const Vec3& dir, double tmax) const {
+    RGB best = RGB::Zero();
+    for (const Front& f : fronts_) {
+      const Emitter& e = *f.emitter;
+      const double denom = e.normal.dot(dir);
+      if (denom >= 0) continue;  // back side or parallel: emitters emit on their front only
+      const double t = (e.offset - e.normal.dot(origin)) / denom;
+      if (!(t > 0 && t < tmax)) continue;
+      // The emitter may be non-convex: the exact crossing-number test in its plane.
+      if (point_in_polygon(f.outline, f.to2(origin + t * dir)) == PolygonSide::Inside) {
+        best = e.radiance;
+        tmax = t;
+      }
+    }
+    return best;
+  }
 
-namespace {
+ private:
+  struct Front {
+    const Emitter* emitter;
+    Vec3 origin, u, v;
+    std::vector<Vec2> outline;
+    Vec2 to2(const Vec3& x) const { return {(x - origin).dot(u), (x - origin).dot(v)}; }
+  };
+  std::vector<Front> fronts_;
+};
 
 uint64_t mix_region(uint64_t a, uint64_t b) {
   return (a ^ (b + 0x9e3779b97f4a7c15ULL + (a << 6) + (a >> 2))) * 0x100000001b3ULL;
@@ -234,6 +253,7 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
     std::vector<double> acc;  // span x span targets x (r, g, b, weight) for one sampled pixel
   };
   tbb::enumerable_thread_specific<Local> locals;
+  const EmitterFronts fronts(scene);
   Progress progress("render", rows, o.progress);
 
   // One pixel sample i of sampled pixel (px, py), whose scrambles are `key`.
@@ -254,7 +274,7 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
       ++local.primary;
       hit = tracer.intersect(ray.origin, ray.dir, 0.0, INFINITY);
     }
-    const RGB light = emitter_seen(scene, ray.origin, ray.dir, hit.hit ? hit.t : INFINITY);
+    const RGB light = fronts.seen(ray.origin, ray.dir, hit.hit ? hit.t : INFINITY);
     if ((light > 0).any()) {
       out.value = o.quantity == Quantity::Radiance ? light : RGB::Zero();
       out.region = mix_region(kRegionEmitter, uint64_t(light.sum() * 1e6));

@@ -66,9 +66,6 @@ inline constexpr int kAdaptiveStart = 4;
 bool shading_point_from_hit(const Scene& scene, PolygonId polygon, const Vec3& p, const Vec3& ray_dir,
                             ShadingPoint& out);
 
-// Radiance of the first emitter front face hit before distance `tmax`, or zero.
-RGB emitter_seen(const Scene& scene, const Vec3& origin, const Vec3& dir, double tmax);
-
 // Pixels of a width x height image from `camera` whose area may meet an emitter's projection
 // (its bounding box in the image, after clipping the emitter to the space in front of the eye),
 // grown by `grow` pixels: comparisons with other renderers leave them out, since a light seen

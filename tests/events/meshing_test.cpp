@@ -147,11 +147,12 @@ TEST(Meshing, BoxTouchingFloorHandCount) {
 }
 
 // Can a polygon of this instance vanish at an event that involves two or more scene edges and
-// at most one emitter feature — an E_eEE, EEE or non-emitter EV event (a later issue)? That is
-// the case when it has a scene-edge x scene-edge vertex (type 3), or when its boundary runs
-// along two different scene edges (their projections can become concurrent with an emitter
-// edge, or collinear: the plane of a blocker face cutting the emitter). A polygon bounded by one
-// scene edge and emitter edges only vanishes at an emitter EV event, which this issue computes.
+// at most one emitter feature — an E_eEE or EEE event (off in MeshingOptions' defaults) or a
+// non-emitter EV event the mesh misses? That is the case when it has a scene-edge x scene-edge
+// vertex (type 3), or when its boundary runs along two different scene edges (their projections
+// can become concurrent with an emitter edge, or collinear: the plane of a blocker face cutting
+// the emitter). A polygon bounded by one scene edge and emitter edges only vanishes at an
+// emitter EV event.
 bool may_vanish_at_later_event(const BackprojectionInstance& inst) {
   for (const BpPolygon& p : inst.polygons) {
     std::vector<int> scene_edges;
@@ -177,8 +178,9 @@ struct Disagreements {
   long light_eee = 0;  // light vs penumbra at a later event type
 };
 
-// Random points strictly inside every face, classified by the exact explicit backprojection:
-// light faces see the whole emitter, umbra faces none of it, penumbra faces part of it.
+// Random points strictly inside every face (never its interior point, where an explicit face's
+// lists were computed), classified by the exact explicit backprojection: light faces see the
+// whole emitter, umbra faces none of it, penumbra faces part of it.
 Disagreements classification_disagreements(const Meshed& m, int per_face) {
   const ExplicitBackprojector bp(m.scene, *m.tracer);
   const BackprojectionEvaluator eval(m.scene);
@@ -189,7 +191,7 @@ Disagreements classification_disagreements(const Meshed& m, int per_face) {
     const Emitter& em = m.scene.emitters[r.emitter];
     for (int fi = 1; fi < mesh.num_faces(); ++fi) {
       const FaceHandle f(fi);
-      std::vector<Vec2> pts{mesh.interior_point(f)};
+      std::vector<Vec2> pts;
       Box2 box;
       for (const auto& loop : mesh.boundary_polylines(f, 8))
         for (const Vec2& q : loop) box.extend(q);
