@@ -40,7 +40,7 @@ for i, s in enumerate(scenes):
     m = a["mean"]
     ms = lambda k: 1e3 * m[k]
     faces = sum(f["mesh"]["faces"] for f in a["per_frame"]) / len(a["per_frame"])
-    rest = ms("move_s") + ms("receivers_s")
+    rest = ms("move_s") + ms("receivers_s") + 1e3 * m.get("unmoved_lights_s", 0.0)
     frame = ms("total_without_writing_s")
     print(f"| {s} | {faces:.0f} | {ms('wedges_s'):.1f} | {ms('cast_s'):.1f} | {ms('insert_s'):.1f} | "
           f"{ms('backprojection_s'):.1f} | {ms('shading_s'):.1f} | {rest:.1f} | {frame:.1f} | {1e3 / frame:.1f} | "

@@ -25,6 +25,7 @@ nlohmann::json phases_json(const FrameStats& f, double writing_s) {
           {"insert_s", f.insert_s},
           {"backprojection_s", f.backprojection_s},
           {"shading_s", f.shading_s},
+          {"unmoved_lights_s", f.unmoved_s},
           {"writing_s", writing_s},
           {"total_s", f.total_s + writing_s},
           {"total_without_writing_s", f.total_s},
@@ -119,10 +120,14 @@ void add_animate_command(CommandLine& cli) {
                      {"event_segments", fs.mesh.event_segments},
                      {"insertions", fs.mesh.insertions},
                      {"bp_fallbacks", fs.bp.fallbacks},
-                     {"distinct_backprojections", fs.bp.distinct}};
+                     {"distinct_backprojections", fs.bp.distinct},
+                     {"unmoved_receivers", fs.unmoved_receivers},
+                     {"unmoved_faces", fs.unmoved_faces},
+                     {"unmoved_built", fs.unmoved_built}};
       frames.push_back(f);
       sum.move_s += fs.move_s, sum.receivers_s += fs.receivers_s, sum.wedges_s += fs.wedges_s, sum.cast_s += fs.cast_s;
       sum.insert_s += fs.insert_s, sum.backprojection_s += fs.backprojection_s, sum.shading_s += fs.shading_s;
+      sum.unmoved_s += fs.unmoved_s;
       sum.total_s += fs.total_s, sum.cpu_s += fs.cpu_s, writing_sum += writing_s;
     }
     files.commit();
@@ -131,6 +136,7 @@ void add_animate_command(CommandLine& cli) {
     mean.move_s = sum.move_s / n, mean.receivers_s = sum.receivers_s / n, mean.wedges_s = sum.wedges_s / n;
     mean.cast_s = sum.cast_s / n, mean.insert_s = sum.insert_s / n, mean.backprojection_s = sum.backprojection_s / n;
     mean.shading_s = sum.shading_s / n, mean.total_s = sum.total_s / n, mean.cpu_s = sum.cpu_s / n;
+    mean.unmoved_s = sum.unmoved_s / n;
     if (!o->stats.empty()) {
       write_json_file({{"scene", scene.source},
                        {"method", ao.render.method},

@@ -5,9 +5,11 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <stdexcept>
 
 #include "events/contacts.h"
 #include "events/nonemitter_ev.h"
@@ -64,11 +66,11 @@ struct EmitterContext {
 
 // Stage 1, receivers: a mesh, bounded by the polygon's outline, for every polygon that can
 // receive light from each emitter.
-Receivers make_receivers(const Scene& scene, double scale) {
+Receivers make_receivers(const Scene& scene, double scale, const std::vector<EmitterId>& emitters) {
   Receivers r;
   r.n_polygons = scene.polygons.size();
   r.index.assign(r.n_polygons * scene.emitters.size(), -1);
-  for (EmitterId k = 0; k < EmitterId(scene.emitters.size()); ++k)
+  for (EmitterId k : emitters)
     for (PolygonId p = 0; p < PolygonId(r.n_polygons); ++p) {
       Vec3 normal;
       if (!receives_from(scene, p, k, 1e-9 * scale, &normal)) continue;
@@ -311,11 +313,20 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingScen
   MeshingStats st;
   st.n = long(scene.polygons.size());
   st.e = long(scene.edges.size());
-  st.emitters = long(scene.emitters.size());
   st.grid = opt.use_grid;
   const double scale = std::max(1e-300, scene.bounds().extent());
+  // The emitters meshed, in increasing order (records stay ordered by (emitter, polygon)).
+  std::vector<EmitterId> meshed = opt.emitters;
+  if (meshed.empty())
+    for (EmitterId k = 0; k < EmitterId(scene.emitters.size()); ++k) meshed.push_back(k);
+  std::sort(meshed.begin(), meshed.end());
+  meshed.erase(std::unique(meshed.begin(), meshed.end()), meshed.end());
+  for (EmitterId k : meshed)
+    if (k < 0 || k >= EmitterId(scene.emitters.size()))
+      throw std::invalid_argument("build_discontinuity_mesh: no emitter " + std::to_string(k));
+  st.emitters = long(meshed.size());
 
-  Receivers recs = make_receivers(scene, scale);
+  Receivers recs = make_receivers(scene, scale, meshed);
   st.receivers = long(recs.records.size());
 
   // Scene-wide structures, shared read-only by every emitter's stages: the index's, with its
@@ -336,8 +347,8 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingScen
 
   // Emitters are independent (each has its own receiver meshes) and run in parallel.
   std::deque<EmitterContext> ctx;
-  for (EmitterId k = 0; k < EmitterId(scene.emitters.size()); ++k) ctx.push_back(EmitterContext{k, {}, {}, {}, {}});
-  Progress progress("mesh", long(scene.emitters.size()) * 2, opt.progress);
+  for (EmitterId k : meshed) ctx.push_back(EmitterContext{k, {}, {}, {}, {}});
+  Progress progress("mesh", long(meshed.size()) * 2, opt.progress);
   tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(size_t(0), ctx.size(), [&](size_t i) {
@@ -358,7 +369,8 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingScen
   dm.scene_ = &scene;
   dm.receivers_ = std::move(recs.records);
   dm.index_ = std::move(recs.index);
-  for (EmitterContext& c : ctx) dm.wedges_.push_back(std::move(c.wedges));
+  dm.wedges_.resize(scene.emitters.size());
+  for (EmitterContext& c : ctx) dm.wedges_[size_t(c.k)] = std::move(c.wedges);
   st.time_s = since(t_start);
   if (stats) *stats = st;
   return dm;

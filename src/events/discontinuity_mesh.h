@@ -30,6 +30,9 @@ struct MeshingOptions {
   bool eee = false;           // non-emitter EEE surfaces: three scene edges, cutting the emitter (§3.3.2)
   int threads = 0;            // 0: all cores
   bool progress = false;      // progress bar on stderr
+  // The emitters to mesh (empty: all). The others get no receiver records, as if they received
+  // nothing; a moving light (paper §5.2) re-meshes the moved one and keeps the others' meshes.
+  std::vector<EmitterId> emitters;
 };
 
 // One receiver polygon's mesh for one emitter.

@@ -136,6 +136,27 @@ std::unique_ptr<IrradianceEstimator> Animation::build_mesh(const Scene& moved, M
   return mesh.build(moved, *tracer_, options_.backprojection, options_.render.threads, index_.get());
 }
 
+std::shared_ptr<const Animation::UnmovedLights> Animation::unmoved_lights(const Scene& moved, FrameStats& st) const {
+  std::lock_guard<std::mutex> lock(unmoved_mutex_);
+  const Bounds3 b = moved.bounds();
+  if (!unmoved_ || unmoved_->bounds.lo != b.lo || unmoved_->bounds.hi != b.hi) {
+    const auto t = Clock::now();
+    auto u = std::make_shared<UnmovedLights>();
+    u->bounds = b;
+    u->scene = moved;
+    std::vector<EmitterId> others;
+    for (EmitterId k = 0; k < EmitterId(moved.emitters.size()); ++k)
+      if (k != options_.emitter) others.push_back(k);
+    u->mesh.compute(u->scene, *tracer_, options_.backprojection, options_.render.threads, index_.get(), others);
+    unmoved_ = std::move(u);
+    st.unmoved_built = true;
+    st.unmoved_s = since(t);
+  }
+  st.unmoved_receivers = unmoved_->mesh.mesh_stats.receivers;
+  st.unmoved_faces = unmoved_->mesh.mesh_stats.s;
+  return unmoved_;
+}
+
 Image Animation::frame(int i, FrameStats* stats) const {
   FrameStats st;
   const auto t_frame = Clock::now();
@@ -147,10 +168,15 @@ Image Animation::frame(int i, FrameStats* stats) const {
   const RenderOptions& ro = options_.render;
   // The frame goes through the same estimators and pixel loop as `penumbra render`.
   MeshForRendering mesh;
+  std::shared_ptr<const UnmovedLights> unmoved;
   std::unique_ptr<IrradianceEstimator> est;
-  t = Clock::now();
   if (ro.method == "mesh") {
-    est = build_mesh(moved, mesh);
+    if (moved.emitters.size() > 1) unmoved = unmoved_lights(moved, st);
+    t = Clock::now();
+    mesh.compute(moved, *tracer_, options_.backprojection, ro.threads, index_.get(), {options_.emitter});
+    std::vector<MeshLayer> layers{mesh.layer()};
+    if (unmoved) layers.push_back(unmoved->mesh.layer());
+    est = make_mesh_estimator(moved, layers, ro.threads);
     st.mesh = mesh.mesh_stats;
     st.bp = mesh.bp_stats;
     st.wedges_s = st.mesh.time_wedges_s, st.cast_s = st.mesh.time_cast_s, st.insert_s = st.mesh.time_insert_s;

@@ -2,12 +2,14 @@
 // translated along a path of keyframe offsets, an image per frame, each equal to render() of the
 // scene with the light at that place. What the motion does not change is built once: the ray
 // tracer (polygons only), the meshing index (voxel grid, adjacency, contact lines) and the
-// camera's primary hits (render/renderer.h PrimaryHits). Per frame the moved emitter's receivers,
+// camera's primary hits (render/renderer.h PrimaryHits), and (`mesh`) the meshes and
+// backprojections of the emitters that do not move. Per frame the moved emitter's receivers,
 // wedges, casting, insertion and backprojections are redone (`mesh`), and every cached hit is
 // shaded again — which for the exact methods is the backprojection's evaluation (`mesh`) or
 // computation (`explicit`) and Eq. 1, for `mc` its shadow rays.
 #pragma once
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -58,15 +60,21 @@ struct AnimationOptions {
 struct FrameStats {
   Vec3 offset = Vec3::Zero();
   double move_s = 0;       // the scene with the emitter moved
-  double receivers_s = 0;  // mesh: the rest (receiver records, emitter-plane traces, the estimator's face tables)
+  double receivers_s = 0;  // mesh: the rest (receiver records, emitter-plane traces, the estimator's face index)
   double wedges_s = 0, cast_s = 0, insert_s = 0;  // mesh: paper §3.2
   double backprojection_s = 0;                    // mesh: the faces' backprojections and classes (§4.1)
   double shading_s = 0;                           // estimator set-up and the pixel loop over the cached hits
   double total_s = 0;                             // all of the above
   double cpu_s = 0;                               // process CPU time over the frame, all threads (std::clock)
-  MeshingStats mesh;
-  BackprojectionStats bp;
+  MeshingStats mesh;                              // mesh: the moved emitter's meshes
+  BackprojectionStats bp;                         // mesh: their backprojections
   RenderStats render;
+  // mesh, several emitters: the unmoved emitters' meshes, kept from an earlier frame, or built
+  // in this one (unmoved_built, unmoved_s; again whenever the scene's bounds change, since the
+  // meshing and backprojection tolerances scale with its size).
+  long unmoved_receivers = 0, unmoved_faces = 0;
+  bool unmoved_built = false;
+  double unmoved_s = 0;
 };
 
 class Animation {
@@ -78,8 +86,9 @@ class Animation {
   Image frame(int i, FrameStats* stats = nullptr) const;
   // Frame i's scene: the emitter moved to the path's offset there.
   Scene frame_scene(int i) const;
-  // The mesh method's structures of a frame's scene, built with the shared index and tracer;
-  // the returned estimator refers to `mesh` and `moved`.
+  // The mesh method's structures of a frame's scene (every emitter's meshes: what frame() renders
+  // from its kept and per-frame parts), built with the shared index and tracer; the returned
+  // estimator refers to `mesh` and `moved`.
   std::unique_ptr<IrradianceEstimator> build_mesh(const Scene& moved, MeshForRendering& mesh) const;
   const RayTracer& tracer() const { return *tracer_; }
   // Time to build the shared structures, by part.
@@ -95,6 +104,16 @@ class Animation {
   std::unique_ptr<MeshingSceneIndex> index_;
   PrimaryHits hits_;
   double tracer_s_ = 0, index_s_ = 0, primary_s_ = 0;
+  // The unmoved emitters' meshes and backprojections (paper §5.2: only what the light's motion
+  // changes is recomputed), for frame scenes with the bounds they were built at.
+  struct UnmovedLights {
+    Bounds3 bounds;
+    Scene scene;  // the frame scene they were built in (the meshes refer to it)
+    MeshForRendering mesh;
+  };
+  std::shared_ptr<const UnmovedLights> unmoved_lights(const Scene& moved, FrameStats& stats) const;
+  mutable std::mutex unmoved_mutex_;
+  mutable std::shared_ptr<const UnmovedLights> unmoved_;
 };
 
 }  // namespace penumbra

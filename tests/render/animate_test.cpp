@@ -28,13 +28,18 @@ std::string num(double x) {
 }
 std::string vec(const Vec3& v) { return "[" + num(v.x()) + "," + num(v.y()) + "," + num(v.z()) + "]"; }
 
+// The light's polygon (facing down) offset by d, as JSON.
+std::string lamp_polygon(const Vec3& d) {
+  const Vec3 light[4] = {{1.6, 1.7, 3.0}, {1.6, 2.2, 3.0}, {2.4, 2.2, 3.0}, {2.4, 1.7, 3.0}};
+  std::string em = "[";
+  for (int i = 0; i < 4; ++i) em += (i ? "," : "") + vec(light[i] + d);
+  return em + "]";
+}
+
 // A floor, a box standing on it (D0 contacts), a plate floating over both, and a small
 // rectangular light above all polygons (so moving it changes the scene's bounds), offset by d.
 std::string scene_json(const Vec3& d) {
-  const Vec3 light[4] = {{1.6, 1.7, 3.0}, {1.6, 2.2, 3.0}, {2.4, 2.2, 3.0}, {2.4, 1.7, 3.0}};  // facing down
-  std::string em = "[";
-  for (int i = 0; i < 4; ++i) em += (i ? "," : "") + vec(light[i] + d);
-  em += "]";
+  const std::string em = lamp_polygon(d);
   return R"({"objects": [
   {"name": "floor", "polygons": [[[0,0,0],[4,0,0],[4,4,0],[0,4,0]]], "reflectance": 0.8},
   {"name": "box", "box": {"min": [2.3,1.2,0], "max": [3.1,2.0,0.7]}, "reflectance": 0.6},
@@ -115,6 +120,52 @@ TEST_P(AnimateEqualsRender, FirstMiddleLastFrames) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, AnimateEqualsRender, ::testing::Values("mesh", "explicit", "mc"));
+
+// Two lights over the floor, box and plate of scene_json, inside a post that reaches above them
+// (so moving the first light a little keeps the scene's bounds); the first moves by d.
+std::string two_lights_json(const Vec3& d) {
+  const std::string em = lamp_polygon(d);
+  return R"({"objects": [
+  {"name": "floor", "polygons": [[[0,0,0],[4,0,0],[4,4,0],[0,4,0]]], "reflectance": 0.8},
+  {"name": "box", "box": {"min": [2.3,1.2,0], "max": [3.1,2.0,0.7]}, "reflectance": 0.6},
+  {"name": "post", "box": {"min": [3.7,3.7,0], "max": [3.9,3.9,5.0]}, "reflectance": 0.4},
+  {"name": "plate", "polygons": [[[1.2,1.4,1.5],[2.0,1.3,1.5],[2.1,2.1,1.6],[1.3,2.2,1.6]]], "two_sided": true, "reflectance": 0.5}],
+ "emitters": [{"name": "lamp", "polygon": )" +
+         em + R"(, "radiance": 10.0},
+  {"name": "still", "polygon": [[0.6,2.6,2.5],[0.6,3.2,2.5],[1.1,3.2,2.5],[1.1,2.6,2.5]], "radiance": [6.0, 5.0, 4.0]}],
+ "cameras": [{"name": "view", "eye": [2,-2.5,3.2], "target": [2,2,0.3], "up": [0,0,1], "fov_deg": 55}]})";
+}
+
+// The unmoved light's meshes and backprojections are built on the first frame and kept while
+// the scene's bounds stay; the frame where the moved light rises above the post (bounds change,
+// and with them every tolerance) builds them again. Every frame equals `render` of the scene
+// file with the light there, and its faces are those of the whole mesh built afresh.
+TEST(AnimateUnmovedLights, KeptMeshesGiveTheRenderOfEveryFrame) {
+  const Scene base = load_scene(write_scene("two.json", two_lights_json(Vec3::Zero())));
+  AnimationOptions ao;
+  ao.path = parse_light_path("0,0,0;0.8,0.4,0.3;0.5,0.2,2.8");
+  ao.frames = 5;
+  ao.render.method = "mesh";
+  ao.render.width = 48, ao.render.height = 36, ao.render.spp = 8;
+  ao.render.threads = 2;
+  ao.emitter = find_emitter(base, "lamp");
+  const Animation anim(base, ao);
+  for (int i = 0; i < ao.frames; ++i) {
+    FrameStats fs;
+    const Image frame = anim.frame(i, &fs);
+    const Scene moved = load_scene(write_scene("two-frame.json", two_lights_json(ao.path.offset(i, ao.frames))));
+    const RayTracer tracer(moved);
+    MeshForRendering mesh;
+    const auto est = mesh.build(moved, tracer, BpMethod::Incremental, 2);
+    RenderStats rs;
+    const Image ref = render(moved, tracer, est.get(), ao.render, &rs);
+    EXPECT_LE(worst_relative(frame, ref), 1e-9) << "frame " << i;
+    EXPECT_EQ(fs.render.samples, rs.samples) << "frame " << i;
+    EXPECT_EQ(fs.mesh.s + fs.unmoved_faces, mesh.mesh_stats.s) << "frame " << i;
+    EXPECT_GT(fs.unmoved_receivers, 0);
+    EXPECT_EQ(fs.unmoved_built, i == 0 || i == 4) << "frame " << i;
+  }
+}
 
 // Every frame's mesh, as the animation builds it (shared tracer and meshing index), checked by
 // the verifier (the explicit backprojection at points of every face). It must verify exactly as

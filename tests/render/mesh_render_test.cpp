@@ -2,6 +2,8 @@
 // `explicit` render to 1e-6 relative in every pixel that sees a meshed receiver.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "accel/ray_tracer.h"
 #include "render/camera.h"
 #include "render/mesh_estimator.h"
@@ -41,6 +43,49 @@ TEST(MeshRender, EqualsExplicitRenderOnSimple) {
     }
   EXPECT_GT(meshed, o.width * o.height / 4);
   EXPECT_GT(shadowed, 100);
+}
+
+// The face index's cell grid (render/mesh_estimator.h MeshFaceIndex) answers only where
+// ReceiverMesh::locate, the mesh's exact point location, finds the same face away from every
+// edge: at random points of every receiver of a complete mesh (table) and of one with many
+// penumbral faces (2desks-2chairs), and at points within a few snap distances of edges (where
+// it must not answer). It must answer for most points, or it saves nothing.
+TEST(MeshRender, FaceIndexGridAgreesWithLocate) {
+  for (const char* name : {"table", "2desks-2chairs"}) {
+    const Scene scene = make_builtin_scene(name);
+    const RayTracer tracer(scene);
+    MeshForRendering mesh;
+    mesh.compute(scene, tracer, BpMethod::None, 2);
+    std::mt19937_64 rng(5);
+    long points = 0, answered = 0, near_edges = 0;
+    LocateScratch scratch;
+    for (size_t ri = 0; ri < mesh.dm.receivers().size(); ++ri) {
+      const ReceiverMesh& m = *mesh.dm.receivers()[ri].mesh;
+      const MeshFaceIndex::Receiver& r = mesh.faces.receiver(ri);
+      Box2 box;
+      for (const Vec2& q : m.outline()) box.extend(q);
+      std::uniform_real_distribution<double> ux(box.lo.x(), box.hi.x()), uy(box.lo.y(), box.hi.y()), u01(0, 1);
+      const auto check = [&](const Vec2& p) {
+        const int g = r.face_at(p);
+        if (g <= 0) return false;
+        const LocateResult lr = m.locate(p, FaceHandle(), scratch);
+        EXPECT_EQ(int(lr.kind), int(LocateResult::Kind::Face)) << name << " receiver " << ri;
+        EXPECT_EQ(lr.face.i, g) << name << " receiver " << ri;
+        return true;
+      };
+      for (int i = 0; i < 200; ++i) ++points, answered += check(Vec2(ux(rng), uy(rng)));
+      // Points on and beside every edge (up to 1.8 snap distances off it: the grid pads edges by 2).
+      for (int e = 0; e < m.num_edges(); ++e) {
+        const Curve& c = m.curve(EdgeHandle(e));
+        const Vec2 q = c.point_at(u01(rng)), t = c.tangent_out(true);
+        for (int k = 0; k < 4; ++k) near_edges += check(q + 0.6 * k * m.snap_tolerance() * Vec2(-t.y(), t.x()));
+      }
+    }
+    std::printf("[ grid     ] %s: %ld of %ld random points answered by the grid; %ld near edges\n", name, answered,
+                points, near_edges);
+    EXPECT_GT(answered, points / 2) << name;
+    EXPECT_EQ(near_edges, 0) << name;
+  }
 }
 
 }  // namespace
