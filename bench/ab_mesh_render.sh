@@ -21,6 +21,10 @@ for i in $(seq "$runs"); do
   done
 done
 median() { sort -g | awk '{v[NR]=$1} END {print (NR % 2) ? v[(NR+1)/2] : (v[NR/2] + v[NR/2+1]) / 2}'; }
+for which in a b; do  # every run, in order, for judging the noise
+  echo "$which mesh: $(cut -f1 "$tmp/mesh_$which" | tr '\n' ' ')"
+  echo "$which render: $(tr '\n' ' ' < "$tmp/render_$which")"
+done
 for which in a b; do
   eval "m_$which=$(cut -f1 "$tmp/mesh_$which" | median) bp_$which=$(cut -f2 "$tmp/mesh_$which" | median) r_$which=$(median < "$tmp/render_$which")"
 done
