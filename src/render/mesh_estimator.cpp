@@ -39,16 +39,15 @@ FaceHandle locate_face(const ReceiverMesh& m, const Vec2& p, FaceHandle hint, Lo
 namespace {
 
 // The cell grid of one receiver (MeshFaceIndex::Receiver): about 64 cells per edge, at most
-// 128 x 128. Cells within twice the snap tolerance of an edge's box (segments in pieces no
-// longer than a cell, so a diagonal edge does not claim its whole box; arcs by their box, padded)
-// are touched; each 4-connected group of untouched cells lies in one face, located once at a
-// cell centre.
+// 4096 (and 128 a side: building it is part of every frame). Cells within twice the snap tolerance of an edge's box
+// (segments in pieces no longer than a cell, so a diagonal edge does not claim its whole box; arcs by their box,
+// padded) are touched; each 4-connected group of untouched cells lies in one face, located once at a cell centre.
 void build_cell_grid(const ReceiverMesh& m, MeshFaceIndex::Receiver& r, LocateScratch& scratch) {
   Box2 box;
   for (const Vec2& q : m.outline()) box.extend(q);
   const Vec2 ext = box.hi - box.lo;
   if (!(ext.x() > 0 && ext.y() > 0) || m.num_edges() == 0) return;
-  const double want = std::clamp(64.0 * m.num_edges(), 64.0, 16384.0);
+  const double want = std::clamp(64.0 * m.num_edges(), 64.0, 4096.0);
   const double side = std::sqrt(ext.x() * ext.y() / want);
   r.nx = std::clamp(int(std::ceil(ext.x() / side)), 1, 128);
   r.ny = std::clamp(int(std::ceil(ext.y() / side)), 1, 128);
