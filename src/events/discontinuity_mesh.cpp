@@ -206,17 +206,34 @@ void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext&
   }
   insert_eee_surfaces(
       in.scene, in.eee_caster, surfaces, [&](PolygonId p) { return recs.mesh(c.k, p); }, c.eee);
-  // Coplanar crossing edges: the E_eEE surface is the plane (E, crossing), a wedge.
-  const std::vector<Wedge> planes =
-      eeee_crossing_wedges(in.scene, c.k, crossing, int(c.wedges.size() + surfaces.size()));
+  // Coplanar crossing edges: the E_eEE surface is the plane (E, crossing), a wedge; coplanar
+  // edges: fans in their plane from the ends of the emitter's chord.
+  std::vector<Wedge> planes = eeee_crossing_wedges(in.scene, c.k, crossing, int(c.wedges.size() + surfaces.size()));
   c.eee.eeee_crossing_wedges += long(planes.size());
-  CastScratch scratch;
-  CastCounters counters;
-  std::vector<EventSegment> segs;
-  for (const Wedge& w : planes) {
-    segs.clear();
-    in.caster.cast(w, scratch, counters, segs);
-    for (const EventSegment& ev : segs) {
+  if (in.opt.eeee) {
+    const std::vector<Wedge> fans =
+        eeee_coplanar_wedges(in.scene, in.adj, in.opt.use_grid ? &in.grid : nullptr, c.k,
+                             int(c.wedges.size() + surfaces.size() + planes.size()), &c.eee);
+    planes.insert(planes.end(), fans.begin(), fans.end());
+    const std::vector<Wedge> parallel =
+        eeee_parallel_wedges(in.scene, in.opt.use_grid ? &in.grid : nullptr, c.k, c.wedges,
+                             int(c.wedges.size() + surfaces.size() + planes.size()), &c.eee);
+    planes.insert(planes.end(), parallel.begin(), parallel.end());
+  }
+  // Cast in parallel, inserted in wedge order (the mesh does not depend on the schedule).
+  std::vector<std::vector<EventSegment>> cast(planes.size());
+  struct Local {
+    CastScratch scratch;
+    CastCounters counters;
+  };
+  tbb::enumerable_thread_specific<Local> locals;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, planes.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
+    Local& l = locals.local();
+    for (size_t i = r.begin(); i < r.end(); ++i) in.caster.cast(planes[i], l.scratch, l.counters, cast[i]);
+  });
+  for (size_t i = 0; i < planes.size(); ++i) {
+    const Wedge& w = planes[i];
+    for (const EventSegment& ev : cast[i]) {
       ReceiverMesh* m = recs.mesh(c.k, ev.receiver);
       if (!m) continue;
       const Vec2 a2 = m->frame().to_2d(ev.a), b2 = m->frame().to_2d(ev.b);

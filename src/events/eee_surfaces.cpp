@@ -29,6 +29,15 @@ bool parallel(const Scene& scene, EdgeId a, EdgeId b) {
   return u.cross(v).norm() <= 1e-9 * u.norm() * v.norm();
 }
 
+// Do the lines of edges a and b lie in one plane (parallel, or crossing), b not on a's line?
+bool coplanar_edges(const Scene& scene, EdgeId a, EdgeId b, double eps) {
+  const Segment3 x = segment_of(scene, a), y = segment_of(scene, b);
+  const Vec3 u = x.b - x.a, v = y.b - y.a;
+  const Vec3 c = u.cross(v);
+  if (c.norm() <= 1e-9 * u.norm() * v.norm()) return u.cross(y.a - x.a).norm() > eps * u.norm();
+  return std::abs((y.a - x.a).dot(c)) <= eps * c.norm();
+}
+
 // A shadow edge of emitter k: in front of the emitter, and a boundary edge or a convex edge
 // whose two faces face some point of the (convex) emitter oppositely. The facing pattern of a
 // face is linear over the emitter, so it suffices that the vertices' patterns differ or one of
@@ -117,6 +126,8 @@ void accumulate(EeeCounts& a, const EeeCounts& b) {
   a.eeee_vertices += b.eeee_vertices, a.eeee_tagged_triples += b.eeee_tagged_triples,
       a.eeee_surfaces += b.eeee_surfaces;
   a.eeee_crossing_wedges += b.eeee_crossing_wedges;
+  a.eeee_coplanar_pairs += b.eeee_coplanar_pairs, a.eeee_coplanar_wedges += b.eeee_coplanar_wedges;
+  a.eeee_parallel_planes += b.eeee_parallel_planes, a.eeee_parallel_wedges += b.eeee_parallel_wedges;
   a.queue += b.queue, a.candidates += b.candidates, a.examined += b.examined;
   a.quadrics += b.quadrics, a.culled += b.culled, a.surfaces += b.surfaces;
   a.eeee_segments += b.eeee_segments, a.eee_segments += b.eee_segments, a.arcs += b.arcs, a.dropped += b.dropped;
@@ -176,9 +187,11 @@ namespace {
 struct VolumeCounts {
   long queue = 0, candidates = 0, examined = 0, quadrics = 0, culled = 0;
 };
+// `coplanar` selects, instead, the edges coplanar with e (parallel, or whose lines cross) that do
+// not touch it: the degenerate pairs (eeee_coplanar_wedges).
 template <class Visit>
 std::vector<std::array<int, 3>> trace_edge_volumes(const Scene& scene, const VoxelGrid* grid, EmitterId k,
-                                                   VolumeCounts& vc, Visit&& visit) {
+                                                   VolumeCounts& vc, Visit&& visit, bool coplanar = false) {
   const Emitter& em = scene.emitters[k];
   const double eps = 1e-9 * std::max(1e-300, scene.bounds().extent());
   const size_t ne = scene.edges.size();
@@ -219,7 +232,8 @@ std::vector<std::array<int, 3>> trace_edge_volumes(const Scene& scene, const Vox
       L.c.candidates += long(L.edges.size());
       L.examined.clear();
       for (EdgeId x : L.edges) {
-        if (x == e || !shadow[x] || adjacent(scene, x, e) || parallel(scene, x, e)) continue;
+        if (x == e || !shadow[x] || adjacent(scene, x, e)) continue;
+        if (coplanar ? !coplanar_edges(scene, x, e, eps) : parallel(scene, x, e)) continue;
         const Segment3 sx = segment_of(scene, x);
         bool outside = false;
         for (const auto& [n, d] : planes)
@@ -329,6 +343,213 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
     counts->eeee_vertices += vertices;
     counts->eeee_tagged_triples += long(tagged);
     counts->eeee_surfaces += long(out.size());
+    counts->time_eeee_s += since(t0);
+  }
+  return out;
+}
+
+std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
+                                        EmitterId k, int first_surface_id, EeeCounts* counts) {
+  const auto t0 = Clock::now();
+  const Emitter& em = scene.emitters[k];
+  const int m = int(em.vertices.size());
+  const double scale = std::max(1e-300, scene.bounds().extent()), eps = 1e-9 * scale;
+  auto height = [&](const Vec3& x) { return em.normal.dot(x) - em.offset; };
+  VolumeCounts vc;
+  const auto keys = trace_edge_volumes(
+      scene, grid, k, vc,
+      [&](EdgeId e, const std::vector<EdgeId>& ex, std::vector<std::array<int, 3>>& found, VolumeCounts&) {
+        for (EdgeId x : ex) found.push_back({-1, std::min(e, x), std::max(e, x)});
+      },
+      /*coplanar=*/true);
+  std::vector<Wedge> out;
+  long pairs = 0;
+  for (const auto& key : keys) {
+    const EdgeId e1 = key[1], e2 = key[2];
+    Segment3 s1 = segment_of(scene, e1), s2 = segment_of(scene, e2);
+    const Vec3 d1 = s1.b - s1.a, d2 = s2.b - s2.a;
+    Vec3 n = d1.cross(d2);
+    if (n.norm() <= 1e-9 * d1.norm() * d2.norm()) n = d1.cross(s2.a - s1.a);
+    if (!(n.norm() > 0)) continue;
+    n.normalize();
+    const double d = n.dot(s1.a);
+    // A polygon at either edge lying in the plane: a face seen edge-on, whose fans
+    // (events/nonemitter_ev.h) already hold every ray through its edges.
+    bool face_plane = false;
+    for (EdgeId e : {e1, e2})
+      for (PolygonId f : scene.edges[e].polygons)
+        face_plane |= std::abs(std::abs(scene.polygons[f].normal.dot(n)) - 1) <= 1e-9;
+    if (face_plane) continue;
+    // The parts of the edges in front of the emitter.
+    auto front = [&](Segment3& sg) {
+      const double ha = height(sg.a), hb = height(sg.b);
+      if (ha <= eps && hb <= eps) return false;
+      if (ha < eps) sg.a = sg.a + (sg.b - sg.a) * ((eps - ha) / (hb - ha));
+      if (hb < eps) sg.b = sg.b + (sg.a - sg.b) * ((eps - hb) / (ha - hb));
+      return true;
+    };
+    if (!front(s1) || !front(s2)) continue;
+    // Up the plane, away from the emitter: every point in front of the emitter is seen from a
+    // point X of the emitter plane at an angle in (-pi/2, pi/2) from it.
+    Vec3 up = em.normal - em.normal.dot(n) * n;
+    if (up.norm() <= 1e-9) continue;  // the plane is the emitter's
+    up.normalize();
+    const Vec3 side = n.cross(up);
+    std::vector<double> hs(m);
+    bool pos = false, neg = false;
+    for (int i = 0; i < m; ++i) {
+      hs[i] = n.dot(em.vertices[i]) - d;
+      if (std::abs(hs[i]) <= eps) hs[i] = 0;
+      pos |= hs[i] >= 0, neg |= hs[i] < 0;
+    }
+    if (!pos || !neg) continue;  // the plane misses the emitter
+    ++pairs;
+    for (int i = 0; i < m; ++i) {
+      const int j = (i + 1) % m;
+      if ((hs[i] >= 0) == (hs[j] >= 0)) continue;
+      const Vec3 &a = em.vertices[i], &b = em.vertices[j];
+      const Vec3 X = hs[i] == 0 ? a : (hs[j] == 0 ? b : Vec3(a + (b - a) * (hs[i] / (hs[i] - hs[j]))));
+      auto to2 = [&](const Vec3& p) { return Vec2((p - X).dot(up), (p - X).dot(side)); };
+      auto angle = [&](const Vec3& p) {
+        const Vec2 q = to2(p);
+        return std::atan2(q.y(), q.x());
+      };
+      // Where the ray from X at angle th meets the line of segment sg (lambda along the unit ray).
+      auto hit = [&](const Segment3& sg, double th, double* lambda) {
+        const Vec2 r(std::cos(th), std::sin(th)), q0 = to2(sg.a), dq = to2(sg.b) - q0;
+        const double den = r.x() * dq.y() - r.y() * dq.x();
+        *lambda = den == 0 ? INFINITY : (q0.x() * dq.y() - q0.y() * dq.x()) / den;
+        return Vec3(X + *lambda * (std::cos(th) * up + std::sin(th) * side));
+      };
+      const Vec2 p1a = to2(s1.a), p1b = to2(s1.b), p2a = to2(s2.a), p2b = to2(s2.b);
+      auto on_line = [](const Vec2& p, const Vec2& q) {
+        return std::abs(p.x() * q.y() - p.y() * q.x()) <= 1e-12 * p.norm() * q.norm();
+      };
+      if (on_line(p1a, p1b) || on_line(p2a, p2b)) continue;  // X on an edge's line
+      const double a1 = angle(s1.a), b1 = angle(s1.b), a2 = angle(s2.a), b2 = angle(s2.b);
+      const double lo = std::max(std::min(a1, b1), std::min(a2, b2)), hi = std::min(std::max(a1, b1), std::max(a2, b2));
+      if (!(hi - lo > 1e-12)) continue;  // no ray from X meets both
+      // The rays in [lo, hi] meet both edges; where the edges' lines cross, their order along
+      // the rays swaps.
+      std::vector<double> cuts{lo, hi};
+      const Vec3 c = d1.cross(d2);
+      if (c.norm() > 1e-9 * d1.norm() * d2.norm()) {
+        const double u = (s2.a - s1.a).cross(d2).dot(c) / c.squaredNorm();
+        const Vec3 z = s1.a + u * d1;
+        if (height(z) > eps) {
+          const double tz = angle(z);
+          if (tz > lo && tz < hi) cuts.insert(cuts.begin() + 1, tz);
+        }
+      }
+      for (size_t q = 0; q + 1 < cuts.size(); ++q) {
+        const double ta = cuts[q], tb = cuts[q + 1], tm = 0.5 * (ta + tb);
+        double l1, l2, la, lb;
+        hit(s1, tm, &l1), hit(s2, tm, &l2);
+        const Segment3& nearer = l1 <= l2 ? s1 : s2;
+        const Segment3& farther = l1 <= l2 ? s2 : s1;
+        Wedge w;
+        w.generator.type = SurfaceType::EeEE;
+        w.generator.emitter = k;
+        w.generator.ids = {i, e1, e2};
+        w.generator.surface = first_surface_id + int(out.size());
+        w.from_point = true;
+        w.gen_a = w.gen_b = X;
+        w.blk_a = hit(nearer, ta, &la), w.blk_b = hit(nearer, tb, &lb);
+        if (!w.blk_a.allFinite() || !w.blk_b.allFinite() || (w.blk_b - w.blk_a).norm() <= 1e-12 * scale) continue;
+        w.far_edge = true;
+        w.far_a = hit(farther, ta, &la), w.far_b = hit(farther, tb, &lb);
+        w.normal = n, w.offset = d;
+        w.emitter_side = 0;
+        out.push_back(w);
+      }
+    }
+  }
+  (void)adj;
+  if (counts) {
+    counts->eeee_coplanar_pairs += pairs;
+    counts->eeee_coplanar_wedges += long(out.size());
+    counts->time_eeee_s += since(t0);
+  }
+  return out;
+}
+
+std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* grid, EmitterId k,
+                                        const std::vector<Wedge>& wedges, int first_surface_id, EeeCounts* counts) {
+  const auto t0 = Clock::now();
+  const Emitter& em = scene.emitters[k];
+  const int m = int(em.vertices.size());
+  const double scale = std::max(1e-300, scene.bounds().extent()), eps = 1e-9 * scale;
+  auto height = [&](const Vec3& x) { return em.normal.dot(x) - em.offset; };
+  std::vector<char> shadow(scene.edges.size(), 0);
+  for (EdgeId e = 0; e < EdgeId(scene.edges.size()); ++e) shadow[e] = shadow_edge(scene, k, e, eps);
+  std::vector<uint32_t> stamp;
+  uint32_t query = 0;
+  std::vector<PolygonId> polygons;
+  std::vector<EdgeId> edges;
+  std::vector<Wedge> out;
+  long planes = 0;
+  for (const Wedge& w : wedges) {
+    // The wedge (s, e) whose plane holds the emitter edge E starting at s: E parallel to e.
+    if (w.generator.type != SurfaceType::EmitterVertexEdge) continue;
+    const int E = w.generator.ids[0];
+    const EdgeId e = w.generator.ids[1];
+    const Vec3 ea = em.vertices[E], eb = em.vertices[(E + 1) % m];
+    const Vec3 de = eb - ea, db = w.blk_b - w.blk_a;
+    if (de.cross(db).norm() > 1e-9 * de.norm() * db.norm() || std::abs(w.normal.dot(eb) - w.offset) > eps) continue;
+    ++planes;
+    // The lines from E through e sweep the strip between them and, beyond e, a fan to the
+    // scene's bounds: the polygons near it.
+    Bounds3 box;
+    for (const Vec3& x : {ea, eb, w.blk_a, w.blk_b}) box.extend(x);
+    for (const Vec3& g : {ea, eb})
+      for (const Vec3& b : {w.blk_a, w.blk_b}) box.extend(b + (b - g).normalized() * (4 * scale));
+    polygons.clear();
+    if (grid) {
+      if (stamp.size() != grid->polygon_count()) stamp.assign(grid->polygon_count(), 0), query = 0;
+      grid->polygons_in_box(box, stamp, query, polygons);
+    } else {
+      for (PolygonId p = 0; p < PolygonId(scene.polygons.size()); ++p) polygons.push_back(p);
+    }
+    edges.clear();
+    for (PolygonId p : polygons)
+      for (EdgeId x : scene.polygons[p].edges) edges.push_back(x);
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    // The rays from E(t) through a point y meet e's segment for t between the lines from y
+    // through e's ends (E's line parametrized by t, 0 at ea, 1 at eb).
+    auto t_on_E = [&](const Vec3& y, const Vec3& q) {
+      const Vec3 r = q - y, n = w.normal;
+      const double den = de.cross(r).dot(n);
+      return den == 0 ? std::numeric_limits<double>::quiet_NaN() : (y - ea).cross(r).dot(n) / den;
+    };
+    for (EdgeId x : edges) {
+      if (x == e || !shadow[x]) continue;
+      const Vec3 xa = scene.vertices[scene.edges[x].v0], xb = scene.vertices[scene.edges[x].v1];
+      const double ha = w.normal.dot(xa) - w.offset, hb = w.normal.dot(xb) - w.offset;
+      if (!((ha > eps && hb < -eps) || (ha < -eps && hb > eps))) continue;  // does not cross the plane
+      const Vec3 y = xa + (xb - xa) * (ha / (ha - hb));
+      if (!(height(y) > eps)) continue;
+      const double ta = t_on_E(y, w.blk_a), tb = t_on_E(y, w.blk_b);
+      if (!std::isfinite(ta) || !std::isfinite(tb)) continue;
+      const double lo = std::max(0.0, std::min(ta, tb)), hi = std::min(1.0, std::max(ta, tb));
+      if (!(hi - lo > 1e-9)) continue;
+      Wedge j;
+      j.generator.type = SurfaceType::EeEE;
+      j.generator.emitter = k;
+      j.generator.ids = {E, e, x};
+      j.generator.surface = first_surface_id + int(out.size());
+      j.gen_a = ea + lo * de, j.gen_b = ea + hi * de;
+      j.blk_a = j.blk_b = y;
+      j.far_edge = true;
+      j.far_a = w.blk_a, j.far_b = w.blk_b;
+      j.normal = w.normal, j.offset = w.offset;
+      j.emitter_side = w.emitter_side;
+      out.push_back(j);
+    }
+  }
+  if (counts) {
+    counts->eeee_parallel_planes += planes;
+    counts->eeee_parallel_wedges += long(out.size());
     counts->time_eeee_s += since(t0);
   }
   return out;

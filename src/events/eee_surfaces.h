@@ -31,6 +31,12 @@ struct EeeCounts {
   // E_eEE: mesh vertices where two skew EV traces of one emitter vertex meet, the triples they
   // give, and the surfaces kept (those triples and the ones found from the edge volumes).
   long eeee_vertices = 0, eeee_tagged_triples = 0, eeee_surfaces = 0, eeee_crossing_wedges = 0;
+  // Degenerate E_eEE of coplanar scene edges (eeee_coplanar_wedges): pairs whose plane cuts the
+  // emitter, and the fans cast for them.
+  long eeee_coplanar_pairs = 0, eeee_coplanar_wedges = 0;
+  // Degenerate E_eEE of an emitter edge parallel to a scene edge (eeee_parallel_wedges): the
+  // planes (E, e) examined, and the wedges through the edges crossing them.
+  long eeee_parallel_planes = 0, eeee_parallel_wedges = 0;
   // Non-emitter EEE (Table 2): edges whose volume was traced (the queue), edges of the polygons
   // met (Queue EEE = candidates / queue), edges examined (EEE k = examined / queue), quadrics
   // formed, culled by the sign test, surfaces kept (EEE Surf.).
@@ -61,6 +67,33 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
 // `triples` are the candidate (E, e1, e2); surface ids from `first_surface_id`.
 std::vector<Wedge> eeee_crossing_wedges(const Scene& scene, EmitterId k, const std::vector<std::array<int, 3>>& triples,
                                         int first_surface_id);
+
+// The degenerate E_eEE surfaces of two coplanar scene edges e1, e2 (parallel, or with crossing
+// lines; two edges of different objects in one plane, e.g. the front edges of a desk top and of
+// a drawer below it, or of a handle and the desk top): there is no quadric, the lines meeting
+// an emitter edge E and both edges are the lines of their plane through the point X where E
+// crosses it. Seen from a point P of the plane the two edges project onto one line, so where
+// the visible region's boundary runs along that line it passes from one edge to the other as P
+// crosses the plane. The lines through a chord's inner points and an edge's end are non-emitter
+// EV wedges (events/nonemitter_ev.h); this adds the rays from each end X of the emitter's chord
+// that meet both edges, as fans from X through the nearer edge with the farther as far edge
+// (Wedge::from_point, generator EeEE {E, e1, e2}). Pairs are found in the edge volumes of the
+// non-emitter EEE search; pairs in the plane of a polygon at either edge are left to the face's
+// own fans. Surface ids from `first_surface_id`; `grid` may be null.
+std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
+                                        EmitterId k, int first_surface_id, EeeCounts* counts);
+
+// The degenerate E_eEE surfaces of an emitter edge E parallel to a scene edge e and a third
+// scene edge x crossing their plane at a point y: the lines meeting all three are the lines of
+// the plane through y. Seen from a point of the plane, e projects onto E's line; the emitter EV
+// wedges from E's ends through e and from E through e's ends hold the lines through the features'
+// ends, and these the lines grazing an occluder of the plane (x a shadow edge crossing it at y),
+// where the part of the plane seen through e ends: the wedge from the points of E whose lines
+// through y meet e, through y, beyond e (an emitter-edge x vertex wedge with e as far edge,
+// generator EeEE {E, e, x}). `wedges` are the emitter's EV wedges (the planes (E, e) are those
+// of its vertex x edge wedges that hold an emitter edge). Surface ids from `first_surface_id`.
+std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* grid, EmitterId k,
+                                        const std::vector<Wedge>& wedges, int first_surface_id, EeeCounts* counts);
 
 // The non-emitter EEE surfaces of emitter k whose valid part cuts the emitter (grid may be null).
 std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,

@@ -32,28 +32,29 @@ bool clip_segment(Vec2& a, Vec2& b, const Vec2& p, const Vec2& dir, double sign)
 }
 
 // Cuts a (possibly non-convex) polygon by a plane into segments along the intersection line.
-// Vertices on the plane count as on the positive side (symbolic perturbation), so touching
-// contacts give no zero-length pieces and every crossing is counted once.
-void plane_cut(const Scene& scene, const Polygon& p, const Vec3& n, double d, double tol, CastScratch& s,
+// Vertices on the plane count as on the side `on_side` (+1 / -1: a symbolic perturbation of the
+// plane towards the other side), so touching contacts give no zero-length pieces and every
+// crossing is counted once. Returns whether a vertex lay on the plane (the perturbation mattered).
+bool plane_cut(const Scene& scene, const Polygon& p, const Vec3& n, double d, double tol, int on_side, CastScratch& s,
                std::vector<std::pair<Vec3, Vec3>>& out) {
   const size_t m = p.vertices.size();
-  bool pos = false, neg = false;
+  bool pos = false, neg = false, touched = false;
   std::vector<double>& h = s.heights;
   h.resize(m);
+  auto positive = [on_side](double x) { return x > 0 || (x == 0 && on_side > 0); };
   for (size_t i = 0; i < m; ++i) {
     h[i] = n.dot(scene.vertices[p.vertices[i]]) - d;
-    if (std::abs(h[i]) <= tol) h[i] = 0;
-    pos |= h[i] >= 0, neg |= h[i] < 0;
+    if (std::abs(h[i]) <= tol) h[i] = 0, touched = true;
+    (positive(h[i]) ? pos : neg) = true;
   }
-  if (!pos || !neg) return;
+  if (!pos || !neg) return touched;
   const Vec3 dir = n.cross(p.normal);
-  if (dir.squaredNorm() < 1e-24) return;  // parallel planes (cannot cross, kept for safety)
+  if (dir.squaredNorm() < 1e-24) return touched;  // parallel planes (cannot cross, kept for safety)
   std::vector<std::pair<double, Vec3>>& xs = s.crossings;
   xs.clear();
   for (size_t i = 0; i < m; ++i) {
     const size_t j = (i + 1) % m;
-    const bool si = h[i] >= 0, sj = h[j] >= 0;
-    if (si == sj) continue;
+    if (positive(h[i]) == positive(h[j])) continue;
     const Vec3 a = scene.vertices[p.vertices[i]], b = scene.vertices[p.vertices[j]];
     const Vec3 x = h[i] == 0 ? a : (h[j] == 0 ? b : Vec3(a + (b - a) * (h[i] / (h[i] - h[j]))));
     xs.push_back({dir.dot(x), x});
@@ -61,6 +62,7 @@ void plane_cut(const Scene& scene, const Polygon& p, const Vec3& n, double d, do
   std::sort(xs.begin(), xs.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   for (size_t i = 0; i + 1 < xs.size(); i += 2)
     if (xs[i + 1].first > xs[i].first) out.push_back({xs[i].second, xs[i + 1].second});
+  return touched;
 }
 
 // Does the blocker vertex of an emitter-edge x vertex wedge lie strictly inside polygon p (within
@@ -161,35 +163,104 @@ void WedgeCaster::cast(const Wedge& w, CastScratch& s, CastCounters& counters, s
     for (PolygonId p = 0; p < PolygonId(scene_.polygons.size()); ++p) s.candidates.push_back(p);
   }
 
-  // 2. Wedge/polygon intersections, clipped to the wedge's ray family, in the wedge plane.
-  const bool vgen = w.point_generator();
-  const Vec3 centre3 = vgen ? w.gen_a : w.blk_a;  // projection centre
-  const PlaneFrame fr(centre3, w.normal);
-  const Vec2 A2 = fr.to2(vgen ? w.blk_a : w.gen_a), B2 = fr.to2(vgen ? w.blk_b : w.gen_b);
-  const Vec2 L = B2 - A2;  // the parameter line (centre at the origin)
-  auto ray_of = [&](const Vec2& x) { return cross2(A2, x) / cross2(x, L); };
-  // Ray t in 2-D: origin and feature point.
-  auto origin2 = [&](double t) { return vgen ? Vec2(0, 0) : Vec2(A2 + t * L); };
-  auto feature2 = [&](double t) { return vgen ? Vec2(A2 + t * L) : Vec2(0, 0); };
-  const double tol = 1e-9 * scale_;
+  // 2. Wedge/polygon intersections, clipped to the wedge's ray family, in the wedge plane, and
+  // 3. the 2-D visibility along the rays — once with vertices on the wedge plane counted on its
+  // positive side, and, where a candidate polygon touches the plane (an edge or face of another
+  // object lying in it: coplanar blockers, a face seen edge-on), once more with them on the
+  // negative side. The two are the limits seen from either side of the plane: a polygon lying
+  // behind the plane along one of its edges blocks the rays on one side only, so the event is
+  // where either side sees it (the union of the two; an extra edge where nothing changes only
+  // splits a face).
   // A blocker vertex resting strictly inside another object's polygon (a box standing on a
   // table, one box on another): every ray of the wedge crosses that polygon at the vertex, a
   // contact that ends the event (NOTES §1: only the visible part is an event). Its cut passes
-  // through the projection centre, so the 2-D step below would see it on one ray only.
-  if (!vgen)
+  // through the projection centre, so the 2-D step would see it on one ray only.
+  if (!w.point_generator())
     for (PolygonId pid : s.candidates)
-      if (!incident(w, pid) && rests_inside(scene_, pid, w, tol)) return;
+      if (!incident(w, pid) && rests_inside(scene_, pid, w, 1e-9 * scale_)) return;
+  const bool touched = collect_pieces(w, +1, s);
+  counters.polygons_tested += s.tested;
+  counters.segments += long(s.pieces.size());
+  counters.max_segments = std::max(counters.max_segments, long(s.pieces.size()));
+  s.runs.clear();
+  visible_runs(w, s, s.runs);
+  if (touched) {
+    collect_pieces(w, -1, s);
+    s.other_runs.clear();
+    visible_runs(w, s, s.other_runs);
+    // Keep of the second side only the t not already seen on the same receiver.
+    const size_t first = s.runs.size();
+    for (const CastScratch::Run& r : s.other_runs) {
+      std::vector<std::pair<double, double>> left{{r.t0, r.t1}};
+      for (size_t i = 0; i < first; ++i) {
+        const CastScratch::Run& q = s.runs[i];
+        if (q.polygon != r.polygon) continue;
+        std::vector<std::pair<double, double>> next;
+        for (const auto& [a, b] : left) {
+          if (q.t1 <= a || q.t0 >= b) {
+            next.push_back({a, b});
+            continue;
+          }
+          if (q.t0 > a) next.push_back({a, q.t0});
+          if (q.t1 < b) next.push_back({q.t1, b});
+        }
+        left = std::move(next);
+      }
+      for (const auto& [a, b] : left)
+        if (b - a > 1e-12) s.runs.push_back({r.polygon, r.x0, r.x1, a, b});
+    }
+  }
+  const double tol = 1e-9 * scale_;
+  for (const CastScratch::Run& r : s.runs) {
+    EventSegment ev{r.polygon, point_on(w, r, r.t0), point_on(w, r, r.t1), r.t0, r.t1};
+    if ((ev.b - ev.a).norm() > tol) {
+      out.push_back(ev);
+      ++counters.events;
+    }
+  }
+}
+
+namespace {
+// 2-D frame of the wedge plane at its projection centre, and the wedge's ray family in it.
+struct RayFamily {
+  PlaneFrame fr;
+  bool vgen;
+  Vec2 A2, B2, L;
+  explicit RayFamily(const Wedge& w)
+      : fr(w.point_generator() ? w.gen_a : w.blk_a, w.normal), vgen(w.point_generator()) {
+    A2 = fr.to2(vgen ? w.blk_a : w.gen_a), B2 = fr.to2(vgen ? w.blk_b : w.gen_b);
+    L = B2 - A2;  // the parameter line (centre at the origin)
+  }
+  double ray_of(const Vec2& x) const { return cross2(A2, x) / cross2(x, L); }
+  // Ray t in 2-D: origin and feature point.
+  Vec2 origin(double t) const { return vgen ? Vec2(0, 0) : Vec2(A2 + t * L); }
+  Vec2 feature(double t) const { return vgen ? Vec2(A2 + t * L) : Vec2(0, 0); }
+};
+}  // namespace
+
+Vec3 WedgeCaster::point_on(const Wedge& w, const CastScratch::Run& p, double t) const {
+  const RayFamily rf(w);
+  const Vec2 O = rf.origin(t), r = rf.feature(t) - O, y0 = rf.fr.to2(p.x0), dy = rf.fr.to2(p.x1) - y0;
+  const double lam = cross2(y0 - O, dy) / cross2(r, dy);
+  return rf.fr.to3(O + lam * r);
+}
+
+bool WedgeCaster::collect_pieces(const Wedge& w, int on_side, CastScratch& s) const {
+  const RayFamily rf(w);
+  const Vec2 &A2 = rf.A2, &B2 = rf.B2, &L = rf.L;
+  const double tol = 1e-9 * scale_;
   s.pieces.clear();
+  s.tested = 0;
+  bool touched = false;
   std::vector<std::pair<Vec3, Vec3>>& cuts = s.cuts;
-  long tested = 0;
   for (PolygonId pid : s.candidates) {
     if (incident(w, pid)) continue;
-    ++tested;
+    ++s.tested;
     cuts.clear();
-    plane_cut(scene_, scene_.polygons[pid], w.normal, w.offset, tol, s, cuts);
+    touched |= plane_cut(scene_, scene_.polygons[pid], w.normal, w.offset, tol, on_side, s, cuts);
     for (const auto& [x0, x1] : cuts) {
       // Clip to the cone(s) of rays at the projection centre (origin of the 2-D frame).
-      const Vec2 y0 = fr.to2(x0), y1 = fr.to2(x1);
+      const Vec2 y0 = rf.fr.to2(x0), y1 = rf.fr.to2(x1);
       auto keep = [&](Vec2 a, Vec2 b, double sgn) {
         // Cone between the rays from the centre through A2 and through B2 (sgn = +1 forward,
         // -1 the opposite cone).
@@ -197,11 +268,11 @@ void WedgeCaster::cast(const Wedge& w, CastScratch& s, CastCounters& counters, s
         if (!clip_segment(a, b, Vec2(0, 0), sgn * A2, o)) return;
         if (!clip_segment(a, b, Vec2(0, 0), sgn * B2, -o)) return;
         if ((b - a).norm() <= tol) return;
-        const double ta = ray_of(a), tb = ray_of(b);
+        const double ta = rf.ray_of(a), tb = rf.ray_of(b);
         if (!std::isfinite(ta) || !std::isfinite(tb)) return;
-        s.pieces.push_back({pid, fr.to3(a), fr.to3(b), ta, tb});
+        s.pieces.push_back({pid, rf.fr.to3(a), rf.fr.to3(b), ta, tb});
       };
-      if (vgen) {
+      if (rf.vgen) {
         keep(y0, y1, 1.0);  // rays from s through e: one cone, the occluders before e included
       } else {
         // Rays from E through v: occluders between E and v (v's side of E's line), and the cone
@@ -213,14 +284,15 @@ void WedgeCaster::cast(const Wedge& w, CastScratch& s, CastCounters& counters, s
       }
     }
   }
-  counters.polygons_tested += tested;
-  counters.segments += long(s.pieces.size());
-  counters.max_segments = std::max(counters.max_segments, long(s.pieces.size()));
+  return touched;
+}
 
-  // 3. 2-D visibility along the rays: on each elementary interval of t (between piece
-  // endpoints, where the depth order along the rays cannot change for non-interpenetrating
-  // input) the first piece hit decides: a hit before the feature occludes the event, a hit at the
-  // feature stops it (contact), and the first hit beyond is where the event is seen.
+// 3. 2-D visibility along the rays: on each elementary interval of t (between piece endpoints,
+// where the depth order along the rays cannot change for non-interpenetrating input) the first
+// piece hit decides: a hit before the feature occludes the event, a hit at the feature stops it
+// (contact), and the first hit beyond is where the event is seen.
+void WedgeCaster::visible_runs(const Wedge& w, CastScratch& s, std::vector<CastScratch::Run>& runs) const {
+  const RayFamily rf(w);
   s.breaks.assign({0.0, 1.0});
   for (const auto& p : s.pieces)
     for (double t : {p.t0, p.t1})
@@ -230,32 +302,23 @@ void WedgeCaster::cast(const Wedge& w, CastScratch& s, CastCounters& counters, s
   const double leps = 1e-9;
   int current = -1;  // index of the piece receiving the open event run
   double run_t0 = 0;
-  auto point_on = [&](const CastScratch::Piece& p, double t) {
-    const Vec2 O = origin2(t), r = feature2(t) - O, y0 = fr.to2(p.x0), dy = fr.to2(p.x1) - y0;
-    const double lam = cross2(y0 - O, dy) / cross2(r, dy);
-    return fr.to3(O + lam * r);
-  };
   auto close_run = [&](double t_end) {
     if (current < 0) return;
     const auto& p = s.pieces[current];
-    EventSegment ev{p.polygon, point_on(p, run_t0), point_on(p, t_end), run_t0, t_end};
-    if ((ev.b - ev.a).norm() > tol) {
-      out.push_back(ev);
-      ++counters.events;
-    }
+    runs.push_back({p.polygon, p.x0, p.x1, run_t0, t_end});
     current = -1;
   };
   for (size_t k = 0; k + 1 < s.breaks.size(); ++k) {
     const double ta = s.breaks[k], tb = s.breaks[k + 1];
     if (tb - ta <= 1e-12) continue;
     const double tm = 0.5 * (ta + tb);
-    const Vec2 O = origin2(tm), r = feature2(tm) - O;
+    const Vec2 O = rf.origin(tm), r = rf.feature(tm) - O;
     int best = -1;
     double best_lam = INFINITY;
     for (size_t i = 0; i < s.pieces.size(); ++i) {
       const auto& p = s.pieces[i];
       if (std::min(p.t0, p.t1) > tm || std::max(p.t0, p.t1) < tm) continue;
-      const Vec2 y0 = fr.to2(p.x0), dy = fr.to2(p.x1) - y0;
+      const Vec2 y0 = rf.fr.to2(p.x0), dy = rf.fr.to2(p.x1) - y0;
       const double den = cross2(r, dy);
       if (den == 0) continue;
       const double lam = cross2(y0 - O, dy) / den;
@@ -264,7 +327,7 @@ void WedgeCaster::cast(const Wedge& w, CastScratch& s, CastCounters& counters, s
     // The last feature along the ray: v (lambda = 1), or a non-emitter EV wedge's far edge.
     double far = 1;
     if (w.far_edge) {
-      const Vec2 f0 = fr.to2(w.far_a), df = fr.to2(w.far_b) - f0;
+      const Vec2 f0 = rf.fr.to2(w.far_a), df = rf.fr.to2(w.far_b) - f0;
       const double den = cross2(r, df);
       if (den != 0) far = std::max(1.0, cross2(f0 - O, df) / den);
     }

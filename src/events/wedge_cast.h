@@ -40,6 +40,14 @@ struct CastScratch {
     double t0, t1;
   };
   std::vector<Piece> pieces;
+  long tested = 0;  // polygons cut in the last collection
+  // A visible run: rays t0..t1 first hit the piece x0..x1 of the polygon beyond the feature.
+  struct Run {
+    PolygonId polygon;
+    Vec3 x0, x1;
+    double t0, t1;
+  };
+  std::vector<Run> runs, other_runs;
   std::vector<double> breaks;
   std::vector<std::vector<Vec3>> regions;
   std::vector<std::pair<Vec3, Vec3>> cuts;
@@ -57,6 +65,13 @@ class WedgeCaster {
   // The candidate region(s) of a wedge, clipped to the scene box (convex polygons).
   void regions(const Wedge& w, std::vector<std::vector<Vec3>>& out) const;
   bool incident(const Wedge& w, PolygonId p) const;
+  // The pieces of the candidates cut by the wedge plane with the plane's own vertices on side
+  // `on_side`, clipped to the ray cones (into s.pieces); true when a vertex lay on the plane.
+  bool collect_pieces(const Wedge& w, int on_side, CastScratch& s) const;
+  // The visible runs of s.pieces (the 2-D visibility step).
+  void visible_runs(const Wedge& w, CastScratch& s, std::vector<CastScratch::Run>& runs) const;
+  // Where ray t meets the run's piece.
+  Vec3 point_on(const Wedge& w, const CastScratch::Run& r, double t) const;
   const Scene& scene_;
   const SceneAdjacency& adj_;
   const VoxelGrid* grid_;

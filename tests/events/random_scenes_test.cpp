@@ -1,0 +1,137 @@
+// Random scenes of rotated boxes and prisms floating at different heights over a floor (so that
+// many edges are skew and many pairs are parallel), under one tilted and one level light, 20
+// seeds: the discontinuity mesh should be complete (paper §3.2.2, §3.3). The oracle is the
+// explicit backprojection at 4 points per face (the verifier), on per-face explicit lists: this
+// checks the mesh's events alone, not the incremental update rules of §4.1 (whose gap is not
+// closed yet). Complete on some seeds (kept as regression cases), not yet on the others.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <sstream>
+
+#include "../backprojection/face_bp_support.h"
+#include "util/random.h"
+
+namespace penumbra {
+namespace {
+
+// Three solids: boxes (hexahedra) and prisms (a convex 3-, 5- or 6-gon extruded), each rotated
+// about a random axis, at heights 0.25 .. 1.6 above the floor, over the lights' footprint, their
+// bounding spheres apart (no interpenetration). A level unit-square light at z = 2.4 and a
+// light tilted 25 degrees about an oblique axis beside it.
+Scene random_solids_scene(uint64_t seed) {
+  Pcg32 rng(seed, 0x5eed);
+  auto u = [&](double lo, double hi) { return lo + (hi - lo) * rng.uniform(); };
+  SceneBuilder b("test:random-solids-" + std::to_string(seed));
+  const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
+  b.add_polygon(floor, {{-4, -4, 0}, {5, -4, 0}, {5, 5, 0}, {-4, 5, 0}}, "floor");
+  b.add_emitter("level", {{0, 0, 2.4}, {0, 1, 2.4}, {1, 1, 2.4}, {1, 0, 2.4}}, RGB::Constant(10), "level");
+  {
+    const Eigen::AngleAxisd tilt(25.0 * M_PI / 180.0, Vec3(1, 0.4, 0).normalized());
+    const Vec3 c(0.9, 0.2, 2.2);
+    std::vector<Vec3> q;
+    for (const Vec3& p : {Vec3(-0.3, -0.3, 0), Vec3(-0.3, 0.3, 0), Vec3(0.3, 0.3, 0), Vec3(0.3, -0.3, 0)})
+      q.push_back(c + tilt * p);
+    b.add_emitter("tilted", q, RGB::Constant(20), "tilted");
+  }
+  std::vector<std::pair<Vec3, double>> placed;  // bounding spheres
+  for (int i = 0; i < 3; ++i) {
+    const bool box = rng.uniform() < 0.5;
+    std::vector<Vec3> local;  // corners relative to the centre
+    int sides = 4;
+    if (box) {
+      const double hx = u(0.06, 0.2), hy = u(0.06, 0.2), hz = u(0.04, 0.15);
+      for (int k = 0; k < 8; ++k) local.push_back(Vec3(k & 1 ? hx : -hx, k & 2 ? hy : -hy, k & 4 ? hz : -hz));
+    } else {
+      sides = std::array<int, 3>{3, 5, 6}[rng.next() % 3];
+      const double r = u(0.08, 0.2), h = u(0.05, 0.2), a0 = u(0, 2 * M_PI);
+      for (int k = 0; k < sides; ++k) {
+        const double a = a0 + 2 * M_PI * (k + u(-0.2, 0.2)) / sides;
+        local.push_back(Vec3(r * std::cos(a), r * std::sin(a), -h));
+      }
+      for (int k = 0; k < sides; ++k) local.push_back(local[k] + Vec3(0, 0, 2 * h));
+    }
+    double radius = 0;
+    for (const Vec3& p : local) radius = std::max(radius, p.norm());
+    const Eigen::AngleAxisd aa(u(0, M_PI), Vec3(u(-1, 1), u(-1, 1), u(-1, 1)).normalized());
+    Vec3 centre;
+    for (int attempt = 0;; ++attempt) {
+      centre = Vec3(u(-0.2, 1.3), u(-0.3, 1.2), u(0.25 + radius, 1.6));
+      bool clear = centre.z() + radius < 1.9;
+      for (const auto& [c, r] : placed) clear &= (c - centre).norm() > r + radius + 0.02;
+      if (clear || attempt > 200) break;
+    }
+    placed.push_back({centre, radius});
+    const ObjectId o = b.add_object((box ? "box-" : "prism-") + std::to_string(i), RGB::Constant(0.5), false);
+    std::vector<Vec3> w;
+    for (const Vec3& p : local) w.push_back(centre + aa * p);
+    if (box) {
+      Vec3 c[8];
+      for (int k = 0; k < 8; ++k) c[k] = w[k];
+      b.add_hexahedron(o, c, "");
+    } else {
+      // Bottom (outward = -axis), top, sides: the local polygon is CCW about +z.
+      std::vector<Vec3> bottom, top;
+      for (int k = 0; k < sides; ++k) bottom.push_back(w[sides - 1 - k]), top.push_back(w[sides + k]);
+      b.add_polygon(o, bottom, "");
+      b.add_polygon(o, top, "");
+      for (int k = 0; k < sides; ++k) {
+        const int l = (k + 1) % sides;
+        b.add_polygon(o, {w[k], w[l], w[sides + l], w[sides + k]}, "");
+      }
+    }
+  }
+  return b.build();
+}
+
+std::unique_ptr<testing::MeshedScene> mesh_all(Scene scene) {
+  MeshingOptions o;  // the CLI's --events all
+  o.threads = 1;
+  o.nonemitter_ev = o.eeee = o.eee = true;
+  return testing::mesh_it(std::move(scene), o);
+}
+
+std::string describe(const Scene& scene, const VerifyReport& r, size_t show) {
+  std::ostringstream s;
+  s << r.faces_complete << " / " << r.faces_checked << " faces complete, worst relative error "
+    << r.worst_relative_error;
+  for (size_t i = 0; i < r.incomplete.size() && i < show; ++i) {
+    const IncompleteFace& f = r.incomplete[i];
+    s << "\n  receiver " << f.polygon << " emitter " << f.emitter << " face " << f.face << " at (" << f.point.x()
+      << ", " << f.point.y() << ", " << f.point.z() << "): likely missing " << f.likely_missing
+      << " (receiver's edges:";
+    for (EdgeId e : scene.polygons[f.polygon].edges) s << " e" << e;
+    s << ")\n    stored:   " << f.stored << "\n    explicit: " << f.expected;
+  }
+  return s.str();
+}
+
+// The seeds whose meshes are complete today, kept as regression cases. On the other seeds a few
+// faces of each scene (at most 1 %) are still incomplete — mostly faces of the solids whose lists
+// name the receiver's own edges on its horizon, and E_eEE / EEE crossings (docs/BENCHMARKS.md,
+// "Coplanar edges"): there the test holds the share of complete faces, so it fails if that drops.
+constexpr std::array<int, 2> kCompleteSeeds{8, 16};
+
+class RandomSolids : public ::testing::TestWithParam<int> {};
+
+TEST_P(RandomSolids, EveryFaceComplete) {
+  auto m = mesh_all(random_solids_scene(uint64_t(GetParam())));
+  for (const ReceiverRecord& rec : m->dm.receivers()) ASSERT_TRUE(rec.mesh->validate().empty());
+  const VerifyReport r = testing::verify_explicit(*m);
+  EXPECT_GT(r.faces_checked, 300);
+  if (std::find(kCompleteSeeds.begin(), kCompleteSeeds.end(), GetParam()) != kCompleteSeeds.end()) {
+    EXPECT_TRUE(r.pass()) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
+  } else {
+    std::printf("seed %d: %s\n", GetParam(), describe(m->scene, r, 0).c_str());
+    EXPECT_GE(double(r.faces_complete), 0.99 * double(r.faces_checked))
+        << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, RandomSolids, ::testing::Range(1, 21));
+
+}  // namespace
+}  // namespace penumbra
