@@ -156,8 +156,24 @@ Vec3 BackprojectionEvaluator::position(EmitterId k, const BpElement& el, const V
       return v0 + ((d - n.dot(v0)) / den) * dv;
     }
     case BpElement::Type::SceneEdgeSceneEdge: {
-      // The two planes through P and each scene edge meet in a line through P; its crossing
-      // with the emitter plane: three planes, Cramer's rule.
+      // Two edges with a common vertex v: their planes through P meet in the line P v, so the
+      // element is v's projection through P — also where the two planes coincide (P in the
+      // plane of both: a receiver's own edges on its horizon), which Cramer's rule cannot solve.
+      if (el.a >= 0 && el.b >= 0) {
+        const Edge &ea = scene_.edges[el.a], &eb = scene_.edges[el.b];
+        const VertexId v = ea.v0 == eb.v0 || ea.v0 == eb.v1 ? ea.v0 : (ea.v1 == eb.v0 || ea.v1 == eb.v1 ? ea.v1 : -1);
+        if (v >= 0) {
+          const Vec3 r = scene_.vertices[v] - P;
+          const double den = em.normal.dot(r);
+          if (den == 0) {
+            if (ok) *ok = false;
+            return em.vertices[0];
+          }
+          return P + ((em.offset - em.normal.dot(P)) / den) * r;
+        }
+      }
+      // Otherwise the two planes through P and each scene edge meet in a line through P; its
+      // crossing with the emitter plane: three planes, Cramer's rule.
       Vec3 n1, n2;
       double d1, d2;
       const bool good = line_plane(el.a, P, n1, d1) && line_plane(el.b, P, n2, d2);

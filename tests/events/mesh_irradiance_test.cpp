@@ -106,10 +106,9 @@ TEST_P(MeshIrradianceBuiltin, EqualsExplicitAtRandomReceiverPoints) {
   expect_equal(make_builtin_scene(GetParam()), GetParam());
 }
 
-// Not yet: cornell (one point of 500, on the short block next to its edge e46: the lists name
-// that receiver's own edges), desk-chair and 2desks-2chairs (3 of 500 each, around the chairs);
-// docs/BENCHMARKS.md, "Coplanar edges".
-INSTANTIATE_TEST_SUITE_P(Builtins, MeshIrradianceBuiltin, ::testing::Values("simple", "table", "desk", "2desks"),
+INSTANTIATE_TEST_SUITE_P(Builtins, MeshIrradianceBuiltin,
+                         ::testing::Values("simple", "table", "desk", "2desks", "cornell", "desk-chair",
+                                           "2desks-2chairs"),
                          [](const auto& info) {
                            std::string s = info.param;
                            for (char& ch : s)

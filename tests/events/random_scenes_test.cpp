@@ -110,10 +110,18 @@ std::string describe(const Scene& scene, const VerifyReport& r, size_t show) {
 }
 
 // The seeds whose meshes are complete today, kept as regression cases. On the other seeds a few
-// faces of each scene (at most 1 %) are still incomplete — mostly faces of the solids whose lists
-// name the receiver's own edges on its horizon, and E_eEE / EEE crossings (docs/BENCHMARKS.md,
-// "Coplanar edges"): there the test holds the share of complete faces, so it fails if that drops.
-constexpr std::array<int, 2> kCompleteSeeds{8, 16};
+// faces of each scene (at most 1 %) are still reported incomplete. On most of them only by name
+// (their lists name other edges of the same line, a receiver's own edges on its horizon; the
+// irradiance is exact there: worst error <= 1e-6), on seeds 1, 3, 5 and 15 also with an
+// irradiance error (E_eEE / EEE crossings; docs/BENCHMARKS.md, "Coplanar edges"). The test holds
+// those shares, so it fails if they drop.
+constexpr std::array<int, 3> kCompleteSeeds{8, 14, 16};
+constexpr std::array<int, 4> kIrradianceNotExact{1, 3, 5, 15};
+
+template <size_t N>
+bool in(const std::array<int, N>& a, int x) {
+  return std::find(a.begin(), a.end(), x) != a.end();
+}
 
 class RandomSolids : public ::testing::TestWithParam<int> {};
 
@@ -122,13 +130,15 @@ TEST_P(RandomSolids, EveryFaceComplete) {
   for (const ReceiverRecord& rec : m->dm.receivers()) ASSERT_TRUE(rec.mesh->validate().empty());
   const VerifyReport r = testing::verify_explicit(*m);
   EXPECT_GT(r.faces_checked, 300);
-  if (std::find(kCompleteSeeds.begin(), kCompleteSeeds.end(), GetParam()) != kCompleteSeeds.end()) {
+  if (in(kCompleteSeeds, GetParam())) {
     EXPECT_TRUE(r.pass()) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
-  } else {
-    std::printf("seed %d: %s\n", GetParam(), describe(m->scene, r, 0).c_str());
-    EXPECT_GE(double(r.faces_complete), 0.99 * double(r.faces_checked))
-        << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
+    return;
   }
+  std::printf("seed %d: %s\n", GetParam(), describe(m->scene, r, 0).c_str());
+  EXPECT_GE(double(r.faces_complete), 0.99 * double(r.faces_checked))
+      << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
+  if (!in(kIrradianceNotExact, GetParam()))
+    EXPECT_LE(r.worst_relative_error, r.tolerance) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RandomSolids, ::testing::Range(1, 21));
