@@ -45,8 +45,10 @@
 //         X→c(p,3)→c12→c(q,3)→W, p the crossing nearer X.
 // Which splice applies is read from the old lists plus one orientation (convex/reflex at c12 at
 // the old face's point) and, for the inserted crossings, their order along L3 at the new
-// face's point. Each result is checked geometrically at the new face's point (check()); a
-// failure, or an edge with a D0 generator, falls back to the explicit computation.
+// face's point. P0: where none of the three elements is present and the new triangle is not
+// seen (a shadow ray to its centroid: the triple point is hidden or off the emitter), the lists
+// stay. Each result is checked geometrically at the new face's point (check()) and by shadow
+// rays (boundary_seen); a failure falls back to the explicit computation.
 #include "backprojection/incremental.h"
 
 #include <tbb/blocked_range.h>
@@ -63,6 +65,7 @@
 #include "accel/ray_tracer.h"
 #include "backprojection/explicit.h"
 #include "geometry/polygon.h"
+#include "geometry/predicates.h"
 #include "scene/error.h"
 
 namespace penumbra {
@@ -200,8 +203,30 @@ struct Work {
 
 }  // namespace
 
-IncrementalUpdater::IncrementalUpdater(const Scene& scene, const SceneAdjacency& adj)
-    : scene_(scene), adj_(adj), eval_(scene) {}
+IncrementalUpdater::IncrementalUpdater(const Scene& scene, const SceneAdjacency& adj, const RayTracer* tracer)
+    : scene_(scene), adj_(adj), tracer_(tracer), eval_(scene), tol_(1e-9 * std::max(scene.bounds().extent(), 1e-300)) {
+  // Probe points strictly inside each emitter: per triangle, its centroid, and points from each
+  // corner a thousandth and half of the way to it.
+  probes_.resize(scene.emitters.size());
+  for (size_t k = 0; k < scene.emitters.size(); ++k) {
+    const Emitter& em = scene.emitters[k];
+    for (const auto& t : triangulate_polygon(em.vertices, em.normal)) {
+      const Vec3 c = (em.vertices[t[0]] + em.vertices[t[1]] + em.vertices[t[2]]) / 3.0;
+      probes_[k].push_back(c);
+      for (int i : t)
+        for (double f : {1e-3, 0.5}) probes_[k].push_back(em.vertices[i] + f * (c - em.vertices[i]));
+    }
+  }
+}
+
+bool IncrementalUpdater::in_resting_polygon(PolygonId p, const Vec3& q) const {
+  const Polygon& poly = scene_.polygons[p];
+  if (!(std::abs(poly.normal.dot(q) - poly.offset) <= tol_)) return false;
+  const DropAxisFrame fr(poly.normal);
+  std::vector<Vec2> loop;
+  for (VertexId v : poly.vertices) loop.push_back(fr.to2(scene_.vertices[v]));
+  return point_in_polygon(loop, fr.to2(q)) == PolygonSide::Inside;
+}
 
 namespace {
 
@@ -211,7 +236,9 @@ struct Ctx {
   const BackprojectionEvaluator& eval;
   EmitterId k;
   Vec3 qf, qt;
-  std::string* rule;  // names of the splices applied, for the tests
+  double tol;               // 1e-9 of the scene size
+  std::string* rule;        // names of the splices applied, for the tests
+  const RayTracer* tracer;  // shadow rays deciding whether a new corner triangle is seen (may be null)
 };
 
 // Direction of line L on the emitter plane seen from q (for ordering points along it).
@@ -249,173 +276,213 @@ std::vector<int> silhouette_at(const Ctx& c, int v, const Vec3& q) {
   return out;
 }
 
-// One triple-point flip (see the top of the file). Returns false when no splice applies.
-bool flip(const Ctx& c, Work& w, const Line& L1, const Line& L2, const Line& L3) {
+// One triple point (see the top of the file): the three lines, their crossings and which of them
+// the old lists hold. The splices are grouped by what is present: the corner c12 (P1, P2, P3',
+// P4, P5), both crossings with L3 (P1', P3), one of them (P4'), or none (P2', P5').
+struct Triple {
+  Line L1, L2, L3;
+  BpElement e12, e13, e23;
+  int i12 = -1, i13 = -1, i23 = -1;  // indices in the work lists, -1 when absent
+  Vec3 d3;                           // direction of L3 at the new point (orders points along it)
+};
+
+Vec3 pos_new(const Ctx& c, const BpElement& e) { return c.eval.position(c.k, e, c.qt); }
+
+// The one boundary piece X -> W along L3 whose span (at the new point) holds both a and b.
+bool find_piece(const Ctx& c, const Work& w, const Triple& t, const Vec3& a, const Vec3& b, int* out_x) {
+  int found = 0;
+  const double ta = t.d3.dot(a), tb = t.d3.dot(b);
+  for (size_t x = 0; x < w.el.size(); ++x) {
+    if (!w.alive[x]) continue;
+    const auto ol = w.out_line(int(x));
+    if (!ol || !(*ol == t.L3)) continue;
+    const double tx = t.d3.dot(pos_new(c, w.el[x])), tw = t.d3.dot(pos_new(c, w.el[w.nxt[x]]));
+    const double lo = std::min(tx, tw), hi = std::max(tx, tw);
+    if (ta > lo && ta < hi && tb > lo && tb < hi) *out_x = int(x), ++found;
+  }
+  return found == 1;
+}
+
+// The corner c12 is on the boundary.
+bool flip_at_corner(const Ctx& c, Work& w, const Triple& t) {
   const int m = w.m;
   const Vec3& en = c.scene.emitters[c.k].normal;
-  const auto e12 = element_of(L1, L2, m), e13 = element_of(L1, L3, m), e23 = element_of(L2, L3, m);
-  if (!e12 || !e13 || !e23) return false;
-  const int i12 = w.find(*e12), i13 = w.find(*e13), i23 = w.find(*e23);
-  auto cross_with_L3 = [&](const Line& L) { return *element_of(L, L3, m); };
-  auto pos_t = [&](const BpElement& e) { return c.eval.position(c.k, e, c.qt); };
-  // The one boundary piece X -> W along L3 whose span (at the new point) holds both a and b.
-  const Vec3 d3 = line_direction(c, L3, c.qt);
-  auto find_piece = [&](const Vec3& a, const Vec3& b, int* out_x) {
-    int found = 0;
-    const double ta = d3.dot(a), tb = d3.dot(b);
-    for (size_t x = 0; x < w.el.size(); ++x) {
-      if (!w.alive[x]) continue;
-      const auto ol = w.out_line(int(x));
-      if (!ol || !(*ol == L3)) continue;
-      const double tx = d3.dot(pos_t(w.el[x])), tw = d3.dot(pos_t(w.el[w.nxt[x]]));
-      const double lo = std::min(tx, tw), hi = std::max(tx, tw);
-      if (ta > lo && ta < hi && tb > lo && tb < hi) *out_x = int(x), ++found;
-    }
-    return found == 1;
-  };
-
-  if (i12 >= 0) {
-    const auto in = w.in_line(i12), out = w.out_line(i12);
-    if (!in || !out || *in == *out) return false;
-    const int X = w.prv[i12], Y = w.nxt[i12];
-    const BpElement cin = cross_with_L3(*in), cout = cross_with_L3(*out);
-    // P2: the corner triangle vanishes.
-    if (w.loop_size(i12) == 3 && w.el[X] == cin && w.el[Y] == cout) {
-      w.kill(X), w.kill(i12), w.kill(Y);
-      *c.rule += "P2 ";
-      return true;
-    }
-    // P4: L3 arrives along the boundary at c(3,in) just before the corner (or leaves at c(out,3)
-    // just after it) and swings across the corner: the pair becomes the one crossing of L3 with
-    // the corner's other line.
-    {
-      const auto ix = w.in_line(X), oy = w.out_line(Y);
-      const bool before = w.el[X] == cin && ix && *ix == L3, after = w.el[Y] == cout && oy && *oy == L3;
-      if (before != after) {
-        if (before) {
-          if (w.find(cout) >= 0) return false;
-          const int XX = w.prv[X], a = w.add(cout);
-          w.kill(X), w.kill(i12);
-          w.link(XX, a), w.link(a, Y);
-        } else {
-          if (w.find(cin) >= 0) return false;
-          const int YY = w.nxt[Y], a = w.add(cin);
-          w.kill(i12), w.kill(Y);
-          w.link(X, a), w.link(a, YY);
-        }
-        *c.rule += "P4 ";
-        return true;
-      }
-    }
-    const Vec3 px = c.eval.position(c.k, w.el[X], c.qf), pc = c.eval.position(c.k, w.el[i12], c.qf),
-               py = c.eval.position(c.k, w.el[Y], c.qf);
-    const double turn = (pc - px).cross(py - pc).dot(en);
-    if (turn > 0) {
-      // P1: L3 cuts the convex visible corner off.
-      if (w.find(cin) >= 0 || w.find(cout) >= 0) return false;
-      const int a = w.add(cin), b = w.add(cout);
-      w.kill(i12);
-      w.link(X, a), w.link(a, b), w.link(b, Y);
-      *c.rule += "P1 ";
-      return true;
-    }
-    if (!(turn < 0)) return false;
-    // P5: the blocker's notch through L3 withdraws.
-    if (w.el[X] == cin && w.el[Y] == cout) {
-      const int XX = w.prv[X], YY = w.nxt[Y];
-      if (XX == Y) return false;
-      w.kill(X), w.kill(i12), w.kill(Y);
-      w.link(XX, YY);
-      *c.rule += "P5 ";
-      return true;
-    }
-    // P3': the convex blocker corner c12 leaves across a boundary piece of L3.
-    if (w.find(cin) >= 0 || w.find(cout) >= 0) return false;
-    int px3 = -1;
-    if (!find_piece(pos_t(cin), pos_t(cout), &px3)) return false;
-    const int W = w.nxt[px3];
-    const double tx = d3.dot(pos_t(w.el[px3])), tw = d3.dot(pos_t(w.el[W]));
-    const double to = d3.dot(pos_t(cout)), ti = d3.dot(pos_t(cin));
-    if (!((to - tx) * (tw - tx) > 0 && std::abs(to - tx) < std::abs(ti - tx))) return false;  // X, c(3,out), c(3,in), W
-    const int a = w.add(cout), b = w.add(cin);
-    w.kill(i12);
-    w.link(px3, a), w.link(a, Y), w.link(X, b), w.link(b, W);
-    *c.rule += "P3' ";
+  const int i12 = t.i12;
+  const auto in = w.in_line(i12), out = w.out_line(i12);
+  if (!in || !out || *in == *out) return false;
+  const int X = w.prv[i12], Y = w.nxt[i12];
+  const BpElement cin = *element_of(*in, t.L3, m), cout = *element_of(*out, t.L3, m);
+  // P2: the corner triangle vanishes.
+  if (w.loop_size(i12) == 3 && w.el[X] == cin && w.el[Y] == cout) {
+    w.kill(X), w.kill(i12), w.kill(Y);
+    *c.rule += "P2 ";
     return true;
   }
+  // P4: L3 arrives along the boundary at c(3,in) just before the corner (or leaves at c(out,3)
+  // just after it) and swings across the corner: the pair becomes the one crossing of L3 with
+  // the corner's other line.
+  {
+    const auto ix = w.in_line(X), oy = w.out_line(Y);
+    const bool before = w.el[X] == cin && ix && *ix == t.L3, after = w.el[Y] == cout && oy && *oy == t.L3;
+    if (before != after) {
+      if (before) {
+        if (w.find(cout) >= 0) return false;
+        const int XX = w.prv[X], a = w.add(cout);
+        w.kill(X), w.kill(i12);
+        w.link(XX, a), w.link(a, Y);
+      } else {
+        if (w.find(cin) >= 0) return false;
+        const int YY = w.nxt[Y], a = w.add(cin);
+        w.kill(i12), w.kill(Y);
+        w.link(X, a), w.link(a, YY);
+      }
+      *c.rule += "P4 ";
+      return true;
+    }
+  }
+  const Vec3 px = c.eval.position(c.k, w.el[X], c.qf), pc = c.eval.position(c.k, w.el[i12], c.qf),
+             py = c.eval.position(c.k, w.el[Y], c.qf);
+  const double turn = (pc - px).cross(py - pc).dot(en);
+  if (turn > 0) {
+    // P1: L3 cuts the convex visible corner off.
+    if (w.find(cin) >= 0 || w.find(cout) >= 0) return false;
+    const int a = w.add(cin), b = w.add(cout);
+    w.kill(i12);
+    w.link(X, a), w.link(a, b), w.link(b, Y);
+    *c.rule += "P1 ";
+    return true;
+  }
+  if (!(turn < 0)) return false;
+  // P5: the blocker's notch through L3 withdraws.
+  if (w.el[X] == cin && w.el[Y] == cout) {
+    const int XX = w.prv[X], YY = w.nxt[Y];
+    if (XX == Y) return false;
+    w.kill(X), w.kill(i12), w.kill(Y);
+    w.link(XX, YY);
+    *c.rule += "P5 ";
+    return true;
+  }
+  // P3': the convex blocker corner c12 leaves across a boundary piece of L3.
+  if (w.find(cin) >= 0 || w.find(cout) >= 0) return false;
+  int px3 = -1;
+  if (!find_piece(c, w, t, pos_new(c, cin), pos_new(c, cout), &px3)) return false;
+  const int W = w.nxt[px3];
+  const double tx = t.d3.dot(pos_new(c, w.el[px3])), tw = t.d3.dot(pos_new(c, w.el[W]));
+  const double to = t.d3.dot(pos_new(c, cout)), ti = t.d3.dot(pos_new(c, cin));
+  if (!((to - tx) * (tw - tx) > 0 && std::abs(to - tx) < std::abs(ti - tx))) return false;  // X, c(3,out), c(3,in), W
+  const int a = w.add(cout), b = w.add(cin);
+  w.kill(i12);
+  w.link(px3, a), w.link(a, Y), w.link(X, b), w.link(b, W);
+  *c.rule += "P3' ";
+  return true;
+}
 
-  if (i13 >= 0 && i23 >= 0) {
-    // P1' (the two consecutive, joined along L3): the corner appears.
-    for (auto [f, s] : {std::pair{i13, i23}, std::pair{i23, i13}}) {
-      if (w.nxt[f] != s) continue;
-      const auto ol = w.out_line(f);
-      if (!ol || !(*ol == L3)) continue;
-      const int X = w.prv[f], Y = w.nxt[s];
-      if (X == s) return false;
-      const int a = w.add(*e12);
-      w.kill(f), w.kill(s);
-      w.link(X, a), w.link(a, Y);
-      *c.rule += "P1' ";
-      return true;
-    }
-    // P3: alpha entered along L3, beta left along L3: splice.
-    for (auto [alpha, beta] : {std::pair{i13, i23}, std::pair{i23, i13}}) {
-      const auto ia = w.in_line(alpha), ob = w.out_line(beta);
-      if (!ia || !ob || !(*ia == L3) || !(*ob == L3)) continue;
-      const int X = w.prv[alpha], Y = w.nxt[alpha], Z = w.prv[beta], W = w.nxt[beta];
-      if (X == beta || W == alpha) return false;
-      const int a = w.add(*e12);
-      w.kill(alpha), w.kill(beta);
-      w.link(X, W), w.link(Z, a), w.link(a, Y);
-      *c.rule += "P3 ";
-      return true;
-    }
+// Both crossings c13, c23 are on the boundary (the corner is not).
+bool flip_two_crossings(const Ctx& c, Work& w, const Triple& t) {
+  // P1' (the two consecutive, joined along L3): the corner appears.
+  for (auto [f, s] : {std::pair{t.i13, t.i23}, std::pair{t.i23, t.i13}}) {
+    if (w.nxt[f] != s) continue;
+    const auto ol = w.out_line(f);
+    if (!ol || !(*ol == t.L3)) continue;
+    const int X = w.prv[f], Y = w.nxt[s];
+    if (X == s) return false;
+    const int a = w.add(t.e12);
+    w.kill(f), w.kill(s);
+    w.link(X, a), w.link(a, Y);
+    *c.rule += "P1' ";
+    return true;
+  }
+  // P3: alpha entered along L3, beta left along L3: splice.
+  for (auto [alpha, beta] : {std::pair{t.i13, t.i23}, std::pair{t.i23, t.i13}}) {
+    const auto ia = w.in_line(alpha), ob = w.out_line(beta);
+    if (!ia || !ob || !(*ia == t.L3) || !(*ob == t.L3)) continue;
+    const int X = w.prv[alpha], Y = w.nxt[alpha], Z = w.prv[beta], W = w.nxt[beta];
+    if (X == beta || W == alpha) return false;
+    const int a = w.add(t.e12);
+    w.kill(alpha), w.kill(beta);
+    w.link(X, W), w.link(Z, a), w.link(a, Y);
+    *c.rule += "P3 ";
+    return true;
+  }
+  return false;
+}
+
+// P4': the one crossing of L3 with a corner line present, L3 swinging back across the corner:
+// c(3,b) entered along L3 becomes c(3,a) -> c12; c(b,3) left along L3 becomes c12 -> c(a,3).
+bool flip_one_crossing(const Ctx& c, Work& w, const Triple& t) {
+  const int i = t.i13 >= 0 ? t.i13 : t.i23;
+  const Line Lb = t.i13 >= 0 ? t.L1 : t.L2, La = t.i13 >= 0 ? t.L2 : t.L1;
+  const auto in = w.in_line(i), out = w.out_line(i);
+  if (!in || !out) return false;
+  const int X = w.prv[i], Y = w.nxt[i];
+  const BpElement ca = *element_of(La, t.L3, w.m);
+  if (*in == t.L3 && *out == Lb) {
+    const int a = w.add(ca), b = w.add(t.e12);
+    w.kill(i);
+    w.link(X, a), w.link(a, b), w.link(b, Y);
+  } else if (*in == Lb && *out == t.L3) {
+    const int a = w.add(t.e12), b = w.add(ca);
+    w.kill(i);
+    w.link(X, a), w.link(a, b), w.link(b, Y);
+  } else {
     return false;
   }
-  if (i13 >= 0 || i23 >= 0) {
-    // P4': the one crossing of L3 with a corner line, L3 swinging back across the corner:
-    // c(3,b) entered along L3 becomes c(3,a) -> c12; c(b,3) left along L3 becomes c12 -> c(a,3).
-    const int i = i13 >= 0 ? i13 : i23;
-    const Line Lb = i13 >= 0 ? L1 : L2, La = i13 >= 0 ? L2 : L1;
-    const auto in = w.in_line(i), out = w.out_line(i);
-    if (!in || !out) return false;
-    const int X = w.prv[i], Y = w.nxt[i];
-    const BpElement ca = *element_of(La, L3, m);
-    if (*in == L3 && *out == Lb) {
-      const int a = w.add(ca), b = w.add(*e12);
-      w.kill(i);
-      w.link(X, a), w.link(a, b), w.link(b, Y);
-    } else if (*in == Lb && *out == L3) {
-      const int a = w.add(*e12), b = w.add(ca);
-      w.kill(i);
-      w.link(X, a), w.link(a, b), w.link(b, Y);
-    } else {
-      return false;
-    }
-    *c.rule += "P4' ";
-    return true;
-  }
+  *c.rule += "P4' ";
+  return true;
+}
 
-  // Nothing near the triple point: P5' (a notch into a boundary piece of L3) or P2' (a new
-  // visible corner triangle).
-  const Vec3 p13 = pos_t(*e13), p23 = pos_t(*e23);
+// Nothing near the triple point: P5' (a notch into a boundary piece of L3) or P2' (a new
+// visible corner triangle).
+bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
+  const Vec3& en = c.scene.emitters[c.k].normal;
+  const Vec3 p13 = pos_new(c, t.e13), p23 = pos_new(c, t.e23);
   int X = -1;
-  if (find_piece(p13, p23, &X)) {
+  if (find_piece(c, w, t, p13, p23, &X)) {
     const int W = w.nxt[X];
-    const double tx = d3.dot(pos_t(w.el[X]));
-    const bool first13 = std::abs(d3.dot(p13) - tx) < std::abs(d3.dot(p23) - tx);
-    const int a = w.add(first13 ? *e13 : *e23), b = w.add(*e12), cc = w.add(first13 ? *e23 : *e13);
+    const double tx = t.d3.dot(pos_new(c, w.el[X]));
+    const bool first13 = std::abs(t.d3.dot(p13) - tx) < std::abs(t.d3.dot(p23) - tx);
+    const int a = w.add(first13 ? t.e13 : t.e23), b = w.add(t.e12), cc = w.add(first13 ? t.e23 : t.e13);
     w.link(X, a), w.link(a, b), w.link(b, cc), w.link(cc, W);
     *c.rule += "P5' ";
     return true;
   }
-  const Vec3 p12 = pos_t(*e12);
+  const Vec3 p12 = pos_new(c, t.e12);
   const double area = (p12 - p13).cross(p23 - p12).dot(en);  // loop e13 -> e12 -> e23
   if (area == 0) return false;
-  const int a = w.add(area > 0 ? *e13 : *e23), b = w.add(*e12), cc = w.add(area > 0 ? *e23 : *e13);
+  // The new triangle is the only part near the triple point that may be seen (the old lists show
+  // none of it): it appears when it lies inside the emitter and nothing else hides it, else the
+  // lists stay as they are (the triple point is hidden, or off the emitter).
+  if (c.tracer) {
+    const Emitter& em = c.scene.emitters[c.k];
+    const Vec3 g = (p12 + p13 + p23) / 3.0;
+    const DropAxisFrame fr(em.normal);
+    std::vector<Vec2> loop;
+    for (const Vec3& v : em.vertices) loop.push_back(fr.to2(v));
+    const bool seen = point_in_polygon(loop, fr.to2(g)) == PolygonSide::Inside &&
+                      !c.tracer->occluded(c.qt, g - c.qt, 1e-7, 1.0 - 1e-9);
+    if (!seen) {
+      *c.rule += "P0 ";
+      return true;
+    }
+  }
+  const int a = w.add(area > 0 ? t.e13 : t.e23), b = w.add(t.e12), cc = w.add(area > 0 ? t.e23 : t.e13);
   w.link(a, b), w.link(b, cc), w.link(cc, a);
   *c.rule += "P2' ";
   return true;
+}
+
+// One triple-point flip: L3 sweeps over the corner L1 x L2. Returns false when no splice applies.
+bool flip(const Ctx& c, Work& w, const Line& L1, const Line& L2, const Line& L3) {
+  const int m = w.m;
+  const auto e12 = element_of(L1, L2, m), e13 = element_of(L1, L3, m), e23 = element_of(L2, L3, m);
+  if (!e12 || !e13 || !e23) return false;
+  Triple t{L1, L2, L3, *e12, *e13, *e23, -1, -1, -1, Vec3::Zero()};
+  t.i12 = w.find(t.e12), t.i13 = w.find(t.e13), t.i23 = w.find(t.e23);
+  t.d3 = line_direction(c, L3, c.qt);
+  if (t.i12 >= 0) return flip_at_corner(c, w, t);
+  if (t.i13 >= 0 && t.i23 >= 0) return flip_two_crossings(c, w, t);
+  if (t.i13 >= 0 || t.i23 >= 0) return flip_one_crossing(c, w, t);
+  return flip_none_present(c, w, t);
 }
 
 // The lines of a scene-vertex corner: the two edges at v that bound the blocker there, taken
@@ -449,6 +516,227 @@ bool vertex_corner(const Ctx& c, const Work& w, int v, const Line& L3, Line& L1,
   return true;
 }
 
+// The outline of the face seen edge-on: the polygons of its object joined to it through shared
+// edges and lying in its plane (a triangulated quad is one face here: its diagonal is no
+// silhouette), as one cycle of vertices; edges[i] joins vertices[i] and vertices[i + 1]. `root`
+// is the smallest polygon id of the patch (coincident generators of one patch are one crossing).
+struct Outline {
+  std::vector<VertexId> vertices;
+  std::vector<EdgeId> edges;
+  PolygonId root = -1;
+};
+
+bool coplanar_outline(const Scene& scene, PolygonId face, double tol, Outline& out) {
+  if (face < 0 || face >= PolygonId(scene.polygons.size())) return false;
+  const Polygon& F = scene.polygons[face];
+  std::vector<PolygonId> patch = {face};
+  for (size_t i = 0; i < patch.size(); ++i)
+    for (EdgeId e : scene.polygons[patch[i]].edges)
+      for (PolygonId q : scene.edges[e].polygons) {
+        const Polygon& Q = scene.polygons[q];
+        if (std::find(patch.begin(), patch.end(), q) != patch.end() || Q.object != F.object) continue;
+        if (!(Q.normal.dot(F.normal) > 1 - 1e-12) || !(std::abs(Q.offset - F.offset) <= tol)) continue;
+        patch.push_back(q);
+      }
+  out.root = *std::min_element(patch.begin(), patch.end());
+  out.vertices.clear(), out.edges.clear();
+  if (patch.size() == 1) {
+    out.vertices = F.vertices, out.edges = F.edges;
+    return true;
+  }
+  // Boundary edges (in one polygon of the patch), directed as the polygons run.
+  std::vector<std::array<int, 3>> bnd;  // from, to, edge
+  for (PolygonId p : patch) {
+    const Polygon& P = scene.polygons[p];
+    const int n = int(P.vertices.size());
+    for (int k = 0; k < n; ++k) {
+      int uses = 0;
+      for (PolygonId q : scene.edges[P.edges[k]].polygons)
+        uses += std::find(patch.begin(), patch.end(), q) != patch.end();
+      if (uses == 1) bnd.push_back({P.vertices[k], P.vertices[(k + 1) % n], P.edges[k]});
+    }
+  }
+  if (bnd.size() < 3) return false;
+  int at = bnd[0][0];
+  for (size_t steps = 0; steps < bnd.size(); ++steps) {
+    int next = -1;
+    for (size_t i = 0; i < bnd.size(); ++i)
+      if (bnd[i][0] == at) {
+        if (next >= 0) return false;  // not one simple cycle
+        next = int(i);
+      }
+    if (next < 0) return false;
+    out.vertices.push_back(at);
+    out.edges.push_back(bnd[next][2]);
+    at = bnd[next][1];
+  }
+  return at == bnd[0][0];
+}
+
+// Across the plane of a blocker face F seen edge-on (a non-emitter EV surface with ids[2] = F,
+// NOTES §1). On the plane every vertex of F projects onto one line, so F's projection F'
+// collapses to a segment and reappears mirrored: not a triple point. Near that line the visible
+// region is bounded by the chain of F' facing it, and crossing the plane swaps F''s two chains
+// (between its extreme vertices). So each run of the boundary along F's edges — entered along a
+// line x, left along a line y — is replaced by the walk around F' at the new point with F' on
+// its right (the visible region on the left): from x's first crossing with F' (seen from the
+// element before the run) to the first crossing with y after it. A line at a vertex of F meets
+// F' at that vertex. A loop made of F's vertices alone (F' a hole) becomes F' walked clockwise.
+bool cross_face_plane(const Ctx& c, Work& w, PolygonId face) {
+  Outline F;
+  if (!coplanar_outline(c.scene, face, c.tol, F)) return false;
+  const int n = int(F.vertices.size());
+  const Emitter& em = c.scene.emitters[c.k];
+  const int m = w.m;
+  auto edge_index = [&](const std::optional<Line>& L) {
+    if (!L || L->emitter || L->id < 0) return -1;
+    for (int k = 0; k < n; ++k)
+      if (F.edges[k] == L->id) return k;
+    return -1;
+  };
+  // F' at the new point, and the walk direction that keeps F' on the right.
+  std::vector<Vec3> fp(n);
+  for (int i = 0; i < n; ++i) {
+    const Vec3 v = c.scene.vertices[F.vertices[i]];
+    const double den = em.normal.dot(v - c.qt);
+    const double s = (em.offset - em.normal.dot(c.qt)) / den;
+    if (!(s > 0) || !std::isfinite(s)) return false;
+    fp[i] = c.qt + s * (v - c.qt);
+  }
+  double area = 0;
+  for (int i = 0; i < n; ++i) area += fp[i].cross(fp[(i + 1) % n]).dot(em.normal);
+  if (!(area != 0)) return false;
+  const int dir = area > 0 ? -1 : 1;
+  // Walking edge k in direction dir: from vertex a(k) to vertex b(k).
+  auto from_vertex = [&](int k) { return dir > 0 ? k : (k + 1) % n; };
+  auto to_vertex = [&](int k) { return dir > 0 ? (k + 1) % n : k; };
+  auto next_edge = [&](int k) { return (k + dir + n) % n; };
+  auto incident_vertex = [&](const Line& L) {
+    if (L.emitter || L.id < 0) return -1;
+    const Edge& e = c.scene.edges[L.id];
+    for (int i = 0; i < n; ++i)
+      if (F.vertices[i] == e.v0 || F.vertices[i] == e.v1) return i;
+    return -1;
+  };
+  // Walk parameter in [0, 1] along edge k of the crossing of line L with it, or nullopt.
+  auto crossing = [&](const Line& L, int k) -> std::optional<double> {
+    const auto el = element_of(L, Line{false, F.edges[k]}, m);
+    if (!el) return std::nullopt;
+    bool ok = true;
+    const Vec3 x = c.eval.position(c.k, *el, c.qt, &ok);
+    if (!ok) return std::nullopt;
+    const Vec3 a = fp[from_vertex(k)], d = fp[to_vertex(k)] - a;
+    const double u = (x - a).dot(d) / d.squaredNorm();
+    if (!(u >= -1e-9 && u <= 1 + 1e-9)) return std::nullopt;
+    return u;
+  };
+  auto vertex_element = [&](int k, int k2) { return BpElement::scene_edge_scene_edge(F.edges[k], F.edges[k2]); };
+
+  // The runs along F's edges, read before any change.
+  struct Run {
+    std::vector<int> els;
+    int X, Y;
+    Line x, y;
+  };
+  std::vector<Run> runs;
+  std::vector<char> in_run(w.el.size(), 0);
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i] || in_run[i]) continue;
+    if (edge_index(w.out_line(int(i))) < 0 || edge_index(w.in_line(int(i))) >= 0) continue;
+    Run r;
+    int j = int(i);
+    r.els.push_back(j);
+    while (edge_index(w.out_line(j)) >= 0) {
+      j = w.nxt[j];
+      if (j == int(i) || int(r.els.size()) > int(w.el.size())) return false;
+      r.els.push_back(j);
+    }
+    const auto x = w.in_line(r.els.front()), y = w.out_line(r.els.back());
+    if (!x || !y) return false;
+    r.x = *x, r.y = *y, r.X = w.prv[r.els.front()], r.Y = w.nxt[r.els.back()];
+    for (int e : r.els) in_run[e] = 1;
+    runs.push_back(std::move(r));
+  }
+  // Loops of F's vertices alone.
+  std::vector<int> whole_loops;
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i] || in_run[i] || edge_index(w.out_line(int(i))) < 0) continue;
+    for (int j = int(i);;) {
+      in_run[j] = 1;
+      if (edge_index(w.out_line(j)) < 0) return false;
+      j = w.nxt[j];
+      if (j == int(i)) break;
+    }
+    whole_loops.push_back(int(i));
+  }
+  if (runs.empty() && whole_loops.empty()) {  // F shows in neither list: hidden, or off the emitter
+    *c.rule += "F0 ";
+    return true;
+  }
+
+  for (const Run& r : runs) {
+    std::vector<BpElement> chain;
+    // Entry: where x meets F'.
+    int k = -1;
+    double u = 0;
+    const int vx = incident_vertex(r.x);
+    if (vx >= 0) {
+      k = dir > 0 ? vx : (vx + n - 1) % n;
+    } else {
+      const Vec3 px = pos_new(c, w.el[r.X]);
+      double best = 0;
+      for (int e = 0; e < n; ++e) {
+        const auto t = crossing(r.x, e);
+        if (!t) continue;
+        const double dist = (pos_new(c, *element_of(r.x, Line{false, F.edges[e]}, m)) - px).norm();
+        if (k < 0 || dist < best) k = e, u = *t, best = dist;
+      }
+      if (k < 0) return false;
+    }
+    chain.push_back(*element_of(r.x, Line{false, F.edges[k]}, m));
+    // Walk until y.
+    const int vy = incident_vertex(r.y);
+    for (int steps = 0;; ++steps) {
+      if (steps > n) return false;
+      if (vy >= 0 ? to_vertex(k) == vy : [&] {
+            const auto t = crossing(r.y, k);
+            return t && *t > u;
+          }()) {
+        chain.push_back(*element_of(Line{false, F.edges[k]}, r.y, m));
+        break;
+      }
+      const int k2 = next_edge(k);
+      chain.push_back(vertex_element(k, k2));
+      k = k2, u = 0;
+    }
+    for (int e : r.els) w.kill(e);
+    int prev = r.X;
+    for (const BpElement& e : chain) {
+      const int a = w.add(e);
+      w.link(prev, a);
+      prev = a;
+    }
+    w.link(prev, r.Y);
+  }
+  for (int s : whole_loops) {
+    for (int j = s;;) {
+      w.kill(j);
+      j = w.nxt[j];
+      if (j == s) break;
+    }
+    int first = -1, prev = -1;
+    for (int i = 0, k = 0; i < n; ++i, k = next_edge(k)) {
+      const int a = w.add(vertex_element(k, next_edge(k)));
+      if (prev >= 0) w.link(prev, a);
+      if (first < 0) first = a;
+      prev = a;
+    }
+    w.link(prev, first);
+  }
+  *c.rule += "F ";
+  return true;
+}
+
 bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
   const int m = w.m;
   switch (g.type) {
@@ -461,11 +749,8 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
       Line L1, L2;
       return vertex_corner(c, w, g.ids[1], L3, L1, L2) && flip(c, w, L1, L2, L3);
     }
-    case SurfaceType::NonEmitterEV: {  // Fig. 9(a)
-      // A face seen edge-on (ids[2] the polygon): all its edges project onto one line there, and
-      // the boundary of the visible region passes from one of them to another — not a triple
-      // point, so no flip applies (the face is computed explicitly).
-      if (g.ids[2] >= 0) return false;
+    case SurfaceType::NonEmitterEV: {                              // Fig. 9(a)
+      if (g.ids[2] >= 0) return cross_face_plane(c, w, g.ids[2]);  // a face seen edge-on
       const Line L3{false, g.ids[1]};
       Line L1, L2;
       return vertex_corner(c, w, g.ids[0], L3, L1, L2) && flip(c, w, L1, L2, L3);
@@ -562,15 +847,41 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
                                                      const Vec3& q_from, const Vec3& q_to, FaceBackprojection& out,
                                                      std::string* rule) const {
   std::vector<Generator> g;
+  std::vector<PolygonId> patches;  // faces seen edge-on, by coplanar patch
+  bool d0 = false;
   for (const Generator& x : gens) {
     if (x.type == SurfaceType::PolygonBoundary) continue;
-    if (x.type == SurfaceType::D0Contact) return Result::D0;
+    if (x.type == SurfaceType::D0Contact) {
+      d0 = true;
+      // Into the footprint of an object resting on the receiver (q_to inside its polygon that
+      // lies in the receiver's plane): that polygon is seen edge-on and the object around
+      // covers the whole emitter, so nothing is seen (the probes check it: an open object lets
+      // light in). Out of it, or along a touching edge, the lists are not derived from the
+      // other side.
+      if (x.ids[0] >= 0)
+        for (PolygonId p : scene_.edges[x.ids[0]].polygons)
+          if (in_resting_polygon(p, q_to)) {
+            out = empty_lists(from.emitter);
+            if (rule) *rule = "D0 ";
+            return Result::Ok;
+          }
+      continue;
+    }
+    // The generators of one face seen edge-on (one per extreme vertex) are one crossing.
+    if (x.type == SurfaceType::NonEmitterEV && x.ids[2] >= 0) {
+      Outline o;
+      if (coplanar_outline(scene_, x.ids[2], tol_, o)) {
+        if (std::find(patches.begin(), patches.end(), o.root) != patches.end()) continue;
+        patches.push_back(o.root);
+      }
+    }
     g.push_back(x);
   }
+  if (d0) return Result::D0;
   if (g.empty() || g.size() > 3) return g.empty() ? Result::NoRule : Result::Multi;
   const int m = int(scene_.emitters[from.emitter].vertices.size());
   std::string names;
-  const Ctx c{scene_, adj_, eval_, from.emitter, q_from, q_to, &names};
+  const Ctx c{scene_, adj_, eval_, from.emitter, q_from, q_to, tol_, &names, tracer_};
   std::sort(g.begin(), g.end());
   bool any_rule = false;
   // Several coincident surfaces on one edge: their flips are at distinct triple points (or the
@@ -594,6 +905,52 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   return Result::Check;
 }
 
+// Shadow rays on both sides of every edge of `bp` at q: a point just inside the region next to
+// the edge's midpoint must see the emitter there, a point just outside must not (hidden, or off
+// the emitter). Where a crossing's lists lost or invented a piece (an event that the edge's
+// generators do not name), some edge is off its true place and one of its two rays disagrees.
+bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3& q, const Vec3& origin,
+                                       BpScratch& s) const {
+  if (!tracer_) return true;
+  const Emitter& em = scene_.emitters[bp.emitter];
+  double size = 0;
+  for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
+  const DropAxisFrame fr(em.normal);
+  std::vector<Vec2> outline;
+  for (const Vec3& v : em.vertices) outline.push_back(fr.to2(v));
+  const Vec3 up = origin - q;  // the receiving side
+  auto seen = [&](const Vec3& p) {
+    return up.dot(p - q) > 0 && point_in_polygon(outline, fr.to2(p)) == PolygonSide::Inside &&
+           !tracer_->occluded(origin, p - origin, 0.0, 1.0 - 1e-9);
+  };
+  eval_.positions(bp, q, s);
+  std::vector<std::vector<Vec2>> loops;
+  for (int k = 0; k < bp.loops(); ++k) {
+    const int b = bp.loop_begin(k), e = bp.loop_end[k];
+    loops.emplace_back();
+    for (int i = b; i < e; ++i) {
+      loops.back().push_back(fr.to2(s.pos[i]));
+      const Vec3 &a = s.pos[i], &c = s.pos[i + 1 < e ? i + 1 : b];
+      const Vec3 d = c - a;
+      const double len = d.norm();
+      if (!(len > 1e-9 * size)) continue;
+      const Vec3 left = em.normal.cross(d) / len;  // the region lies to the left of a -> c
+      const double off = std::min(1e-3 * size, 0.25 * len);
+      const Vec3 mid = a + 0.5 * d;
+      if (!seen(mid + off * left) || seen(mid - off * left)) return false;
+    }
+  }
+  // Points spread over the emitter: seen exactly where the lists claim them (none for empty
+  // lists, all for the whole emitter), except on the claimed boundary.
+  for (const Vec3& p : probes_[bp.emitter]) {
+    if (!(up.dot(p - q) > 0)) continue;
+    const PolygonSide side = loops.empty() ? PolygonSide::Outside : point_in_loops(loops, fr.to2(p));
+    if (side == PolygonSide::Boundary) continue;
+    if ((side == PolygonSide::Inside) != seen(p)) return false;
+  }
+  return true;
+}
+
 // ---- drivers ----------------------------------------------------------------------------
 
 MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method, int threads,
@@ -610,23 +967,11 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
   const Scene& scene = dm.scene();
   const ExplicitBackprojector explicit_bp(scene, tracer);
   const SceneAdjacency adj(scene);
-  const IncrementalUpdater updater(scene, adj);
+  const IncrementalUpdater updater(scene, adj, &tracer);
   const auto& recs = dm.receivers();
   const double scale = std::max(1e-300, scene.bounds().extent());
   std::vector<std::vector<FaceBackprojection>> lists(recs.size());
   std::vector<BackprojectionStats> per(recs.size());
-  // Shadow-ray probes of each emitter: points strictly inside it (the centroids of its
-  // triangles, and their corners pulled a little towards them).
-  std::vector<std::vector<Vec3>> probes(scene.emitters.size());
-  for (EmitterId k = 0; k < EmitterId(scene.emitters.size()); ++k) {
-    const Emitter& em = scene.emitters[k];
-    for (const auto& t : triangulate_polygon(em.vertices, em.normal)) {
-      const Vec3 c = (em.vertices[t[0]] + em.vertices[t[1]] + em.vertices[t[2]]) / 3.0;
-      probes[k].push_back(c);
-      for (int i : t) probes[k].push_back(em.vertices[i] + 1e-3 * (c - em.vertices[i]));
-    }
-  }
-
   auto run_receiver = [&](size_t ri) {
     const ReceiverRecord& rec = recs[ri];
     const ReceiverMesh& m = *rec.mesh;
@@ -647,27 +992,14 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
       return;
     }
     const FaceBackprojection full = full_lists(rec.emitter, em);
-    // Every crossing's result is checked with shadow rays from the face's point to the probes
-    // above the receiver's horizon: all of them seen if it claims the whole emitter, none if it
-    // claims nothing, and at least one if it claims a part (a sliver between the probes is
-    // possible; it costs one explicit computation). Where an event is missing from the mesh, an
-    // update carries the error on; this stops it where it changes the class (the face is then
-    // computed explicitly, a fallback).
-    auto probes_agree = [&](int f) {
-      const bool is_full = L[f] == full, is_empty = L[f].empty();
-      const Vec3 origin = q[f] + 1e-7 * scale * rec.normal;
-      bool any_seen = false;
-      for (const Vec3& p : probes[rec.emitter]) {
-        if (!(rec.normal.dot(p - origin) > 0)) continue;
-        const bool seen = !tracer.occluded(origin, p - origin, 0.0, 1.0 - 1e-9);
-        if ((is_full && !seen) || (is_empty && seen)) return false;
-        if (seen && !is_full && !is_empty) return true;
-        any_seen |= seen;
-      }
-      return is_full || is_empty || any_seen;
-    };
+    // Every crossing's result is checked with shadow rays (IncrementalUpdater::boundary_seen):
+    // where an event is missing from the mesh, or the edge's generators do not name all that
+    // changes there (coincident events of an axis-aligned scene), an update would carry the
+    // error on; a rejected crossing leaves the face to another neighbour or to the explicit
+    // computation (a fallback).
     std::vector<char> done(n, 0);
     std::deque<int> queue;
+    BpScratch scratch;
     // Neighbours across edges other than the emitter plane's trace: no update rule crosses it
     // (on its far side the emitter is seen from behind).
     auto crossable = [&](HalfedgeHandle h) {
@@ -700,7 +1032,8 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
           if (g <= 0 || !done[g] || !crossable(h)) continue;
           const GeneratorList& gens = m.generators(m.edge(h));
           auto r = updater.cross(L[g], gens, q[g], q[f], L[f]);
-          if (r == IncrementalUpdater::Result::Ok && !probes_agree(f)) {
+          if (r == IncrementalUpdater::Result::Ok &&
+              !updater.boundary_seen(L[f], q[f], q[f] + 1e-7 * scale * rec.normal, scratch)) {
             r = IncrementalUpdater::Result::Check;
             ++s.probe_rejections;
           }

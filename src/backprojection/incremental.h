@@ -7,10 +7,10 @@
 // Incremental (§4.1): each receiver starts from one face computed explicitly (`explicit_starts`;
 // faces behind the emitter's plane are known to be empty); then a traversal crosses mesh edges
 // from faces already known into their neighbours, updating the lists from the crossed edge's
-// generators. When no neighbour's crossing succeeds (D0 edges, edges with several generators
-// that cannot be ordered, a configuration no rule matches, a result that fails the geometric
-// check or, when it claims all or none of the emitter, the shadow-ray probes) the face is
-// computed explicitly and counted in `fallbacks`. The face classes are then read from the
+// generators. When no neighbour's crossing succeeds (D0 edges out of a footprint, edges with
+// several generators that cannot be ordered, a configuration no rule matches, a result that
+// fails the geometric check or the shadow rays) the face is computed explicitly and counted in
+// `fallbacks`. The face classes are then read from the
 // lists (classify.h).
 //
 // The update rule (NOTES §2, derived in incremental.cpp): every event is three lines on the
@@ -19,7 +19,10 @@
 // flips the small triangle the three lines bound. On the cyclic lists this is one local splice
 // on the elements c12 = L1×L2, c13 = L1×L3, c23 = L2×L3. The same code serves Fig. 7 (emitter
 // vertex × scene edge), Fig. 8 (emitter edge × scene vertex) and Fig. 9 (non-emitter EV,
-// E_eEE, EEE; no such edges exist in the mesh yet, so those are untested).
+// E_eEE, EEE). Two crossings are no triple point: the plane of a blocker face seen edge-on
+// (its projection flips through a segment: the chain of the face bounding the region swaps),
+// and a D0 contact line into the footprint of an object resting on the receiver (empty).
+// Every result is checked by shadow rays (`boundary_seen`) before the traversal accepts it.
 #pragma once
 #include <string>
 #include <vector>
@@ -81,7 +84,9 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
 // geometric check at q_to.
 class IncrementalUpdater {
  public:
-  IncrementalUpdater(const Scene& scene, const SceneAdjacency& adj);
+  // With a tracer, a corner triangle that would appear from nothing (P2') is kept only where a
+  // shadow ray sees it; without one it always appears.
+  IncrementalUpdater(const Scene& scene, const SceneAdjacency& adj, const RayTracer* tracer = nullptr);
   enum class Result { Ok, D0, NoRule, Check, Multi };
   Result cross(const FaceBackprojection& from, const GeneratorList& gens, const Vec3& q_from, const Vec3& q_to,
                FaceBackprojection& out, std::string* rule = nullptr) const;
@@ -89,11 +94,22 @@ class IncrementalUpdater {
   // share exactly one line, positions on the emitter, no two edges crossing, area within the
   // emitter's. "" when it holds.
   std::string check(const FaceBackprojection& bp, const Vec3& q) const;
+  // Shadow rays from `origin` (q lifted off its receiver) on both sides of every edge of the
+  // lists at q (a point just inside the region beside the edge's midpoint must see the emitter,
+  // a point just outside must not) and to probe points spread over the emitter (seen exactly
+  // where the lists claim). A crossing whose edge's generators miss an event leaves some edge
+  // off its place or a piece unclaimed, which these rays see. True without a tracer.
+  bool boundary_seen(const FaceBackprojection& bp, const Vec3& q, const Vec3& origin, BpScratch& scratch) const;
 
  private:
+  // q lies in polygon p's plane and strictly inside it (an object resting on the receiver).
+  bool in_resting_polygon(PolygonId p, const Vec3& q) const;
   const Scene& scene_;
   const SceneAdjacency& adj_;
+  const RayTracer* tracer_;
   BackprojectionEvaluator eval_;
+  double tol_;                             // 1e-9 of the scene size
+  std::vector<std::vector<Vec3>> probes_;  // per emitter, points strictly inside it
 };
 
 }  // namespace penumbra

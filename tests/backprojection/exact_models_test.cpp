@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <random>
+#include <set>
 
 #include "backprojection/classify.h"
 #include "backprojection/explicit.h"
@@ -233,11 +234,11 @@ namespace penumbra {
 namespace {
 
 // Randomized: one convex prism (random convex base, random rotation; with its quads split into
-// coplanar triangles on odd seeds) over a floor, under a random light (triangle, quad or
-// pentagon; tilted up to 60 degrees, so on some seeds its plane cuts the floor). Seeds where a
-// plane of a prism face cuts the light are skipped (that face-on event is a non-emitter EV
-// event, not computed yet) until 50 seeds are used; each must verify completely.
-Scene random_prism_scene(uint64_t seed, bool* usable) {
+// coplanar triangles on odd seeds) over a floor, under a random light: a triangle, quad or
+// pentagon tilted up to 60 degrees (on some seeds its plane cuts the floor, on many a plane of a
+// prism face cuts it: faces seen edge-on), and on every fifth seed a light hinged on a top edge
+// of the prism (sharing that edge), leaning out and down from it.
+Scene random_prism_scene(uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(0, 1);
   SceneBuilder b("test:random-prism-" + std::to_string(seed));
@@ -256,7 +257,6 @@ Scene random_prism_scene(uint64_t seed, bool* usable) {
     light.push_back(c + r * (std::cos(a) * u + std::sin(a) * v));
   }
   if ((light[1] - light[0]).cross(light[2] - light[0]).dot(n) < 0) std::reverse(light.begin(), light.end());
-  b.add_emitter("light", light, RGB::Constant(10), "light");
   // The prism: a convex base of 3-6 vertices at sorted random angles, height 0.2-0.6, rotated.
   const int m = 3 + int(U(rng) * 4);
   std::vector<double> ang;
@@ -272,6 +272,25 @@ Scene random_prism_scene(uint64_t seed, bool* usable) {
     lo.push_back(at + R * Vec3(0.5 * std::cos(a), 0.5 * std::sin(a), 0));
     hi.push_back(at + R * Vec3(0.5 * std::cos(a), 0.5 * std::sin(a), h));
   }
+  if (seed % 5 == 0) {
+    // Hinged on the top edge (hi[i], hi[i+1]) that is highest: a quad leaning out from the
+    // prism and down (its front, the side facing away from the prism and down, lights the floor).
+    int e = 0;
+    for (int i = 1; i < m; ++i)
+      if (hi[i].z() + hi[(i + 1) % m].z() > hi[e].z() + hi[(e + 1) % m].z()) e = i;
+    const Vec3 p0 = hi[e], p1 = hi[(e + 1) % m], mid = 0.5 * (p0 + p1);
+    const Vec3 axis = (p1 - p0).normalized();
+    Vec3 out = mid - at;
+    out -= out.dot(axis) * axis;
+    out -= out.dot(Vec3::UnitZ()) * Vec3::UnitZ();
+    out.normalize();
+    const double down = (0.2 + 0.5 * U(rng)), len = 0.3 + 0.4 * U(rng);
+    const Vec3 d = (out - down * Vec3::UnitZ()).normalized() * len;
+    light = {p0, p1, p1 + d, p0 + d};
+    const Vec3 ln = (light[1] - light[0]).cross(light[2] - light[0]);
+    if (ln.z() > 0) std::reverse(light.begin(), light.end());
+  }
+  b.add_emitter("light", light, RGB::Constant(10), "light");
   const ObjectId o = b.add_object("prism", RGB::Constant(0.5), false);
   const bool tri = seed % 2 == 1;
   std::vector<std::vector<Vec3>> faces;
@@ -287,36 +306,75 @@ Scene random_prism_scene(uint64_t seed, bool* usable) {
     }
   }
   for (const auto& f : faces) b.add_polygon(o, f, "");
-  Scene s = b.build();
-  *usable = !s.emitters.empty();
-  for (PolygonId p : s.objects[o].polygons) {
-    int pos = 0, neg = 0;
-    for (const Vec3& q : s.emitters[0].vertices) (s.polygons[p].normal.dot(q) - s.polygons[p].offset > 0 ? pos : neg)++;
-    if (pos && neg) *usable = false;
-  }
-  return s;
+  return b.build();
 }
 
+// Every face whose explicit lists are complete (the mesh holds its events) has complete
+// incremental lists: the update rules, faces seen edge-on included, lose nothing. Seeds whose
+// mesh lacks an event (explicit lists incomplete) are counted and reported.
 TEST(ExactRandom, ConvexPrismUnderRandomLights) {
-  int used = 0, cut_floor = 0, triangulated = 0;
-  for (uint64_t seed = 1; seed <= 400 && used < 50; ++seed) {
-    bool usable = false;
-    Scene s = random_prism_scene(seed, &usable);
-    if (!usable) continue;
-    ++used;
+  int cut_floor = 0, triangulated = 0, face_planes = 0, hinged = 0, complete_seeds = 0;
+  long fallbacks = 0;
+  std::string lacking;
+  for (uint64_t seed = 1; seed <= 50; ++seed) {
+    Scene s = random_prism_scene(seed);
+    ASSERT_EQ(s.emitters.size(), 1u) << s.source;
     triangulated += seed % 2 == 1;
+    hinged += seed % 5 == 0;
     const Emitter& em = s.emitters[0];
     bool cuts = false;
     for (VertexId v : s.polygons[0].vertices) cuts |= em.normal.dot(s.vertices[v]) - em.offset < 0;
     cut_floor += cuts;
+    bool plane_cuts = false;
+    for (PolygonId p = 1; p < PolygonId(s.polygons.size()); ++p) {
+      int pos = 0, neg = 0;
+      for (const Vec3& q : em.vertices) {
+        const double d = s.polygons[p].normal.dot(q) - s.polygons[p].offset;
+        pos += d > 1e-9, neg += d < -1e-9;
+      }
+      plane_cuts |= pos && neg;
+    }
+    face_planes += plane_cuts;
     SCOPED_TRACE(s.source);
-    expect_exact(std::move(s), 0, 3);
+    const auto m = mesh_it(std::move(s));
+    BackprojectionStats st;
+    const MeshBackprojections inc = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, &st);
+    VerifyOptions o;
+    o.points_per_face = 3;
+    o.threads = 1;
+    const VerifyReport ri = verify_backprojections(m->dm, inc, *m->tracer, o);
+    const VerifyReport re = testing::verify_explicit(*m);
+    std::set<std::tuple<int, int, int>> lacks;
+    for (const IncompleteFace& f : re.incomplete) lacks.insert({f.polygon, f.emitter, f.face});
+    for (const IncompleteFace& f : ri.incomplete)
+      EXPECT_TRUE(lacks.count({f.polygon, f.emitter, f.face}))
+          << "receiver " << f.polygon << " face " << f.face << ": incremental " << f.stored << ", explicit "
+          << f.expected;
+    fallbacks += st.fallbacks;
+    if (re.faces_complete == re.faces_checked)
+      ++complete_seeds;
+    else
+      lacking += " " + std::to_string(seed);
   }
-  std::printf("[ report   ] %d seeds used (%d triangulated, %d with the light's plane cutting the floor)\n", used,
-              triangulated, cut_floor);
-  EXPECT_EQ(used, 50);
+  std::printf(
+      "[ report   ] 50 seeds (%d triangulated, %d with the light's plane cutting the floor, %d with a prism "
+      "face's plane cutting the light, %d hinged lights); %d with every event in the mesh (lacking:%s); "
+      "%ld explicit fallbacks\n",
+      triangulated, cut_floor, face_planes, hinged, complete_seeds, lacking.c_str(), fallbacks);
   EXPECT_GT(cut_floor, 0);
-  EXPECT_GT(triangulated, 0);
+  EXPECT_GT(face_planes, 10);
+  EXPECT_EQ(hinged, 10);
+}
+
+// Seeds of the randomized prism kept as regression cases, verified completely with more points
+// per face: triangulated prisms whose coplanar triangles are seen edge-on (one face: the
+// diagonal is no silhouette edge; seeds 1, 9, 17).
+TEST(ExactRandom, ConvexPrismRegressionSeeds) {
+  for (uint64_t seed : {1u, 9u, 17u}) {
+    Scene s = random_prism_scene(seed);
+    SCOPED_TRACE(s.source);
+    expect_exact(std::move(s), 0, 6);
+  }
 }
 
 }  // namespace

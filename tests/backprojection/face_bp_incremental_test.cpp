@@ -167,3 +167,97 @@ TEST(IncrementalBackprojection, EqualsExplicitInEveryFace) {
 
 }  // namespace
 }  // namespace penumbra
+
+namespace penumbra {
+namespace {
+
+// A box over the floor whose side planes cut the light (faces seen edge-on), triangulated or
+// not, and a box resting on the floor (D0 contact lines around its footprint).
+Scene box_scene(bool triangulated, double z0) {
+  SceneBuilder b = testing::floor_and_square_light(triangulated ? "test:edge-on-box-tri" : "test:edge-on-box");
+  const ObjectId o = b.add_object("box", RGB::Constant(0.5), false);
+  Vec3 c[8];
+  for (int i = 0; i < 8; ++i) {
+    const Vec3 p((i & 1) ? 0.7 : 0.3, (i & 2) ? 0.65 : 0.2, (i & 4) ? z0 + 0.4 : z0);
+    c[i] = testing::rot_z(p, 0.5, 0.5, 0.3);
+  }
+  // Faces as quads (outward), or each split into two coplanar triangles.
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    if (triangulated) {
+      b.add_polygon(o, {c[q[0]], c[q[1]], c[q[2]]}, "");
+      b.add_polygon(o, {c[q[0]], c[q[2]], c[q[3]]}, "");
+    } else {
+      b.add_polygon(o, {c[q[0]], c[q[1]], c[q[2]], c[q[3]]}, "");
+    }
+  }
+  return b.build();
+}
+
+// The crossings of the edges whose generators include `type` (face seen edge-on: non-emitter EV
+// with a polygon; D0 contact), from the explicit lists of each side whose explicit lists are
+// complete: every result the update gives equals the other side's explicit lists. Returns the
+// rules used.
+std::map<std::string, int> check_crossings_of(const testing::MeshedScene& m, bool face_plane, int* results) {
+  const VerifyReport rep = testing::verify_explicit(const_cast<testing::MeshedScene&>(m));
+  std::set<std::pair<int, int>> incomplete;
+  for (const IncompleteFace& f : rep.incomplete) incomplete.insert({f.polygon, f.face});
+  const SceneAdjacency adj(m.scene);
+  const IncrementalUpdater up(m.scene, adj, m.tracer.get());
+  const ExplicitBackprojector ex(m.scene, *m.tracer);
+  std::map<std::string, int> rules;
+  for (const ReceiverRecord& rec : m.dm.receivers()) {
+    const ReceiverMesh& mesh = *rec.mesh;
+    for (int e = 0; e < mesh.num_edges(); ++e) {
+      const HalfedgeHandle h = mesh.halfedge(EdgeHandle(e));
+      const FaceHandle fa = mesh.face(h), fb = mesh.neighbour(h);
+      if (fa == fb || fa == mesh.unbounded_face() || fb == mesh.unbounded_face()) continue;
+      if (incomplete.count({rec.polygon, fa.i}) || incomplete.count({rec.polygon, fb.i})) continue;
+      bool wanted = false;
+      for (const Generator& g : mesh.generators(EdgeHandle(e)))
+        wanted |= face_plane ? g.type == SurfaceType::NonEmitterEV && g.ids[2] >= 0 : g.type == SurfaceType::D0Contact;
+      if (!wanted) continue;
+      const Vec3 qa = mesh.frame().to_3d(mesh.interior_point(fa)), qb = mesh.frame().to_3d(mesh.interior_point(fb));
+      const FaceBackprojection la = lists_of(ex.compute(rec.emitter, qa)), lb = lists_of(ex.compute(rec.emitter, qb));
+      for (int dir = 0; dir < 2; ++dir) {
+        FaceBackprojection out;
+        std::string rule;
+        const auto r = dir == 0 ? up.cross(la, mesh.generators(EdgeHandle(e)), qa, qb, out, &rule)
+                                : up.cross(lb, mesh.generators(EdgeHandle(e)), qb, qa, out, &rule);
+        if (r != IncrementalUpdater::Result::Ok) continue;
+        EXPECT_EQ(out.text(), (dir == 0 ? lb : la).text())
+            << m.scene.source << " rule " << rule << " receiver " << rec.polygon << " edge " << e << " from "
+            << (dir ? lb : la).text();
+        ++rules[rule];
+        ++*results;
+      }
+    }
+  }
+  return rules;
+}
+
+TEST(IncrementalRules, FaceSeenEdgeOnAgreesWithExplicitOnBothSides) {
+  for (bool tri : {false, true}) {
+    const auto m = mesh_it(box_scene(tri, 0.8));
+    int results = 0;
+    const auto rules = check_crossings_of(*m, true, &results);
+    int swaps = 0;
+    for (auto& [k, v] : rules) swaps += k.find("F ") != std::string::npos ? v : 0;
+    EXPECT_GT(swaps, 4) << m->scene.source;
+    std::string seen;
+    for (auto& [k, v] : rules) seen += "[" + k + "] x" + std::to_string(v) + " ";
+    std::printf("%s: rules used: %s\n", m->scene.source.c_str(), seen.c_str());
+  }
+}
+
+// Crossing a D0 contact line into the footprint of a closed box resting on the floor: nothing
+// is seen there (the explicit lists are empty).
+TEST(IncrementalRules, IntoTheFootprintOfARestingBoxIsEmpty) {
+  const auto m = mesh_it(box_scene(false, 0.0));
+  int results = 0;
+  const auto rules = check_crossings_of(*m, false, &results);
+  EXPECT_GT(rules.count("D0 ") ? rules.at("D0 ") : 0, 0);
+}
+
+}  // namespace
+}  // namespace penumbra
