@@ -60,6 +60,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <optional>
 
 #include "accel/ray_tracer.h"
@@ -919,32 +920,55 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
   std::vector<Vec2> outline;
   for (const Vec3& v : em.vertices) outline.push_back(fr.to2(v));
   const Vec3 up = origin - q;  // the receiving side
+  // Points behind the receiver's horizon decide nothing (the lists are not clipped by it: Eq. 1 is).
+  auto above = [&](const Vec3& p) { return up.dot(p - origin) > 0; };
   auto seen = [&](const Vec3& p) {
-    return up.dot(p - q) > 0 && point_in_polygon(outline, fr.to2(p)) == PolygonSide::Inside &&
+    return point_in_polygon(outline, fr.to2(p)) == PolygonSide::Inside &&
            !tracer_->occluded(origin, p - origin, 0.0, 1.0 - 1e-9);
   };
   eval_.positions(bp, q, s);
   std::vector<std::vector<Vec2>> loops;
   for (int k = 0; k < bp.loops(); ++k) {
-    const int b = bp.loop_begin(k), e = bp.loop_end[k];
     loops.emplace_back();
+    for (int i = bp.loop_begin(k); i < bp.loop_end[k]; ++i) loops.back().push_back(fr.to2(s.pos[i]));
+  }
+  // Distance from p (2-D) to the claimed boundary, leaving out edge `skip` of loop `skip_loop`.
+  auto boundary_distance = [&](const Vec2& p2, int skip_loop, int skip) {
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k < loops.size(); ++k)
+      for (size_t i = 0; i < loops[k].size(); ++i) {
+        if (int(k) == skip_loop && int(i) == skip) continue;
+        const Vec2 &a = loops[k][i], &b = loops[k][(i + 1) % loops[k].size()], d = b - a;
+        const double t = std::clamp((p2 - a).dot(d) / std::max(d.squaredNorm(), 1e-300), 0.0, 1.0);
+        best = std::min(best, (p2 - (a + t * d)).norm());
+      }
+    return best;
+  };
+  for (int k = 0; k < bp.loops(); ++k) {
+    const int b = bp.loop_begin(k), e = bp.loop_end[k];
     for (int i = b; i < e; ++i) {
-      loops.back().push_back(fr.to2(s.pos[i]));
       const Vec3 &a = s.pos[i], &c = s.pos[i + 1 < e ? i + 1 : b];
       const Vec3 d = c - a;
       const double len = d.norm();
       if (!(len > 1e-9 * size)) continue;
       const Vec3 left = em.normal.cross(d) / len;  // the region lies to the left of a -> c
-      const double off = std::min(1e-3 * size, 0.25 * len);
       const Vec3 mid = a + 0.5 * d;
+      // Off the edge by less than the region's width there (2-D distances in the drop-axis frame
+      // scale with the 3-D ones by a bounded factor; a quarter leaves room for it).
+      const double off = std::min({1e-3 * size, 0.25 * len, 0.25 * boundary_distance(fr.to2(mid), k, i - b)});
+      if (!(off > 1e-6 * size)) continue;
+      if (!above(mid + off * left) || !above(mid - off * left)) continue;
       if (!seen(mid + off * left) || seen(mid - off * left)) return false;
     }
   }
   // Points spread over the emitter: seen exactly where the lists claim them (none for empty
   // lists, all for the whole emitter), except on the claimed boundary.
   for (const Vec3& p : probes_[bp.emitter]) {
-    if (!(up.dot(p - q) > 0)) continue;
-    const PolygonSide side = loops.empty() ? PolygonSide::Outside : point_in_loops(loops, fr.to2(p));
+    if (!above(p)) continue;
+    const Vec2 p2 = fr.to2(p);
+    // Rays closer to the claimed boundary than single-precision tracing resolves decide nothing.
+    if (boundary_distance(p2, -1, -1) < 1e-4 * size) continue;
+    const PolygonSide side = loops.empty() ? PolygonSide::Outside : point_in_loops(loops, p2);
     if (side == PolygonSide::Boundary) continue;
     if ((side == PolygonSide::Inside) != seen(p)) return false;
   }
