@@ -957,7 +957,6 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
       // scale with the 3-D ones by a bounded factor; a quarter leaves room for it).
       const double off = std::min({1e-3 * size, 0.25 * len, 0.25 * boundary_distance(fr.to2(mid), k, i - b)});
       if (!(off > 1e-6 * size)) continue;
-      if (!above(mid + off * left) || !above(mid - off * left)) continue;
       if (!seen(mid + off * left) || seen(mid - off * left)) return false;
     }
   }
