@@ -26,8 +26,8 @@ struct MeshingOptions {
   bool d0 = true;             // D0 contact lines
   bool emitter_ev = true;     // emitter EV wedges (vertex x edge, edge x vertex)
   bool nonemitter_ev = true;  // scene vertex x scene edge wedges whose plane cuts the emitter (§3.2.2)
-  bool eeee = false;          // E_eEE surfaces: emitter edge x two skew scene edges (§3.3.1)
-  bool eee = false;           // non-emitter EEE surfaces: three scene edges, cutting the emitter (§3.3.2)
+  bool eeee = true;           // E_eEE surfaces: emitter edge x two skew scene edges (§3.3.1)
+  bool eee = true;            // non-emitter EEE surfaces: three scene edges, cutting the emitter (§3.3.2)
   int threads = 0;            // 0: all cores
   bool progress = false;      // progress bar on stderr
   // The emitters to mesh (empty: all). The others get no receiver records, as if they received
