@@ -357,10 +357,17 @@ Vec2 Curve::tangent_out(bool at_source) const {
   Vec2 tg(-g.y(), g.x());
   if (tg.squaredNorm() == 0) return (o - p).normalized();
   tg.normalize();
-  // Orient along the arc by the chord to a nearby point on it (robust at vertical tangents,
-  // where the sign of the tiny x-component of the gradient's normal is rounding noise).
+  // Orient along the arc by the secant from the conic's point at p.x to a nearby point on it
+  // (robust at vertical tangents, where the sign of the tiny x-component of the gradient's
+  // normal is rounding noise). Not the chord from p itself: an end may be a vertex the arc was
+  // snapped to, off the conic by up to the snap distance, and on a steep arc that offset,
+  // seen at the same x, exceeds the rise over 1e-3 of the arc, so the chord pointed backwards
+  // (an EEE arc 3e-8 long leaving a vertex downwards was linked in upwards, into the face on
+  // the other side of the vertex's edges: builtin:office-10).
   const Vec2 m = point_at(at_source ? 1e-3 : 1 - 1e-3);
-  if (tg.dot(m - p) < 0) tg = -tg;
+  double y0;
+  const Vec2 p0 = q_.y_at(p.x(), branch_, &y0) ? Vec2(p.x(), y0) : p;
+  if (tg.dot(m - p0) < 0) tg = -tg;
   // The arc is x-monotone, so its travel direction never points back in x: a computed tangent
   // that does is a vertical tangent seen through rounding (the end point of a conic far from
   // the frame's origin is only known to ~sqrt(ulp) there). Its x-component would otherwise

@@ -778,6 +778,12 @@ InsertResult ReceiverMesh::insert(const Curve& c_in, const Generator& g, const I
     }
     c = c.sub(s, t);
   }
+  // An arc narrower in x than the snap distance lies within it of its chord (it is a graph over
+  // that x-range), and there its tangent and x-parameterisation are ill-conditioned: it is
+  // inserted as the chord, with the segments' snap rounding and exact crossings (a steep EEE
+  // arc 3e-8 long and 1.4e-9 wide among vertices 1e-8 apart was linked into the wrong face,
+  // builtin:office-10).
+  if (c.is_arc() && std::abs(c.target().x() - c.source().x()) <= eps_) c = Curve::segment(c.source(), c.target());
   if ((c.target() - c.source()).norm() <= eps_ ||
       !std::isfinite(c.source().x() + c.source().y() + c.target().x() + c.target().y()))
     return res;

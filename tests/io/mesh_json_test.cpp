@@ -249,7 +249,8 @@ void round_trip(Scene scene, const MeshingOptions& o, Checked& checked) {
 
 TEST(MeshJson, RoundTripAndArrangementOfTheFile) {
   Checked c;
-  const MeshingOptions o;  // D0, emitter and non-emitter EV: straight edges only
+  MeshingOptions o;  // D0, emitter and non-emitter EV: straight edges only (conics: the next test)
+  o.eeee = o.eee = false;
   for (const char* name : {"simple", "table", "cornell"}) round_trip(make_builtin_scene(name), o, c);
   EXPECT_GT(c.faces, 300);
   std::printf("%ld faces matched with the arrangement of the file's edges\n", c.faces);

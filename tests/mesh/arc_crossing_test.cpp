@@ -133,3 +133,91 @@ TEST(ArcCrossing, ArcsSharingAnEndDoNotCrossThere) {
 }
 
 }  // namespace
+
+namespace {
+
+// builtin:office-10's floor (10 x 2.8, snap distance 1.04e-8): an E_eEE arc 3.3e-8 long and only
+// 1.4e-9 wide in x, its start snapped to a vertex 1.1e-11 off its conic.
+const std::vector<Vec2> kOfficeTenFloor{{0, 0},
+                                        {0, -1.25},
+                                        {0, -2.5},
+                                        {0, -3.75},
+                                        {0, -5},
+                                        {0, -6.25},
+                                        {0, -7.5},
+                                        {0, -8.75},
+                                        {0, -10},
+                                        {2.7999999999999998, -10},
+                                        {2.7999999999999998, -7.5},
+                                        {2.7999999999999998, -5},
+                                        {2.7999999999999998, -2.5},
+                                        {2.7999999999999998, 0}};
+const Conic kOfficeTenArc{0.12884711436838539, 0.10706502449212467, 0, 1, -0.051876767589408818, -0.43948272122226956};
+const Curve kTinyArc =
+    Curve::arc(kOfficeTenArc, {0.3180261826482047, -6.0819607613459912}, {0.31802618128007909, -6.0819607944061209}, 1);
+
+// From the vertex, the arc runs to the left and down (its end is 3.3e-8 lower and 1.4e-9 to the
+// left; the conic's slope there is +24). The chord from the vertex to the arc's point 1e-3 along
+// pointed up: seen at the vertex's x the conic is 2.6e-10 above it, more than the arc falls over
+// 1e-3 of its length, so the tangent was turned upwards.
+TEST(ArcCrossing, TangentAtAnEndOffTheConicFollowsTheArc) {
+  const Curve piece = kTinyArc.sub({0.31802618265451688, -6.0819607614579585}, kTinyArc.target());
+  const Vec2 t = piece.tangent_out(true);
+  EXPECT_LT(t.y(), -0.99);
+  EXPECT_LT(t.x(), 0.0);
+  const Vec2 back = piece.tangent_out(false);
+  EXPECT_GT(back.y(), 0.99);
+}
+
+// A vertex 3.7e-9 from the arc's start lies 1.9e-9 beyond its other end in x: snapped to it, the
+// sub-arc ran along the conic outside the arc, and the lens it made with the segment had area
+// -8e-17. Narrower than the snap distance, the arc is inserted as its chord.
+TEST(ArcCrossing, ArcNarrowerThanTheSnapDistance) {
+  expect_valid_mesh(kOfficeTenFloor, {Curve::segment({0.31802617932907612, -6.0819607597992178},
+                                                     {0.31802618128007853, -6.0819607944061147}),
+                                      kTinyArc});
+}
+
+// The receiver's insertion sequence, shrunk to the 17 curves with which the same arc, linked in at
+// the cluster of vertices around its start, joined two different faces.
+TEST(ArcCrossing, OfficeTenInsertionSequence) {
+  expect_valid_mesh(
+      kOfficeTenFloor,
+      {
+          Curve::segment({0.39839482004420845, -6.0357335952897202}, {0.39673637023576713, -6.004202312069844}),
+          Curve::segment({0.35341756179493378, -6.0807717929892346}, {0.31802618128007976, -6.0819607613919526}),
+          Curve::segment({0.35341756179492018, -6.0807717929892355}, {0.35261315981016406, -6.0657752746640892}),
+          Curve::segment({0.35261315981020291, -6.0657752746640927}, {0.35068745196106643, -6.0298741784513261}),
+          Curve::segment({0.39839482004420235, -6.0357335952897202}, {0.38536962089050442, -6.0298741784513279}),
+          Curve::segment({0.35068745196104167, -6.0298741784513252}, {0.36802853642577338, -6.0298741784513252}),
+          Curve::segment({0.38536962089050242, -6.0298741784513066}, {0.36802853642577116, -6.0298741784513066}),
+          Curve::arc(
+              Conic{-0.35208272007715685, -0.015017743396831292, 0, 1, 0.056564015297255271, 0.069429642235374803},
+              {0.27506815757686276, -6.0621681639695435}, {0.27319727591851217, -6.0301433271884086}, 1),
+          Curve::arc(
+              Conic{-0.3520827200771568, -0.015017743396831288, 0, 1, 0.056564015297255257, 0.069429642235374858},
+              {0.27319727591850151, -6.0301433271882345}, {0.2681282478568523, -5.9433105629571035}, 1),
+          Curve::arc(Conic{0.034144706087908955, 0.05206038631589377, -0.0096154355424326859, 0.24998313090685395,
+                           -0.22767193264233052, -1},
+                     {0.26812824785696954, -5.9433105629589287}, {0.31120209120042963, -5.9609150055637556}, -1),
+          Curve::arc(Conic{-0.013900967707251001, -0.011245741353557156, -0.012678156371016961, -0.10285784325144608,
+                           -0.24356188099443607, -1},
+                     {0.27506815757688763, -6.0621681639697762}, {0.31802617932907618, -6.0819607597992178}, -1),
+          Curve::arc(Conic{-3.8525317321106458e-05, -0.012088810763797529, -0.024423259142238665, -0.075437630494478436,
+                           -0.31357850270041632, -1},
+                     {0.27853179188960686, -5.943680091758698}, {0.3332457680888492, -5.9509666229704345}, -1),
+          Curve::arc(Conic{3.8525317321106513e-05, 0.012088810763797539, 0.024423259142238661, 0.075437630494478491,
+                           0.31357850270041632, 1},
+                     {0.33324576808884876, -5.9509666229704345}, {0.38172361481822392, -5.9572133082031691}, 1),
+          Curve::arc(Conic{0.022444204025268491, 0.12967975730371967, 0.025267416133177595, 1, 0.32904313343105024,
+                           0.97337911504739272},
+                     {0.38172361481822437, -5.9572133082031753}, {0.39673637023576047, -6.0042023120698449}, 1),
+          Curve::arc(Conic{0.28757808097133869, -0.084569797820163758, 0, -1, 0.051256280119623639, 0.4288716956075283},
+                     {0.3071154978178563, -5.8884269991596687}, {0.30148416043840065, -5.9599115829924614}, 1),
+          Curve::arc(Conic{-0.128847114368386, -0.10706502449212471, 0, -1, 0.051876767589408818, 0.43948272122227017},
+                     {0.31802618128007865, -6.0819607944061316}, {0.31337799814499467, -6.1910797476006731}, 1),
+          kTinyArc,
+      });
+}
+
+}  // namespace
