@@ -206,6 +206,9 @@ struct Welder {
     int64_t c[3], n[3];
     for (int k = 0; k < 3; ++k) {
       const double f = p[k] / cell, fl = std::floor(f);
+      // A zero tolerance (a group of faces collapsed to one point) or a cell index beyond int64
+      // leaves no neighbour to weld to: only bit-identical repeats are one vertex (insert's map).
+      if (!(std::abs(fl) < 0x1p62)) return append(o, p);
       c[k] = static_cast<int64_t>(fl);
       n[k] = f - fl < 0.5 ? c[k] - 1 : c[k] + 1;
     }
@@ -223,14 +226,19 @@ struct Welder {
         }
       }
     }
-    const int64_t cx = c[0], cy = c[1], cz = c[2];
     if (best >= 0) return best;
+    const VertexId id = append(o, p);
+    auto [it, fresh] = head.try_emplace(key(o, c[0], c[1], c[2]), id);
+    next.back() = fresh ? -1 : it->second;
+    it->second = id;
+    return id;
+  }
+
+  VertexId append(ObjectId o, const Vec3& p) {
     const VertexId id = static_cast<VertexId>(vertices.size());
     vertices.push_back(p);
     owner.push_back(o);
-    auto [it, fresh] = head.try_emplace(key(o, cx, cy, cz), id);
-    next.push_back(fresh ? -1 : it->second);
-    it->second = id;
+    next.push_back(-1);
     return id;
   }
 };

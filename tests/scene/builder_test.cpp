@@ -244,6 +244,19 @@ TEST(MergeCoplanarFaces, FanDiscSquareAndLShapeBecomeOnePolygon) {
   }
 }
 
+// A weld tolerance of zero (an emitter group whose faces span a single point gets 0 as its
+// extent-relative tolerance) has no welding cells: bit-identical corners are still one vertex.
+TEST(MergeCoplanarFaces, ZeroWeldToleranceWeldsIdenticalCornersOnly) {
+  const auto q = down_square(0, 0, 1);
+  const auto m = merge_coplanar_faces({{q[0], q[1], q[2]}, {q[0], q[2], q[3]}}, 0.0);
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m[0].vertices.size(), 4u);
+  const auto apart = merge_coplanar_faces({{q[0], q[1], q[2]}, {q[0] + Vec3(1e-300, 0, 0), q[2], q[3]}}, 0.0);
+  EXPECT_EQ(apart.size(), 2u);  // a corner 1e-300 off is another vertex: the shared edge is gone
+  const Vec3 p{0.5, 0.5, 1};
+  EXPECT_NO_THROW(merge_coplanar_faces({{p, p, p}}, 0.0));  // collapsed to a point, as from a file
+}
+
 TEST(MergeCoplanarFaces, HolesPinchesFoldsAndOppositeWindingsStayApart) {
   std::vector<std::vector<Vec3>> ring;  // 8 squares around a missing centre: a hole
   for (int i = 0; i < 3; ++i)
