@@ -1,17 +1,22 @@
 // libFuzzer target: insertion into the receiver mesh (mesh/receiver_mesh.cpp, mesh/curve.cpp)
-// of random, often degenerate, segments and conic arcs, with validate() after every insertion
-// (§3.1). The bytes choose a receiver outline, its scale (1e-6 .. 1e6) and offset (up to 1e4
-// times its size from the origin; conics only within 10 sizes, not in the sliver), then up to 48 curves: segments
-// between lattice points (so collinear, coincident, T-junction and through-vertex cases are common), existing vertices,
-// points a hair off the lattice, pieces of existing edges' supports; ellipses, parabolas and
-// hyperbolas split into x-monotone arcs; conic arcs between two points of an ellipse.
-// Findings: validate() failing, any exception, face areas not summing to the receiver's area,
-// a face's interior point not locating back to it, sanitizer reports.
+// of random, often degenerate, segments and conic arcs (§3.1), with validate_changes() after every
+// insertion and validate() at the end. The bytes choose a receiver outline, its scale
+// (1e-6 .. 1e6) and offset (up to 1e4 times its size from the origin; conics only within 10
+// sizes, not in the sliver), then up to 48 curves: segments between lattice points (so collinear,
+// coincident, T-junction and through-vertex cases are common), existing vertices, points a hair
+// off the lattice, pieces of existing edges' supports; ellipses, parabolas and hyperbolas split
+// into x-monotone arcs; conic arcs between two points of an ellipse. Findings: validation
+// failing, any exception, face areas not summing to the receiver's area, a face's interior point
+// not locating back to it, sanitizer reports. PENUMBRA_FUZZ_VALIDATE=full runs validate() after
+// every insertion instead (the rate before validate_changes()), =both runs both and makes any
+// disagreement a finding (as the replay test always does).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -52,9 +57,15 @@ std::vector<Vec2> outline(int kind) {
 
 }  // namespace
 
+// Which validation runs after each insertion (validate() always runs at the end).
+enum class StepValidation { Changes, Full, Both };
+// Called after each insertion, before its validation (the replay test corrupts the mesh there).
+using MeshStepHook = std::function<void(ReceiverMesh&, int step)>;
+
 // segments_only: the campaign on the exact, segment-only part (PENUMBRA_FUZZ_SEGMENTS=1 under
 // libFuzzer; its findings are kept in fuzz_inputs/fuzz_mesh_segments/).
-int fuzz_mesh_run(const uint8_t* data, size_t size, bool segments_only) {
+int fuzz_mesh_run(const uint8_t* data, size_t size, bool segments_only, StepValidation how = StepValidation::Both,
+                  const MeshStepHook& after_insert = {}) {
   Bytes in{data, size};
   const int kind = in.u8();
   const double scale = std::pow(10.0, int(in.u8() % 13) - 6);
@@ -162,10 +173,17 @@ int fuzz_mesh_run(const uint8_t* data, size_t size, bool segments_only) {
       try {
         m.insert(curves[i], g, m.last_hint());
       } catch (const std::exception& e) { finding("step " + std::to_string(step) + ": insert threw: " + e.what()); }
-      const std::string err = m.validate();
+      if (after_insert) after_insert(m, step);
+      // What the insertion changed, after each (the same answer as validate() on a mesh that
+      // was valid before it), and the whole mesh once at the end.
+      const std::string err = how == StepValidation::Full ? m.validate() : m.validate_changes();
       if (!err.empty()) finding("step " + std::to_string(step) + ": invalid mesh after insert: " + err);
+      if (how == StepValidation::Both)
+        if (const std::string full = m.validate(); !full.empty())
+          finding("step " + std::to_string(step) + ": validate_changes() passed a mesh validate() rejects: " + full);
     }
   }
+  if (const std::string err = m.validate(); !err.empty()) finding("invalid mesh at the end: " + err);
   // The faces tile the receiver, and each face's interior point is inside it.
   double total = 0, outline_area = 0;
   for (size_t i = 0; i < ol.size(); ++i) {
@@ -207,6 +225,12 @@ int fuzz_mesh_segments_one(const uint8_t* data, size_t size) { return fuzz_mesh_
 #ifndef PENUMBRA_FUZZ_REPLAY
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const bool segments_only = std::getenv("PENUMBRA_FUZZ_SEGMENTS") != nullptr;
-  return fuzz_mesh_run(data, size, segments_only);
+  static const StepValidation how = [] {
+    const char* v = std::getenv("PENUMBRA_FUZZ_VALIDATE");
+    if (v && std::strcmp(v, "full") == 0) return StepValidation::Full;
+    if (v && std::strcmp(v, "both") == 0) return StepValidation::Both;
+    return StepValidation::Changes;
+  }();
+  return fuzz_mesh_run(data, size, segments_only, how);
 }
 #endif

@@ -73,6 +73,9 @@ void ReceiverMesh::init(const std::vector<Vec2>& outline_in) {
   ccbs_[outside].rep = 1;
   ccbs_[outside].size = n;
   if (!validate().empty()) throw std::invalid_argument("ReceiverMesh: outline is not a simple polygon: " + validate());
+  checked_vertices_ = num_vertices();
+  checked_edges_ = num_edges();
+  checked_faces_ = num_faces();
 }
 
 int ReceiverMesh::new_vertex(const Vec2& p) {
@@ -87,6 +90,11 @@ int ReceiverMesh::new_edge(const Curve& c, const GeneratorList& g) {
   hes_.emplace_back();
   edge_stamp_.push_back(0);
   return int(edges_.size()) - 1;
+}
+
+void ReceiverMesh::set_curve(int e, const Curve& c) {
+  edges_[e].curve = c;
+  edges_[e].iydx = std::numeric_limits<double>::quiet_NaN();
 }
 
 int ReceiverMesh::new_ccb(int face, bool outer) {
@@ -365,7 +373,8 @@ int ReceiverMesh::split_edge(int e, const Vec2& x) {
   const Curve c = edges_[e].curve;
   const GeneratorList g = edges_[e].gens;
   const int e2 = new_edge(c.sub(x, c.target()), g);
-  edges_[e].curve = c.sub(c.source(), x);
+  set_curve(e, c.sub(c.source(), x));
+  touched_edges_.push_back(e);
   const int h = 2 * e, tw = 2 * e + 1, h2 = 2 * e2, t2 = 2 * e2 + 1;
   const int t = hes_[tw].origin;
   const int hn = hes_[h].next, tp = hes_[tw].prev;
@@ -1077,6 +1086,7 @@ void ReceiverMesh::place(const Curve& c, const Generator& g, const std::vector<C
     }
     if (overlap >= 0) {
       merge_generators(edges_[overlap >> 1].gens, gl);
+      touched_edges_.push_back(overlap >> 1);
       ++res.merged;
       ++stats_.merged_pieces;
       last = overlap;
@@ -1169,8 +1179,9 @@ double ReceiverMesh::area(FaceHandle f) const {
   for (HalfedgeHandle h : boundary_halfedges(f)) {
     const Curve& c = edges_[h.i >> 1].curve;
     const double dx = c.target().x() - c.source().x();
-    const double I =
-        c.is_segment() ? 0.5 * ((c.source().y() - y0) + (c.target().y() - y0)) * dx : c.integral_y_dx() - y0 * dx;
+    const double I = c.is_segment()                      ? 0.5 * ((c.source().y() - y0) + (c.target().y() - y0)) * dx
+                     : std::isnan(edges_[h.i >> 1].iydx) ? c.integral_y_dx() - y0 * dx
+                                                         : edges_[h.i >> 1].iydx - y0 * dx;
     a -= (h.i & 1) ? -I : I;
   }
   return a;
@@ -1251,7 +1262,42 @@ std::vector<std::vector<Vec2>> ReceiverMesh::boundary_polylines(FaceHandle f, in
 }
 
 // ============================================================ validation
-std::string ReceiverMesh::validate() const {
+std::string ReceiverMesh::validate() const { return validate_in(ValidationScope()); }
+
+std::string ReceiverMesh::validate_changes() {
+  ValidationScope scope;
+  scope.all = false;
+  std::vector<char> seen_v(verts_.size()), seen_e(edges_.size()), seen_f(faces_.size());
+  auto add = [](std::vector<int>& list, std::vector<char>& seen, int i) {
+    if (i >= 0 && i < int(seen.size()) && !seen[i]) {
+      seen[i] = 1;
+      list.push_back(i);
+    }
+  };
+  auto add_edge = [&](int e) {
+    add(scope.edges, seen_e, e);
+    for (int h : {2 * e, 2 * e + 1}) {
+      add(scope.vertices, seen_v, hes_[h].origin);
+      if (hes_[h].ccb >= 0 && hes_[h].ccb < int(ccbs_.size())) add(scope.faces, seen_f, ccbs_[hes_[h].ccb].face);
+    }
+  };
+  for (int e = checked_edges_; e < num_edges(); ++e) add_edge(e);
+  for (int e : touched_edges_) add_edge(e);
+  for (int v = checked_vertices_; v < num_vertices(); ++v) add(scope.vertices, seen_v, v);
+  for (int f = checked_faces_; f < num_faces(); ++f) add(scope.faces, seen_f, f);
+  for (EdgeRec& r : edges_)
+    if (r.curve.is_arc() && std::isnan(r.iydx)) r.iydx = r.curve.integral_y_dx();
+  std::string err = validate_in(scope);
+  if (err.empty()) {
+    checked_vertices_ = num_vertices();
+    checked_edges_ = num_edges();
+    checked_faces_ = num_faces();
+    touched_edges_.clear();
+  }
+  return err;
+}
+
+std::string ReceiverMesh::validate_in(const ValidationScope& scope) const {
   std::ostringstream err;
   const int H = int(hes_.size()), V = int(verts_.size()), E = int(edges_.size());
   // Half-edge links.
@@ -1317,29 +1363,61 @@ std::string ReceiverMesh::validate() const {
     return err.str();
   }
   if (faces_[0].outer >= 0) return "unbounded face has an outer boundary";
-  for (int f = 1; f < int(faces_.size()); ++f) {
+  auto all_or = [&](const std::vector<int>& listed, int n) {
+    std::vector<int> r;
+    if (!scope.all) return listed;
+    r.resize(n);
+    std::iota(r.begin(), r.end(), 0);
+    return r;
+  };
+  for (int f = 1; f < int(faces_.size()); ++f) {  // linear: validate_changes() caches arcs' integrals
     const FaceRec& F = faces_[f];
     if (F.outer < 0 || ccbs_[F.outer].face != f) {
       err << "face " << f << " without outer boundary";
       return err.str();
-    }
-    for (int c : F.inner) {
-      if (ccbs_[c].face != f) {
-        err << "face " << f << " lists foreign hole " << c;
-        return err.str();
-      }
-      if (winding(ccbs_[F.outer].rep, verts_[hes_[ccbs_[c].rep].origin].p) == 0) {
-        err << "hole " << c << " of face " << f << " lies outside its outer boundary";
-        return err.str();
-      }
     }
     if (!(area(FaceHandle(f)) > 0)) {
       err << "face " << f << " has area " << area(FaceHandle(f));
       return err.str();
     }
   }
+  std::vector<Box2> hole_box;
+  for (int f : all_or(scope.faces, int(faces_.size()))) {
+    if (f == 0) continue;
+    const FaceRec& F = faces_[f];
+    hole_box.assign(F.inner.size(), Box2());
+    for (size_t i = 0; i < F.inner.size(); ++i) {
+      int h = ccbs_[F.inner[i]].rep;
+      do {
+        const Box2 b = edges_[h >> 1].curve.bbox();
+        hole_box[i].extend(b.lo);
+        hole_box[i].extend(b.hi);
+        h = hes_[h].next;
+      } while (h != ccbs_[F.inner[i]].rep);
+    }
+    for (size_t i = 0; i < F.inner.size(); ++i) {
+      const int c = F.inner[i];
+      if (ccbs_[c].face != f) {
+        err << "face " << f << " lists foreign hole " << c;
+        return err.str();
+      }
+      const Vec2& p = verts_[hes_[ccbs_[c].rep].origin].p;
+      if (winding(ccbs_[F.outer].rep, p) == 0) {
+        err << "hole " << c << " of face " << f << " lies outside its outer boundary";
+        return err.str();
+      }
+      // Holes are disjoint components of the boundary, so a vertex of one lies on no other; one
+      // inside another hole's cycle belongs to the face that cycle bounds (a hole that a face
+      // split failed to move).
+      for (size_t j = 0; j < F.inner.size(); ++j)
+        if (j != i && hole_box[j].overlaps(Box2{p, p}) && winding(ccbs_[F.inner[j]].rep, p) != 0) {
+          err << "hole " << c << " of face " << f << " lies inside its hole " << F.inner[j];
+          return err.str();
+        }
+    }
+  }
   // Vertices: outgoing half-edge, rotation order, tags.
-  for (int v = 0; v < V; ++v) {
+  for (int v : all_or(scope.vertices, V)) {
     const int o0 = verts_[v].out;
     if (o0 < 0 || hes_[o0].origin != v) {
       err << "vertex " << v << " has no valid outgoing half-edge";
@@ -1377,9 +1455,12 @@ std::string ReceiverMesh::validate() const {
       return err.str();
     }
   }
-  // Edges: generators, inside the receiver, no crossings.
+  // Edges: generators, inside the receiver, no crossings. Each pair of nearby edges once: in a
+  // scope, a pair of two listed edges from the lower one.
+  std::vector<char> listed(scope.all ? 0 : E);
+  for (int e : scope.edges) listed[e] = 1;
   std::vector<CurveHit> hits;
-  for (int e = 0; e < E; ++e) {
+  for (int e : all_or(scope.edges, E)) {
     if (!generators_canonical(edges_[e].gens)) {
       err << "edge " << e << " generator list not canonical";
       return err.str();
@@ -1398,7 +1479,7 @@ std::string ReceiverMesh::validate() const {
     std::sort(near.begin(), near.end());
     near.erase(std::unique(near.begin(), near.end()), near.end());
     for (int e2 : near) {
-      if (e2 <= e) continue;
+      if (e2 == e || ((scope.all || listed[e2]) && e2 < e)) continue;
       hits.clear();
       intersect(c, edges_[e2].curve, hits);
       for (const auto& hit : hits) {
@@ -1413,16 +1494,18 @@ std::string ReceiverMesh::validate() const {
           return err.str();
         }
       }
-      if (c.is_segment() && edges_[e2].curve.is_segment()) {
-        for (int h : {2 * e2, 2 * e2 + 1}) {
-          const Vec2& w = verts_[hes_[h].origin].p;
-          if (w == c.source() || w == c.target()) continue;
-          if (orient2d(c.source(), c.target(), w) == 0 && c.distance(w, nullptr) == 0) {
-            err << "vertex " << hes_[h].origin << " lies inside edge " << e;
-            return err.str();
+      if (c.is_segment() && edges_[e2].curve.is_segment())
+        for (const auto& [a, b] : {std::pair{e, e2}, std::pair{e2, e}}) {  // an end of b inside a
+          const Curve& ca = edges_[a].curve;
+          for (int h : {2 * b, 2 * b + 1}) {
+            const Vec2& w = verts_[hes_[h].origin].p;
+            if (w == ca.source() || w == ca.target()) continue;
+            if (orient2d(ca.source(), ca.target(), w) == 0 && ca.distance(w, nullptr) == 0) {
+              err << "vertex " << hes_[h].origin << " lies inside edge " << a;
+              return err.str();
+            }
           }
         }
-      }
     }
   }
   // Euler: V - E + F = 1 + (connected components), F counting the unbounded face.

@@ -22,6 +22,7 @@
 #pragma once
 #include <compare>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -136,6 +137,8 @@ struct ReceiverMeshOptions {
 };
 
 class ReceiverMesh {
+  friend struct ReceiverMeshTestAccess;  // tests/mesh: meshes corrupted on purpose for validate()
+
  public:
   using Options = ReceiverMeshOptions;
 
@@ -216,6 +219,16 @@ class ReceiverMesh {
   // order at vertices, no crossing edges, edges inside the receiver, Euler relation, canonical
   // generator lists. Returns "" when valid, else a description of the first failure.
   std::string validate() const;
+  // The same answer as validate() on a mesh that was valid at the previous
+  // validate_changes() (or at construction), in time proportional to the change: the linear
+  // checks (links, CCB sizes and orientation, face areas, Euler) run on the whole mesh, the local
+  // ones (rotation at vertices, crossings and touching of edges, holes of a face, edges and
+  // vertices inside the receiver, curve ends, generator lists and tags) on what changed since —
+  // new edges and vertices, split edges, edges whose generators merged, the vertices at their
+  // ends and the faces on their sides — which is all an insertion can change them on. Caches
+  // the arcs' ∮ y dx for area(). For callers that validate after every insertion (the fuzzer);
+  // they should still run validate() once at the end.
+  std::string validate_changes();
 
  private:
   struct VertexRec {
@@ -229,6 +242,9 @@ class ReceiverMesh {
   struct EdgeRec {
     Curve curve;
     GeneratorList gens;
+    // curve.integral_y_dx() of an arc once validate_changes() has computed it (NaN: not yet);
+    // area() uses it, so repeated validation integrates each arc once.
+    double iydx = std::numeric_limits<double>::quiet_NaN();
   };
   struct CcbRec {
     int rep = -1, face = -1, size = 0, slot = -1;
@@ -276,6 +292,14 @@ class ReceiverMesh {
   // topology primitives
   int new_vertex(const Vec2& p);
   int new_edge(const Curve& c, const GeneratorList& g);
+  void set_curve(int e, const Curve& c);
+  // validate()'s checks; the local ones only on the listed vertices, edges and faces unless
+  // `all` (validate_changes()).
+  struct ValidationScope {
+    bool all = true;
+    std::vector<int> vertices, edges, faces;
+  };
+  std::string validate_in(const ValidationScope& scope) const;
   int new_ccb(int face, bool outer);
   int new_face(int from);
   void remove_inner(int ccb);
@@ -328,6 +352,10 @@ class ReceiverMesh {
   int stamp_ = 0;
   InsertHint last_hint_;
   MeshStats stats_;
+  // What changed since the last validate_changes(): vertices, edges and faces from these
+  // indices on are new; touched_edges_ were split (a new curve) or had generators merged in.
+  int checked_vertices_ = 0, checked_edges_ = 0, checked_faces_ = 0;
+  std::vector<int> touched_edges_;
 };
 
 }  // namespace penumbra

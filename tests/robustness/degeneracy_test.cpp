@@ -137,12 +137,12 @@ Scene thin_slivers() {
   return b.build();
 }
 
-// A receiver 1e-5 across in a scene 10 across (1e-6 of its diagonal), in the penumbra of a
-// blocker whose shadow boundaries cross it.
+// A receiver 6e-6 across (diagonal 8.5e-6) in a scene of diagonal 10.1: 8.4e-7 of it, in the
+// penumbra of a blocker whose shadow boundaries cross it.
 Scene tiny_receiver() {
   SceneBuilder b = base("tiny-receiver");
   add_plate(b, "blocker", {{0.2, 0.2, 1.0}, {0.8, 0.21, 1.0}, {0.79, 0.8, 1.0}, {0.21, 0.79, 1.0}});
-  const double h = 0.5e-5;
+  const double h = 0.3e-5;
   // On the trace of the wedge from light vertex (0, 0, 2) through the middle of the blocker's
   // edge (0.2, 0.2, 1) - (0.21, 0.79, 1): (0.205, 0.495, 1) seen from the vertex, at z = 0.3.
   const Vec3 c(0.205 * 1.7, 0.495 * 1.7, 0.3);

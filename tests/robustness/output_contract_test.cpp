@@ -109,6 +109,37 @@ TEST(OutputContract, AWriteFailingHalfWayLeavesNothing) {
   }
 }
 
+// Bad input (a scene file with an infinite coordinate, a points file with a bad line, a bad
+// light path) makes every command that writes files fail with the one-line message, before any
+// output exists: no image, mesh, SVG, glTF, CSV, report, stats file or frame is left behind.
+TEST(OutputContract, BadInputLeavesNoOutput) {
+  const std::string d = fresh_dir("bad-input");
+  write_file(d + "/bad.json",
+             R"({"objects": [{"name": "floor", "polygons": [[[-2,-2,0],[3,-2,0],[3,3,1e999],[-2,3,0]]]}], )"
+             R"("emitters": [{"name": "lamp", "polygon": [[0,0,2],[0,1,2],[1,1,2],[1,0,2]], "radiance": 5}]})");
+  write_file(d + "/points.csv", "x,y,z,nx,ny,nz\n0,0,0,0,0,1\n0,0,zero,0,0,1\n");
+  write_file(d + "/good.csv", "x,y,z,nx,ny,nz\n0.2,0.3,0,0,0,1\n");
+  const std::vector<std::string> inputs = {"bad.json", "points.csv", "good.csv"};
+  const std::string bad = d + "/bad.json", st = " --stats " + d + "/stats.json";
+  for (const auto& [args, name] : std::vector<std::pair<std::string, std::string>>{
+           {"render " + bad + " --width 8 --height 8 -o " + d + "/out.png" + st, "bad.json"},
+           {"mesh " + bad + " -o " + d + "/mesh.json --svg " + d + st, "bad.json"},
+           {"bake " + bad + " -o " + d + "/out.glb" + st, "bad.json"},
+           {"animate " + bad + " --path 0,0,0 --frames 2 --width 8 --height 8 -o " + d + "/frame-%d.png" + st,
+            "bad.json"},
+           {"verify " + bad + " --json " + d + "/report.json", "bad.json"},
+           {"irradiance " + bad + " --points " + d + "/good.csv -o " + d + "/out.csv", "bad.json"},
+           {"irradiance builtin:simple --points " + d + "/points.csv -o " + d + "/out.csv", "points.csv"},
+           {"animate builtin:simple --path 0,0,zero --frames 2 --width 8 --height 8 -o " + d + "/frame-%d.png" + st,
+            "zero"},
+       }) {
+    SCOPED_TRACE(args);
+    const RunResult r = run_limited(args, d, 0);
+    expect_one_line_naming(r, name);
+    EXPECT_EQ(stray_files(d, inputs), std::vector<std::string>{});
+  }
+}
+
 TEST(OutputContract, DevicesAreWrittenInPlace) {
   const std::string d = fresh_dir("device");
   const RunResult r = run_limited("mesh builtin:simple --stats /dev/null", d, 0);
