@@ -28,6 +28,9 @@ find_package(nlohmann_json REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(Threads REQUIRED)
+# SLEEF (libsleef-dev): vectorised atan2 within 1 ulp for Eq. 1 per pixel sample.
+find_path(SLEEF_INCLUDE_DIR sleef.h REQUIRED)
+find_library(SLEEF_LIBRARY sleef REQUIRED)
 
 add_library(penumbra_warnings INTERFACE)
 target_compile_options(penumbra_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
@@ -44,17 +47,20 @@ endif()
 file(GLOB_RECURSE PENUMBRA_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER PENUMBRA_SOURCES EXCLUDE REGEX ".*/src/cli/main\\.cpp$")
 add_library(penumbra_lib STATIC ${PENUMBRA_SOURCES})
-target_include_directories(penumbra_lib PUBLIC src /usr/include/stb)
+target_include_directories(penumbra_lib PUBLIC src /usr/include/stb PRIVATE ${SLEEF_INCLUDE_DIR})
 target_link_libraries(penumbra_lib
   PUBLIC Eigen3::Eigen CGAL::CGAL TBB::tbb nlohmann_json::nlohmann_json
          embree OpenEXR::OpenEXR tinyobjloader::tinyobjloader Threads::Threads
          penumbra_sanitizers
-  PRIVATE penumbra_warnings)
+  PRIVATE penumbra_warnings ${SLEEF_LIBRARY})
 # CGAL's exact kernels need correct rounding.
 target_compile_options(penumbra_lib PUBLIC -frounding-math)
 # The static filters of the exact predicates bound the error of separately rounded products: a
 # fused multiply-add would break the bound (geometry/predicates.h).
 set_source_files_properties(src/geometry/predicates.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# Eq. 1's edge sum in AVX2, called only where the CPU has it (backprojection/eq1_terms.h); no
+# contraction, so it rounds as the SSE2 path does.
+set_source_files_properties(src/backprojection/eq1_terms_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=off")
 
 add_executable(penumbra src/cli/main.cpp)
 target_link_libraries(penumbra PRIVATE penumbra_lib penumbra_warnings)

@@ -40,7 +40,7 @@ python3 - "$OUT" "$RUNS" "$FRAMES" "$SIZE" "$SPP" "${SCENES[@]}" <<'PY'
 import json, statistics, sys
 out, runs, frames, size, spp, scenes = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5], sys.argv[6:]
 print(f"{size}x{size}, {spp} spp, mesh, 2 threads, mean over {frames} frames per run, median of {runs} runs (ms)")
-phases = [("wedges_s", "wedges"), ("cast_s", "cast"), ("insert_s", "insert"), ("backprojection_s", "bp"),
+phases = [("wedges_s", "wedges"), ("cast_s", "cast"), ("insert_s", "insert"), ("eee_s", "eee"), ("backprojection_s", "bp"),
           ("receivers_s", "rest"), ("shading_s", "shading"), ("total_without_writing_s", "frame"),
           ("cpu_without_writing_s", "CPU/frame")]
 print("| scene | binary | " + " | ".join(p[1] for p in phases) + " | fps | same frames |")

@@ -4,7 +4,7 @@
 set -euo pipefail
 PKGS=(build-essential cmake g++ libembree-dev libtbb-dev libcgal-dev libboost-dev libgmp-dev libmpfr-dev
       libeigen3-dev libtinyobjloader-dev nlohmann-json3-dev libcli11-dev libopenexr-dev
-      libstb-dev libtinygltf-dev libgtest-dev googletest libbenchmark-dev
+      libstb-dev libtinygltf-dev libgtest-dev googletest libbenchmark-dev libsleef-dev
       clang libclang-rt-14-dev  # clang + its runtimes: the libFuzzer targets in fuzz/
       chromium)                 # headless Chromium: the viewer's screenshot test
 # node and npm: Debian's packages unless some node is already installed (the viewer and its tests).

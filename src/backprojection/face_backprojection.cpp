@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "backprojection/eq1_terms.h"
 #include "geometry/predicates.h"
 
 namespace penumbra {
@@ -209,7 +210,7 @@ double BackprojectionEvaluator::factor(const FaceBackprojection& bp, const Vec3&
   if (!(em.normal.dot(P) - em.offset > 0) || bp.empty()) return 0.0;
   positions(bp, P, s);
   const double h = n.dot(P);
-  double sum = 0.0;
+  s.x2.clear(), s.xn.clear(), s.ac.clear();
   for (int k = 0; k < bp.loops(); ++k) {
     const int b = bp.loop_begin(k), e = bp.loop_end[k];
     // Horizon clip (Sutherland–Hodgman against n.x >= n.P), as geometry/irradiance.cpp.
@@ -227,11 +228,13 @@ double BackprojectionEvaluator::factor(const FaceBackprojection& bp, const Vec3&
       const Vec3 a = s.clip[i] - P;
       const Vec3 c = s.clip[(i + 1) % m] - P;
       const Vec3 x = c.cross(a);
-      const double xn = x.norm();
-      if (!(xn > 0)) continue;
-      sum += std::atan2(xn, a.dot(c)) * (x.dot(n) / xn);
+      const double x2 = x.squaredNorm();
+      if (!(x2 > 0)) continue;  // |x| = 0: P collinear with the edge, no plane, no contribution
+      s.x2.push_back(x2), s.xn.push_back(x.dot(n)), s.ac.push_back(a.dot(c));
     }
   }
+  // The terms atan2(|x|, a.c) (x.n / |x|), several edges at a time (eq1_terms.h).
+  const double sum = eq1_edge_sum(s.x2.data(), s.xn.data(), s.ac.data(), s.x2.size());
   return 0.5 * sum;
 }
 

@@ -1115,11 +1115,20 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
     }
   };
 
+  // Largest receivers first: one large mesh started last would set the wall time alone. Each
+  // receiver's lists depend on it alone, so the order changes only the schedule.
+  std::vector<size_t> order(recs.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return recs[a].mesh->num_faces() > recs[b].mesh->num_faces(); });
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, recs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t i = r.begin(); i < r.end(); ++i) run_receiver(i);
-    });
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, order.size(), 1),
+        [&](const tbb::blocked_range<size_t>& r) {
+          for (size_t i = r.begin(); i < r.end(); ++i) run_receiver(order[i]);
+        },
+        tbb::simple_partitioner());
   });
   // Intern serially, in receiver order (deterministic indices).
   for (size_t ri = 0; ri < recs.size(); ++ri) {

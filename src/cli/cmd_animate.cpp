@@ -23,6 +23,7 @@ nlohmann::json phases_json(const FrameStats& f, double writing_s) {
           {"wedges_s", f.wedges_s},
           {"cast_s", f.cast_s},
           {"insert_s", f.insert_s},
+          {"eee_s", f.eee_s},
           {"backprojection_s", f.backprojection_s},
           {"shading_s", f.shading_s},
           {"unmoved_lights_s", f.unmoved_s},
@@ -126,7 +127,8 @@ void add_animate_command(CommandLine& cli) {
                      {"unmoved_built", fs.unmoved_built}};
       frames.push_back(f);
       sum.move_s += fs.move_s, sum.receivers_s += fs.receivers_s, sum.wedges_s += fs.wedges_s, sum.cast_s += fs.cast_s;
-      sum.insert_s += fs.insert_s, sum.backprojection_s += fs.backprojection_s, sum.shading_s += fs.shading_s;
+      sum.insert_s += fs.insert_s, sum.eee_s += fs.eee_s, sum.backprojection_s += fs.backprojection_s,
+          sum.shading_s += fs.shading_s;
       sum.unmoved_s += fs.unmoved_s;
       sum.total_s += fs.total_s, sum.cpu_s += fs.cpu_s, writing_sum += writing_s;
     }
@@ -134,7 +136,8 @@ void add_animate_command(CommandLine& cli) {
     const double n = anim.frames();
     FrameStats mean;
     mean.move_s = sum.move_s / n, mean.receivers_s = sum.receivers_s / n, mean.wedges_s = sum.wedges_s / n;
-    mean.cast_s = sum.cast_s / n, mean.insert_s = sum.insert_s / n, mean.backprojection_s = sum.backprojection_s / n;
+    mean.cast_s = sum.cast_s / n, mean.insert_s = sum.insert_s / n, mean.eee_s = sum.eee_s / n,
+    mean.backprojection_s = sum.backprojection_s / n;
     mean.shading_s = sum.shading_s / n, mean.total_s = sum.total_s / n, mean.cpu_s = sum.cpu_s / n;
     mean.unmoved_s = sum.unmoved_s / n;
     if (!o->stats.empty()) {

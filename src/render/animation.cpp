@@ -179,9 +179,12 @@ Image Animation::frame(int i, FrameStats* stats) const {
     est = make_mesh_estimator(moved, layers, ro.threads);
     st.mesh = mesh.mesh_stats;
     st.bp = mesh.bp_stats;
-    st.wedges_s = st.mesh.time_wedges_s, st.cast_s = st.mesh.time_cast_s, st.insert_s = st.mesh.time_insert_s;
+    st.wedges_s = st.mesh.time_wedges_s + st.mesh.time_nonemitter_ev_s;
+    st.cast_s = st.mesh.time_cast_s, st.insert_s = st.mesh.time_insert_s;
+    const EeeCounts& eee = st.mesh.eee;
+    st.eee_s = eee.time_eeee_s + eee.time_eee_identify_s + eee.time_cast_s + eee.time_insert_s;
     st.backprojection_s = st.bp.time_s;
-    st.receivers_s = std::max(0.0, since(t) - st.wedges_s - st.cast_s - st.insert_s - st.backprojection_s);
+    st.receivers_s = std::max(0.0, since(t) - st.wedges_s - st.cast_s - st.insert_s - st.eee_s - st.backprojection_s);
   }
   t = Clock::now();
   if (ro.method != "mesh") est = make_estimator(ro.method, moved, *tracer_, ro.spp);

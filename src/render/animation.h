@@ -61,13 +61,15 @@ struct FrameStats {
   Vec3 offset = Vec3::Zero();
   double move_s = 0;       // the scene with the emitter moved
   double receivers_s = 0;  // mesh: the rest (receiver records, emitter-plane traces, the estimator's face index)
-  double wedges_s = 0, cast_s = 0, insert_s = 0;  // mesh: paper §3.2
-  double backprojection_s = 0;                    // mesh: the faces' backprojections and classes (§4.1)
-  double shading_s = 0;                           // estimator set-up and the pixel loop over the cached hits
-  double total_s = 0;                             // all of the above
-  double cpu_s = 0;                               // process CPU time over the frame, all threads (std::clock)
-  MeshingStats mesh;                              // mesh: the moved emitter's meshes
-  BackprojectionStats bp;                         // mesh: their backprojections
+  // mesh: paper §3.2 — the EV wedges found (emitter and non-emitter), cast and inserted.
+  double wedges_s = 0, cast_s = 0, insert_s = 0;
+  double eee_s = 0;             // mesh: the E_eEE and EEE surfaces found, cast and inserted (§3.3)
+  double backprojection_s = 0;  // mesh: the faces' backprojections and classes (§4.1)
+  double shading_s = 0;         // estimator set-up and the pixel loop over the cached hits
+  double total_s = 0;           // all of the above
+  double cpu_s = 0;             // process CPU time over the frame, all threads (std::clock)
+  MeshingStats mesh;            // mesh: the moved emitter's meshes
+  BackprojectionStats bp;       // mesh: their backprojections
   RenderStats render;
   // mesh, several emitters: the unmoved emitters' meshes, kept from an earlier frame, or built
   // in this one (unmoved_built, unmoved_s; again whenever the scene's bounds change, since the
