@@ -547,15 +547,25 @@ void seg_seg(const Curve& a, const Curve& b, std::vector<CurveHit>& out) {
   out.push_back({ua, ub, X});
 }
 
+// Whether X, a point of c's conic, lies on the arc c: within its x-range (or within `slack` of
+// an end) and on its branch. A point's branch is the sign of dF/dy = 2c y + b x + e (y_at's root y has
+// 2c y + b x + e = branch * sqrt(disc)), well defined everywhere off a vertical tangent and zero
+// on it; points within `slack` of the tangent in y count for both branches.
 bool on_arc(const Curve& c, const Vec2& X, double slack) {
-  if (X.x() < c.xmin() - slack || X.x() > c.xmax() + slack) return false;
+  // Beyond the x-range only within `slack` of the end point itself: near a vertical tangent a
+  // slack in x is a far larger one in y (a point of the conic 2.5e-9 beyond an arc's end in x lay
+  // 5e-5 from it, and a segment's crossing there was taken for the arc's: found by fuzz_mesh).
+  if (X.x() < c.xmin() || X.x() > c.xmax()) {
+    const bool fwd = c.source().x() <= c.target().x();
+    const Vec2& end = (X.x() < c.xmin()) == fwd ? c.source() : c.target();
+    if (!((X - end).norm() <= slack)) return false;
+  }
   const Conic& q = c.conic();
   if (q.c == 0) return true;
-  double y1, y2;
-  const double x = std::clamp(X.x(), c.xmin(), c.xmax());
-  if (!q.y_at(x, c.branch(), &y1)) return false;
-  if (!q.y_at(x, -c.branch(), &y2)) return true;
-  return std::abs(y1 - X.y()) <= std::abs(y2 - X.y());
+  const double dfdy = 2 * q.c * X.y() + q.b * X.x() + q.e;
+  const double tol =
+      2 * std::abs(q.c) * slack + 1e-12 * (std::abs(2 * q.c * X.y()) + std::abs(q.b * X.x()) + std::abs(q.e));
+  return c.branch() * dfdy >= -tol;
 }
 
 double arc_param(const Curve& c, const Vec2& X) {

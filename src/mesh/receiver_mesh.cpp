@@ -16,6 +16,13 @@ namespace {
 // A walk step scans every boundary half-edge of the current face; in faces larger than this
 // (e.g. the receiver's big face with many shadow holes) ray shooting through the grid is cheaper.
 constexpr int kWalkMaxHalfedges = 96;
+// Whether a and b (curves joining the same two vertices) lie within r of each other, judged at
+// interior points of each.
+bool within_each_other(const Curve& a, const Curve& b, double r) {
+  for (int i = 1; i < 8; ++i)
+    if (a.distance(b.point_at(i / 8.0), nullptr) > r || b.distance(a.point_at(i / 8.0), nullptr) > r) return false;
+  return true;
+}
 double signed_area(const std::vector<Vec2>& p) {
   double a = 0;
   for (size_t i = 0; i < p.size(); ++i) a += cross2(p[i], p[(i + 1) % p.size()]);
@@ -1067,16 +1074,27 @@ void ReceiverMesh::place(const Curve& c, const Generator& g, const std::vector<C
     if (u == v) continue;
     add_tag(u, g.surface);
     add_tag(v, g.surface);
-    const Curve piece = c.sub(verts_[u].p, verts_[v].p);
-    // Overlap: an existing edge u-v on the same support.
+    Curve piece = c.sub(verts_[u].p, verts_[v].p);
+    // A piece of an arc narrower in x than the snap distance is its chord, as a whole arc is in
+    // insert() (there its tangent is ill-conditioned: the lower branch's piece from a vertical
+    // tangent down to the outline, 2.6e-9 wide and 7e-5 high, left the tangent vertex upwards,
+    // along the upper branch: "overlapping edges", found by fuzz_mesh).
+    if (piece.is_arc() && std::abs(piece.target().x() - piece.source().x()) <= eps_)
+      piece = Curve::segment(piece.source(), piece.target());
+    // Overlap: an existing edge u-v on the same support, or (an arc) within the snap distance of
+    // it all along: the same edge under snapping. A parabola tangent to an outline edge dipped
+    // 1e-14 outside it between two crossings 2e-7 apart, and that sliver of an arc, linked in as
+    // an edge of its own, had the receiver on one end and the outside on the other ("edge ends
+    // lie in different faces", found by fuzz_mesh).
     int overlap = -1;
     if (verts_[u].out >= 0 && verts_[v].out >= 0) {
       int o = verts_[u].out;
       do {
         if (hes_[o ^ 1].origin == v) {
           const Curve& ec = edges_[o >> 1].curve;
-          if (ec.same_support(piece) &&
-              (piece.is_segment() || (ec.midpoint() - piece.midpoint()).norm() <= 1e3 * eps_)) {
+          if ((ec.same_support(piece) &&
+               (piece.is_segment() || (ec.midpoint() - piece.midpoint()).norm() <= 1e3 * eps_)) ||
+              ((ec.is_arc() || piece.is_arc()) && within_each_other(ec, piece, eps_))) {
             overlap = o;
             break;
           }
