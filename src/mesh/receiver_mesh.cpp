@@ -1013,7 +1013,8 @@ std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c)
 }
 
 // Stage 2 (clip): which pieces between consecutive events lie in the receiver polygon (a
-// non-convex receiver leaves several); the others are dropped.
+// non-convex receiver leaves several): midpoint and ends inside or on the outline; the others
+// are dropped.
 std::vector<char> ReceiverMesh::clip(const Curve& c, const std::vector<CurveEvent>& m) {
   const int n = int(m.size());
   std::vector<char> keep(n - 1, 0);
@@ -1021,7 +1022,11 @@ std::vector<char> ReceiverMesh::clip(const Curve& c, const std::vector<CurveEven
     if (m[i].v >= 0 && m[i].v == m[i + 1].v) continue;
     if ((m[i + 1].p - m[i].p).norm() <= 0) continue;
     const Curve piece = c.sub(m[i].p, m[i + 1].p);
-    if (inside_or_on_outline(piece.midpoint()))
+    // Its ends too: a piece shorter than twice the snap distance, running from an outline corner
+    // along the outline's extension, has its midpoint on the outline (within the snap distance)
+    // and its far end outside (a 1.75e-15 piece above the corner of a 1e-6 x 1e-12 sliver made a
+    // vertex outside the receiver, found by fuzz_mesh).
+    if (inside_or_on_outline(piece.midpoint()) && inside_or_on_outline(m[i].p) && inside_or_on_outline(m[i + 1].p))
       keep[i] = 1;
     else
       ++stats_.clipped_pieces;

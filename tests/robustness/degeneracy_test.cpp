@@ -1,5 +1,5 @@
 // The degeneracy suite: named scenes built around one degenerate configuration each (paper §3
-// assumes general position; real models do not). Each is meshed (D0 + emitter EV events),
+// assumes general position; real models do not). Each is meshed (the default events),
 // every receiver mesh must validate(), and the verifier (explicit backprojection at several
 // points of every face, the oracle) must find every face complete — with the per-face explicit
 // lists (what the mesh itself gets right) and with the incremental ones (§4.1) — unless the
@@ -104,7 +104,7 @@ Scene coincident_edges() {
 }
 
 // The same as boxes: two boxes sharing a face. Their side planes cut the light, so the visible
-// region also changes at non-emitter EV events, which the mesh does not compute yet.
+// region also changes at non-emitter EV events.
 Scene coincident_boxes() {
   SceneBuilder b = base("coincident-boxes");
   add_box(b, "left", {0.15, 0.2, 0.8}, {0.5, 0.7, 1.0});
@@ -171,9 +171,8 @@ const Case kCases[] = {
     {"zero_thickness_plate", zero_thickness_plate, Expect::Verified},
     {"t_junctions", t_junctions, Expect::ExplicitVerified},
     {"coincident_edges", coincident_edges, Expect::ExplicitVerified},
-    // Side planes cut the light (non-emitter EV, not computed); the shared faces lie inside the
-    // contact, where the oracle, skipping the coplanar face, sees light the mesh has no events for.
-    {"coincident_boxes", coincident_boxes, Expect::Reported},
+    // Side planes cut the light: complete since non-emitter EV events are meshed by default.
+    {"coincident_boxes", coincident_boxes, Expect::Verified},
     {"touching_at_a_vertex", touching_at_a_vertex, Expect::ExplicitVerified},
     {"standing_on_a_vertex", standing_on_a_vertex, Expect::Verified},
     {"thin_slivers", thin_slivers, Expect::Verified},

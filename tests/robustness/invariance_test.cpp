@@ -127,9 +127,9 @@ void expect_invariant(const Scene& base, bool complete, size_t max_probes = 60) 
 
 TEST(Invariance, BoxOverTiltedPlate) { expect_invariant(box_over_tilted_plate(), true); }
 TEST(Invariance, BuiltinSimple) { expect_invariant(make_builtin_scene("simple"), true); }
-// The blocks' face planes cut the light: non-emitter EV events are missing, some faces are
-// incomplete, and their lists depend on where the sample points fall; face counts and classes
-// must still be invariant.
+// Not every face is complete (`verify builtin:cornell --backprojection explicit` finds one whose
+// lists differ), and such a face's lists depend on where the sample points fall; face counts and
+// classes must still be invariant.
 TEST(Invariance, BuiltinCornell) { expect_invariant(make_builtin_scene("cornell"), false); }
 
 // Real scenes from ../shared/scenes/peer-models whose meshes are complete.
