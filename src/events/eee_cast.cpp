@@ -32,8 +32,18 @@ struct RulingFamily {
   std::array<double, 3> dot(const Vec3& n) const { return {n.dot(c[0]), n.dot(c[1]), n.dot(c[2])}; }
 };
 
+// At most two roots, without allocating (boundary_breaks runs per edge of every candidate).
+struct TwoRoots {
+  std::array<double, 2> v{};
+  size_t n = 0;
+  void push_back(double t) { v[n++] = t; }
+  const double* begin() const { return v.data(); }
+  const double* end() const { return v.data() + n; }
+};
+
 // Real roots of c0 + c1 t + c2 t^2 in (lo, hi), appended.
-void roots_in(double c0, double c1, double c2, double lo, double hi, std::vector<double>& out) {
+template <class Out>
+void roots_in(double c0, double c1, double c2, double lo, double hi, Out& out) {
   const double scale = std::max({std::abs(c0), std::abs(c1), std::abs(c2)});
   if (scale == 0) return;
   auto add = [&](double t) {
@@ -51,14 +61,13 @@ void roots_in(double c0, double c1, double c2, double lo, double hi, std::vector
 }
 
 // Crossing-number test of x (on the polygon's plane) against a polygon, in the plane's
-// drop-axis projection.
-bool inside_polygon(const std::vector<Vec3>& pts, const Vec3& normal, const Vec3& x) {
+// drop-axis projection; `poly` is the caller's buffer.
+bool inside_polygon(const std::vector<Vec3>& pts, const Vec3& normal, const Vec3& x, std::vector<Vec2>& poly) {
   int ax = 0;
   for (int a = 1; a < 3; ++a)
     if (std::abs(normal[a]) > std::abs(normal[ax])) ax = a;
   const int i0 = (ax + 1) % 3, i1 = (ax + 2) % 3;
-  std::vector<Vec2> poly;
-  poly.reserve(pts.size());
+  poly.clear();
   for (const Vec3& p : pts) poly.emplace_back(p[i0], p[i1]);
   return point_in_polygon(poly, Vec2(x[i0], x[i1])) == PolygonSide::Inside;
 }
@@ -73,7 +82,7 @@ void boundary_breaks(const EeeQuadric& q, const std::vector<Vec3>& pts, double l
     const double mag = q.magnitude(a) + q.magnitude(0.5 * (a + b)) + q.magnitude(b);
     if (std::max({std::abs(f0), std::abs(fh), std::abs(f1)}) <= 1e-12 * mag) continue;  // an edge on the quadric
     const double c2 = 2 * (f1 - 2 * fh + f0), c1 = f1 - f0 - c2;
-    std::vector<double> us;
+    TwoRoots us;
     roots_in(f0, c1, c2, -1e-12, 1 + 1e-12, us);
     for (double u : us)
       if (const auto t = q.first_edge_parameter(a + std::clamp(u, 0.0, 1.0) * (b - a)))
@@ -118,7 +127,8 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     x = q + ((off - n.dot(q)) / den) * d;
     return true;
   };
-  std::vector<Vec3> em_pts = em.vertices;
+  const std::vector<Vec3>& em_pts = em.vertices;
+  std::vector<Vec2> poly2;  // inside_polygon's buffer
 
   // The conditions on a ruling that do not depend on the other polygons: valid, leaving the
   // emitter polygon, meeting each scene edge in front of the emitter as a silhouette. They
@@ -127,7 +137,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   auto ruling_ok = [&](double t, Vec3& q, Vec3& d, Vec3& o, double& far) {
     if (!Q.is_valid(t) || !ruling_at(t, q, d)) return false;
     o = q - (height(q) / em.normal.dot(d)) * d;  // where the ruling leaves the emitter plane
-    if (!S.emitter_edge() && !inside_polygon(em_pts, em.normal, o)) return false;
+    if (!S.emitter_edge() && !inside_polygon(em_pts, em.normal, o, poly2)) return false;
     const auto r = Q.ruling(t);
     if (!r) return false;
     const std::array<Vec3, 3> on{r->on_e1, r->on_e2, r->on_e3};
@@ -243,7 +253,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
       if (!(b > a)) continue;
       Vec3 q, d, x;
       if (!ruling_at(0.5 * (a + b), q, d) || !hit_plane(q, d, p.normal, p.offset, x)) continue;
-      if (!inside_polygon(pts, p.normal, x)) continue;
+      if (!inside_polygon(pts, p.normal, x, poly2)) continue;
       if (!s.pieces.empty() && s.pieces.back().polygon == pid && s.pieces.back().t1 == a)
         s.pieces.back().t1 = b;
       else
