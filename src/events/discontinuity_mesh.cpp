@@ -13,6 +13,7 @@
 
 #include "events/contacts.h"
 #include "events/nonemitter_ev.h"
+#include "events/receiver_horizon.h"
 #include "events/voxel_grid.h"
 #include "events/wedge_cast.h"
 #include "scene/builder.h"
@@ -62,6 +63,8 @@ struct EmitterContext {
   double t_nonemitter = 0, t_nonemitter_cast = 0;
   double t_wedges = 0, t_cast = 0, t_insert = 0;
   long insertions = 0, faces_crossed = 0;
+  size_t first_horizon = 0;           // wedges from here on lie in a receiver's plane, not cast
+  std::vector<EventSegment> horizon;  // their one segment each
 };
 
 // Stage 1, receivers: a mesh, bounded by the polygon's outline, for every polygon that can
@@ -102,7 +105,7 @@ std::vector<ContactSegment> find_contacts(const Scene& scene, const VoxelGrid& g
 // Stage 2a, surfaces: the emitter EV wedges that are real events (§3.2.1), then the non-emitter
 // EV wedges whose plane cuts the emitter (§3.2.2). A new event class appends its surfaces here
 // (their generators' surface index is their position in c.wedges).
-void identify_wedges(const MeshingInputs& in, EmitterContext& c) {
+void identify_wedges(const MeshingInputs& in, const Receivers& recs, EmitterContext& c) {
   auto t = Clock::now();
   if (in.opt.emitter_ev) c.wedges = emitter_ev_wedges(in.scene, in.adj, c.k, 0, &c.counts);
   c.t_wedges = since(t);
@@ -114,6 +117,30 @@ void identify_wedges(const MeshingInputs& in, EmitterContext& c) {
     c.wedges.insert(c.wedges.end(), more.begin(), more.end());
     c.t_nonemitter = since(t);
   }
+  // The events in a receiver's own plane (events/receiver_horizon.h): made on the receiver, not
+  // cast; each is kept as the wedge of its generator (the plane through its emitter edge and the
+  // vertex or piercing point its line passes), with its one segment.
+  c.first_horizon = c.wedges.size();
+  if (!in.opt.emitter_ev) return;
+  t = Clock::now();
+  const Emitter& em = in.scene.emitters[c.k];
+  for (const ReceiverRecord& rec : recs.records) {
+    if (rec.emitter != c.k) continue;
+    for (const HorizonSegment& h : receiver_horizon_events(in.scene, in.adj, in.opt.use_grid ? &in.grid : nullptr, c.k,
+                                                           rec.polygon, in.contacts)) {
+      Wedge w;
+      w.generator = h.generator;
+      w.generator.surface = int(c.wedges.size());
+      const int E = h.generator.ids[0];
+      w.gen_a = em.vertices[E], w.gen_b = em.vertices[(E + 1) % em.vertices.size()];
+      w.blk_a = w.blk_b = h.through;
+      w.normal = (w.gen_b - w.gen_a).cross(h.through - w.gen_a).normalized();
+      w.offset = w.normal.dot(w.gen_a);
+      c.wedges.push_back(w);
+      c.horizon.push_back({rec.polygon, h.a, h.b, 0, 1});
+    }
+  }
+  c.t_wedges += since(t);
 }
 
 // Stage 2b, cast: the visible segments of every wedge (parallel; results kept per wedge so the
@@ -134,9 +161,10 @@ void cast_wedges(const MeshingInputs& in, EmitterContext& c) {
   };
   cast_range(0, c.first_nonemitter);
   const auto t_ne = Clock::now();
-  cast_range(c.first_nonemitter, c.wedges.size());
+  cast_range(c.first_nonemitter, c.first_horizon);
   c.t_nonemitter_cast = since(t_ne);
-  for (size_t i = c.first_nonemitter; i < c.wedges.size(); ++i) c.nonemitter.segments += long(c.events[i].size());
+  for (size_t i = c.first_nonemitter; i < c.first_horizon; ++i) c.nonemitter.segments += long(c.events[i].size());
+  for (size_t i = c.first_horizon; i < c.wedges.size(); ++i) c.events[i] = {c.horizon[i - c.first_horizon]};
   for (const Local& l : locals) {
     c.cast.wedges += l.counters.wedges;
     c.cast.polygons_tested += l.counters.polygons_tested;
@@ -266,6 +294,7 @@ void collect_statistics(const std::deque<EmitterContext>& ctx, const Receivers& 
     st.time_nonemitter_ev_s += c.t_nonemitter;
     st.time_nonemitter_ev_cast_s += c.t_nonemitter_cast;
     accumulate(st.eee, c.eee);
+    st.horizon_segments += long(c.horizon.size());
     insertions += c.insertions;
     crossed += c.faces_crossed;
     st.time_wedges_s += c.t_wedges;
@@ -370,7 +399,7 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingScen
   arena.execute([&] {
     tbb::parallel_for(size_t(0), ctx.size(), [&](size_t i) {
       EmitterContext& c = ctx[i];
-      identify_wedges(in, c);
+      identify_wedges(in, recs, c);
       cast_wedges(in, c);
       progress.advance();
       insert_events(in, recs, c);

@@ -66,6 +66,8 @@ struct MeshingStats {
   double time_nonemitter_ev_s = 0, time_nonemitter_ev_cast_s = 0;
   // E_eEE and non-emitter EEE surfaces (Table 2's Queue EEE, EEE k, EEE Surf., EEE Time).
   EeeCounts eee;
+  // Emitter-edge x vertex events in a receiver's own plane, made on it (events/receiver_horizon.h).
+  long horizon_segments = 0;
   double time_s = 0, time_grid_s = 0, time_wedges_s = 0, time_cast_s = 0, time_insert_s = 0;
 };
 

@@ -167,6 +167,7 @@ nlohmann::json stats_to_json(const MeshingStats& s, bool timings) {
                         {"candidate_pairs", s.wedge_candidates}}},
                       {"eee", eee_stats_json(s.eee, timings)},
                       {"d0_segments", s.d0_segments},
+                      {"horizon_segments", s.horizon_segments},
                       {"event_segments", s.event_segments},
                       {"grid", s.grid},
                       {"grid_resolution", s.grid_resolution}};

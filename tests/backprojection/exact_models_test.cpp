@@ -309,9 +309,9 @@ Scene random_prism_scene(uint64_t seed) {
   return b.build();
 }
 
-// Every face whose explicit lists are complete (the mesh holds its events) has complete
-// incremental lists: the update rules, faces seen edge-on included, lose nothing. Seeds whose
-// mesh lacks an event (explicit lists incomplete) are counted and reported.
+// Every seed's mesh holds every event (explicit lists complete), and every face whose explicit
+// lists are complete has complete incremental lists: the update rules, faces seen edge-on
+// included, lose nothing.
 TEST(ExactRandom, ConvexPrismUnderRandomLights) {
   int cut_floor = 0, triangulated = 0, face_planes = 0, hinged = 0, complete_seeds = 0;
   long fallbacks = 0;
@@ -361,6 +361,7 @@ TEST(ExactRandom, ConvexPrismUnderRandomLights) {
       "face's plane cutting the light, %d hinged lights); %d with every event in the mesh (lacking:%s); "
       "%ld explicit fallbacks\n",
       triangulated, cut_floor, face_planes, hinged, complete_seeds, lacking.c_str(), fallbacks);
+  EXPECT_EQ(complete_seeds, 50) << "seeds whose mesh lacks an event:" << lacking;
   EXPECT_GT(cut_floor, 0);
   EXPECT_GT(face_planes, 10);
   EXPECT_EQ(hinged, 10);

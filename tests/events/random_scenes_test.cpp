@@ -3,7 +3,7 @@
 // seeds: the discontinuity mesh should be complete (paper §3.2.2, §3.3). The oracle is the
 // explicit backprojection at 4 points per face (the verifier), on per-face explicit lists: this
 // checks the mesh's events alone, not the incremental update rules of §4.1 (whose gap is not
-// closed yet). Complete on some seeds (kept as regression cases), not yet on the others.
+// closed yet). Complete on 16 seeds (kept as regression cases), not yet on the others.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -109,14 +109,12 @@ std::string describe(const Scene& scene, const VerifyReport& r, size_t show) {
   return s.str();
 }
 
-// The seeds whose meshes are complete today, kept as regression cases. On the other seeds a few
-// faces of each scene (at most 1 %) are still reported incomplete. On most of them only by name
-// (their lists name other edges of the same line, a receiver's own edges on its horizon; the
-// irradiance is exact there: worst error <= 1e-6), on seeds 1, 3, 5 and 15 also with an
-// irradiance error (E_eEE / EEE crossings; docs/BENCHMARKS.md, "Coplanar edges"). The test holds
-// those shares, so it fails if they drop.
-constexpr std::array<int, 3> kCompleteSeeds{8, 14, 16};
-constexpr std::array<int, 4> kIrradianceNotExact{1, 3, 5, 15};
+// The seeds whose meshes are complete today, kept as regression cases (16 of 20 since the
+// events in a receiver's own plane, events/receiver_horizon.h). On seeds 1, 3, 15 and 20 one to
+// three faces are still reported incomplete, by name only (their lists name other edges of the
+// same line; the irradiance is exact there): the test holds every seed to exact irradiance and
+// those four to >= 99 % complete faces, so it fails if either drops.
+constexpr std::array<int, 4> kIncompleteSeeds{1, 3, 15, 20};
 
 template <size_t N>
 bool in(const std::array<int, N>& a, int x) {
@@ -130,15 +128,14 @@ TEST_P(RandomSolids, EveryFaceComplete) {
   for (const ReceiverRecord& rec : m->dm.receivers()) ASSERT_TRUE(rec.mesh->validate().empty());
   const VerifyReport r = testing::verify_explicit(*m);
   EXPECT_GT(r.faces_checked, 300);
-  if (in(kCompleteSeeds, GetParam())) {
+  EXPECT_LE(r.worst_relative_error, r.tolerance) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
+  if (!in(kIncompleteSeeds, GetParam())) {
     EXPECT_TRUE(r.pass()) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
     return;
   }
   std::printf("seed %d: %s\n", GetParam(), describe(m->scene, r, 0).c_str());
   EXPECT_GE(double(r.faces_complete), 0.99 * double(r.faces_checked))
       << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
-  if (!in(kIrradianceNotExact, GetParam()))
-    EXPECT_LE(r.worst_relative_error, r.tolerance) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RandomSolids, ::testing::Range(1, 21));
