@@ -632,10 +632,11 @@ ExplicitBackprojector::ExplicitBackprojector(const Scene& scene, const RayTracer
   for (const Emitter& em : scene.emitters) {
     EmitterData d;
     const DropAxisFrame ax(em.normal);
-    for (const Vec3& v : em.vertices) d.v2.push_back(ax.to2(v));
+    // The outer loop: whatever may touch the emitter touches the region it bounds.
+    for (const Vec3& v : em.outer()) d.v2.push_back(ax.to2(v));
     double area2 = 0;
     int turn = 0;
-    d.convex = true;
+    d.convex = em.hole_begin.empty();
     const size_t m = d.v2.size();
     for (size_t k = 0; k < m; ++k) {
       const Vec2 &p0 = d.v2[k], &p1 = d.v2[(k + 1) % m], &p2 = d.v2[(k + 2) % m];
@@ -784,16 +785,22 @@ std::vector<Projected> project_blockers(const Frame& fr, const BlockerRules& br,
   return projected;
 }
 
-// Step 3: the emitter (its frame coordinates `epts`) minus the union of the projections.
-std::vector<PolygonWH2> visible_part(const std::vector<Point2>& epts, const std::vector<Projected>& projected) {
-  Polygon2 emitter_poly(epts.begin(), epts.end());
-  if (emitter_poly.orientation() == CGAL::CLOCKWISE) emitter_poly.reverse_orientation();
+// Step 3: the emitter (its frame coordinates `epts`, loops as in Emitter) minus the union of
+// the projections.
+std::vector<PolygonWH2> visible_part(const Emitter& em, const std::vector<Point2>& epts,
+                                     const std::vector<Projected>& projected) {
+  auto loop = [&](int l) {
+    Polygon2 p(epts.begin() + em.loop_begin(l), epts.begin() + em.loop_end(l));
+    if (p.orientation() == CGAL::CLOCKWISE) p.reverse_orientation();
+    return p;
+  };
   std::vector<Polygon2> blocker_polys;
-  blocker_polys.reserve(projected.size());
+  blocker_polys.reserve(projected.size() + em.hole_begin.size());
   for (const Projected& pr : projected) blocker_polys.push_back(pr.polygon);
+  for (int l = 1; l < em.loops(); ++l) blocker_polys.push_back(loop(l));  // holes: never emitting
   PolygonSet2 shadow;
   shadow.join(blocker_polys.begin(), blocker_polys.end());
-  PolygonSet2 visible(emitter_poly);
+  PolygonSet2 visible(loop(0));
   visible.difference(shadow);
   std::vector<PolygonWH2> result;
   visible.polygons_with_holes(std::back_inserter(result));
@@ -813,7 +820,8 @@ void label_visible_part(const Frame& fr, const Emitter& em, double e_off, const 
   const double reach = std::max(fr.bu1 - fr.bu0, fr.bv1 - fr.bv0);
   std::vector<Source> sources;
   for (size_t k = 0; k < m; ++k)
-    sources.push_back(make_source(epts[k], epts[(k + 1) % m], Label{Label::EmitterEdge, static_cast<int>(k)}, reach));
+    sources.push_back(
+        make_source(epts[k], epts[size_t(em.next(int(k)))], Label{Label::EmitterEdge, static_cast<int>(k)}, reach));
   for (const Projected& pr : projected) {
     const size_t n = pr.polygon.size();
     for (size_t k = 0; k < n; ++k)
@@ -841,9 +849,9 @@ void label_visible_part(const Frame& fr, const Emitter& em, double e_off, const 
       if (lin.kind == Label::EmitterEdge && lout.kind == Label::EmitterEdge) {
         const int a = lin.id, b = lout.id;
         int vid = -1;
-        if (b == static_cast<int>((a + 1) % m))
+        if (b == em.next(a))
           vid = b;
-        else if (a == static_cast<int>((b + 1) % m))
+        else if (a == em.next(b))
           vid = a;
         else {  // not adjacent (cannot happen for a simple emitter): find the vertex by position
           for (size_t q = 0; q < m; ++q)
@@ -901,7 +909,7 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   // 1. Blockers, 2. their projections.
   std::vector<PolygonId> candidates;
   PyramidQueryStats qs;
-  tracer_.polygons_in_pyramid(P, em.vertices, candidates, &qs);
+  tracer_.polygons_in_pyramid(P, em.outer(), candidates, &qs);
   st.blockers_tested = qs.polygons_found;
   st.nodes_visited = qs.nodes_visited;
   const BlockerRules rules{
@@ -920,7 +928,7 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
     const Vec2 q = fr.axes.to2(v);
     epts.emplace_back(q.x(), q.y());
   }
-  label_visible_part(fr, em, e_off, epts, projected, visible_part(epts, projected), inst);
+  label_visible_part(fr, em, e_off, epts, projected, visible_part(em, epts, projected), inst);
   canonicalize(inst);
   if (stats) *stats += st;
   return inst;

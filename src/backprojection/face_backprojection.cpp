@@ -77,8 +77,12 @@ FaceBackprojection full_lists(EmitterId id, const Emitter& e) {
   FaceBackprojection bp;
   bp.emitter = id;
   std::vector<BpElement> l;
-  for (int i = 0; i < int(e.vertices.size()); ++i) l.push_back(BpElement::emitter_vertex(i));
-  bp.add_loop(l);
+  for (int k = 0; k < e.loops(); ++k) {  // the outer loop, then the holes (clockwise)
+    l.clear();
+    for (int i = e.loop_begin(k); i < e.loop_end(k); ++i) l.push_back(BpElement::emitter_vertex(i));
+    bp.add_loop(l);
+  }
+  if (e.loops() > 1) bp.canonicalize();  // loop order as the stored lists have it
   return bp;
 }
 
@@ -137,7 +141,6 @@ bool BackprojectionEvaluator::line_plane(int line, const Vec3& P, Vec3& n, doubl
 
 Vec3 BackprojectionEvaluator::position(EmitterId k, const BpElement& el, const Vec3& P, bool* ok) const {
   const Emitter& em = scene_.emitters[k];
-  const int m = int(em.vertices.size());
   if (ok) *ok = true;
   switch (el.type) {
     case BpElement::Type::EmitterVertex:
@@ -147,7 +150,7 @@ Vec3 BackprojectionEvaluator::position(EmitterId k, const BpElement& el, const V
       Vec3 n;
       double d;
       const Vec3& v0 = em.vertices[el.a];
-      const Vec3 dv = em.vertices[(el.a + 1) % m] - v0;
+      const Vec3 dv = em.vertices[size_t(em.next(el.a))] - v0;
       const bool good = line_plane(el.b, P, n, d);
       const double den = n.dot(dv);
       if (!good || den == 0) {

@@ -98,10 +98,10 @@ struct Line {
   bool operator==(const Line&) const = default;
 };
 
-std::array<Line, 2> lines_of(const BpElement& e, int m) {
+std::array<Line, 2> lines_of(const BpElement& e, const Emitter& m) {
   switch (e.type) {
     case BpElement::Type::EmitterVertex:
-      return {Line{true, (e.a + m - 1) % m}, Line{true, e.a}};
+      return {Line{true, m.prev(e.a)}, Line{true, e.a}};
     case BpElement::Type::EmitterEdgeSceneEdge:
       return {Line{true, e.a}, Line{false, e.b}};
     default:
@@ -109,11 +109,11 @@ std::array<Line, 2> lines_of(const BpElement& e, int m) {
   }
 }
 
-std::optional<BpElement> element_of(const Line& p, const Line& q, int m) {
+std::optional<BpElement> element_of(const Line& p, const Line& q, const Emitter& m) {
   if (p == q) return std::nullopt;
   if (p.emitter && q.emitter) {
-    if (q.id == (p.id + 1) % m) return BpElement::emitter_vertex(q.id);
-    if (p.id == (q.id + 1) % m) return BpElement::emitter_vertex(p.id);
+    if (q.id == m.next(p.id)) return BpElement::emitter_vertex(q.id);
+    if (p.id == m.next(q.id)) return BpElement::emitter_vertex(p.id);
     return std::nullopt;
   }
   if (p.emitter) return BpElement::emitter_edge_scene_edge(p.id, q.id);
@@ -123,14 +123,14 @@ std::optional<BpElement> element_of(const Line& p, const Line& q, int m) {
 
 // The cyclic lists as a linked structure, so that splices are pointer changes.
 struct Work {
-  int m = 0;  // emitter vertex count
+  const Emitter* em = nullptr;  // its loops give the emitter edges at each emitter vertex
   std::vector<BpElement> el;
   std::vector<int> nxt, prv;
   std::vector<char> alive;
 
-  static Work of(const FaceBackprojection& bp, int m) {
+  static Work of(const FaceBackprojection& bp, const Emitter& em) {
     Work w;
-    w.m = m;
+    w.em = &em;
     for (int k = 0; k < bp.loops(); ++k) {
       const int b = bp.loop_begin(k), e = bp.loop_end[k];
       for (int i = b; i < e; ++i) {
@@ -161,7 +161,7 @@ struct Work {
   void kill(int i) { alive[i] = 0; }
   // The one line shared by elements i and j, if exactly one.
   std::optional<Line> shared(int i, int j) const {
-    const auto a = lines_of(el[i], m), b = lines_of(el[j], m);
+    const auto a = lines_of(el[i], *em), b = lines_of(el[j], *em);
     int n = 0;
     Line l;
     for (const Line& x : a)
@@ -211,7 +211,7 @@ IncrementalUpdater::IncrementalUpdater(const Scene& scene, const SceneAdjacency&
   probes_.resize(scene.emitters.size());
   for (size_t k = 0; k < scene.emitters.size(); ++k) {
     const Emitter& em = scene.emitters[k];
-    for (const auto& t : triangulate_polygon(em.vertices, em.normal)) {
+    for (const auto& t : triangulate_polygon_with_holes(em.vertices, em.hole_begin, em.normal)) {
       const Vec3 c = (em.vertices[t[0]] + em.vertices[t[1]] + em.vertices[t[2]]) / 3.0;
       probes_[k].push_back(c);
       for (int i : t)
@@ -245,8 +245,7 @@ struct Ctx {
 // Direction of line L on the emitter plane seen from q (for ordering points along it).
 Vec3 line_direction(const Ctx& c, const Line& L, const Vec3& q) {
   const Emitter& em = c.scene.emitters[c.k];
-  const int m = int(em.vertices.size());
-  if (L.emitter) return em.vertices[(L.id + 1) % m] - em.vertices[L.id];
+  if (L.emitter) return em.vertices[size_t(em.next(L.id))] - em.vertices[L.id];
   Vec3 n;
   if (L.id >= 0) {
     const Edge& e = c.scene.edges[L.id];
@@ -306,7 +305,7 @@ bool find_piece(const Ctx& c, const Work& w, const Triple& t, const Vec3& a, con
 
 // The corner c12 is on the boundary.
 bool flip_at_corner(const Ctx& c, Work& w, const Triple& t) {
-  const int m = w.m;
+  const Emitter& m = *w.em;
   const Vec3& en = c.scene.emitters[c.k].normal;
   const int i12 = t.i12;
   const auto in = w.in_line(i12), out = w.out_line(i12);
@@ -416,7 +415,7 @@ bool flip_one_crossing(const Ctx& c, Work& w, const Triple& t) {
   const auto in = w.in_line(i), out = w.out_line(i);
   if (!in || !out) return false;
   const int X = w.prv[i], Y = w.nxt[i];
-  const BpElement ca = *element_of(La, t.L3, w.m);
+  const BpElement ca = *element_of(La, t.L3, *w.em);
   if (*in == t.L3 && *out == Lb) {
     const int a = w.add(ca), b = w.add(t.e12);
     w.kill(i);
@@ -457,9 +456,9 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
     const Emitter& em = c.scene.emitters[c.k];
     const Vec3 g = (p12 + p13 + p23) / 3.0;
     const DropAxisFrame fr(em.normal);
-    std::vector<Vec2> loop;
-    for (const Vec3& v : em.vertices) loop.push_back(fr.to2(v));
-    const bool seen = point_in_polygon(loop, fr.to2(g)) == PolygonSide::Inside &&
+    std::vector<std::vector<Vec2>> loops(size_t(em.loops()));
+    for (size_t k = 0; k < em.vertices.size(); ++k) loops[size_t(em.loop_of(int(k)))].push_back(fr.to2(em.vertices[k]));
+    const bool seen = point_in_loops(loops, fr.to2(g)) == PolygonSide::Inside &&
                       !c.tracer->occluded(c.qt, g - c.qt, 1e-7, 1.0 - 1e-9);
     if (!seen) {
       *c.rule += "P0 ";
@@ -474,7 +473,7 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
 
 // One triple-point flip: L3 sweeps over the corner L1 x L2. Returns false when no splice applies.
 bool flip(const Ctx& c, Work& w, const Line& L1, const Line& L2, const Line& L3) {
-  const int m = w.m;
+  const Emitter& m = *w.em;
   const auto e12 = element_of(L1, L2, m), e13 = element_of(L1, L3, m), e23 = element_of(L2, L3, m);
   if (!e12 || !e13 || !e23) return false;
   Triple t{L1, L2, L3, *e12, *e13, *e23, -1, -1, -1, Vec3::Zero()};
@@ -498,7 +497,7 @@ bool vertex_corner(const Ctx& c, const Work& w, int v, const Line& L3, Line& L1,
   };
   for (size_t i = 0; i < w.el.size(); ++i) {
     if (!w.alive[i]) continue;
-    const auto ls = lines_of(w.el[i], w.m);
+    const auto ls = lines_of(w.el[i], *w.em);
     if (!ls[0].emitter && !ls[1].emitter && incident(ls[0].id) && incident(ls[1].id)) {
       L1 = ls[0], L2 = ls[1];
       return true;  // the corner itself
@@ -588,7 +587,7 @@ bool cross_face_plane(const Ctx& c, Work& w, PolygonId face) {
   if (!coplanar_outline(c.scene, face, c.tol, F)) return false;
   const int n = int(F.vertices.size());
   const Emitter& em = c.scene.emitters[c.k];
-  const int m = w.m;
+  const Emitter& m = *w.em;
   auto edge_index = [&](const std::optional<Line>& L) {
     if (!L || L->emitter || L->id < 0) return -1;
     for (int k = 0; k < n; ++k)
@@ -739,11 +738,11 @@ bool cross_face_plane(const Ctx& c, Work& w, PolygonId face) {
 }
 
 bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
-  const int m = w.m;
+  const Emitter& m = *w.em;
   switch (g.type) {
     case SurfaceType::EmitterVertexEdge: {  // Fig. 7
       const int s = g.ids[0];
-      return flip(c, w, Line{true, (s + m - 1) % m}, Line{true, s}, Line{false, g.ids[1]});
+      return flip(c, w, Line{true, m.prev(s)}, Line{true, s}, Line{false, g.ids[1]});
     }
     case SurfaceType::EmitterEdgeVertex: {  // Fig. 8
       const Line L3{true, g.ids[0]};
@@ -777,7 +776,7 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
 
 std::string IncrementalUpdater::check(const FaceBackprojection& bp, const Vec3& q) const {
   const Emitter& em = scene_.emitters[bp.emitter];
-  const int m = int(em.vertices.size());
+  const Emitter& m = em;
   double size = 0;
   for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
   const double eps = 1e-9 * size;
@@ -805,7 +804,7 @@ std::string IncrementalUpdater::check(const FaceBackprojection& bp, const Vec3& 
       // explicit computation never has.
       if ((s.pos[i] - s.pos[j]).norm() <= eps) return "zero-length edge";
       if (bp.elements[i].type == BpElement::Type::EmitterEdgeSceneEdge) {
-        const Vec3 v0 = em.vertices[bp.elements[i].a], d = em.vertices[(bp.elements[i].a + 1) % m] - v0;
+        const Vec3 v0 = em.vertices[bp.elements[i].a], d = em.vertices[size_t(em.next(bp.elements[i].a))] - v0;
         const double t = d.dot(s.pos[i] - v0) / d.squaredNorm();
         if (t < -1e-9 || t > 1 + 1e-9) return "type 2 element off its emitter edge";
       }
@@ -880,7 +879,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   }
   if (d0) return Result::D0;
   if (g.empty() || g.size() > 3) return g.empty() ? Result::NoRule : Result::Multi;
-  const int m = int(scene_.emitters[from.emitter].vertices.size());
+  const Emitter& m = scene_.emitters[from.emitter];
   std::string names;
   const Ctx c{scene_, adj_, eval_, from.emitter, q_from, q_to, tol_, &names, tracer_};
   std::sort(g.begin(), g.end());
@@ -917,13 +916,13 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
   double size = 0;
   for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
   const DropAxisFrame fr(em.normal);
-  std::vector<Vec2> outline;
-  for (const Vec3& v : em.vertices) outline.push_back(fr.to2(v));
+  std::vector<std::vector<Vec2>> outline(size_t(em.loops()));  // the emitter's loops (holes too)
+  for (size_t k = 0; k < em.vertices.size(); ++k) outline[size_t(em.loop_of(int(k)))].push_back(fr.to2(em.vertices[k]));
   const Vec3 up = origin - q;  // the receiving side
   // Points behind the receiver's horizon decide nothing (the lists are not clipped by it: Eq. 1 is).
   auto above = [&](const Vec3& p) { return up.dot(p - origin) > 0; };
   auto seen = [&](const Vec3& p) {
-    return point_in_polygon(outline, fr.to2(p)) == PolygonSide::Inside &&
+    return point_in_loops(outline, fr.to2(p)) == PolygonSide::Inside &&
            !tracer_->occluded(origin, p - origin, 0.0, 1.0 - 1e-9);
   };
   eval_.positions(bp, q, s);

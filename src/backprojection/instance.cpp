@@ -76,6 +76,7 @@ std::string BackprojectionInstance::signature() const {
 }
 
 bool BackprojectionInstance::full(const Emitter& e) const {
+  if (!e.hole_begin.empty()) return signature() == full_instance(emitter, e).signature();
   if (polygons.size() != 1 || !polygons[0].holes.empty()) return false;
   const auto& v = polygons[0].outer.vertices;
   const size_t n = e.vertices.size();
@@ -96,8 +97,11 @@ BackprojectionInstance full_instance(EmitterId id, const Emitter& e) {
   BackprojectionInstance inst;
   inst.emitter = id;
   BpPolygon p;
-  for (size_t k = 0; k < e.vertices.size(); ++k)
-    p.outer.vertices.push_back({e.vertices[k], BpElement::emitter_vertex(static_cast<int>(k))});
+  for (int l = 0; l < e.loops(); ++l) {
+    BpLoop& loop = l == 0 ? p.outer : p.holes.emplace_back();
+    for (int k = e.loop_begin(l); k < e.loop_end(l); ++k)
+      loop.vertices.push_back({e.vertices[size_t(k)], BpElement::emitter_vertex(k)});
+  }
   inst.polygons.push_back(std::move(p));
   return inst;
 }
@@ -117,7 +121,7 @@ std::string validate(const BackprojectionInstance& inst, const Scene& scene, con
   };
   auto on_emitter_edge = [&](int a, const Vec3& x) {
     if (a < 0 || a >= static_cast<int>(m)) return false;
-    const Vec3 p0 = em.vertices[a], p1 = em.vertices[(a + 1) % m];
+    const Vec3 p0 = em.vertices[a], p1 = em.vertices[size_t(em.next(a))];
     const Vec3 d = p1 - p0;
     const double t = d.dot(x - p0) / d.squaredNorm();
     return t >= -tol && t <= 1 + tol && (p0 + t * d - x).norm() <= eps;
@@ -184,20 +188,23 @@ std::string validate(const BackprojectionInstance& inst, const Scene& scene, con
   if (area > em.area * (1 + tol) + eps * eps) return "visible area exceeds the emitter's";
   // Inside the emitter: every vertex within the emitter polygon (2-D test in its plane).
   const DropAxisFrame fr(em.normal);
-  std::vector<Vec2> e2;
-  for (const Vec3& v : em.vertices) e2.push_back(fr.to2(v));
+  std::vector<std::vector<Vec2>> e2(size_t(em.loops()));
+  for (int l = 0; l < em.loops(); ++l)
+    for (int k = em.loop_begin(l); k < em.loop_end(l); ++k) e2[size_t(l)].push_back(fr.to2(em.vertices[size_t(k)]));
   for (const BpPolygon& bp : inst.polygons)
     for (size_t li = 0; li <= bp.holes.size(); ++li)
       for (const BpVertex& v : (li == 0 ? bp.outer : bp.holes[li - 1]).vertices) {
         const Vec2 q = fr.to2(v.position);
         bool on = false;  // within eps of the boundary
-        for (size_t i = 0, j = m - 1; i < m; j = i++) {
-          const Vec2 &a = e2[i], &b = e2[j];
+        for (size_t i = 0; i < m; ++i) {
+          const Vec2 a = fr.to2(em.vertices[i]), b = fr.to2(em.vertices[size_t(em.next(int(i)))]);
           const Vec2 d = b - a;
           const double t = std::clamp(d.dot(q - a) / d.squaredNorm(), 0.0, 1.0);
           if ((a + t * d - q).norm() <= eps) on = true;
         }
-        if (!on && point_in_polygon(e2, q) == PolygonSide::Outside) return where(v) + ": outside the emitter";
+        bool outside = point_in_polygon(e2[0], q) == PolygonSide::Outside;
+        for (size_t l = 1; l < e2.size(); ++l) outside = outside || point_in_polygon(e2[l], q) == PolygonSide::Inside;
+        if (!on && outside) return where(v) + ": outside the emitter";
       }
   return "";
 }

@@ -127,8 +127,18 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     x = q + ((off - n.dot(q)) / den) * d;
     return true;
   };
-  const std::vector<Vec3>& em_pts = em.vertices;
+  // The outer loop (the emitter's own vertices when it has no holes: no copy), then the holes.
+  const std::vector<Vec3> outer_copy = em.hole_begin.empty() ? std::vector<Vec3>() : em.outer();
+  const std::vector<Vec3>& em_pts = em.hole_begin.empty() ? em.vertices : outer_copy;
+  std::vector<std::vector<Vec3>> em_holes;
+  for (int l = 1; l < em.loops(); ++l) em_holes.push_back(em.loop(l));
   std::vector<Vec2> poly2;  // inside_polygon's buffer
+  auto in_emitter = [&](const Vec3& x) {
+    if (!inside_polygon(em_pts, em.normal, x, poly2)) return false;
+    for (const auto& h : em_holes)
+      if (inside_polygon(h, em.normal, x, poly2)) return false;
+    return true;
+  };
 
   // The conditions on a ruling that do not depend on the other polygons: valid, leaving the
   // emitter polygon, meeting each scene edge in front of the emitter as a silhouette. They
@@ -137,7 +147,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   auto ruling_ok = [&](double t, Vec3& q, Vec3& d, Vec3& o, double& far) {
     if (!Q.is_valid(t) || !ruling_at(t, q, d)) return false;
     o = q - (height(q) / em.normal.dot(d)) * d;  // where the ruling leaves the emitter plane
-    if (!S.emitter_edge() && !inside_polygon(em_pts, em.normal, o, poly2)) return false;
+    if (!S.emitter_edge() && !in_emitter(o)) return false;
     const auto r = Q.ruling(t);
     if (!r) return false;
     const std::array<Vec3, 3> on{r->on_e1, r->on_e2, r->on_e3};
@@ -167,7 +177,10 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
         const auto nd = R.dot(scene_.polygons[f].normal);
         roots_in(nd[0], nd[1], nd[2], tlo, thi, fixed_breaks);
       }
-  if (!S.emitter_edge()) boundary_breaks(Q, em_pts, tlo, thi, fixed_breaks);
+  if (!S.emitter_edge()) {
+    boundary_breaks(Q, em_pts, tlo, thi, fixed_breaks);
+    for (const auto& h : em_holes) boundary_breaks(Q, h, tlo, thi, fixed_breaks);
+  }
   std::sort(fixed_breaks.begin(), fixed_breaks.end());
   {
     bool any = false;

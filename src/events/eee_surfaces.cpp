@@ -93,7 +93,7 @@ struct EmitterPlane {
   ReceiverFrame frame;
   std::vector<Vec2> outline;
   EmitterPlane(const Emitter& em) : frame(ReceiverFrame::for_polygon(em.vertices, em.normal)) {
-    for (const Vec3& v : em.vertices) outline.push_back(frame.to_2d(v));
+    for (const Vec3& v : em.outer()) outline.push_back(frame.to_2d(v));  // holes: conservative
   }
 };
 
@@ -110,7 +110,7 @@ bool emitter_on_one_side(const EeeQuadric& q, const Emitter& em) {
   }
   const size_t m = em.vertices.size();
   for (size_t i = 0; i < m; ++i) {
-    const Vec3 a = em.vertices[i], b = em.vertices[(i + 1) % m];
+    const Vec3 a = em.vertices[i], b = em.vertices[size_t(em.next(int(i)))];
     const double f0 = q.eval(a), fh = q.eval(0.5 * (a + b)), f1 = q.eval(b);
     const double c2 = 2 * (f1 - 2 * fh + f0), c1 = f1 - f0 - c2;
     if (c2 == 0) continue;            // linear: no sign change between same-signed ends
@@ -140,7 +140,6 @@ void accumulate(EeeCounts& a, const EeeCounts& b) {
 std::vector<Wedge> eeee_crossing_wedges(const Scene& scene, EmitterId k, const std::vector<std::array<int, 3>>& triples,
                                         int first_surface_id) {
   const Emitter& em = scene.emitters[k];
-  const int m = int(em.vertices.size());
   const double scale = std::max(1e-300, scene.bounds().extent());
   std::vector<Wedge> out;
   for (const auto& [E, e1, e2] : triples) {
@@ -154,7 +153,7 @@ std::vector<Wedge> eeee_crossing_wedges(const Scene& scene, EmitterId k, const s
     if (!(u > 1e-9 && u < 1 - 1e-9 && v > 1e-9 && v < 1 - 1e-9)) continue;
     const Vec3 x = s1.a + u * d1;
     if (!(em.normal.dot(x) - em.offset > 1e-9 * scale)) continue;
-    const Vec3 a = em.vertices[E], b = em.vertices[(E + 1) % m];
+    const Vec3 a = em.vertices[E], b = em.vertices[em.next(E)];
     Vec3 n = (b - a).cross(x - a);
     if (n.norm() <= 1e-12 * (b - a).norm() * (x - a).norm()) continue;
     n.normalize();
@@ -293,8 +292,8 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
                        e2 = std::max(a->generator.ids[1], b->generator.ids[1]);
           if (e1 == e2 || adjacent(scene, e1, e2) || parallel(scene, e1, e2)) continue;
           const int s = a->generator.ids[0];
-          triples.insert({(s + m - 1) % m, e1, e2});  // s ends the edge before it (t = 1)
-          triples.insert({s, e1, e2});                // and starts its own edge (t = 0)
+          triples.insert({em.prev(s), e1, e2});  // s ends the edge before it (t = 1)
+          triples.insert({s, e1, e2});           // and starts its own edge (t = 0)
           if (!counted) ++vertices, counted = true;
         }
       }
@@ -310,7 +309,7 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
         for (EdgeId x : ex)
           for (int E = 0; E < m; ++E) {
             const std::array<int, 3> key{E, std::min(e, x), std::max(e, x)};
-            const auto q = EeeQuadric::of({em.vertices[E], em.vertices[(E + 1) % m]}, segment_of(scene, key[1]),
+            const auto q = EeeQuadric::of({em.vertices[E], em.vertices[em.next(E)]}, segment_of(scene, key[1]),
                                           segment_of(scene, key[2]));
             if (!q || !q->valid().empty()) found.push_back(key);  // no quadric: maybe a coplanar crossing
           }
@@ -324,7 +323,7 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
   };
   for (const auto& [E, e1, e2] : triples) {
     const auto q =
-        EeeQuadric::of({em.vertices[E], em.vertices[(E + 1) % m]}, segment_of(scene, e1), segment_of(scene, e2));
+        EeeQuadric::of({em.vertices[E], em.vertices[em.next(E)]}, segment_of(scene, e1), segment_of(scene, e2));
     if (!q) {
       if (crossing) crossing->push_back({E, e1, e2});
       continue;
@@ -336,7 +335,7 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
     S.generator.ids = {E, e1, e2};
     S.generator.surface = first_surface_id + int(out.size());
     S.edges = {-1, e1, e2};
-    S.end_tags = {tag_pair(E, e1, e2), tag_pair((E + 1) % m, e1, e2)};
+    S.end_tags = {tag_pair(E, e1, e2), tag_pair(em.next(E), e1, e2)};
     out.push_back(std::move(S));
   }
   if (counts) {
@@ -405,7 +404,7 @@ std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency
     if (!pos || !neg) continue;  // the plane misses the emitter
     ++pairs;
     for (int i = 0; i < m; ++i) {
-      const int j = (i + 1) % m;
+      const int j = em.next(i);
       if ((hs[i] >= 0) == (hs[j] >= 0)) continue;
       const Vec3 &a = em.vertices[i], &b = em.vertices[j];
       const Vec3 X = hs[i] == 0 ? a : (hs[j] == 0 ? b : Vec3(a + (b - a) * (hs[i] / (hs[i] - hs[j]))));
@@ -477,7 +476,6 @@ std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* gri
                                         const std::vector<Wedge>& wedges, int first_surface_id, EeeCounts* counts) {
   const auto t0 = Clock::now();
   const Emitter& em = scene.emitters[k];
-  const int m = int(em.vertices.size());
   const double scale = std::max(1e-300, scene.bounds().extent()), eps = 1e-9 * scale;
   auto height = [&](const Vec3& x) { return em.normal.dot(x) - em.offset; };
   std::vector<char> shadow(scene.edges.size(), 0);
@@ -493,7 +491,7 @@ std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* gri
     if (w.generator.type != SurfaceType::EmitterVertexEdge) continue;
     const int E = w.generator.ids[0];
     const EdgeId e = w.generator.ids[1];
-    const Vec3 ea = em.vertices[E], eb = em.vertices[(E + 1) % m];
+    const Vec3 ea = em.vertices[E], eb = em.vertices[em.next(E)];
     const Vec3 de = eb - ea, db = w.blk_b - w.blk_a;
     if (de.cross(db).norm() > 1e-9 * de.norm() * db.norm() || std::abs(w.normal.dot(eb) - w.offset) > eps) continue;
     ++planes;

@@ -30,9 +30,9 @@ class Finder {
     for (const Vec3& s : em_.vertices) centroid_ += s;
     centroid_ /= double(em_.vertices.size());
     const int m = int(em_.vertices.size());
-    convex_ = true;
+    convex_ = em_.hole_begin.empty();
     for (int i = 0; i < m; ++i) {
-      const Vec3 &a = em_.vertices[i], &b = em_.vertices[(i + 1) % m], &c = em_.vertices[(i + 2) % m];
+      const Vec3 &a = em_.vertices[i], &b = em_.vertices[em_.next(i)], &c = em_.vertices[em_.next(em_.next(i))];
       if ((b - a).cross(c - b).dot(em_.normal) < 0) convex_ = false;
     }
   }
@@ -80,7 +80,7 @@ class Finder {
     const Vec3 dl = p.normal.cross(em_.normal);
     std::vector<std::pair<double, Vec3>> xs;
     for (int i = 0; i < m; ++i) {
-      const int j = (i + 1) % m;
+      const int j = em_.next(i);
       if ((ds[i] >= 0) == (ds[j] >= 0)) continue;
       const Vec3 &a = em_.vertices[i], &b = em_.vertices[j];
       xs.push_back({dl.dot(a), ds[i] == 0 ? a : (ds[j] == 0 ? b : Vec3(a + (b - a) * (ds[i] / (ds[i] - ds[j]))))});
@@ -150,7 +150,7 @@ class Finder {
     auto outside = [&](double sign) {
       // sign +1: the pyramid towards the emitter (0 <= height <= hv); -1 its extension beyond v.
       for (int i = 0; i < m; ++i) {
-        Vec3 n = (em_.vertices[i] - pv).cross(em_.vertices[(i + 1) % m] - pv);
+        Vec3 n = (em_.vertices[i] - pv).cross(em_.vertices[em_.next(i)] - pv);
         const double nn = n.norm();
         if (nn == 0) continue;
         n /= nn;
@@ -257,7 +257,7 @@ class Finder {
     const Vec3 dl = n.cross(em_.normal);
     std::vector<std::pair<double, Vec3>> xs;
     for (int i = 0; i < m; ++i) {
-      const int j = (i + 1) % m;
+      const int j = em_.next(i);
       if ((ds[i] >= 0) == (ds[j] >= 0)) continue;
       const Vec3 &p = em_.vertices[i], &q = em_.vertices[j];
       const Vec3 x = ds[i] == 0 ? p : (ds[j] == 0 ? q : Vec3(p + (q - p) * (ds[i] / (ds[i] - ds[j]))));

@@ -167,7 +167,7 @@ std::vector<Wedge> emitter_ev_wedges(const Scene& scene, const SceneAdjacency& a
   }
   // Emitter edge E x scene vertex v.
   for (int i = 0; i < m; ++i) {
-    const Vec3 a = em.vertices[i], b = em.vertices[(i + 1) % m];
+    const Vec3 a = em.vertices[i], b = em.vertices[em.next(i)];
     for (VertexId v = 0; v < VertexId(scene.vertices.size()); ++v) {
       if (adj.vertex_edges[v].empty() && adj.vertex_polygons[v].empty()) continue;
       ++c.candidates;

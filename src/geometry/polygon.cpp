@@ -1,6 +1,7 @@
 #include "geometry/polygon.h"
 
 #include <cmath>
+#include <utility>
 
 #include "geometry/predicates.h"
 
@@ -44,20 +45,21 @@ DropAxisFrame::DropAxisFrame(const Vec3& n) {
   if (n[drop] < 0) std::swap(i, j);
 }
 
-std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec3>& poly, const Vec3& normal) {
+namespace {
+
+// Ear clipping of `ring` (indices into q, a weakly simple loop: a vertex may appear twice, at
+// the two ends of a bridge to a hole).
+std::vector<std::array<int, 3>> clip_ears(const std::vector<Vec2>& q, std::vector<int> ring) {
   std::vector<std::array<int, 3>> tris;
-  const int n = static_cast<int>(poly.size());
+  const int n = static_cast<int>(ring.size());
   if (n < 3) return tris;
-  DropAxisFrame frame(normal);
-  std::vector<Vec2> q(n);
-  for (int k = 0; k < n; ++k) q[k] = frame.to2(poly[k]);
   double area2 = 0;
-  for (int k = 0; k < n; ++k) area2 += q[k].x() * q[(k + 1) % n].y() - q[(k + 1) % n].x() * q[k].y();
+  for (int k = 0; k < n; ++k) {
+    const Vec2 &a = q[ring[k]], &b = q[ring[(k + 1) % n]];
+    area2 += a.x() * b.y() - b.x() * a.y();
+  }
   const double sign = area2 >= 0 ? 1.0 : -1.0;  // orientation of the polygon in the frame
   auto orient = [&](int a, int b, int c) { return sign * orient2d(q[a], q[b], q[c]); };  // exact sign
-
-  std::vector<int> ring(n);
-  for (int k = 0; k < n; ++k) ring[k] = k;
   auto emit = [&](int a, int b, int c) {
     if (sign > 0)
       tris.push_back({a, b, c});
@@ -96,6 +98,76 @@ std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec3>& pol
   }
   if (orient(ring[0], ring[1], ring[2]) != 0) emit(ring[0], ring[1], ring[2]);
   return tris;
+}
+
+// Do segments ab and cd cross at a point interior to both (exact signs)?
+bool properly_cross(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+  return orient2d(a, b, c) * orient2d(a, b, d) < 0 && orient2d(c, d, a) * orient2d(c, d, b) < 0;
+}
+
+}  // namespace
+
+std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec3>& poly, const Vec3& normal) {
+  const DropAxisFrame frame(normal);
+  std::vector<Vec2> q(poly.size());
+  std::vector<int> ring(poly.size());
+  for (size_t k = 0; k < poly.size(); ++k) q[k] = frame.to2(poly[k]), ring[k] = static_cast<int>(k);
+  return clip_ears(q, std::move(ring));
+}
+
+std::vector<std::array<int, 3>> triangulate_polygon_with_holes(const std::vector<Vec3>& pts,
+                                                               const std::vector<int>& hole_begin, const Vec3& normal) {
+  if (hole_begin.empty()) return triangulate_polygon(pts, normal);
+  const DropAxisFrame frame(normal);
+  const int n = static_cast<int>(pts.size());
+  std::vector<Vec2> q(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) q[size_t(k)] = frame.to2(pts[size_t(k)]);
+  std::vector<std::pair<int, int>> loops;  // [begin, end) of each loop
+  for (size_t l = 0; l <= hole_begin.size(); ++l)
+    loops.emplace_back(l == 0 ? 0 : hole_begin[l - 1], l < hole_begin.size() ? hole_begin[l] : n);
+  std::vector<std::pair<int, int>> edges;  // every boundary edge, for the bridges' visibility
+  for (const auto& [b, e] : loops)
+    for (int k = b; k < e; ++k) edges.emplace_back(k, k + 1 < e ? k + 1 : b);
+  auto inside_loop = [&](size_t l, const Vec2& x) {
+    std::vector<Vec2> lp(q.begin() + loops[l].first, q.begin() + loops[l].second);
+    return point_in_polygon(lp, x) == PolygonSide::Inside;
+  };
+  // The outer loop as the ring; each hole joins it by a bridge from one of its vertices to a
+  // ring vertex that sees it (the shortest such segment: it crosses no boundary edge and its
+  // midpoint lies in the region), traversed both ways.
+  std::vector<int> ring;
+  for (int k = loops[0].first; k < loops[0].second; ++k) ring.push_back(k);
+  for (size_t h = 1; h < loops.size(); ++h) {
+    double best = INFINITY;
+    int best_hv = -1, best_r = -1;
+    for (int hv = loops[h].first; hv < loops[h].second; ++hv)
+      for (int r = 0; r < static_cast<int>(ring.size()); ++r) {
+        const Vec2 &a = q[size_t(hv)], &b = q[size_t(ring[size_t(r)])];
+        const double d = (b - a).squaredNorm();
+        if (!(d < best) || d == 0) continue;
+        bool clear = true;
+        for (const auto& [e0, e1] : edges)
+          if (properly_cross(a, b, q[size_t(e0)], q[size_t(e1)])) clear = false;
+        for (int v = 0; v < n && clear; ++v)  // no vertex inside the segment
+          if (q[size_t(v)] != a && q[size_t(v)] != b && orient2d(a, b, q[size_t(v)]) == 0 &&
+              (q[size_t(v)] - a).dot(b - a) > 0 && (q[size_t(v)] - b).dot(a - b) > 0)
+            clear = false;
+        const Vec2 mid = 0.5 * (a + b);
+        clear = clear && inside_loop(0, mid);
+        for (size_t o = 1; o < loops.size() && clear; ++o) clear = !inside_loop(o, mid);
+        if (clear) best = d, best_hv = hv, best_r = r;
+      }
+    if (best_hv < 0) continue;  // not a proper hole (outside or crossing): left out
+    // ring[best_r] -> hole from best_hv around -> best_hv -> ring[best_r] -> rest of the ring.
+    std::vector<int> joined(ring.begin(), ring.begin() + best_r + 1);
+    const int b = loops[h].first, len = loops[h].second - b;
+    for (int k = 0; k <= len; ++k) joined.push_back(b + (best_hv - b + k) % len);
+    joined.insert(joined.end(), ring.begin() + best_r, ring.end());
+    ring = std::move(joined);
+    // The bridge is now a boundary edge (both ways) for later holes' visibility.
+    edges.emplace_back(best_hv, ring[size_t(best_r)]);
+  }
+  return clip_ears(q, std::move(ring));
 }
 
 }  // namespace penumbra

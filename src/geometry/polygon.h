@@ -37,4 +37,11 @@ struct DropAxisFrame {
 // are dropped). For a non-simple input it still terminates and returns a fan of what is left.
 std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec3>& poly, const Vec3& normal);
 
+// The same for a region with holes: pts holds the outer loop, then each hole loop from
+// hole_begin[h] on (holes clockwise, as Emitter stores them). Each hole is joined to the outer
+// boundary by a bridge (the shortest segment from a hole vertex that crosses no boundary), and
+// the resulting weakly simple loop is ear-clipped. Index triples into pts.
+std::vector<std::array<int, 3>> triangulate_polygon_with_holes(const std::vector<Vec3>& pts,
+                                                               const std::vector<int>& hole_begin, const Vec3& normal);
+
 }  // namespace penumbra

@@ -487,7 +487,7 @@ BakedScene bake(const Scene& scene, const InterpolantSet& set, const BakeOptions
     be.name = e.name;
     be.normal = e.normal;
     be.radiance = e.radiance;
-    for (const auto& t : triangulate_polygon(e.vertices, e.normal))
+    for (const auto& t : triangulate_polygon_with_holes(e.vertices, e.hole_begin, e.normal))
       for (int k = 0; k < 3; ++k) be.positions.push_back(f3(e.vertices[t[k]]));
     out.emitters.push_back(std::move(be));
   }

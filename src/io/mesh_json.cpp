@@ -18,11 +18,20 @@ nlohmann::json mesh_to_json(const DiscontinuityMesh& dm, const MeshBackprojectio
   j["emitters"] = nlohmann::json::array();
   for (const Emitter& e : scene.emitters) {
     nlohmann::json poly = nlohmann::json::array();
-    for (const Vec3& v : e.vertices) poly.push_back(vec3(v));
-    j["emitters"].push_back({{"name", e.name},
-                             {"polygon", poly},
-                             {"normal", vec3(e.normal)},
-                             {"radiance", {e.radiance[0], e.radiance[1], e.radiance[2]}}});
+    for (const Vec3& v : e.outer()) poly.push_back(vec3(v));
+    nlohmann::json em{{"name", e.name},
+                      {"polygon", poly},
+                      {"normal", vec3(e.normal)},
+                      {"radiance", {e.radiance[0], e.radiance[1], e.radiance[2]}}};
+    if (e.loops() > 1) {  // emitter vertex ids continue through the holes, in this order
+      em["holes"] = nlohmann::json::array();
+      for (int l = 1; l < e.loops(); ++l) {
+        nlohmann::json h = nlohmann::json::array();
+        for (const Vec3& v : e.loop(l)) h.push_back(vec3(v));
+        em["holes"].push_back(h);
+      }
+    }
+    j["emitters"].push_back(em);
   }
   j["receivers"] = nlohmann::json::array();
   std::vector<Vec2> line;

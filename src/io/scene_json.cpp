@@ -1,5 +1,5 @@
 // JSON scene files (docs/SCENES.md). Keys: "objects" (each with "polygons", "box" or
-// "obj", optional "transform", "reflectance", "two_sided"), "emitters" ("polygon", "radiance"),
+// "obj", optional "transform", "reflectance", "two_sided"), "emitters" ("polygon", optional "holes", "radiance"),
 // "cameras" ("eye", "target", "up", "fov_deg"). Every type error names the JSON path of the bad
 // value ("objects[2].polygons[0][1]: expected 3 numbers"); unknown keys are warnings.
 #include <nlohmann/json.hpp>
@@ -233,13 +233,19 @@ Scene load_json_scene_impl(const std::string& path) {
     const json& e = emitters[i];
     const std::string at = "emitters[" + std::to_string(i) + "]";
     if (!e.is_object()) r.fail(at, "expected an object");
-    r.check_keys(e, at, {"name", "polygon", "radiance"});
+    r.check_keys(e, at, {"name", "polygon", "holes", "radiance"});
     const std::string name = r.name(e, at, "emitter" + std::to_string(i));
     if (!e.contains("polygon")) r.fail(at, "missing key \"polygon\"");
     if (!e.contains("radiance")) r.fail(at, "missing key \"radiance\"");
     const std::vector<Vec3> v = r.polygon(e["polygon"], at + ".polygon");
     const RGB rad = r.rgb(e["radiance"], at + ".radiance");
-    b.add_emitter(name, v, rad, at + " '" + name + "'");
+    std::vector<std::vector<Vec3>> holes;
+    if (e.contains("holes")) {
+      if (!e["holes"].is_array()) r.fail(at + ".holes", "expected a list of polygons");
+      for (size_t h = 0; h < e["holes"].size(); ++h)
+        holes.push_back(r.polygon(e["holes"][h], at + ".holes[" + std::to_string(h) + "]"));
+    }
+    b.add_emitter(name, v, rad, at + " '" + name + "'", holes);
   }
 
   if (doc.contains("cameras")) {

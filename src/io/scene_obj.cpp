@@ -290,7 +290,7 @@ void add_obj(SceneBuilder& builder, const ObjData& data, const std::string& file
           opt.name_prefix + g.material + (emitter_count[g.material] > 1 ? "#" + std::to_string(k) : "");
       const int line = ef.lines[mf.faces[0]];
       builder.add_emitter(name, mf.vertices, g.radiance,
-                          at(line > 0 ? "line " + std::to_string(line) : "emitter '" + name + "'"));
+                          at(line > 0 ? "line " + std::to_string(line) : "emitter '" + name + "'"), mf.holes);
     }
   }
   if (flipped > 0)

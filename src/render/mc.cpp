@@ -10,7 +10,7 @@
 namespace penumbra {
 
 EmitterSampler::EmitterSampler(const Emitter& e) {
-  for (const auto& t : triangulate_polygon(e.vertices, e.normal)) {
+  for (const auto& t : triangulate_polygon_with_holes(e.vertices, e.hole_begin, e.normal)) {
     const std::array<Vec3, 3> tri{e.vertices[t[0]], e.vertices[t[1]], e.vertices[t[2]]};
     const double a = 0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).norm();
     if (a <= 0) continue;

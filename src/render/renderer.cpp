@@ -46,7 +46,9 @@ class EmitterFronts {
     for (const Emitter& e : scene.emitters) {
       Front f{&e, e.vertices[0], (e.vertices[1] - e.vertices[0]).normalized(), Vec3::Zero(), {}};
       f.v = e.normal.cross(f.u);
-      for (const Vec3& x : e.vertices) f.outline.push_back(f.to2(x));
+      f.outline.resize(size_t(e.loops()));  // the outer loop, then the holes
+      for (size_t k = 0; k < e.vertices.size(); ++k)
+        f.outline[size_t(e.loop_of(int(k)))].push_back(f.to2(e.vertices[k]));
       fronts_.push_back(std::move(f));
     }
   }
@@ -60,7 +62,7 @@ class EmitterFronts {
       const double t = (e.offset - e.normal.dot(origin)) / denom;
       if (!(t > 0 && t < tmax)) continue;
       // The emitter may be non-convex: the exact crossing-number test in its plane.
-      if (point_in_polygon(f.outline, f.to2(origin + t * dir)) == PolygonSide::Inside) {
+      if (point_in_loops(f.outline, f.to2(origin + t * dir)) == PolygonSide::Inside) {
         best = e.radiance;
         tmax = t;
       }
@@ -72,7 +74,7 @@ class EmitterFronts {
   struct Front {
     const Emitter* emitter;
     Vec3 origin, u, v;
-    std::vector<Vec2> outline;
+    std::vector<std::vector<Vec2>> outline;
     Vec2 to2(const Vec3& x) const { return {(x - origin).dot(u), (x - origin).dot(v)}; }
   };
   std::vector<Front> fronts_;
@@ -124,7 +126,7 @@ std::vector<bool> emitter_pixel_mask(const Scene& scene, const Camera& cam, int 
   const double near = 1e-9 * std::max(1e-300, scene.bounds().extent());
   for (const Emitter& e : scene.emitters) {
     const std::vector<Vec3> front =
-        clip_polygon_to_halfspace(e.vertices, camera.forward(), camera.forward().dot(camera.eye()) + near);
+        clip_polygon_to_halfspace(e.outer(), camera.forward(), camera.forward().dot(camera.eye()) + near);
     if (front.empty()) continue;
     double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
     for (const Vec3& v : front) {

@@ -151,12 +151,41 @@ std::string check_polygon(const std::vector<Vec3>& in, Checked& out) {
 // through the centroid).
 void set_emitter_geometry(Emitter& e, Checked&& c) {
   e.vertices = std::move(c.vertices);
+  e.hole_begin.clear();
   e.normal = c.normal;
   Vec3 centroid = Vec3::Zero();
   for (const Vec3& p : e.vertices) centroid += p;
   centroid /= static_cast<double>(e.vertices.size());
   e.offset = e.normal.dot(centroid);
   e.area = c.area;
+}
+
+bool strictly_inside(const std::vector<Vec2>& poly, const Vec2& q, double tol);
+
+// Appends the checked hole loops to an emitter whose outer loop is set: each clockwise about the
+// normal, its vertices put on the emitter's plane; "" or the problem.
+std::string add_emitter_holes(Emitter& e, const std::vector<std::vector<Vec3>>& holes) {
+  const std::vector<Vec2> outer = project(e.vertices, e.normal);
+  const double size = bounds_of(e.vertices).extent();
+  for (size_t h = 0; h < holes.size(); ++h) {
+    Checked c;
+    const std::string problem = check_polygon(holes[h], c);
+    const std::string at = "hole " + std::to_string(h) + ": ";
+    if (!problem.empty()) return at + problem;
+    if (std::abs(std::abs(c.normal.dot(e.normal)) - 1) > 1e-6) return at + "not in the emitter's plane";
+    for (const Vec3& p : c.vertices) {
+      if (std::abs(e.normal.dot(p) - e.offset) > SceneBuilder::kPlanarRelTol * size)
+        return at + "not in the emitter's plane";
+      if (!strictly_inside(outer, project({p}, e.normal)[0], 1e-9 * size)) return at + "not inside the outer loop";
+    }
+    if (c.normal.dot(e.normal) > 0) std::reverse(c.vertices.begin(), c.vertices.end());
+    for (Vec3& p : c.vertices) p -= (e.normal.dot(p) - e.offset) * e.normal;
+    e.hole_begin.push_back(int(e.vertices.size()));
+    e.vertices.insert(e.vertices.end(), c.vertices.begin(), c.vertices.end());
+    e.area -= c.area;
+  }
+  if (!(e.area > 0)) return "holes cover the whole emitter";
+  return "";
 }
 
 // Spatial hash of welded vertices: cells of size 2 tol keyed by (object, cell); a vertex welds
@@ -362,7 +391,7 @@ void SceneBuilder::add_box(ObjectId object, const Vec3& lo, const Vec3& hi, cons
 }
 
 void SceneBuilder::add_emitter(const std::string& name, const std::vector<Vec3>& vertices, const RGB& radiance,
-                               const std::string& where) {
+                               const std::string& where, const std::vector<std::vector<Vec3>>& holes) {
   const std::string at = where.empty() ? "emitter '" + name + "'" : where;
   for (int k = 0; k < 3; ++k)
     if (!std::isfinite(radiance[k]) || radiance[k] < 0) fail(at, "emitter radiance must be finite and >= 0");
@@ -374,6 +403,8 @@ void SceneBuilder::add_emitter(const std::string& name, const std::vector<Vec3>&
   Emitter e;
   e.name = name;
   set_emitter_geometry(e, std::move(c));
+  const std::string hole_problem = add_emitter_holes(e, holes);
+  if (!hole_problem.empty()) fail(at, hole_problem);
   e.radiance = radiance;
   scene_.emitters.push_back(std::move(e));
 }
@@ -381,12 +412,20 @@ void SceneBuilder::add_emitter(const std::string& name, const std::vector<Vec3>&
 Scene with_emitter_translated(const Scene& scene, EmitterId k, const Vec3& d) {
   Scene moved = scene;
   Emitter& e = moved.emitters.at(size_t(k));
-  std::vector<Vec3> v = e.vertices;
+  std::vector<Vec3> v = e.outer();
   for (Vec3& p : v) p += d;
+  std::vector<std::vector<Vec3>> holes;
+  for (int l = 1; l < e.loops(); ++l) {
+    holes.push_back(e.loop(l));
+    for (Vec3& p : holes.back()) p += d;
+  }
   Checked c;
-  const std::string problem = check_polygon(v, c);
+  std::string problem = check_polygon(v, c);
+  if (problem.empty()) {
+    set_emitter_geometry(e, std::move(c));
+    problem = add_emitter_holes(e, holes);
+  }
   if (!problem.empty()) throw InputError(scene.source + ": emitter '" + e.name + "' moved: " + problem);
-  set_emitter_geometry(e, std::move(c));
   return moved;
 }
 
@@ -536,7 +575,7 @@ void SceneBuilder::warn_emitters_on_receivers(double diag, double tol) {
   const Scene& s = scene_;
   const double ptol = std::max(1e-6 * diag, 10 * tol);
   for (const Emitter& e : s.emitters) {
-    std::vector<Vec2> ep = project(e.vertices, e.normal);
+    std::vector<Vec2> ep = project(e.outer(), e.normal);
     Vec3 ec = Vec3::Zero();
     for (const Vec3& v : e.vertices) ec += v;
     ec /= static_cast<double>(e.vertices.size());
@@ -841,61 +880,100 @@ std::vector<MergedFace> merge_coplanar_faces(const std::vector<std::vector<Vec3>
         ok = next.emplace(a, b).second;  // two boundary edges leave a: a pinch
       }
     }
-    std::vector<VertexId> loop;
-    if (ok && !next.empty()) {
-      VertexId v = next.begin()->first;
-      for (VertexId start = v; loop.size() <= next.size();) {
-        loop.push_back(v);
-        auto it = next.find(v);
-        if (it == next.end()) break;
-        v = it->second;
-        if (v == start) break;
+    // Chain the boundary edges into loops (each vertex has one outgoing boundary edge).
+    std::vector<std::vector<VertexId>> loops;
+    if (ok) {
+      std::vector<VertexId> starts;
+      for (const auto& [a, b] : next) starts.push_back(a);
+      std::sort(starts.begin(), starts.end());  // deterministic loop order
+      std::unordered_map<VertexId, char> used;
+      for (VertexId s0 : starts) {
+        if (used.count(s0)) continue;
+        std::vector<VertexId> loop;
+        for (VertexId v = s0; ok;) {
+          loop.push_back(v);
+          used[v] = 1;
+          auto it = next.find(v);
+          if (it == next.end() || loop.size() > next.size()) ok = false;
+          if (!ok) break;
+          v = it->second;
+          if (v == s0) break;
+          if (used.count(v)) ok = false;  // runs into another loop: not a closed chain
+        }
+        loops.push_back(std::move(loop));
       }
-      ok = loop.size() == next.size();  // else several loops: a hole, or parts touching at a vertex
     }
-    if (!ok) {
+    // One loop bounds the union; more bound an outer loop and holes (a connected union without
+    // pinches): the outer one turns with the faces' normal, the holes against it.
+    const Vec3 nf = normal[comp[0]];
+    std::vector<std::vector<Vec3>> rings;
+    int outer_index = -1;
+    for (size_t l = 0; ok && l < loops.size(); ++l) {
+      // Start at the smallest vertex id (deterministic), drop vertices between collinear edges.
+      std::vector<VertexId>& loop = loops[l];
+      std::rotate(loop.begin(), std::min_element(loop.begin(), loop.end()), loop.end());
+      std::vector<Vec3> poly;
+      for (size_t i = 0; i < loop.size(); ++i) {
+        const Vec3 &a = pts[loop[(i + loop.size() - 1) % loop.size()]], &b = pts[loop[i]],
+                   &c = pts[loop[(i + 1) % loop.size()]];
+        const Vec3 u = b - a, w = c - b;
+        if (u.cross(w).norm() <= 1e-12 * u.norm() * w.norm() && u.dot(w) > 0) continue;
+        poly.push_back(b);
+      }
+      if (poly.size() < 3) {  // every vertex between collinear edges: nothing to merge into (fuzz_obj)
+        ok = false;
+        break;
+      }
+      if (newell(poly).dot(nf) > 0) {
+        if (outer_index >= 0) ok = false;  // two outer loops
+        outer_index = static_cast<int>(l);
+      }
+      rings.push_back(std::move(poly));
+    }
+    if (!ok || outer_index < 0) {
       separate();
       continue;
     }
-    // Start at the smallest vertex id (deterministic), drop vertices between collinear edges.
-    std::rotate(loop.begin(), std::min_element(loop.begin(), loop.end()), loop.end());
-    std::vector<Vec3> poly;
-    for (size_t i = 0; i < loop.size(); ++i) {
-      const Vec3 &a = pts[loop[(i + loop.size() - 1) % loop.size()]], &b = pts[loop[i]],
-                 &c = pts[loop[(i + 1) % loop.size()]];
-      const Vec3 u = b - a, w = c - b;
-      if (u.cross(w).norm() <= 1e-12 * u.norm() * w.norm() && u.dot(w) > 0) continue;
-      poly.push_back(b);
-    }
-    if (poly.size() < 3) {  // every vertex between collinear edges: nothing to merge into (fuzz_obj)
-      separate();
-      continue;
-    }
+    std::rotate(rings.begin(), rings.begin() + outer_index, rings.begin() + outer_index + 1);
     // Faces read from a file with few digits (6 in the usual OBJ exporters) are coplanar only to
     // their rounding, which for a merged disc can exceed the planarity tolerance: up to 10x that
-    // tolerance, the loop's vertices are put on its Newell plane (moving them by at most that),
-    // so the light is planar to rounding, as the explicit backprojection and the stored
-    // backprojections' evaluation both assume (they place points on the emitter's plane).
+    // tolerance, the loops' vertices are put on the outer loop's Newell plane (moving them by at
+    // most that), so the light is planar to rounding, as the explicit backprojection and the
+    // stored backprojections' evaluation both assume (they place points on the emitter's plane).
     {
-      const Vec3 nw = newell(poly).normalized();
+      const Vec3 nw = newell(rings[0]).normalized();
       double lo = INFINITY, hi = -INFINITY, mean = 0;
-      for (const Vec3& p : poly) {
-        const double h = nw.dot(p);
-        lo = std::min(lo, h), hi = std::max(hi, h), mean += h;
-      }
-      mean /= static_cast<double>(poly.size());
-      const double size = bounds_of(poly).extent(), dev = 0.5 * (hi - lo);
+      size_t count = 0;
+      for (const auto& r : rings)
+        for (const Vec3& p : r) {
+          const double h = nw.dot(p);
+          lo = std::min(lo, h), hi = std::max(hi, h), mean += h, ++count;
+        }
+      mean /= static_cast<double>(count);
+      const double size = bounds_of(rings[0]).extent(), dev = 0.5 * (hi - lo);
       if (dev <= 10 * SceneBuilder::kPlanarRelTol * size)
-        for (Vec3& p : poly) p -= (nw.dot(p) - mean) * nw;
+        for (auto& r : rings)
+          for (Vec3& p : r) p -= (nw.dot(p) - mean) * nw;
     }
+    // The faces tile the region exactly when, as 1-chains, their boundaries sum to its loops and
+    // each loop is simple, each hole inside the outer loop, with the same area.
     Checked c;
-    // The faces tile the loop exactly when, as 1-chains, their boundaries sum to it and it is
-    // simple with the same area.
-    if (!check_polygon(poly, c).empty() || c.dropped > 0 || std::abs(c.area - area) > 1e-9 * area) {
+    bool tiled = check_polygon(rings[0], c).empty() && c.dropped == 0;
+    double region = c.area;
+    for (size_t h = 1; tiled && h < rings.size(); ++h) {
+      Checked ch;
+      tiled = check_polygon(rings[h], ch).empty() && ch.dropped == 0;
+      region -= ch.area;
+      const std::vector<Vec2> o2 = project(rings[0], nf);
+      for (const Vec2& q : project(rings[h], nf)) tiled = tiled && strictly_inside(o2, q, 0);
+    }
+    if (!tiled || std::abs(region - area) > 1e-9 * area) {
       separate();
       continue;
     }
-    out.push_back({std::move(poly), comp});
+    MergedFace mf{std::move(rings[0]), comp, {}};
+    for (size_t h = 1; h < rings.size(); ++h) mf.holes.push_back(std::move(rings[h]));
+    out.push_back(std::move(mf));
   }
   return out;
 }

@@ -42,9 +42,10 @@ class SceneBuilder {
   // bit 2 = z (c[0] = lo, c[7] = hi for an axis-aligned box). Faces must be planar
   // (parallelepipeds, frusta, sheared boxes); 6 outward quads.
   void add_hexahedron(ObjectId object, const Vec3 (&corners)[8], const std::string& where);
-  // Throws InputError for a bad polygon or zero/negative/non-finite radiance.
+  // Throws InputError for a bad polygon or zero/negative/non-finite radiance. `holes`: loops
+  // strictly inside the outer one, disjoint (either orientation; stored clockwise).
   void add_emitter(const std::string& name, const std::vector<Vec3>& vertices, const RGB& radiance,
-                   const std::string& where);
+                   const std::string& where, const std::vector<std::vector<Vec3>>& holes = {});
   void add_camera(const Camera& camera);
   void warn(const std::string& message);
 
@@ -90,14 +91,16 @@ class SceneBuilder {
 
 // Lights modelled as several faces (a disc fanned into triangles, a light box): faces that share
 // an edge, traversed in opposite directions (consistently oriented), whose union is planar
-// (every vertex within kPlanarRelTol of its Newell plane) and bounded by one simple loop, become
-// one polygon: that loop, with vertices between collinear edges dropped. Faces whose union would
-// have a hole or a pinch stay as they are. `weld` is the distance under which vertices are the
-// same. Returns the polygons and, for each, the indices of the input faces it covers (in
-// increasing order; output ordered by first face).
+// (every vertex within kPlanarRelTol of its Newell plane) and bounded by simple loops, become
+// one polygon: its outer loop (counter-clockwise like the faces) and holes (clockwise), with
+// vertices between collinear edges dropped (an annulus of triangles becomes one ring). Faces
+// whose union has a pinch (two parts touching at a vertex) stay as they are. `weld` is the
+// distance under which vertices are the same. Returns the polygons and, for each, the indices
+// of the input faces it covers (in increasing order; output ordered by first face).
 struct MergedFace {
   std::vector<Vec3> vertices;
   std::vector<int> faces;
+  std::vector<std::vector<Vec3>> holes;
 };
 std::vector<MergedFace> merge_coplanar_faces(const std::vector<std::vector<Vec3>>& faces, double weld);
 

@@ -42,15 +42,42 @@ struct Object {
 };
 
 // A diffuse planar emitter with uniform radiance, emitting on its front (CCW normal) side.
-// Emitters are not blockers. Emitter vertex i and emitter edge i (from vertex i to i+1) are the
-// features of bp-elements of type 1 and 2.
+// Emitters are not blockers. Its region is bounded by loops of `vertices`: the outer loop
+// vertices[0, hole_begin[0]) counter-clockwise about `normal`, then each hole loop
+// vertices[hole_begin[h], hole_begin[h+1]) clockwise, so the emitter lies left of every edge
+// (a light merged from faces around a hole, scene/builder.h). Emitter vertex i and emitter edge i
+// (from vertex i to next(i) of its loop) are the features of bp-elements of type 1 and 2.
 struct Emitter {
   std::string name;
   std::vector<Vec3> vertices;
+  std::vector<int> hole_begin;  // increasing; empty for a simple polygon
   Vec3 normal = -Vec3::UnitZ();
   double offset = 0.0;
-  double area = 0.0;
+  double area = 0.0;  // of the region (outer minus holes)
   RGB radiance = RGB::Zero();
+
+  int loops() const { return 1 + int(hole_begin.size()); }
+  int loop_begin(int l) const { return l == 0 ? 0 : hole_begin[size_t(l) - 1]; }
+  int loop_end(int l) const { return size_t(l) < hole_begin.size() ? hole_begin[size_t(l)] : int(vertices.size()); }
+  int loop_of(int i) const {
+    int l = 0;
+    while (size_t(l) < hole_begin.size() && i >= hole_begin[size_t(l)]) ++l;
+    return l;
+  }
+  // The vertex after / before i on its loop (the other end of edge i / the start of the edge ending at i).
+  int next(int i) const {
+    if (hole_begin.empty()) return i + 1 < int(vertices.size()) ? i + 1 : 0;
+    const int l = loop_of(i);
+    return i + 1 < loop_end(l) ? i + 1 : loop_begin(l);
+  }
+  int prev(int i) const {
+    if (hole_begin.empty()) return i > 0 ? i - 1 : int(vertices.size()) - 1;
+    const int l = loop_of(i);
+    return i > loop_begin(l) ? i - 1 : loop_end(l) - 1;
+  }
+  std::vector<Vec3> loop(int l) const { return {vertices.begin() + loop_begin(l), vertices.begin() + loop_end(l)}; }
+  // The outer loop alone (every vertex of the region lies within it).
+  std::vector<Vec3> outer() const { return loop(0); }
 };
 
 // Unoccluded irradiance at P (normal n) from an emitter: radiance * F(emitter polygon)

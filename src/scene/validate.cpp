@@ -72,6 +72,8 @@ std::vector<std::string> scene_invariant_violations(const Scene& s, size_t limit
     const Emitter& e = s.emitters[i];
     const std::string at = "emitter " + std::to_string(i) + ": ";
     if (e.vertices.size() < 3) bad(at + "fewer than 3 vertices");
+    for (int l = 0; l < e.loops(); ++l)
+      if (e.loop_end(l) - e.loop_begin(l) < 3) bad(at + "loop " + std::to_string(l) + " with fewer than 3 vertices");
     if (std::abs(e.normal.norm() - 1) > 1e-12) bad(at + "normal not unit");
     for (const Vec3& v : e.vertices)
       if (std::abs(e.normal.dot(v) - e.offset) > 1e-6 * diag) bad(at + "vertex off its plane");

@@ -15,6 +15,7 @@
 #include "geometry/irradiance.h"
 #include "io/obj_reader.h"
 #include "io/scene_loader.h"
+#include "render/mc.h"
 #include "test_paths.h"
 
 namespace penumbra {
@@ -183,37 +184,51 @@ TEST(ExactModels, SingleBlockerPeerModels) {
 // its irradiance (explicit, with the blocker) is that of the 6 triangles as separate lights
 // summed, at random points of the floor and of the blocker — to 1e-6 relative: the file's six
 // digits leave each triangle in its own plane, ~1e-7 apart from the octagon's.
+void expect_same_as_its_faces(const Scene& merged, const fs::path& f, int faces, double rel, int min_shadowed);
+
 TEST(ExactModels, MergedCircleLightEqualsItsTriangles) {
   const fs::path f = fs::path(testing::shared_dir()) / "scenes" / "peer-models" / "circle-light.obj";
   if (!fs::exists(f)) GTEST_SKIP() << f << " absent";
   const Scene merged = load_scene(f.string());
   ASSERT_EQ(merged.emitters.size(), 1u);
   EXPECT_EQ(merged.emitters[0].vertices.size(), 8u);
+  expect_same_as_its_faces(merged, f, 6, 1e-6, 0);
+}
+
+// The OBJ file's scene with every emitter face a light of its own (wound like the merged light).
+Scene emitter_faces_as_lights(const fs::path& f, const Vec3& normal, int* faces) {
   const ObjData data = read_obj(f.string());
-  SceneBuilder b("circle-light as triangles");
-  int triangles = 0;
+  SceneBuilder b(f.filename().string() + " as separate faces");
+  *faces = 0;
   for (const ObjGroup& g : data.groups) {
     if (g.emitter()) {
       for (const ObjFace& face : g.faces) {
         std::vector<Vec3> v = face.vertices;
         const Vec3 n = (v[1] - v[0]).cross(v[2] - v[0]);
-        if (n.dot(merged.emitters[0].normal) < 0) std::reverse(v.begin(), v.end());
-        b.add_emitter("tri" + std::to_string(triangles++), v, g.radiance, "");
+        if (n.dot(normal) < 0) std::reverse(v.begin(), v.end());
+        b.add_emitter("tri" + std::to_string((*faces)++), v, g.radiance, "");
       }
       continue;
     }
     const ObjectId o = b.add_object(g.name, g.reflectance, true);
     for (const ObjFace& face : g.faces) b.add_polygon_lenient(o, face.vertices, "");
   }
-  const Scene split = b.build();
-  ASSERT_EQ(triangles, 6);
-  ASSERT_EQ(split.emitters.size(), 6u);
+  return b.build();
+}
+
+// The merged light's explicit irradiance (with the blockers) against its faces' as separate
+// lights summed, and the unoccluded Eq. 1 likewise, at random points of every polygon.
+void expect_same_as_its_faces(const Scene& merged, const fs::path& f, int faces, double rel, int min_shadowed) {
+  int n = 0;
+  const Scene split = emitter_faces_as_lights(f, merged.emitters[0].normal, &n);
+  ASSERT_EQ(n, faces);
+  ASSERT_EQ(split.emitters.size(), size_t(faces));
   ASSERT_EQ(split.polygons.size(), merged.polygons.size());
   const RayTracer tm(merged), ts(split);
   const ExplicitBackprojector em(merged, tm), es(split, ts);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> U(0, 1);
-  int compared = 0;
+  int compared = 0, shadowed = 0;
   for (int k = 0; k < 400; ++k) {
     const Polygon& p = merged.polygons[k % merged.polygons.size()];
     double u = U(rng), v = U(rng);
@@ -221,10 +236,46 @@ TEST(ExactModels, MergedCircleLightEqualsItsTriangles) {
     const Vec3 a = merged.vertex(p, 0), P = a + u * (merged.vertex(p, 1) - a) + v * (merged.vertex(p, 2) - a);
     const Vec3 n = p.normal.dot(merged.emitters[0].vertices[0] - P) >= 0 ? p.normal : Vec3(-p.normal);
     const double e_merged = em.irradiance(P, n).mean(), e_split = es.irradiance(P, n).mean();
-    EXPECT_NEAR(e_merged, e_split, 1e-6 * std::max(1.0, e_split)) << P.transpose();
+    EXPECT_NEAR(e_merged, e_split, rel * std::max(1.0, e_split)) << P.transpose();
+    double free_split = 0;
+    for (const Emitter& e : split.emitters) free_split += irradiance_from_emitter(e, P, n).mean();
+    const double free_merged = irradiance_from_emitter(merged.emitters[0], P, n).mean();
+    EXPECT_NEAR(free_merged, free_split, rel * std::max(1.0, free_split)) << P.transpose();
     compared += e_split > 0;
+    shadowed += e_split < free_split * (1 - 1e-6);
   }
   EXPECT_GT(compared, 200);
+  EXPECT_GE(shadowed, min_shadowed) << "the blockers must shadow some of the points";
+}
+
+// A square ring light of 8 triangles around a square hole, over a floor with a plate (no edge
+// parallel to the light's) partly under the hole: loaded, one light with a hole (area 4 - 0.64); its irradiance equals
+// its triangles' summed (the oracle: separate lights, no merging) at random points, with and without the plate's
+// shadow; every face's incremental lists equal the explicit backprojection (the verifier: the events of the hole's
+// vertices and edges are all in the mesh) and are exact at random receiver points; Monte Carlo samples it (area, never
+// in the hole).
+TEST(ExactModels, AnnulusLightEqualsItsTrianglesAndMeshesExactly) {
+  const fs::path f = fs::path(testing::source_dir()) / "tests" / "data" / "annulus-light.obj";
+  Scene merged = load_scene(f.string());
+  ASSERT_EQ(merged.emitters.size(), 1u);
+  const Emitter& e = merged.emitters[0];
+  EXPECT_EQ(e.loops(), 2);
+  EXPECT_EQ(e.loop_end(0), 4);
+  EXPECT_EQ(e.loop_end(1), 8);
+  EXPECT_NEAR(e.area, 4 - 0.64, 1e-12);
+  EXPECT_LT(e.normal.z(), 0);
+  expect_same_as_its_faces(merged, f, 8, 1e-9, 20);
+
+  const EmitterSampler sampler(e);
+  EXPECT_NEAR(sampler.area(), e.area, 1e-12);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> U(0, 1);
+  for (int k = 0; k < 500; ++k) {
+    const Vec3 x = sampler.sample(U(rng), U(rng));
+    EXPECT_FALSE(std::abs(x.x()) < 0.4 - 1e-12 && std::abs(x.y()) < 0.4 - 1e-12) << x.transpose();
+    EXPECT_TRUE(std::abs(x.x()) <= 1 + 1e-12 && std::abs(x.y()) <= 1 + 1e-12) << x.transpose();
+  }
+  expect_exact(std::move(merged), 500);
 }
 
 }  // namespace

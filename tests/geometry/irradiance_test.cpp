@@ -208,6 +208,20 @@ bool point_in_polygon_2d(const std::vector<Vec3>& poly, double x, double y) {  /
   return in;
 }
 
+// How many of the triangles (z ignored, counter-clockwise about sign * z) hold (x, y) strictly.
+int triangles_containing(const std::vector<Vec3>& pts, const std::vector<std::array<int, 3>>& tris, double sign,
+                         double x, double y) {
+  auto o = [](const Vec3& p, const Vec3& q, double X, double Y) {
+    return (q.x() - p.x()) * (Y - p.y()) - (q.y() - p.y()) * (X - p.x());
+  };
+  int count = 0;
+  for (const auto& t : tris) {
+    const Vec3 &a = pts[t[0]], &b = pts[t[1]], &c = pts[t[2]];
+    if (sign * o(a, b, x, y) > 0 && sign * o(b, c, x, y) > 0 && sign * o(c, a, x, y) > 0) ++count;
+  }
+  return count;
+}
+
 TEST(Triangulation, NonConvexCoversPolygonExactly) {
   // A comb with collinear vertices, given CW and CCW about +z.
   std::vector<Vec3> comb = {{0, 0, 0}, {5, 0, 0}, {5, 3, 0}, {4, 3, 0}, {4, 1, 0}, {3, 1, 0},  {3, 3, 0},
@@ -229,18 +243,42 @@ TEST(Triangulation, NonConvexCoversPolygonExactly) {
     std::uniform_real_distribution<double> U(-0.5, 5.5);
     for (int s = 0; s < 2000; ++s) {
       const double x = U(rng), y = U(rng) * 0.7;
-      int count = 0;
-      for (const auto& t : tris) {
-        const Vec3 &a = poly[t[0]], &b = poly[t[1]], &c = poly[t[2]];
-        auto o = [](const Vec3& p, const Vec3& q, double X, double Y) {
-          return (q.x() - p.x()) * (Y - p.y()) - (q.y() - p.y()) * (X - p.x());
-        };
-        const double s0 = o(a, b, x, y), s1 = o(b, c, x, y), s2 = o(c, a, x, y);
-        const double sg = normal.z() > 0 ? 1 : -1;
-        if (sg * s0 > 0 && sg * s1 > 0 && sg * s2 > 0) ++count;
-      }
+      const int count = triangles_containing(poly, tris, normal.z() > 0 ? 1 : -1, x, y);
       EXPECT_EQ(count, point_in_polygon_2d(poly, x, y) ? 1 : 0) << x << "," << y;
     }
+  }
+}
+
+// A square with two holes (one an L, one a triangle, clockwise as Emitter stores them): the
+// triangles are counter-clockwise, cover outer minus holes exactly (area, and every random point
+// of the region in exactly one triangle, points of the holes and outside in none).
+TEST(Triangulation, WithHolesCoversTheRegionExactly) {
+  const std::vector<Vec3> outer = {{0, 0, 0}, {6, 0, 0}, {6, 4, 0}, {0, 4, 0}};
+  std::vector<Vec3> ell = {{1, 1, 0}, {3, 1, 0}, {3, 2, 0}, {2, 2, 0}, {2, 3, 0}, {1, 3, 0}};
+  std::vector<Vec3> tri = {{4, 1, 0}, {5, 1, 0}, {4.5, 3, 0}};
+  std::reverse(ell.begin(), ell.end());
+  std::reverse(tri.begin(), tri.end());
+  std::vector<Vec3> pts = outer;
+  const std::vector<int> holes = {int(pts.size()), int(pts.size() + ell.size())};
+  pts.insert(pts.end(), ell.begin(), ell.end());
+  pts.insert(pts.end(), tri.begin(), tri.end());
+  const Vec3 normal = Vec3::UnitZ();
+  const auto tris = triangulate_polygon_with_holes(pts, holes, normal);
+  double area = 0;
+  for (const auto& t : tris) {
+    const Vec3 c = (pts[t[1]] - pts[t[0]]).cross(pts[t[2]] - pts[t[0]]);
+    EXPECT_GT(c.dot(normal), 0);
+    area += 0.5 * c.norm();
+  }
+  EXPECT_NEAR(area, 24 - 3 - 1, 1e-12);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-0.5, 6.5);
+  for (int s = 0; s < 3000; ++s) {
+    const double x = U(rng), y = U(rng) * 0.7;
+    const int count = triangles_containing(pts, tris, 1, x, y);
+    const bool in =
+        point_in_polygon_2d(outer, x, y) && !point_in_polygon_2d(ell, x, y) && !point_in_polygon_2d(tri, x, y);
+    EXPECT_EQ(count, in ? 1 : 0) << x << "," << y;
   }
 }
 

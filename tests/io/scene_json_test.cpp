@@ -90,6 +90,23 @@ TEST(JsonScene, DefaultCameraWhenNoneGiven) {
   EXPECT_NEAR((s.cameras[0].target - Vec3(2, 2, 1.45)).norm(), 0, 1e-9);
 }
 
+// An emitter with a hole: the hole (given counter-clockwise here) is stored clockwise after the
+// outer loop, and the area is the ring's.
+TEST(JsonScene, EmitterWithAHole) {
+  const Scene s = load_scene(write("ring.json", R"({"objects": [
+    {"name": "floor", "polygons": [[[0,0,0],[4,0,0],[4,4,0],[0,4,0]]]}],
+    "emitters": [{"name": "ring", "polygon": [[1,1,2.9],[1,3,2.9],[3,3,2.9],[3,1,2.9]],
+                  "holes": [[[1.5,1.5,2.9],[2.5,1.5,2.9],[2.5,2.5,2.9],[1.5,2.5,2.9]]], "radiance": 10}]})"));
+  ASSERT_EQ(s.emitters.size(), 1u);
+  const Emitter& e = s.emitters[0];
+  ASSERT_EQ(e.loops(), 2);
+  EXPECT_NEAR(e.area, 4 - 1, 1e-12);
+  const std::vector<Vec3> hole = e.loop(1);
+  Vec3 nw = Vec3::Zero();
+  for (size_t i = 0; i < hole.size(); ++i) nw += hole[i].cross(hole[(i + 1) % hole.size()]);
+  EXPECT_LT(nw.dot(e.normal), 0);  // clockwise about the emitter's normal
+}
+
 TEST(JsonScene, UnknownKeysWarn) {
   const Scene s = load_scene(write("unknown.json", std::string(R"({"colour": 1, "objects": [
     {"name": "x", "polygons": [[[0,0,1],[1,0,1],[0,1,1]]], "shiny": true},)") +
@@ -145,6 +162,15 @@ TEST(JsonScene, BadInputsGiveOneLineErrors) {
        "emitters[0] 'lamp': emitter radiance must be finite and >= 0"},
       {"emitter no polygon", scene(floor, R"({"name": "lamp", "radiance": 1})"),
        "emitters[0]: missing key \"polygon\""},
+      {"hole outside",
+       scene(floor,
+             R"({"name": "ring", "polygon": [[1,1,2],[1,3,2],[3,3,2],[3,1,2]], "holes": [[[4,4,2],[4,5,2],[5,5,2]]], )"
+             R"("radiance": 1})"),
+       "emitters[0] 'ring': hole 0: not inside the outer loop"},
+      {"hole not a list",
+       scene(floor, R"({"name": "ring", "polygon": [[1,1,2],[1,3,2],[3,3,2]], "holes": 1, )"
+                    R"("radiance": 1})"),
+       "emitters[0].holes: expected a list of polygons"},
       {"no emitters", scene(floor, ""), "the scene has no emitters"},
       {"no polygons", scene("", lamp), "the scene has no polygons"},
       {"missing obj", scene(R"({"name": "chair", "obj": "nowhere.obj"})", lamp), "objects[0].obj: "},

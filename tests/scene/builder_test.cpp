@@ -6,9 +6,13 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <random>
 #include <set>
 
+#include "geometry/irradiance.h"
+#include "geometry/polygon.h"
 #include "scene/builder.h"
+#include "scene/error.h"
 #include "scene/validate.h"
 
 namespace penumbra {
@@ -257,12 +261,51 @@ TEST(MergeCoplanarFaces, ZeroWeldToleranceWeldsIdenticalCornersOnly) {
   EXPECT_NO_THROW(merge_coplanar_faces({{p, p, p}}, 0.0));  // collapsed to a point, as from a file
 }
 
-TEST(MergeCoplanarFaces, HolesPinchesFoldsAndOppositeWindingsStayApart) {
-  std::vector<std::vector<Vec3>> ring;  // 8 squares around a missing centre: a hole
+// 8 squares around a missing centre are one light with a hole: the outer square (its collinear
+// midpoints dropped) turning like the faces, the hole the other way.
+TEST(MergeCoplanarFaces, RingAroundAHoleBecomesOnePolygonWithAHole) {
+  std::vector<std::vector<Vec3>> ring;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       if (i != 1 || j != 1) ring.push_back(down_square(i, j, 1));
-  EXPECT_EQ(merge_coplanar_faces(ring, 1e-9).size(), 8u);
+  const auto m = merge_coplanar_faces(ring, 1e-9);
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m[0].faces.size(), 8u);
+  ASSERT_EQ(m[0].vertices.size(), 4u);
+  ASSERT_EQ(m[0].holes.size(), 1u);
+  ASSERT_EQ(m[0].holes[0].size(), 4u);
+  const Vec3 down = -Vec3::UnitZ();
+  EXPECT_NEAR(0.5 * newell_vector(m[0].vertices).dot(down), 9, 1e-12);   // counter-clockwise about -z
+  EXPECT_NEAR(0.5 * newell_vector(m[0].holes[0]).dot(down), -1, 1e-12);  // clockwise
+  for (const Vec3& p : m[0].holes[0]) EXPECT_TRUE(p.x() >= 1 && p.x() <= 2 && p.y() >= 1 && p.y() <= 2);
+  // Loaded as an emitter: one light of area 8 whose Eq. 1 is the eight squares' summed.
+  SceneBuilder b("ring.json");
+  const ObjectId f = b.add_object("floor", RGB::Constant(0.5), false);
+  b.add_polygon(f, {{-5, -5, 0}, {5, -5, 0}, {5, 5, 0}, {-5, 5, 0}}, "");
+  b.add_emitter("ring", m[0].vertices, RGB::Constant(10), "", m[0].holes);
+  const Scene s = b.build();
+  ASSERT_EQ(s.emitters.size(), 1u);
+  const Emitter& e = s.emitters[0];
+  EXPECT_EQ(e.loops(), 2);
+  EXPECT_NEAR(e.area, 8, 1e-12);
+  EXPECT_EQ(e.next(3), 0);
+  EXPECT_EQ(e.next(7), 4);
+  EXPECT_EQ(e.prev(4), 7);
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> U(-2, 4);
+  for (int k = 0; k < 50; ++k) {
+    const Vec3 P(U(rng), U(rng), 0.2 * (U(rng) + 2));
+    double sum = 0;
+    for (const auto& q : ring) sum += polygon_irradiance_factor(q, P, Vec3::UnitZ());
+    EXPECT_NEAR(irradiance_from_emitter(e, P, Vec3::UnitZ())[0], 10 * sum, 1e-12 * (1 + 10 * sum)) << P.transpose();
+  }
+  // A hole outside the outer loop is a bad emitter.
+  SceneBuilder bad("bad-hole.json");
+  EXPECT_THROW(bad.add_emitter("x", m[0].vertices, RGB::Constant(1), "", {{{5, 5, 1}, {6, 5, 1}, {6, 6, 1}}}),
+               InputError);
+}
+
+TEST(MergeCoplanarFaces, PinchesFoldsAndOppositeWindingsStayApart) {
   // Two squares touching at one corner.
   EXPECT_EQ(merge_coplanar_faces({down_square(0, 0, 1), down_square(1, 1, 1)}, 1e-9).size(), 2u);
   // Folded along the shared edge x = 1 (a light box's bottom and side).
