@@ -178,6 +178,20 @@ std::string add_emitter_holes(Emitter& e, const std::vector<std::vector<Vec3>>& 
         return at + "not in the emitter's plane";
       if (!strictly_inside(outer, project({p}, e.normal)[0], 1e-9 * size)) return at + "not inside the outer loop";
     }
+    // Disjoint from the loops so far: no edges crossing, no vertex of one inside the other.
+    const std::vector<Vec2> h2 = project(c.vertices, e.normal);
+    for (int l = 0; l < e.loops(); ++l) {
+      const std::vector<Vec2> l2 = project(e.loop(l), e.normal);
+      for (size_t i = 0; i < h2.size(); ++i)
+        for (size_t j = 0; j < l2.size(); ++j) {
+          const Vec2 &a = h2[i], &b = h2[(i + 1) % h2.size()], &p = l2[j], &q = l2[(j + 1) % l2.size()];
+          if (orient2d(a, b, p) * orient2d(a, b, q) < 0 && orient2d(p, q, a) * orient2d(p, q, b) < 0)
+            return at + "crosses the emitter's outline or another hole";
+        }
+      if (l > 0 &&
+          (point_in_polygon(l2, h2[0]) != PolygonSide::Outside || point_in_polygon(h2, l2[0]) != PolygonSide::Outside))
+        return at + "overlaps another hole";
+    }
     if (c.normal.dot(e.normal) > 0) std::reverse(c.vertices.begin(), c.vertices.end());
     for (Vec3& p : c.vertices) p -= (e.normal.dot(p) - e.offset) * e.normal;
     e.hole_begin.push_back(int(e.vertices.size()));
@@ -858,7 +872,7 @@ std::vector<MergedFace> merge_coplanar_faces(const std::vector<std::vector<Vec3>
     const std::vector<int>& comp = members[r];
     if (comp.empty()) continue;
     auto separate = [&] {
-      for (int f : comp) out.push_back({faces[f], {f}});
+      for (int f : comp) out.push_back({faces[f], {f}, {}});
     };
     if (comp.size() == 1) {
       separate();
@@ -964,8 +978,10 @@ std::vector<MergedFace> merge_coplanar_faces(const std::vector<std::vector<Vec3>
       Checked ch;
       tiled = check_polygon(rings[h], ch).empty() && ch.dropped == 0;
       region -= ch.area;
+      // As add_emitter checks it: strictly inside, beyond 1e-9 of the light's size.
       const std::vector<Vec2> o2 = project(rings[0], nf);
-      for (const Vec2& q : project(rings[h], nf)) tiled = tiled && strictly_inside(o2, q, 0);
+      const double tol = 1e-9 * bounds_of(rings[0]).extent();
+      for (const Vec2& q : project(rings[h], nf)) tiled = tiled && strictly_inside(o2, q, tol);
     }
     if (!tiled || std::abs(region - area) > 1e-9 * area) {
       separate();

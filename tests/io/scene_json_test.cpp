@@ -167,6 +167,10 @@ TEST(JsonScene, BadInputsGiveOneLineErrors) {
              R"({"name": "ring", "polygon": [[1,1,2],[1,3,2],[3,3,2],[3,1,2]], "holes": [[[4,4,2],[4,5,2],[5,5,2]]], )"
              R"("radiance": 1})"),
        "emitters[0] 'ring': hole 0: not inside the outer loop"},
+      {"holes overlap",
+       scene(floor, R"({"name": "ring", "polygon": [[1,1,2],[1,3,2],[3,3,2],[3,1,2]], "holes": [)"
+                    R"([[1.5,1.5,2],[2.5,1.5,2],[2.5,2.5,2]], [[1.6,1.4,2],[1.8,1.4,2],[1.8,2.6,2]]], "radiance": 1})"),
+       "emitters[0] 'ring': hole 1: crosses the emitter's outline or another hole"},
       {"hole not a list",
        scene(floor, R"({"name": "ring", "polygon": [[1,1,2],[1,3,2],[3,3,2]], "holes": 1, )"
                     R"("radiance": 1})"),
