@@ -240,6 +240,8 @@ struct Ctx {
   double tol;               // 1e-9 of the scene size
   std::string* rule;        // names of the splices applied, for the tests
   const RayTracer* tracer;  // shadow rays deciding whether a new corner triangle is seen (may be null)
+  // Faces seen edge-on that the old lists do not show (F0): checked against the result.
+  std::vector<PolygonId>* absent_faces;
 };
 
 // Direction of line L on the emitter plane seen from q (for ordering points along it).
@@ -670,6 +672,9 @@ bool cross_face_plane(const Ctx& c, Work& w, PolygonId face) {
     whole_loops.push_back(int(i));
   }
   if (runs.empty() && whole_loops.empty()) {  // F shows in neither list: hidden, or off the emitter
+    // ... unless another face of the same plane, crossed here too, uncovered it: the caller
+    // checks that F' stays outside the resulting region (projection_overlaps).
+    c.absent_faces->push_back(face);
     *c.rule += "F0 ";
     return true;
   }
@@ -734,6 +739,421 @@ bool cross_face_plane(const Ctx& c, Work& w, PolygonId face) {
     w.link(prev, first);
   }
   *c.rule += "F ";
+  return true;
+}
+
+// Two boundary pieces on one line running opposite ways, the second's span inside the first's
+// (at the new point), bound a region of zero width between them: a splice (as in P3) removes
+// it, merging the two loops or splitting one. Splices applied one triple point at a time can
+// leave this where several events happen at once — a blocker edge parallel to an emitter edge
+// reaching it (its two vertices cross together): the notch appears as a hole touching the
+// emitter edge. The explicit computation never gives such a pair, so the merged form is the
+// canonical one.
+void merge_opposite_pieces(const Ctx& c, Work& w) {
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (size_t x = 0; x < w.el.size() && !changed; ++x) {
+      if (!w.alive[x]) continue;
+      const auto L = w.out_line(int(x));
+      if (!L) continue;
+      const int y = w.nxt[x];
+      const Vec3 d = line_direction(c, *L, c.qt);
+      const double tx = d.dot(pos_new(c, w.el[x])), ty = d.dot(pos_new(c, w.el[y]));
+      const double len = std::abs(ty - tx);
+      if (!(len > 0)) continue;
+      const double sgn = ty > tx ? 1 : -1;
+      for (size_t z = 0; z < w.el.size() && !changed; ++z) {
+        if (!w.alive[z] || z == x || int(z) == y) continue;
+        const auto Lz = w.out_line(int(z));
+        if (!Lz || !(*Lz == *L)) continue;
+        const int zw = w.nxt[z];
+        if (zw == int(x)) continue;
+        // In x's direction: x < W <= Z < Y, strictly inside x's span.
+        const double tz = sgn * (d.dot(pos_new(c, w.el[z])) - tx), tw = sgn * (d.dot(pos_new(c, w.el[zw])) - tx);
+        const double eps = 1e-9 * len;
+        if (!(tw > eps && tz >= tw && tz < sgn * (ty - tx) - eps)) continue;
+        w.link(int(x), zw);
+        w.link(int(z), y);
+        *c.rule += "M ";
+        changed = true;
+      }
+    }
+  }
+}
+
+// Whether the projection of face `face` (its coplanar patch) through the new point overlaps
+// the interior of the visible region `r` there. A face seen edge-on that the old lists did not
+// show (F0) keeps out of the new region unless another face of its plane, crossed at the same
+// edge, uncovered it (coplanar faces of different objects: flush drawer fronts, slats); then
+// its walk is not derived here and the crossing falls back.
+bool projection_overlaps(const Ctx& c, PolygonId face, const FaceBackprojection& r) {
+  Outline F;
+  if (!coplanar_outline(c.scene, face, c.tol, F)) return true;
+  const Emitter& em = c.scene.emitters[c.k];
+  const DropAxisFrame fr(em.normal);
+  double size = 0;
+  for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
+  const double eps = 1e-9 * size;
+  std::vector<Vec2> fp;
+  bool blocker = false;
+  for (VertexId v : F.vertices) {
+    const Vec3 p = c.scene.vertices[v];
+    const double den = em.normal.dot(p - c.qt), s = (em.offset - em.normal.dot(c.qt)) / den;
+    if (!(s > 0) || !std::isfinite(s)) return true;  // behind the point: unbounded projection
+    blocker |= s > 1;
+    fp.push_back(fr.to2(c.qt + s * (p - c.qt)));
+  }
+  if (!blocker) return false;  // beyond the emitter's plane: hides nothing
+  BpScratch sc;
+  c.eval.positions(r, c.qt, sc);
+  std::vector<std::vector<Vec2>> loops;
+  for (int k = 0; k < r.loops(); ++k) {
+    loops.emplace_back();
+    for (int i = r.loop_begin(k); i < r.loop_end[k]; ++i) loops.back().push_back(fr.to2(sc.pos[i]));
+  }
+  auto dist_to = [](const std::vector<Vec2>& loop, const Vec2& p) {
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < loop.size(); ++i) {
+      const Vec2 &a = loop[i], &b = loop[(i + 1) % loop.size()], d = b - a;
+      const double t = std::clamp((p - a).dot(d) / std::max(d.squaredNorm(), 1e-300), 0.0, 1.0);
+      best = std::min(best, (p - (a + t * d)).norm());
+    }
+    return best;
+  };
+  auto far_from_region = [&](const Vec2& p) {
+    for (const auto& l : loops)
+      if (dist_to(l, p) <= eps) return false;
+    return true;
+  };
+  for (const Vec2& p : fp)
+    if (point_in_loops(loops, p) == PolygonSide::Inside && far_from_region(p)) return true;
+  for (const auto& l : loops)
+    for (const Vec2& p : l)
+      if (point_in_polygon(fp, p) == PolygonSide::Inside && dist_to(fp, p) > eps) return true;
+  auto orient = [](const Vec2& a, const Vec2& b, const Vec2& q) {
+    return (b.x() - a.x()) * (q.y() - a.y()) - (b.y() - a.y()) * (q.x() - a.x());
+  };
+  const double tol = eps * size;
+  for (size_t i = 0; i < fp.size(); ++i) {
+    const Vec2 &a = fp[i], &b = fp[(i + 1) % fp.size()];
+    for (const auto& l : loops)
+      for (size_t j = 0; j < l.size(); ++j) {
+        const Vec2 &p = l[j], &q = l[(j + 1) % l.size()];
+        const double o1 = orient(a, b, p), o2 = orient(a, b, q), o3 = orient(p, q, a), o4 = orient(p, q, b);
+        if (((o1 > tol && o2 < -tol) || (o1 < -tol && o2 > tol)) &&
+            ((o3 > tol && o4 < -tol) || (o3 < -tol && o4 > tol)))
+          return true;
+      }
+  }
+  return false;
+}
+
+// ---- A scene edge parallel to an emitter edge (NOTES §2: not a triple point) ----
+// Where scene edge e is parallel to emitter edge E (axis-aligned scenes: a desk's edge under a
+// light's edge), e' stays parallel to E from every point, and the surface where e' meets E's
+// line holds every triple point along it at once: (E, e, x) for each line x crossing there
+// (E_eEE), E's end vertices (Fig. 7) and e's end vertices (Fig. 8) — one mesh edge with all of
+// them as generators. Near the line, visibility is "inside the emitter" (one side of E) and
+// "not behind e's blocker" (one side of e'). Two cases:
+//   the two sides face the same way: the boundary runs along whichever line is nearer and
+//     switches from one to the other — every triple point's element is renamed, E|x <-> e|x,
+//     V <-> E_adj|e, w = e|f <-> E|f (simultaneously);
+//   they face each other: the strip between E and e' is visible on one side of the event
+//     (bounded across by the lines x, or an emitter vertex's other edge) and nothing is on the
+//     other: strip loops (every element on E or e) vanish, or appear where a shadow ray to the
+//     strip's middle sees it between two consecutive triple points.
+struct ParallelGroup {
+  int E = -1, e = -1;
+  std::vector<int> xs;       // scene lines x of the (E, e, x) triple points
+  std::vector<int> vs;       // emitter vertices on E that are triple points (Fig. 7 with e)
+  std::vector<VertexId> ws;  // e's end vertices that are triple points (Fig. 8 with E)
+};
+
+bool edge_parallel_to(const Ctx& c, int edge, int E) {
+  if (edge < 0 || edge >= int(c.scene.edges.size())) return false;
+  const Emitter& em = c.scene.emitters[c.k];
+  const Edge& ed = c.scene.edges[edge];
+  const Vec3 a = (c.scene.vertices[ed.v1] - c.scene.vertices[ed.v0]).normalized();
+  const Vec3 b = (em.vertices[size_t(em.next(E))] - em.vertices[E]).normalized();
+  return a.cross(b).norm() <= 1e-9;
+}
+
+// The generators as one parallel event, when every one of them is part of it and at least one
+// names e (an E_eEE or Fig. 7 generator; Fig. 8 pairs alone are the merge's case).
+bool parallel_group(const Ctx& c, const std::vector<Generator>& g, ParallelGroup& p) {
+  const Emitter& m = c.scene.emitters[c.k];
+  for (const Generator& x : g) {
+    if (x.type == SurfaceType::EeEE) {
+      for (int i = 1; i <= 2; ++i)
+        if (edge_parallel_to(c, x.ids[i], x.ids[0])) p.E = x.ids[0], p.e = x.ids[i];
+    } else if (x.type == SurfaceType::EmitterVertexEdge) {
+      for (int E : {m.prev(x.ids[0]), x.ids[0]})
+        if (edge_parallel_to(c, x.ids[1], E)) p.E = E, p.e = x.ids[1];
+    }
+    if (p.e >= 0) break;
+  }
+  if (p.e < 0) return false;
+  const Edge& ed = c.scene.edges[p.e];
+  for (const Generator& x : g) {
+    if (x.type == SurfaceType::EeEE && x.ids[0] == p.E && (x.ids[1] == p.e || x.ids[2] == p.e)) {
+      const int y = x.ids[1] == p.e ? x.ids[2] : x.ids[1];
+      if (edge_parallel_to(c, y, p.E)) return false;  // two parallel edges: not one event
+      p.xs.push_back(y);
+    } else if (x.type == SurfaceType::EmitterVertexEdge && x.ids[1] == p.e &&
+               (x.ids[0] == p.E || x.ids[0] == m.next(p.E))) {
+      p.vs.push_back(x.ids[0]);
+    } else if (x.type == SurfaceType::EmitterEdgeVertex && x.ids[0] == p.E &&
+               (x.ids[1] == int(ed.v0) || x.ids[1] == int(ed.v1))) {
+      p.ws.push_back(x.ids[1]);
+    } else {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool cross_parallel(const Ctx& c, Work& w, const ParallelGroup& p) {
+  const Emitter& em = c.scene.emitters[c.k];
+  const Emitter& m = *w.em;
+  const Line LE{true, p.E}, Le{false, p.e};
+  const Edge& ed = c.scene.edges[p.e];
+  auto at_w = [&](int f) {  // f is an edge other than e at one of e's end vertices in the group
+    if (f < 0 || f == p.e || f >= int(c.scene.edges.size())) return false;
+    const Edge& fe = c.scene.edges[f];
+    for (VertexId v : p.ws)
+      if (fe.v0 == v || fe.v1 == v) return true;
+    return false;
+  };
+  auto has = [](const auto& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); };
+  // The renamed element of a triple point of the group, if `el` is one.
+  auto renamed = [&](const BpElement& el) -> std::optional<BpElement> {
+    const auto ls = lines_of(el, m);
+    for (int s = 0; s < 2; ++s) {
+      const Line &a = ls[s], &y = ls[1 - s];
+      if (a == LE && !y.emitter && (has(p.xs, y.id) || at_w(y.id))) return element_of(Le, y, m);
+      if (a == Le && !y.emitter && (has(p.xs, y.id) || at_w(y.id))) return element_of(LE, y, m);
+      if (a == LE && y.emitter) {  // an emitter vertex at an end of E
+        const int v = y.id == m.next(p.E) ? y.id : p.E;
+        if (has(p.vs, v)) return element_of(Le, y, m);
+      }
+      if (a == Le && y.emitter && y.id != p.E) {  // E_adj|e back to the emitter vertex
+        const int v = y.id == m.next(p.E) ? y.id : p.E;
+        if (has(p.vs, v)) return element_of(LE, y, m);
+      }
+    }
+    return std::nullopt;
+  };
+  // Which way each constraint faces at the new point: the emitter's inside is left of E; e's
+  // blocker lies on one side of e' (the projections of its polygons' other vertices).
+  const Vec3 dE = em.vertices[size_t(em.next(p.E))] - em.vertices[p.E];
+  const Vec3 inward = em.normal.cross(dE);
+  auto project = [&](const Vec3& v, Vec3& out) {
+    const double den = em.normal.dot(v - c.qt), s = (em.offset - em.normal.dot(c.qt)) / den;
+    if (!(s > 0) || !std::isfinite(s)) return false;
+    out = c.qt + s * (v - c.qt);
+    return true;
+  };
+  Vec3 w0, w1;
+  if (!project(c.scene.vertices[ed.v0], w0) || !project(c.scene.vertices[ed.v1], w1)) return false;
+  int blocked_side = 0;  // +1: e's blocker lies on the inward side of e'
+  for (PolygonId pid : ed.polygons)
+    for (VertexId v : c.scene.polygons[pid].vertices) {
+      if (v == ed.v0 || v == ed.v1) continue;
+      Vec3 x;
+      if (!project(c.scene.vertices[v], x)) return false;
+      const double side = inward.dot(x - w0);
+      if (std::abs(side) <= c.tol) continue;
+      const int sg = side > 0 ? 1 : -1;
+      if (blocked_side != 0 && blocked_side != sg) return false;  // e is no silhouette edge here
+      blocked_side = sg;
+    }
+  if (blocked_side == 0) return false;
+  if (blocked_side < 0) {  // both constraints face away from the inside: the boundary switches line
+    std::vector<std::pair<int, BpElement>> sub;
+    for (size_t i = 0; i < w.el.size(); ++i)
+      if (w.alive[i])
+        if (const auto r = renamed(w.el[i])) sub.push_back({int(i), *r});
+    for (auto& [i, r] : sub) w.el[i] = r;
+    // A piece between a renamed crossing and the same crossing already there shrank to a point
+    // at the event (a blocker corner reaching E): X -> c -> c -> Y becomes X -> Y where X and
+    // Y share c's line on both sides, else X -> c -> Y.
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (size_t i = 0; i < w.el.size() && !changed; ++i) {
+        if (!w.alive[i]) continue;
+        const int j = w.nxt[i];
+        if (j == int(i) || !(w.el[j] == w.el[i])) continue;
+        const int X = w.prv[i], Y = w.nxt[j];
+        if (X == j || Y == int(i)) return false;
+        const auto a = w.shared(X, int(i)), b = w.shared(j, Y);
+        if (a && b && *a == *b) {
+          w.kill(int(i)), w.kill(j);
+          w.link(X, Y);
+        } else {
+          w.kill(j);
+          w.link(int(i), Y);
+        }
+        changed = true;
+      }
+    }
+    *c.rule += "S ";
+    return true;
+  }
+  // The strip between E and e': visible now iff e' lies inside E (the blocked side faces the
+  // inside, so the strip is inside the emitter and on e's open side).
+  const bool strip_now = inward.dot(w0 - em.vertices[p.E]) > 0;
+  auto on_strip_lines = [&](const BpElement& el) {
+    const auto ls = lines_of(el, m);
+    return ls[0] == LE || ls[1] == LE || ls[0] == Le || ls[1] == Le;
+  };
+  if (!strip_now) {  // the strip loops vanish
+    int removed = 0;
+    for (size_t s0 = 0; s0 < w.el.size(); ++s0) {
+      if (!w.alive[s0]) continue;
+      bool all = true;
+      int j = int(s0);
+      do {
+        all = all && on_strip_lines(w.el[j]);
+        j = w.nxt[j];
+      } while (j != int(s0) && j >= 0);
+      if (!all) continue;
+      j = int(s0);
+      do {
+        w.kill(j);
+        j = w.nxt[j];
+      } while (j != int(s0));
+      ++removed;
+    }
+    for (size_t i = 0; i < w.el.size(); ++i)
+      if (w.alive[i] && renamed(w.el[i])) return false;  // a triple point left on a boundary
+    *c.rule += removed ? "S- " : "S0 ";
+    return true;
+  }
+  // The strip appears: nothing of it was visible (no triple point's element present).
+  for (size_t i = 0; i < w.el.size(); ++i)
+    if (w.alive[i] && renamed(w.el[i])) return false;
+  if (!c.tracer) return false;
+  // Stations along E at the new point: each cross line (x, or E_adj at an emitter vertex), with
+  // its crossing on E and on e'; e's end vertices end the strip where no station bounds it.
+  struct Station {
+    double t;
+    Line across;  // the line bounding the strip there, or E itself for an end of e
+  };
+  std::vector<Station> st;
+  const Vec3 u = dE.normalized();
+  for (int x : p.xs) {
+    bool ok = true;
+    const Vec3 q = c.eval.position(c.k, *element_of(LE, Line{false, x}, m), c.qt, &ok);
+    if (!ok) return false;
+    st.push_back({u.dot(q), Line{false, x}});
+  }
+  for (int v : p.vs) st.push_back({u.dot(em.vertices[v]), Line{true, v == p.E ? m.prev(p.E) : v}});
+  for (const Vec3& x : {w0, w1}) st.push_back({u.dot(x), LE});
+  std::sort(st.begin(), st.end(), [](const Station& a, const Station& b) { return a.t < b.t; });
+  const DropAxisFrame fr(em.normal);
+  std::vector<Vec2> outline;
+  for (const Vec3& v : em.vertices) outline.push_back(fr.to2(v));
+  int added = 0;
+  for (size_t i = 0; i + 1 < st.size(); ++i) {
+    const Station &a = st[i], &b = st[i + 1];
+    if (!(b.t - a.t > c.tol)) continue;
+    // The middle of the strip there: halfway between E's line and e'.
+    const double tm = 0.5 * (a.t + b.t);
+    const Vec3 onE = em.vertices[p.E] + (tm - u.dot(em.vertices[p.E])) * u;
+    const Vec3 one = w0 + (tm - u.dot(w0)) * u;
+    const Vec3 mid = 0.5 * (onE + one);
+    const bool seen = point_in_polygon(outline, fr.to2(mid)) == PolygonSide::Inside &&
+                      !c.tracer->occluded(c.qt, mid - c.qt, 1e-7, 1.0 - 1e-9);
+    if (!seen) continue;
+    if (a.across == LE || b.across == LE) return false;  // the strip runs past an end of e'
+    const BpElement Ea = *element_of(LE, a.across, m), Eb = *element_of(LE, b.across, m);
+    const BpElement ea = *element_of(Le, a.across, m), eb = *element_of(Le, b.across, m);
+    // E runs with increasing t; the inside (where e' lies) is on its left, so E|a -> E|b -> e|b
+    // -> e|a is counter-clockwise.
+    const int i0 = w.add(Ea), i1 = w.add(Eb), i2 = w.add(eb), i3 = w.add(ea);
+    w.link(i0, i1), w.link(i1, i2), w.link(i2, i3), w.link(i3, i0);
+    ++added;
+  }
+  *c.rule += added ? "S+ " : "S0 ";
+  return true;
+}
+
+// Both end vertices v1, v2 of a scene edge e parallel to a line L (an emitter edge, Fig. 8, or
+// a scene edge, non-emitter EV) crossing L' at once: one mesh edge with the two generators. The
+// single-vertex splices need e' x L, which is at infinity; taken together, the blocker's side
+// e' enters a boundary piece of L as a notch (X -> L|f_a -> v_a -> v_b -> L|f_b -> W, f the
+// other silhouette edge at each vertex, a the one nearer X) or withdraws from it (the reverse).
+bool parallel_notch(const Ctx& c, Work& w, const Line& L, int v1, int v2) {
+  const int nv = int(c.adj.vertex_edges.size());
+  if (v1 < 0 || v2 < 0 || v1 >= nv || v2 >= nv) return false;
+  int e = -1;
+  for (EdgeId x : c.adj.vertex_edges[v1]) {
+    const Edge& ed = c.scene.edges[x];
+    if ((int(ed.v0) == v1 && int(ed.v1) == v2) || (int(ed.v0) == v2 && int(ed.v1) == v1)) e = x;
+  }
+  if (e < 0) return false;
+  const Edge& ed = c.scene.edges[e];
+  const Vec3 de = (c.scene.vertices[ed.v1] - c.scene.vertices[ed.v0]).normalized();
+  if (L.emitter) {
+    if (!edge_parallel_to(c, e, L.id)) return false;
+  } else {
+    if (L.id < 0 || L.id >= int(c.scene.edges.size())) return false;
+    const Edge& le = c.scene.edges[L.id];
+    if (!(de.cross((c.scene.vertices[le.v1] - c.scene.vertices[le.v0]).normalized()).norm() <= 1e-9)) return false;
+  }
+  const Emitter& m = *w.em;
+  const Line Le{false, e};
+  auto corner_at = [&](int v) {  // the element e|f of the lists at v, or -1
+    for (size_t i = 0; i < w.el.size(); ++i) {
+      if (!w.alive[i] || w.el[i].type != BpElement::Type::SceneEdgeSceneEdge) continue;
+      const auto ls = lines_of(w.el[i], m);
+      for (int s = 0; s < 2; ++s)
+        if (ls[s] == Le && ls[1 - s].id >= 0 && ls[1 - s].id != e) {
+          const Edge& f = c.scene.edges[ls[1 - s].id];
+          if (int(f.v0) == v || int(f.v1) == v) return int(i);
+        }
+    }
+    return -1;
+  };
+  const int a1 = corner_at(v1), a2 = corner_at(v2);
+  if (a1 >= 0 && a2 >= 0) {  // withdrawing: L|f_a -> v_a -> v_b -> L|f_b, in either order
+    for (auto [p, q] : {std::pair{a1, a2}, std::pair{a2, a1}}) {
+      if (w.nxt[p] != q) continue;
+      const int X = w.prv[p], Y = w.nxt[q];
+      const auto ix = w.in_line(X), oy = w.out_line(Y);
+      if (!ix || !oy || !(*ix == L) || !(*oy == L)) continue;
+      const int XX = w.prv[X], YY = w.nxt[Y];
+      if (XX == Y || YY == X) return false;
+      w.kill(X), w.kill(p), w.kill(q), w.kill(Y);
+      w.link(XX, YY);
+      *c.rule += "N- ";
+      return true;
+    }
+    return false;
+  }
+  if (a1 >= 0 || a2 >= 0) return false;
+  // Entering: the other silhouette edge at each vertex, at the new point.
+  int f[2];
+  const int vv[2] = {v1, v2};
+  for (int k = 0; k < 2; ++k) {
+    const std::vector<int> sil = silhouette_at(c, vv[k], c.qt);
+    if (sil.size() != 2 || std::find(sil.begin(), sil.end(), e) == sil.end()) return false;
+    f[k] = sil[0] == e ? sil[1] : sil[0];
+  }
+  const auto c1 = element_of(L, Line{false, f[0]}, m), c2 = element_of(L, Line{false, f[1]}, m);
+  if (!c1 || !c2 || w.find(*c1) >= 0 || w.find(*c2) >= 0) return false;
+  Triple t{L, L, L, *c1, *c1, *c2, -1, -1, -1, line_direction(c, L, c.qt)};
+  const Vec3 p1 = pos_new(c, *c1), p2 = pos_new(c, *c2);
+  int X = -1;
+  if (!find_piece(c, w, t, p1, p2, &X)) return false;
+  const int W = w.nxt[X];
+  const double tx = t.d3.dot(pos_new(c, w.el[X]));
+  const bool first1 = std::abs(t.d3.dot(p1) - tx) < std::abs(t.d3.dot(p2) - tx);
+  const int fa = first1 ? f[0] : f[1], fb = first1 ? f[1] : f[0];
+  const int i0 = w.add(*element_of(L, Line{false, fa}, m)), i1 = w.add(BpElement::scene_edge_scene_edge(e, fa)),
+            i2 = w.add(BpElement::scene_edge_scene_edge(e, fb)), i3 = w.add(*element_of(L, Line{false, fb}, m));
+  w.link(X, i0), w.link(i0, i1), w.link(i1, i2), w.link(i2, i3), w.link(i3, W);
+  *c.rule += "N+ ";
   return true;
 }
 
@@ -878,10 +1298,45 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     g.push_back(x);
   }
   if (d0) return Result::D0;
-  if (g.empty() || g.size() > 3) return g.empty() ? Result::NoRule : Result::Multi;
+  if (g.empty()) return Result::NoRule;
   const Emitter& m = scene_.emitters[from.emitter];
   std::string names;
-  const Ctx c{scene_, adj_, eval_, from.emitter, q_from, q_to, tol_, &names, tracer_};
+  std::vector<PolygonId> absent;
+  const Ctx c{scene_, adj_, eval_, from.emitter, q_from, q_to, tol_, &names, tracer_, &absent};
+  // A scene edge parallel to an emitter edge: all the edge's triple points at once.
+  // (Where its splices do not apply, the triple points are tried one at a time below.)
+  if (ParallelGroup pg; parallel_group(c, g, pg)) {
+    Work w = Work::of(from, m);
+    FaceBackprojection r;
+    r.emitter = from.emitter;
+    if (cross_parallel(c, w, pg)) {
+      merge_opposite_pieces(c, w);
+      if (w.extract(r) && check(r, q_to).empty()) {
+        out = std::move(r);
+        if (rule) *rule = names;
+        return Result::Ok;
+      }
+    }
+    names.clear();
+  }
+  // The two end vertices of an edge parallel to the line they cross.
+  if (g.size() == 2 && g[0].type == g[1].type &&
+      ((g[0].type == SurfaceType::EmitterEdgeVertex && g[0].ids[0] == g[1].ids[0]) ||
+       (g[0].type == SurfaceType::NonEmitterEV && g[0].ids[2] < 0 && g[1].ids[2] < 0 && g[0].ids[1] == g[1].ids[1]))) {
+    const bool fig8 = g[0].type == SurfaceType::EmitterEdgeVertex;
+    const Line L = fig8 ? Line{true, g[0].ids[0]} : Line{false, g[0].ids[1]};
+    const int v1 = fig8 ? g[0].ids[1] : g[0].ids[0], v2 = fig8 ? g[1].ids[1] : g[1].ids[0];
+    Work w = Work::of(from, m);
+    FaceBackprojection r;
+    r.emitter = from.emitter;
+    if (parallel_notch(c, w, L, v1, v2) && w.extract(r) && check(r, q_to).empty()) {
+      out = std::move(r);
+      if (rule) *rule = names;
+      return Result::Ok;
+    }
+    names.clear();
+  }
+  if (g.size() > 3) return Result::Multi;
   std::sort(g.begin(), g.end());
   bool any_rule = false;
   // Several coincident surfaces on one edge: their flips are at distinct triple points (or the
@@ -889,14 +1344,17 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   do {
     Work w = Work::of(from, m);
     names.clear();
+    absent.clear();
     bool ok = true;
     for (const Generator& x : g) ok = ok && apply_generator(c, w, x);
     if (!ok) continue;
     any_rule = true;
+    merge_opposite_pieces(c, w);
     FaceBackprojection r;
     r.emitter = from.emitter;
     if (!w.extract(r)) continue;
     if (!check(r, q_to).empty()) continue;
+    if (std::any_of(absent.begin(), absent.end(), [&](PolygonId f) { return projection_overlaps(c, f, r); })) continue;
     out = std::move(r);
     if (rule) *rule = names;
     return Result::Ok;

@@ -58,8 +58,8 @@ std::string guess_missing(const Scene& scene, const BackprojectionInstance& got,
 
 // The visible region of an instance as loops of points, normalized so that the names of
 // coincident lines do not matter: zero-length edges and vertices between collinear edges are
-// dropped, a loop that passes twice through a point (two pieces touching at a vertex, as an
-// explicit result may give them) is split there, and each loop starts at its smallest point.
+// dropped, and a loop that passes twice through a point (two pieces touching at a vertex, as an
+// explicit result may give them) is split there.
 std::vector<std::vector<Vec3>> region_loops(const BackprojectionInstance& inst, double eps) {
   std::vector<std::vector<Vec3>> raw, out;
   for (const BpPolygon& p : inst.polygons) {
@@ -96,31 +96,38 @@ std::vector<std::vector<Vec3>> region_loops(const BackprojectionInstance& inst, 
           split = true;
         }
     if (split) continue;
-    auto less = [](const Vec3& x, const Vec3& y) {
-      return std::lexicographical_compare(x.data(), x.data() + 3, y.data(), y.data() + 3);
-    };
-    std::rotate(L.begin(), std::min_element(L.begin(), L.end(), less), L.end());
     out.push_back(std::move(L));
   }
-  std::sort(out.begin(), out.end(), [](const auto& x, const auto& y) {
-    return std::lexicographical_compare(x[0].data(), x[0].data() + 3, y[0].data(), y[0].data() + 3);
-  });
   return out;
 }
 
-// Same visible region at the point, whatever the names of coincident lines.
-bool same_region(const BackprojectionInstance& a, const BackprojectionInstance& b, double eps) {
+// Same visible region at the point, whatever the names of coincident lines: every loop of one
+// matches a loop of the other point by point (within eps) from some starting vertex. The start
+// is searched, not taken as the smallest point: coincident lines' crossings differ by rounding,
+// which reorders points that tie.
+}  // namespace
+
+bool same_visible_region(const BackprojectionInstance& a, const BackprojectionInstance& b, double eps) {
   const auto la = region_loops(a, eps), lb = region_loops(b, eps);
   if (la.size() != lb.size()) return false;
-  for (size_t k = 0; k < la.size(); ++k) {
-    if (la[k].size() != lb[k].size()) return false;
-    for (size_t i = 0; i < la[k].size(); ++i)
-      if ((la[k][i] - lb[k][i]).norm() > eps) return false;
+  auto matches = [&](const std::vector<Vec3>& x, const std::vector<Vec3>& y) {
+    if (x.size() != y.size()) return false;
+    for (size_t r = 0; r < y.size(); ++r) {
+      bool all = true;
+      for (size_t i = 0; i < x.size() && all; ++i) all = (x[i] - y[(i + r) % y.size()]).norm() <= eps;
+      if (all) return true;
+    }
+    return false;
+  };
+  std::vector<char> used(lb.size(), 0);
+  for (const auto& x : la) {
+    bool found = false;
+    for (size_t j = 0; j < lb.size() && !found; ++j)
+      if (!used[j] && matches(x, lb[j])) used[j] = 1, found = true;
+    if (!found) return false;
   }
   return true;
 }
-
-}  // namespace
 
 nlohmann::json VerifyReport::to_json() const {
   nlohmann::json inc = nlohmann::json::array();
@@ -208,7 +215,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
         R.worst_relative_error = std::max(R.worst_relative_error, rel);
         bad.worst_relative_error = std::max(bad.worst_relative_error, rel);
         const std::string sg = got.signature(), sw = want.signature();
-        if (!bp || (sg != sw && !same_region(got, want, eps))) {
+        if (!bp || (sg != sw && !same_visible_region(got, want, eps))) {
           if (bad.bad_points++ == 0) {
             bad.point = P, bad.stored = bp ? sg : "(no backprojection)", bad.expected = sw;
             bad.likely_missing = bp ? guess_missing(scene, got, want) : "no backprojection computed";

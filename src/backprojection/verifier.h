@@ -58,6 +58,12 @@ struct VerifyReport {
   nlohmann::json to_json() const;
 };
 
+// Whether two instances at one point bound the same visible region, whatever the names of
+// coincident lines (a receiver's own edges on its horizon, collinear edges of different
+// objects): zero-length edges and straight vertices dropped, loops split where they touch
+// themselves, then every loop of one equal to a loop of the other point by point within eps.
+bool same_visible_region(const BackprojectionInstance& a, const BackprojectionInstance& b, double eps);
+
 VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackprojections& bps,
                                     const RayTracer& tracer, const VerifyOptions& options);
 

@@ -76,12 +76,9 @@ std::map<std::string, int> check_every_crossing(const testing::MeshedScene& m, i
   std::map<std::string, int> rules;
   for (const ReceiverRecord& rec : m.dm.receivers()) {
     const ReceiverMesh& mesh = *rec.mesh;
-    for (int e = 0; e < mesh.num_edges(); ++e) {
-      const HalfedgeHandle h = mesh.halfedge(EdgeHandle(e));
-      const FaceHandle fa = mesh.face(h), fb = mesh.neighbour(h);
-      if (fa == fb || fa == mesh.unbounded_face() || fb == mesh.unbounded_face()) continue;
-      const GeneratorList& gens = mesh.generators(EdgeHandle(e));
-      if (gens.size() != 1) continue;
+    testing::for_each_interior_edge(mesh, [&](EdgeHandle e, HalfedgeHandle, FaceHandle fa, FaceHandle fb) {
+      const GeneratorList& gens = mesh.generators(e);
+      if (gens.size() != 1) return;
       const Vec3 qa = mesh.frame().to_3d(mesh.interior_point(fa)), qb = mesh.frame().to_3d(mesh.interior_point(fb));
       const FaceBackprojection la = lists_of(ex.compute(rec.emitter, qa)), lb = lists_of(ex.compute(rec.emitter, qb));
       for (int dir = 0; dir < 2; ++dir) {
@@ -91,14 +88,14 @@ std::map<std::string, int> check_every_crossing(const testing::MeshedScene& m, i
         const FaceBackprojection& want = dir == 0 ? lb : la;
         if (la == lb) continue;  // an edge with no change from this receiver (e.g. seen from its dark side)
         EXPECT_EQ(int(r), int(IncrementalUpdater::Result::Ok))
-            << "receiver " << rec.polygon << " edge " << e << " " << to_string(gens[0].type) << " from "
+            << "receiver " << rec.polygon << " edge " << e.i << " " << to_string(gens[0].type) << " from "
             << (dir ? lb : la).text() << " to " << want.text();
         if (r != IncrementalUpdater::Result::Ok) continue;
-        EXPECT_EQ(out.text(), want.text()) << "rule " << rule << " receiver " << rec.polygon << " edge " << e;
+        EXPECT_EQ(out.text(), want.text()) << "rule " << rule << " receiver " << rec.polygon << " edge " << e.i;
         ++rules[rule];
         ++*crossings;
       }
-    }
+    });
   }
   return rules;
 }
@@ -208,30 +205,27 @@ std::map<std::string, int> check_crossings_of(const testing::MeshedScene& m, boo
   std::map<std::string, int> rules;
   for (const ReceiverRecord& rec : m.dm.receivers()) {
     const ReceiverMesh& mesh = *rec.mesh;
-    for (int e = 0; e < mesh.num_edges(); ++e) {
-      const HalfedgeHandle h = mesh.halfedge(EdgeHandle(e));
-      const FaceHandle fa = mesh.face(h), fb = mesh.neighbour(h);
-      if (fa == fb || fa == mesh.unbounded_face() || fb == mesh.unbounded_face()) continue;
-      if (incomplete.count({rec.polygon, fa.i}) || incomplete.count({rec.polygon, fb.i})) continue;
+    testing::for_each_interior_edge(mesh, [&](EdgeHandle e, HalfedgeHandle, FaceHandle fa, FaceHandle fb) {
+      if (incomplete.count({rec.polygon, fa.i}) || incomplete.count({rec.polygon, fb.i})) return;
       bool wanted = false;
-      for (const Generator& g : mesh.generators(EdgeHandle(e)))
+      for (const Generator& g : mesh.generators(e))
         wanted |= face_plane ? g.type == SurfaceType::NonEmitterEV && g.ids[2] >= 0 : g.type == SurfaceType::D0Contact;
-      if (!wanted) continue;
+      if (!wanted) return;
       const Vec3 qa = mesh.frame().to_3d(mesh.interior_point(fa)), qb = mesh.frame().to_3d(mesh.interior_point(fb));
       const FaceBackprojection la = lists_of(ex.compute(rec.emitter, qa)), lb = lists_of(ex.compute(rec.emitter, qb));
       for (int dir = 0; dir < 2; ++dir) {
         FaceBackprojection out;
         std::string rule;
-        const auto r = dir == 0 ? up.cross(la, mesh.generators(EdgeHandle(e)), qa, qb, out, &rule)
-                                : up.cross(lb, mesh.generators(EdgeHandle(e)), qb, qa, out, &rule);
+        const auto r = dir == 0 ? up.cross(la, mesh.generators(e), qa, qb, out, &rule)
+                                : up.cross(lb, mesh.generators(e), qb, qa, out, &rule);
         if (r != IncrementalUpdater::Result::Ok) continue;
         EXPECT_EQ(out.text(), (dir == 0 ? lb : la).text())
-            << m.scene.source << " rule " << rule << " receiver " << rec.polygon << " edge " << e << " from "
+            << m.scene.source << " rule " << rule << " receiver " << rec.polygon << " edge " << e.i << " from "
             << (dir ? lb : la).text();
         ++rules[rule];
         ++*results;
       }
-    }
+    });
   }
   return rules;
 }

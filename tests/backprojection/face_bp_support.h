@@ -2,10 +2,18 @@
 // of a blocker face cuts the light, no two edges parallel), meshing, and per-face comparison.
 #pragma once
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <tuple>
 
 #include "accel/ray_tracer.h"
 #include "backprojection/classify.h"
+#include "backprojection/explicit.h"
+#include "backprojection/face_backprojection.h"
 #include "backprojection/incremental.h"
 #include "backprojection/verifier.h"
 #include "events/discontinuity_mesh.h"
@@ -101,6 +109,154 @@ inline VerifyReport verify_explicit(MeshedScene& m) {
   vo.points_per_face = 4;
   vo.threads = 1;
   return verify_backprojections(m.dm, bps, *m.tracer, vo);
+}
+
+// Faces whose incremental lists are incomplete where their explicit ones are complete (the update
+// rules lost something), each reported; `fallbacks` gets the traversal's explicit fallbacks.
+// Receivers where the mesh itself lacks an event (some explicit lists incomplete) are left out:
+// there the incremental lists carry the missing event into the neighbours.
+inline long faces_lost_by_incremental(MeshedScene& m, long* fallbacks = nullptr) {
+  BackprojectionStats st;
+  const MeshBackprojections inc = compute_backprojections(m.dm, *m.tracer, BpMethod::Incremental, 1, &st);
+  VerifyOptions o;
+  o.points_per_face = 4;
+  o.threads = 1;
+  const VerifyReport ri = verify_backprojections(m.dm, inc, *m.tracer, o);
+  const VerifyReport re = verify_explicit(m);
+  std::set<std::pair<int, int>> lacking;  // receiver polygon, emitter
+  for (const IncompleteFace& f : re.incomplete) lacking.insert({f.polygon, f.emitter});
+  long lost = 0;
+  for (const IncompleteFace& f : ri.incomplete)
+    if (!lacking.count({f.polygon, f.emitter})) {
+      ++lost;
+      std::printf("    lost: receiver %d face %d: incremental %s, explicit %s\n", f.polygon, f.face, f.stored.c_str(),
+                  f.expected.c_str());
+    }
+  if (fallbacks) *fallbacks = st.fallbacks;
+  return lost;
+}
+
+// Calls f(edge, halfedge, face, neighbour) for every edge of `mesh` between two different
+// bounded faces (the edges a traversal crosses).
+template <class F>
+void for_each_interior_edge(const ReceiverMesh& mesh, F&& f) {
+  for (int e = 0; e < mesh.num_edges(); ++e) {
+    const HalfedgeHandle h = mesh.halfedge(EdgeHandle(e));
+    const FaceHandle fa = mesh.face(h), fb = mesh.neighbour(h);
+    if (fa == fb || fa == mesh.unbounded_face() || fb == mesh.unbounded_face()) continue;
+    f(EdgeHandle(e), h, fa, fb);
+  }
+}
+
+// The generator types of an edge, "+"-joined (polygon boundaries left out).
+inline std::string generator_kind(const GeneratorList& gens) {
+  std::string s;
+  for (const Generator& g : gens) {
+    if (g.type == SurfaceType::PolygonBoundary) continue;
+    if (!s.empty()) s += "+";
+    s += std::string(to_string(g.type));
+    if (g.type == SurfaceType::NonEmitterEV && g.ids[2] >= 0) s += "(face)";
+  }
+  return s;
+}
+
+// Every crossing of an interior edge between two faces whose explicit lists are complete (the
+// verifier on per-face explicit lists), in both directions, from the explicit lists of one side
+// against the explicit lists of the other (the oracle). An accepted result that differs from them
+// is "caught" when the shadow rays of the traversal refuse it, else WRONG: the traversal would
+// carry it on.
+struct CrossingTally {
+  long crossings = 0, wrong = 0, ok = 0;
+  std::map<std::string, long> by_kind;        // "kind: outcome" -> count
+  std::map<std::string, std::string> sample;  // one example each
+  std::map<std::string, long> ok_rules;       // splice names of the crossings that gave the oracle's lists
+  void print(const std::string& name) const {
+    std::printf("[ report   ] %s: %ld crossings, %ld ok, %ld WRONG\n", name.c_str(), crossings, ok, wrong);
+    std::string used;
+    for (auto& [k, v] : ok_rules) used += " [" + k + "] x" + std::to_string(v);
+    std::printf("    rules of the ok crossings:%s\n", used.c_str());
+    for (auto& [k, v] : by_kind)
+      if (k.find(": ok") == std::string::npos)
+        std::printf("    %6ld  %s\n            e.g. %s\n", v, k.c_str(), sample.at(k).c_str());
+  }
+};
+
+inline CrossingTally cross_every_edge(MeshedScene& m) {
+  const VerifyReport rep = verify_explicit(m);
+  std::set<std::tuple<int, int, int>> incomplete;
+  for (const IncompleteFace& f : rep.incomplete) incomplete.insert({f.polygon, f.emitter, f.face});
+  const SceneAdjacency adj(m.scene);
+  const IncrementalUpdater up(m.scene, adj, m.tracer.get());
+  const ExplicitBackprojector ex(m.scene, *m.tracer);
+  CrossingTally t;
+  for (const ReceiverRecord& rec : m.dm.receivers()) {
+    const ReceiverMesh& mesh = *rec.mesh;
+    std::vector<std::optional<FaceBackprojection>> lists(mesh.num_faces());
+    std::vector<Vec3> q(mesh.num_faces());
+    auto lists_at = [&](FaceHandle f) -> const FaceBackprojection& {
+      if (!lists[f.i]) {
+        q[f.i] = mesh.frame().to_3d(mesh.interior_point(f));
+        lists[f.i] = lists_of(ex.compute(rec.emitter, q[f.i]));
+      }
+      return *lists[f.i];
+    };
+    const Emitter& em = m.scene.emitters[rec.emitter];
+    for_each_interior_edge(mesh, [&](EdgeHandle e, HalfedgeHandle, FaceHandle fa, FaceHandle fb) {
+      if (incomplete.count({rec.polygon, rec.emitter, fa.i}) || incomplete.count({rec.polygon, rec.emitter, fb.i}))
+        return;
+      const GeneratorList& gens = mesh.generators(e);
+      for (const Generator& g : gens)
+        if (g.type == SurfaceType::EmitterPlane) return;
+      const FaceBackprojection &la = lists_at(fa), &lb = lists_at(fb);
+      if (!(em.normal.dot(q[fa.i] - em.vertices[0]) > 0) || !(em.normal.dot(q[fb.i] - em.vertices[0]) > 0)) return;
+      const std::string kind = generator_kind(gens);
+      for (int dir = 0; dir < 2; ++dir) {
+        const FaceBackprojection& from = dir ? lb : la;
+        const FaceBackprojection& want = dir ? la : lb;
+        const Vec3 &qf = dir ? q[fb.i] : q[fa.i], &qt = dir ? q[fa.i] : q[fb.i];
+        FaceBackprojection out;
+        std::string rule;
+        const auto r = up.cross(from, gens, qf, qt, out, &rule);
+        std::string outcome;
+        switch (r) {
+          case IncrementalUpdater::Result::Ok:
+            if (out == want) {
+              outcome = "ok";
+              ++t.ok;
+              ++t.ok_rules[rule];
+            } else {
+              BpScratch s;
+              outcome =
+                  up.boundary_seen(out, qt, qt + 1e-7 * m.scene.bounds().extent() * rec.normal, s) ? "WRONG" : "caught";
+            }
+            break;
+          case IncrementalUpdater::Result::D0:
+            outcome = "d0";
+            break;
+          case IncrementalUpdater::Result::NoRule:
+            outcome = "no rule";
+            break;
+          case IncrementalUpdater::Result::Check:
+            outcome = "check";
+            break;
+          case IncrementalUpdater::Result::Multi:
+            outcome = "multi";
+            break;
+        }
+        ++t.crossings;
+        if (outcome == "WRONG") ++t.wrong;
+        const std::string key = kind + ": " + outcome + (outcome == "WRONG" ? " [" + rule + "]" : "");
+        if (!t.by_kind[key]++)
+          t.sample[key] = "receiver " + std::to_string(rec.polygon) + " edge " + std::to_string(e.i) + " faces " +
+                          std::to_string((dir ? fb : fa).i) + "->" + std::to_string((dir ? fa : fb).i) + " q " +
+                          std::to_string(qf.x()) + "," + std::to_string(qf.y()) + "," + std::to_string(qf.z()) +
+                          " -> " + std::to_string(qt.x()) + "," + std::to_string(qt.y()) + "," +
+                          std::to_string(qt.z()) + " rule [" + rule + "] from " + from.text() + " to " + want.text() +
+                          " got " + (r == IncrementalUpdater::Result::Ok ? out.text() : "-");
+      }
+    });
+  }
+  return t;
 }
 
 }  // namespace penumbra::testing

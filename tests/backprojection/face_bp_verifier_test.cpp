@@ -58,5 +58,46 @@ TEST(Verifier, FindsAPlantedError) {
   EXPECT_GT(r.worst_relative_error, 1e-6);
 }
 
+// Regions compared by geometry: the lists of a face on a receiver's plane may name either of two
+// of the receiver's edges lying on its horizon line (both planes through P are the receiver's
+// plane), and those crossings differ by rounding. Where the tied points swap order (x equal up
+// to 4e-16) the region is still the same; a vertex 1e-6 off is not. (builtin:desk, the chair's
+// side: E3|e362 against E3|e365.)
+TEST(Verifier, SameRegionWhateverCoincidentLineIsNamed) {
+  auto inst = [](const std::vector<std::pair<Vec3, BpElement>>& pts) {
+    BackprojectionInstance r;
+    r.emitter = 0;
+    BpPolygon p;
+    for (const auto& [x, e] : pts) p.outer.vertices.push_back({x, e});
+    r.polygons.push_back(p);
+    return r;
+  };
+  using E = BpElement;
+  const double z = 2.79;
+  const BackprojectionInstance want =
+      inst({{{1.9350000000000001, 2.8, z}, E::emitter_edge_scene_edge(1, 362)},
+            {{2.6785769511846391, 2.8, z}, E::emitter_edge_scene_edge(1, 376)},
+            {{2.6785769511846391, 2.6261833144454876, z}, E::scene_edge_scene_edge(376, 378)},
+            {{2.7736858529819681, 2.3, z}, E::emitter_edge_scene_edge(3, 378)},
+            {{1.9350000000000001, 2.3, z}, E::emitter_edge_scene_edge(3, 365)}});
+  BackprojectionInstance got = want;
+  auto& v = got.polygons[0].outer.vertices;
+  v[0].position.x() = 1.9350000000000003;
+  v[4].position.x() = 1.9350000000000005;
+  v[4].element = E::emitter_edge_scene_edge(3, 362);
+  std::rotate(v.begin(), v.begin() + 2, v.end());
+  EXPECT_NE(got.signature(), want.signature());
+  EXPECT_TRUE(same_visible_region(got, want, 1e-9));
+  EXPECT_TRUE(same_visible_region(want, got, 1e-9));
+  // A straight vertex on a coincident line dropped, in one of the two only.
+  BackprojectionInstance extra = want;
+  extra.polygons[0].outer.vertices.insert(extra.polygons[0].outer.vertices.begin() + 1,
+                                          {{2.3, 2.8, z}, E::emitter_edge_scene_edge(1, 7)});
+  EXPECT_TRUE(same_visible_region(extra, want, 1e-9));
+  BackprojectionInstance off = want;
+  off.polygons[0].outer.vertices[2].position.y() += 1e-6;
+  EXPECT_FALSE(same_visible_region(off, want, 1e-9));
+}
+
 }  // namespace
 }  // namespace penumbra

@@ -6,112 +6,12 @@
 
 #include <cstdlib>
 #include <map>
-#include <set>
 
-#include "backprojection/explicit.h"
-#include "backprojection/face_backprojection.h"
-#include "backprojection/incremental.h"
 #include "face_bp_support.h"
+#include "scene/builder.h"
 
 namespace penumbra {
 namespace {
-
-std::string generator_kind(const GeneratorList& gens) {
-  std::string s;
-  for (const Generator& g : gens) {
-    if (g.type == SurfaceType::PolygonBoundary) continue;
-    if (!s.empty()) s += "+";
-    s += std::string(to_string(g.type));
-    if (g.type == SurfaceType::NonEmitterEV && g.ids[2] >= 0) s += "(face)";
-  }
-  return s;
-}
-
-struct CrossingTally {
-  long crossings = 0, wrong = 0;
-  std::map<std::string, long> by_kind;        // "kind: outcome" -> count
-  std::map<std::string, std::string> sample;  // one example each
-};
-
-CrossingTally cross_every_edge(const testing::MeshedScene& m) {
-  const VerifyReport rep = testing::verify_explicit(const_cast<testing::MeshedScene&>(m));
-  std::set<std::tuple<int, int, int>> incomplete;
-  for (const IncompleteFace& f : rep.incomplete) incomplete.insert({f.polygon, f.emitter, f.face});
-  const SceneAdjacency adj(m.scene);
-  const IncrementalUpdater up(m.scene, adj, m.tracer.get());
-  const ExplicitBackprojector ex(m.scene, *m.tracer);
-  CrossingTally t;
-  for (const ReceiverRecord& rec : m.dm.receivers()) {
-    const ReceiverMesh& mesh = *rec.mesh;
-    std::vector<std::optional<FaceBackprojection>> lists(mesh.num_faces());
-    std::vector<Vec3> q(mesh.num_faces());
-    auto lists_at = [&](FaceHandle f) -> const FaceBackprojection& {
-      if (!lists[f.i]) {
-        q[f.i] = mesh.frame().to_3d(mesh.interior_point(f));
-        lists[f.i] = lists_of(ex.compute(rec.emitter, q[f.i]));
-      }
-      return *lists[f.i];
-    };
-    const Emitter& em = m.scene.emitters[rec.emitter];
-    for (int e = 0; e < mesh.num_edges(); ++e) {
-      const HalfedgeHandle h = mesh.halfedge(EdgeHandle(e));
-      const FaceHandle fa = mesh.face(h), fb = mesh.neighbour(h);
-      if (fa == fb || fa == mesh.unbounded_face() || fb == mesh.unbounded_face()) continue;
-      if (incomplete.count({rec.polygon, rec.emitter, fa.i}) || incomplete.count({rec.polygon, rec.emitter, fb.i}))
-        continue;
-      const GeneratorList& gens = mesh.generators(EdgeHandle(e));
-      bool plane = false;
-      for (const Generator& g : gens) plane |= g.type == SurfaceType::EmitterPlane;
-      if (plane) continue;
-      const FaceBackprojection &la = lists_at(fa), &lb = lists_at(fb);
-      if (!(em.normal.dot(q[fa.i] - em.vertices[0]) > 0) || !(em.normal.dot(q[fb.i] - em.vertices[0]) > 0)) continue;
-      const std::string kind = generator_kind(gens);
-      for (int dir = 0; dir < 2; ++dir) {
-        const FaceBackprojection& from = dir ? lb : la;
-        const FaceBackprojection& want = dir ? la : lb;
-        const Vec3 &qf = dir ? q[fb.i] : q[fa.i], &qt = dir ? q[fa.i] : q[fb.i];
-        FaceBackprojection out;
-        std::string rule;
-        const auto r = up.cross(from, gens, qf, qt, out, &rule);
-        std::string outcome;
-        switch (r) {
-          case IncrementalUpdater::Result::Ok:
-            if (out == want) {
-              outcome = "ok";
-            } else {
-              BpScratch s;
-              const Vec3 n = rec.normal;
-              outcome = up.boundary_seen(out, qt, qt + 1e-7 * m.scene.bounds().extent() * n, s) ? "WRONG" : "caught";
-            }
-            break;
-          case IncrementalUpdater::Result::D0:
-            outcome = "d0";
-            break;
-          case IncrementalUpdater::Result::NoRule:
-            outcome = "no rule";
-            break;
-          case IncrementalUpdater::Result::Check:
-            outcome = "check";
-            break;
-          case IncrementalUpdater::Result::Multi:
-            outcome = "multi";
-            break;
-        }
-        ++t.crossings;
-        if (outcome == "WRONG") ++t.wrong;
-        const std::string key = kind + ": " + outcome + (outcome == "WRONG" ? " [" + rule + "]" : "");
-        if (!t.by_kind[key]++)
-          t.sample[key] = "receiver " + std::to_string(rec.polygon) + " edge " + std::to_string(e) + " faces " +
-                          std::to_string((dir ? fb : fa).i) + "->" + std::to_string((dir ? fa : fb).i) + " q " +
-                          std::to_string(qf.x()) + "," + std::to_string(qf.y()) + "," + std::to_string(qf.z()) +
-                          " -> " + std::to_string(qt.x()) + "," + std::to_string(qt.y()) + "," +
-                          std::to_string(qt.z()) + " rule [" + rule + "] from " + from.text() + " to " + want.text() +
-                          " got " + (r == IncrementalUpdater::Result::Ok ? out.text() : "-");
-      }
-    }
-  }
-  return t;
-}
 
 TEST(IncrementalCrossings, BuiltinScenesAgreeWithExplicitOnBothSides) {
   const char* env = std::getenv("PENUMBRA_CROSSING_SCENES");
@@ -131,13 +31,88 @@ TEST(IncrementalCrossings, BuiltinScenesAgreeWithExplicitOnBothSides) {
     o.threads = 1;
     o.eeee = o.eee = true;
     const auto m = testing::mesh_it(make_builtin_scene(name), o);
-    const CrossingTally t = cross_every_edge(*m);
-    std::printf("[ report   ] %s: %ld crossings, %ld not ok\n", name.c_str(), t.crossings, t.wrong);
-    for (auto& [k, v] : t.by_kind)
-      if (k.find(": ok") == std::string::npos)
-        std::printf("    %6ld  %s\n            e.g. %s\n", v, k.c_str(), t.sample.at(k).c_str());
+    const testing::CrossingTally t = testing::cross_every_edge(*m);
+    t.print(name);
     EXPECT_EQ(t.wrong, 0) << name;
   }
+}
+
+// An axis-aligned plate under the square light: every plate edge e is parallel to two emitter
+// edges, so all triple points along e' meet an emitter edge's line E at once (Fig. 7 at E's end
+// vertices, Fig. 8 at e's end vertices, on one mesh edge). e's two vertices crossing E: the notch
+// entering ("N+") and withdrawing ("N-"); with E's ends too (the larger plate reaches past the
+// light's edges): the boundary switching from e' to E ("S"), the strip between them appearing
+// ("S+") and vanishing ("S-"). Every one agrees with the explicit lists.
+TEST(IncrementalRules, BlockerEdgeParallelToAnEmitterEdge) {
+  std::map<std::string, long> used;
+  for (double h : {0.2, 0.35}) {
+    const auto m = testing::mesh_it(testing::rotated_plate_scene(h, 1.0, 0.0));
+    const testing::CrossingTally t = testing::cross_every_edge(*m);
+    t.print("axis-aligned plate h=" + std::to_string(h));
+    EXPECT_EQ(t.wrong, 0);
+    EXPECT_GT(t.ok, 40);
+    for (auto& [rule, n] : t.ok_rules)
+      for (const char* r : {"N+ ", "N- ", "S ", "S+ ", "S- "})
+        if (rule.find(r) != std::string::npos) used[r] += n;
+    long fallbacks = 0;
+    EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
+  }
+  for (const char* r : {"N+ ", "N- ", "S ", "S+ ", "S- "}) EXPECT_GT(used[r], 0) << "rule " << r << " never used";
+}
+
+// Two plates at different heights, rotated alike (so their edges are parallel to each other and
+// to no light edge): both vertices of an edge of the lower plate cross the projection of the
+// upper plate's parallel edge at once (two non-emitter EV generators with one scene edge), the
+// notch of N+ / N- on a scene line. Every crossing agrees with the explicit lists.
+TEST(IncrementalRules, BlockerEdgeParallelToASceneEdge) {
+  SceneBuilder b = testing::floor_and_square_light("test:parallel-plates");
+  auto plate = [&](const std::string& name, double cx, double cy, double h, double z) {
+    const ObjectId o = b.add_object(name, RGB::Constant(0.5), false);
+    std::vector<Vec3> q = {{cx - h, cy - h, z}, {cx + h, cy - h, z}, {cx + h, cy + h, z}, {cx - h, cy + h, z}};
+    for (Vec3& p : q) p = testing::rot_z(p, 0.5, 0.5, 0.3);
+    b.add_polygon(o, q, name);
+  };
+  plate("upper", 0.5, 0.5, 0.17, 1.3);
+  plate("lower", 0.62, 0.57, 0.13, 0.8);
+  const auto m = testing::mesh_it(b.build());
+  const testing::CrossingTally t = testing::cross_every_edge(*m);
+  t.print("parallel plates");
+  long notches = 0;
+  for (auto& [rule, n] : t.ok_rules) notches += rule.find("N") != std::string::npos ? n : 0;
+  EXPECT_GT(notches, 0);
+  // Not derived yet (the probes miss it): the gap between the two plates' parallel edges opening
+  // at a light corner, two E_eEE triple points (E0, e, e2) and (E1, e, e2) at once with e ∥ e2
+  // (a strip between two scene lines, not between a scene line and E). Every other crossing
+  // agrees.
+  long strip_gap = 0;
+  for (auto& [k, n] : t.by_kind) strip_gap += k.rfind("EeEE+EeEE: WRONG", 0) == 0 ? n : 0;
+  EXPECT_LE(strip_gap, 1);
+  EXPECT_EQ(t.wrong - strip_gap, 0);
+}
+
+// Two boxes of different objects with their faces flush in one vertical plane through the
+// light (a drawer front flush with a desk's side): crossing that plane flips both faces at
+// once. Where one face was hidden behind the other's projection (F0), it may come out from
+// behind it; the crossing then falls back rather than keep the lists.
+TEST(IncrementalRules, CoplanarFacesOfTwoObjectsSeenEdgeOn) {
+  SceneBuilder b = testing::floor_and_square_light("test:flush-boxes");
+  auto box = [&](const std::string& name, const Vec3& lo, const Vec3& hi) {
+    const ObjectId o = b.add_object(name, RGB::Constant(0.5), false);
+    Vec3 c[8];
+    for (int i = 0; i < 8; ++i)
+      c[i] = testing::rot_z(Vec3((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z()), 0.5,
+                            0.5, 0.2);
+    b.add_hexahedron(o, c, name);
+  };
+  box("upper", {0.21, 0.26, 1.13}, {0.55, 0.71, 1.31});
+  box("lower", {0.37, 0.32, 0.69}, {0.55, 0.83, 0.97});
+  const auto m = testing::mesh_it(b.build());
+  const testing::CrossingTally t = testing::cross_every_edge(*m);
+  t.print("flush boxes");
+  EXPECT_EQ(t.wrong, 0);
+  long fallbacks = 0;
+  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
+  std::printf("[ report   ] flush boxes: %ld fallbacks\n", fallbacks);
 }
 
 }  // namespace

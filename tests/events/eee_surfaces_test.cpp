@@ -145,19 +145,16 @@ void check_incremental_across(const testing::MeshedScene& m, SurfaceType type, i
   const ExplicitBackprojector ex(m.scene, *m.tracer);
   for (const ReceiverRecord& rec : m.dm.receivers()) {
     const ReceiverMesh& mesh = *rec.mesh;
-    for (int e = 0; e < mesh.num_edges(); ++e) {
-      const HalfedgeHandle h = mesh.halfedge(EdgeHandle(e));
-      const FaceHandle fa = mesh.face(h), fb = mesh.neighbour(h);
-      if (fa == fb || fa == mesh.unbounded_face() || fb == mesh.unbounded_face()) continue;
-      const GeneratorList& gens = mesh.generators(EdgeHandle(e));
-      if (gens.size() != 1 || gens[0].type != type) continue;
+    testing::for_each_interior_edge(mesh, [&](EdgeHandle e, HalfedgeHandle h, FaceHandle, FaceHandle) {
+      const GeneratorList& gens = mesh.generators(e);
+      if (gens.size() != 1 || gens[0].type != type) return;
       const Curve& cv = mesh.curve(h);
       const Vec2 x = cv.point_at(0.5), t = (cv.point_at(0.5 + 1e-3) - cv.point_at(0.5 - 1e-3)).normalized();
       const Vec2 off = 1e-6 * Vec2(-t.y(), t.x());
       const Vec3 qa = mesh.frame().to_3d(x + off), qb = mesh.frame().to_3d(x - off);
       const FaceBackprojection la = lists_of(ex.compute(rec.emitter, qa)), lb = lists_of(ex.compute(rec.emitter, qb));
       EXPECT_NE(la.text(), lb.text()) << "the lists must change across an event curve";
-      if (la == lb) continue;
+      if (la == lb) return;
       for (int dir = 0; dir < 2; ++dir) {
         FaceBackprojection out;
         std::string rule;
@@ -171,7 +168,7 @@ void check_incremental_across(const testing::MeshedScene& m, SurfaceType type, i
           *agree += out.text() == want.text();
         }
       }
-    }
+    });
   }
 }
 
