@@ -131,10 +131,20 @@ void identify_wedges(const MeshingInputs& in, const Receivers& recs, EmitterCont
       Wedge w;
       w.generator = h.generator;
       w.generator.surface = int(c.wedges.size());
-      const int E = h.generator.ids[0];
-      w.gen_a = em.vertices[E], w.gen_b = em.vertices[(E + 1) % em.vertices.size()];
       w.blk_a = w.blk_b = h.through;
-      w.normal = (w.gen_b - w.gen_a).cross(h.through - w.gen_a).normalized();
+      const SurfaceType type = h.generator.type;
+      if (type == SurfaceType::EmitterEdgeVertex || type == SurfaceType::EeEE) {
+        const int E = h.generator.ids[0];
+        w.gen_a = em.vertices[E], w.gen_b = em.vertices[em.next(E)];
+        w.normal = (w.gen_b - w.gen_a).cross(h.through - w.gen_a);
+      } else {  // rays from the horizon point the line passes: plane (v, e), or across the receiver
+        w.gen_a = w.gen_b = h.from, w.from_point = true;
+        const Edge& e = in.scene.edges[h.generator.ids[1]];
+        const Vec3 &e0 = in.scene.vertices[e.v0], &e1 = in.scene.vertices[e.v1];
+        w.normal = type == SurfaceType::NonEmitterEV ? Vec3((e1 - e0).cross(in.scene.vertices[h.generator.ids[0]] - e0))
+                                                     : Vec3((h.through - h.from).cross(rec.normal));
+      }
+      w.normal.normalize();
       w.offset = w.normal.dot(w.gen_a);
       c.wedges.push_back(w);
       c.horizon.push_back({rec.polygon, h.a, h.b, 0, 1});

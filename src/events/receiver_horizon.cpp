@@ -33,36 +33,12 @@ class Horizon {
   // r', and r' passes the chord end q where P lies on the line from q through r, beyond r. The
   // three lines are E, the in-plane edge h naming the horizon at q and e' (E_eEE, NOTES §2).
   void piercing_events(std::vector<HorizonSegment>& out) const {
-    std::vector<uint32_t> stamp;
-    uint32_t query = 0;
-    std::vector<PolygonId> polygons;
-    std::vector<EdgeId> edges;
-    std::vector<Cut> cuts;
     for (const auto& [edge, q] : ends_) {
       Bounds3 b = box_;
       b.extend(q);
-      polygons.clear();
-      if (grid_) {
-        stamp.assign(grid_->polygon_count(), 0);
-        grid_->polygons_in_box(b, stamp, query, polygons);
-      } else {
-        for (PolygonId p = 0; p < PolygonId(scene_.polygons.size()); ++p) polygons.push_back(p);
-      }
-      edges.clear();
-      cuts.clear();
-      for (PolygonId p : polygons) {
-        for (EdgeId e : scene_.polygons[p].edges) edges.push_back(e);
-        cut(p, cuts);
-      }
-      std::sort(edges.begin(), edges.end());
-      edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-      for (EdgeId e : edges) {
-        const Vec3 &a = scene_.vertices[scene_.edges[e].v0], &c = scene_.vertices[scene_.edges[e].v1];
-        const double ha = dist(a), hc = dist(c);
-        if (std::abs(ha) <= tol_ || std::abs(hc) <= tol_ || (ha > 0) == (hc > 0)) continue;
-        const Vec3 r = on_plane(a + (c - a) * (ha / (ha - hc)));
-        if (!(r.array() >= b.lo.array() - tol_).all() || !(r.array() <= b.hi.array() + tol_).all()) continue;
-        if (occluded(r, q, e, cuts)) continue;
+      const Piercings x = piercings(b);
+      for (const auto& [e, r] : x.points) {
+        if (occluded(r, q, e, -1, x.cuts)) continue;
         Generator g;
         g.type = SurfaceType::EeEE;
         g.emitter = k_;
@@ -70,6 +46,58 @@ class Horizon {
         away_from(q, r, g, 1, out);
       }
     }
+  }
+
+  // The crossings of those lines with each other on the chord. Where a vertex v of the in-plane
+  // edges (the name of the horizon changes at v') and a piercing point r of edge e meet the
+  // horizon at one point X inside the emitter, P lies on the line X v r, beyond both: the three
+  // lines are a', b' (v's in-plane edges, collinear) and e', the scene vertex x edge event of
+  // NOTES §2 (non-emitter EV, plane (v, e)); a name of the horizon moves past e'. Where two
+  // piercing points r1, r2 do, e1', e2' and the horizon are concurrent: EEE with a line of f's
+  // plane, the sliver between them flips. Neither passes a chord end, so neither is above.
+  void crossing_events(std::vector<HorizonSegment>& out) const {
+    Bounds3 b = box_;
+    for (const auto& end : ends_) b.extend(end.second);
+    const Piercings x = piercings(b);
+    std::vector<std::pair<EdgeId, Vec3>> front;  // piercing points in front of the emitter
+    for (const auto& pr : x.points)
+      if (height(pr.second) > tol_) front.push_back(pr);
+    auto meets_emitter = [&](const Vec3& u, const Vec3& w, Vec3& X) {
+      const double hu = height(u), hw = height(w);
+      if (std::abs(hu - hw) <= tol_) return false;  // the line runs along the horizon
+      X = u + (w - u) * (hu / (hu - hw));
+      return on_chord(X);
+    };
+    for (VertexId v : vertices_) {
+      const Vec3& pv = scene_.vertices[v];
+      for (const auto& [e, r] : front) {
+        if (scene_.edges[e].v0 == v || scene_.edges[e].v1 == v) continue;
+        Vec3 X;
+        if (!meets_emitter(pv, r, X)) continue;
+        const Vec3& far = (pv - X).norm() > (r - X).norm() ? pv : r;
+        if (occluded(far, X, e, -1, x.cuts)) continue;
+        Generator g;
+        g.type = SurfaceType::NonEmitterEV;
+        g.emitter = k_;
+        g.ids = {v, e, -1};
+        away_from(X, far, g, -1, out);
+      }
+    }
+    for (size_t i = 0; i < front.size(); ++i)
+      for (size_t j = i + 1; j < front.size(); ++j) {
+        const auto& [e1, r1] = front[i];
+        const auto& [e2, r2] = front[j];
+        if (share_polygon(e1, e2)) continue;  // one polygon's cut: the face seen edge-on, cast as a wedge
+        Vec3 X;
+        if (!meets_emitter(r1, r2, X)) continue;
+        const Vec3& far = (r1 - X).norm() > (r2 - X).norm() ? r1 : r2;
+        if (occluded(far, X, e1, e2, x.cuts)) continue;
+        Generator g;
+        g.type = SurfaceType::EEE;
+        g.emitter = k_;
+        g.ids = {-1, e1, e2};
+        away_from(X, far, g, 0, out);
+      }
   }
 
  private:
@@ -89,6 +117,58 @@ class Horizon {
     PolygonId polygon;
     Vec3 a, b;
   };
+  // The edges of the polygons near box b piercing f's plane strictly between their ends, with
+  // the point r where they do (in b), and those polygons' cuts.
+  struct Piercings {
+    std::vector<std::pair<EdgeId, Vec3>> points;  // by edge id
+    std::vector<Cut> cuts;
+  };
+  Piercings piercings(const Bounds3& b) const {
+    std::vector<PolygonId> polygons;
+    if (grid_) {
+      std::vector<uint32_t> stamp(grid_->polygon_count(), 0);
+      uint32_t query = 0;
+      grid_->polygons_in_box(b, stamp, query, polygons);
+    } else {
+      for (PolygonId p = 0; p < PolygonId(scene_.polygons.size()); ++p) polygons.push_back(p);
+    }
+    Piercings x;
+    std::vector<EdgeId> edges;
+    for (PolygonId p : polygons) {
+      for (EdgeId e : scene_.polygons[p].edges) edges.push_back(e);
+      cut(p, x.cuts);
+    }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    for (EdgeId e : edges) {
+      const Vec3 &a = scene_.vertices[scene_.edges[e].v0], &c = scene_.vertices[scene_.edges[e].v1];
+      const double ha = dist(a), hc = dist(c);
+      if (std::abs(ha) <= tol_ || std::abs(hc) <= tol_ || (ha > 0) == (hc > 0)) continue;
+      const Vec3 r = on_plane(a + (c - a) * (ha / (ha - hc)));
+      if (!(r.array() >= b.lo.array() - tol_).all() || !(r.array() <= b.hi.array() + tol_).all()) continue;
+      x.points.push_back({e, r});
+    }
+    return x;
+  }
+  // Is X (on the horizon) inside the emitter: an odd number of chord ends before it along the
+  // horizon (the ends of every loop, so holes and reflex corners count), or at one.
+  bool on_chord(const Vec3& X) const {
+    const Vec3 dir = F_.normal.cross(em_.normal);
+    const double t = dir.dot(X);
+    int before = 0;
+    for (const auto& end : ends_) {
+      if ((end.second - X).norm() <= tol_) return true;
+      before += dir.dot(end.second) < t;
+    }
+    return before % 2 == 1;
+  }
+  bool share_polygon(EdgeId a, EdgeId b) const {
+    for (PolygonId p : scene_.edges[a].polygons) {
+      const auto& at_b = scene_.edges[b].polygons;
+      if (std::find(at_b.begin(), at_b.end(), p) != at_b.end()) return true;
+    }
+    return false;
+  }
   void cut(PolygonId pid, std::vector<Cut>& out) const {
     const Polygon& p = scene_.polygons[pid];
     const size_t m = p.vertices.size();
@@ -113,14 +193,18 @@ class Horizon {
     for (size_t i = 0; i + 1 < xs.size(); i += 2) out.push_back({pid, xs[i].second, xs[i + 1].second});
   }
 
-  // Does a polygon not at edge e cross the segment r..q (in f's plane) properly: then e' does not
-  // reach the chord end q from the points beyond r, and there is no event.
-  bool occluded(const Vec3& r, const Vec3& q, EdgeId e, const std::vector<Cut>& cuts) const {
-    const auto& at_e = scene_.edges[e].polygons;
+  // Does a polygon not at edge e (nor at e2, if >= 0) cross the segment r..q (in f's plane)
+  // properly: then e' does not reach the horizon point q from the points beyond r, and there is
+  // no event.
+  bool occluded(const Vec3& r, const Vec3& q, EdgeId e, EdgeId e2, const std::vector<Cut>& cuts) const {
+    auto at = [&](EdgeId x, PolygonId p) {
+      const auto& ps = scene_.edges[x].polygons;
+      return x >= 0 && std::find(ps.begin(), ps.end(), p) != ps.end();
+    };
     const Vec3 d = q - r;
     const double eps = 1e-9;
     for (const Cut& c : cuts) {
-      if (std::find(at_e.begin(), at_e.end(), c.polygon) != at_e.end()) continue;
+      if (at(e, c.polygon) || (e2 >= 0 && at(e2, c.polygon))) continue;
       const Vec3 ab = c.b - c.a;
       const double den = d.cross(ab).dot(F_.normal);
       if (std::abs(den) <= 1e-15 * d.norm() * ab.norm()) continue;
@@ -130,8 +214,9 @@ class Horizon {
     return false;
   }
 
-  // Where the emitter's outline crosses f's plane strictly inside an edge (a crossing at an
-  // emitter vertex is the emitter-vertex case of measure zero, left out).
+  // Where the emitter's outline (each of its loops: the outer one and the holes') crosses f's
+  // plane strictly inside an edge (a crossing at an emitter vertex is the emitter-vertex case of
+  // measure zero, left out).
   void chord_ends() {
     const int m = int(em_.vertices.size());
     std::vector<double> ds(m);
@@ -140,7 +225,7 @@ class Horizon {
       if (std::abs(ds[i]) <= tol_) ds[i] = 0;
     }
     for (int i = 0; i < m; ++i) {
-      const int j = (i + 1) % m;
+      const int j = em_.next(i);
       if (!((ds[i] > 0 && ds[j] < 0) || (ds[i] < 0 && ds[j] > 0))) continue;
       ends_.push_back({i, em_.vertices[i] + (em_.vertices[j] - em_.vertices[i]) * (ds[i] / (ds[i] - ds[j]))});
     }
@@ -195,7 +280,8 @@ class Horizon {
   }
 
   // The segments on f of the ray from x away from q; `name` >= 0: the generator's id slot to
-  // fill with the edge naming the horizon at q (sorted into ids[1..2]).
+  // fill with the edge naming the horizon at q (the scene-edge ids sorted: ids[1..2] of E_eEE,
+  // ids[0..2] of EEE).
   void away_from(const Vec3& q, const Vec3& x, Generator g, int name, std::vector<HorizonSegment>& out) const {
     Vec3 d = x - q;
     d -= F_.normal * F_.normal.dot(d);
@@ -205,13 +291,14 @@ class Horizon {
     for (const auto& [t0, t1] : clip_segment_to_polygon(scene_, F_, x, far)) {
       HorizonSegment s;
       s.a = x + (far - x) * t0, s.b = x + (far - x) * t1;
-      s.through = x;
+      s.through = x, s.from = q;
       if ((s.b - s.a).norm() <= tol_) continue;
       s.generator = g;
       if (name >= 0) {
         const EdgeId h = naming_edge(0.5 * (s.a + s.b), q);
-        if (h < 0 || h == g.ids[2]) continue;
-        s.generator.ids = {g.ids[0], std::min(h, g.ids[2]), std::max(h, g.ids[2])};
+        if (h < 0 || std::find(g.ids.begin(), g.ids.end(), h) != g.ids.end()) continue;
+        s.generator.ids[size_t(name)] = h;
+        std::sort(s.generator.ids.begin() + (g.type == SurfaceType::EEE ? 0 : 1), s.generator.ids.end());
       }
       out.push_back(s);
     }
@@ -239,6 +326,7 @@ std::vector<HorizonSegment> receiver_horizon_events(const Scene& scene, const Sc
   const Horizon h(scene, adj, grid, k, f, contacts);
   h.vertex_events(out);
   h.piercing_events(out);
+  h.crossing_events(out);
   return out;
 }
 

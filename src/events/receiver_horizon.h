@@ -17,6 +17,11 @@
 // E, h' (the in-plane edge naming the horizon at q) and e' concurrent, an E_eEE event whose
 // quadric degenerates into f's plane (the lines through q, h and e: those through q and r). Here
 // the visible region's shape changes: a sliver between the horizon, E and e' appears.
+// The same points also pass each other inside the chord: v' and r' where P lies on the line
+// through v and r, beyond both (a', b', e' concurrent: the non-emitter EV event of (v, e), a name
+// of the horizon moving past e'), and r1' and r2' on the line through r1 and r2 (e1', e2' and the
+// horizon concurrent: EEE, the sliver between them flips). Both lines pass through f, never
+// through a chord end.
 #pragma once
 #include <vector>
 
@@ -29,9 +34,12 @@
 namespace penumbra {
 
 struct HorizonSegment {
-  Vec3 a, b;            // on receiver f, from the vertex's side
-  Vec3 through;         // the vertex v, or the point r where the piercing edge meets f's plane
-  Generator generator;  // EmitterEdgeVertex {E, v} or EeEE {E, h, e}; surface id left to the caller
+  Vec3 a, b;     // on receiver f, from the vertex's side
+  Vec3 through;  // the vertex v, or the point r where the piercing edge meets f's plane (the farther one)
+  Vec3 from;     // the point of the horizon the segment's line passes: a chord end, or inside the chord
+  // EmitterEdgeVertex {E, v}, EeEE {E, h, e}, NonEmitterEV {v, e} or EEE {three scene edges, one
+  // of them h}; surface id left to the caller
+  Generator generator;
 };
 
 // The horizon events on receiver f for emitter k (empty when f's plane misses the emitter), in a

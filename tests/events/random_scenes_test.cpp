@@ -3,7 +3,7 @@
 // seeds: the discontinuity mesh should be complete (paper §3.2.2, §3.3). The oracle is the
 // explicit backprojection at 4 points per face (the verifier), on per-face explicit lists: this
 // checks the mesh's events alone, not the incremental update rules of §4.1 (whose gap is not
-// closed yet). Complete on 16 seeds (kept as regression cases), not yet on the others.
+// closed yet). Every seed is kept as a regression case.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -109,33 +109,17 @@ std::string describe(const Scene& scene, const VerifyReport& r, size_t show) {
   return s.str();
 }
 
-// The seeds whose meshes are complete today, kept as regression cases (16 of 20 since the
-// events in a receiver's own plane, events/receiver_horizon.h). On seeds 1, 3, 15 and 20 one to
-// three faces are still reported incomplete, by name only (their lists name other edges of the
-// same line; the irradiance is exact there): the test holds every seed to exact irradiance and
-// those four to >= 99 % complete faces, so it fails if either drops.
-constexpr std::array<int, 4> kIncompleteSeeds{1, 3, 15, 20};
-
-template <size_t N>
-bool in(const std::array<int, N>& a, int x) {
-  return std::find(a.begin(), a.end(), x) != a.end();
-}
-
 class RandomSolids : public ::testing::TestWithParam<int> {};
 
+// Every seed complete (since the crossings of the horizon's events inside the chord,
+// events/receiver_horizon.h: seeds 1, 3, 15 and 20 lacked those, by name only) and exact.
 TEST_P(RandomSolids, EveryFaceComplete) {
   auto m = mesh_all(random_solids_scene(uint64_t(GetParam())));
   for (const ReceiverRecord& rec : m->dm.receivers()) ASSERT_TRUE(rec.mesh->validate().empty());
   const VerifyReport r = testing::verify_explicit(*m);
   EXPECT_GT(r.faces_checked, 300);
   EXPECT_LE(r.worst_relative_error, r.tolerance) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
-  if (!in(kIncompleteSeeds, GetParam())) {
-    EXPECT_TRUE(r.pass()) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
-    return;
-  }
-  std::printf("seed %d: %s\n", GetParam(), describe(m->scene, r, 0).c_str());
-  EXPECT_GE(double(r.faces_complete), 0.99 * double(r.faces_checked))
-      << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
+  EXPECT_TRUE(r.pass()) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RandomSolids, ::testing::Range(1, 21));

@@ -9,6 +9,9 @@
 #include <gtest/gtest.h>
 
 #include "../backprojection/face_bp_support.h"
+#include "render/estimator.h"
+#include "render/mesh_estimator.h"
+#include "util/random.h"
 
 namespace penumbra {
 namespace {
@@ -148,6 +151,69 @@ TEST(ReceiverHorizon, EdgePiercingTheReceiverPlane) {
   EXPECT_GT(found, 0) << "no piercing-edge event on the box's sides";
   const VerifyReport r = verify_dense(*m);
   EXPECT_TRUE(r.pass()) << incomplete(r);
+}
+
+// A square ring light (a hole in it) over a box turned 10 degrees about the vertical, whose
+// side planes cut the light across the outer loop's and the hole's closing edges (from the last
+// vertex of a loop back to its first), and a plate above the box whose edges pierce those
+// planes: the horizon's chord on each side face has ends on the hole's edges too, found along
+// each loop's own edges.
+Scene ring_light_over_box_scene() {
+  SceneBuilder b("test:ring-light-over-box");
+  const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
+  b.add_polygon(floor, {{-6, -6, 0}, {7, -6, 0}, {7, 7, 0}, {-6, 7, 0}}, "floor");
+  b.add_emitter("ring", {{0, 0, 2}, {0, 1, 2}, {1, 1, 2}, {1, 0, 2}}, RGB::Constant(10), "ring",
+                {{{0.65, 0.3, 2}, {0.65, 0.7, 2}, {0.35, 0.7, 2}, {0.35, 0.3, 2}}});
+  const ObjectId box = b.add_object("box", RGB::Constant(0.5), false);
+  Vec3 c[8];
+  for (int i = 0; i < 8; ++i)
+    c[i] = testing::rot_z(Vec3(i & 1 ? 0.62 : 0.42, i & 2 ? 0.62 : 0.38, i & 4 ? 0.9 : 0.7), 0.5, 0.5,
+                          10.0 * M_PI / 180.0);
+  b.add_hexahedron(box, c, "box");
+  const ObjectId plate = b.add_object("plate", RGB::Constant(0.5), false);
+  b.add_polygon(plate, {{0.3, 0.2, 1.35}, {0.75, 0.33, 1.45}, {0.4, 0.55, 1.3}}, "plate");
+  return b.build();
+}
+
+TEST(ReceiverHorizon, LightWithAHoleCutByTheReceiverPlane) {
+  const auto m = mesh_all(ring_light_over_box_scene());
+  const Scene& s = m->scene;
+  ASSERT_EQ(s.emitters.size(), 1u);
+  ASSERT_EQ(s.emitters[0].loops(), 2);
+  // The plane of some side face of the box crosses a closing edge of each loop.
+  const Emitter& em = s.emitters[0];
+  bool outer = false, hole = false;
+  for (PolygonId f = 1; f < 7; ++f) {
+    const Polygon& F = s.polygons[f];
+    for (int l = 0; l < em.loops(); ++l) {
+      const double ha = F.normal.dot(em.vertices[em.loop_end(l) - 1]) - F.offset,
+                   hb = F.normal.dot(em.vertices[em.loop_begin(l)]) - F.offset;
+      (l == 0 ? outer : hole) |= ha * hb < 0;
+    }
+  }
+  ASSERT_TRUE(outer && hole);
+  const VerifyReport r = verify_dense(*m);
+  EXPECT_TRUE(r.pass()) << incomplete(r);
+  // The mesh's irradiance (stored lists, Eq. 1) equals the explicit one at random points of the
+  // box's side faces, which see the light across the horizon.
+  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
+  const auto mesh = make_mesh_estimator(s, m->dm, bps);
+  const auto exp = make_estimator("explicit", s, *m->tracer, 1);
+  Pcg32 rng(3, 7);
+  EstimatorCounters counters;
+  int bad = 0, lit = 0;
+  for (int i = 0; i < 600; ++i) {
+    const PolygonId f = PolygonId(1 + i % 6);
+    const Polygon& F = s.polygons[f];
+    const Vec3 a = s.vertices[F.vertices[0]], b = s.vertices[F.vertices[1]], d = s.vertices[F.vertices[3]];
+    const ShadingPoint x{a + rng.uniform() * (b - a) + rng.uniform() * (d - a), F.normal, f};
+    const double em_v = mesh->estimate(x, rng, counters).value.mean(),
+                 ex = exp->estimate(x, rng, counters).value.mean();
+    lit += ex > 0;
+    bad += std::abs(em_v - ex) > 1e-6 * std::max(ex, 1e-3);
+  }
+  EXPECT_GT(lit, 100);
+  EXPECT_EQ(bad, 0);
 }
 
 }  // namespace
