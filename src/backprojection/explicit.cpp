@@ -57,37 +57,65 @@ int scene_line(const Label& l) {
   }
 }
 
+// Double filters of the exact signs below (clips, orientations, areas). mpq_get_d truncates, so a double approximation
+// of an exact number q has |q_d - q| <= kU |q|, and kU also bounds the rounding of one double operation; each filter's
+// bound covers both with a factor 2 to spare, plus an absolute term against underflow. A filter that cannot decide
+// answers 0 and the exact sign is taken.
+constexpr double kU = 0x1p-52;
+constexpr double kTiny = 1e-290;
+
 // A homogeneous point of the emitter plane's frame: (U/W, V/W) once W > 0.
+// u, v, w are the doubles of U, V, W (for the filters).
 struct HPoint {
   Q U, V, W;
+  double u, v, w;
+  HPoint(Q U_, Q V_, Q W_)
+      : U(std::move(U_)), V(std::move(V_)), W(std::move(W_)), u(U.get_d()), v(V.get_d()), w(W.get_d()) {}
 };
 
+// Sign of a - b from approximations a, b within 1.5 kU of exact values (one product each): the
+// double difference errs by <= 2 kU (|a| + |b|). 0 when undecided.
+int filtered_difference(double a, double b) {
+  const double d = a - b, err = 4 * kU * (std::abs(a) + std::abs(b)) + kTiny;
+  return d > err ? 1 : (d < -err ? -1 : 0);
+}
+
 // Sutherland–Hodgman on a homogeneous polygon with per-edge labels (labels[k] is the label of
-// the edge leaving vertex k): keeps f <= 0, decided by exact signs. New boundary pieces along
-// f = 0 get `cut`.
-template <class F>
-void clip(std::vector<HPoint>& pts, std::vector<Label>& labels, F f, Label cut) {
+// the edge leaving vertex k): keeps f <= 0, decided by exact signs (the double filter fd first,
+// 0 when undecided; exact values only where needed). New boundary pieces along f = 0 get `cut`.
+template <class F, class FD>
+void clip(std::vector<HPoint>& pts, std::vector<Label>& labels, F f, FD fd, Label cut) {
   const size_t n = pts.size();
   if (n == 0) return;
-  std::vector<Q> s;
-  std::vector<CGAL::Sign> sg;
-  s.reserve(n);
-  sg.reserve(n);
+  std::vector<std::optional<Q>> s(n);
+  std::vector<int> sg(n);
   bool any_out = false, any_in = false;
-  for (const HPoint& p : pts) {
-    s.push_back(f(p));
-    sg.push_back(sign_of(s.back()));
-    (sg.back() > 0 ? any_out : any_in) = true;
+  for (size_t k = 0; k < n; ++k) {
+    sg[k] = fd(pts[k]);
+    if (sg[k] == 0) {
+      s[k] = f(pts[k]);
+      sg[k] = int(sign_of(*s[k]));
+    }
+    (sg[k] > 0 ? any_out : any_in) = true;
   }
   if (!any_out) return;
   std::vector<HPoint> op;
   std::vector<Label> ol;
   if (any_in) {
+    auto value = [&](size_t k) -> const Q& {
+      if (!s[k]) s[k] = f(pts[k]);
+      return *s[k];
+    };
+    // The crossing pa + t (pb - pa), t = s_a / (s_a - s_b), times |s_a - s_b| > 0: a positive
+    // multiple of it, with no division (the values stay dyadic, so GMP's gcds stay cheap).
+    // Valid because later steps only use U/W, V/W and signs of clip functions linear in
+    // (U, V, W) (see project_blocker).
     auto cross = [&](size_t a, size_t b) {
-      const Q t = s[a] / (s[a] - s[b]);
+      const Q &sa = value(a), &sb = value(b);
       const HPoint& pa = pts[a];
       const HPoint& pb = pts[b];
-      return HPoint{pa.U + t * (pb.U - pa.U), pa.V + t * (pb.V - pa.V), pa.W + t * (pb.W - pa.W)};
+      if (sg[a] > 0) return HPoint{sa * pb.U - sb * pa.U, sa * pb.V - sb * pa.V, sa * pb.W - sb * pa.W};
+      return HPoint{sb * pa.U - sa * pb.U, sb * pa.V - sa * pb.V, sb * pa.W - sa * pb.W};
     };
     for (size_t a = 0; a < n; ++a) {
       const size_t b = (a + 1) % n;
@@ -114,15 +142,43 @@ void clip(std::vector<HPoint>& pts, std::vector<Label>& labels, F f, Label cut) 
   labels.swap(ol);
 }
 
-// A projected blocker loop in exact rational frame coordinates, labels[k] on the edge k -> k+1.
+// Sign of (b - a) x (c - a) from approximations of relative error <= kU (0: undecided). With M
+// the largest |coordinate|, each difference errs by <= 3 kU M, each product by <= 14 kU M^2, the
+// result by <= 32 kU M^2.
+int filtered_orientation(double ax, double ay, double bx, double by, double cx, double cy) {
+  const double m = std::max({std::abs(ax), std::abs(ay), std::abs(bx), std::abs(by), std::abs(cx), std::abs(cy)});
+  const double d = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+  const double err = 64 * kU * m * m + kTiny;
+  return d > err ? 1 : (d < -err ? -1 : 0);
+}
+
+// A projected blocker loop in exact rational frame coordinates, labels[k] on the edge k -> k+1;
+// dx, dy are the doubles of x, y (for the filters).
 struct QLoop {
   std::vector<Q> x, y;
+  std::vector<double> dx, dy;
   std::vector<Label> labels;
   size_t size() const { return x.size(); }
   bool same(size_t i, const QLoop& o, size_t j) const { return x[i] == o.x[j] && y[i] == o.y[j]; }
+  void push(Q px, Q py, Label l) {
+    dx.push_back(px.get_d());
+    dy.push_back(py.get_d());
+    x.push_back(std::move(px));
+    y.push_back(std::move(py));
+    labels.push_back(l);
+  }
+  void push(const QLoop& o, size_t k, Label l) {
+    x.push_back(o.x[k]);
+    y.push_back(o.y[k]);
+    dx.push_back(o.dx[k]);
+    dy.push_back(o.dy[k]);
+    labels.push_back(l);
+  }
   void erase(size_t k) {
     x.erase(x.begin() + static_cast<long>(k));
     y.erase(y.begin() + static_cast<long>(k));
+    dx.erase(dx.begin() + static_cast<long>(k));
+    dy.erase(dy.begin() + static_cast<long>(k));
     labels.erase(labels.begin() + static_cast<long>(k));
   }
 };
@@ -130,24 +186,55 @@ struct QLoop {
 Q cross(const QLoop& L, size_t a, size_t b, size_t c) {
   return (L.x[b] - L.x[a]) * (L.y[c] - L.y[a]) - (L.y[b] - L.y[a]) * (L.x[c] - L.x[a]);
 }
+int cross_sign(const QLoop& L, size_t a, size_t b, size_t c) {
+  const int f = filtered_orientation(L.dx[a], L.dy[a], L.dx[b], L.dy[b], L.dx[c], L.dy[c]);
+  return f ? f : int(sign_of(cross(L, a, b, c)));
+}
 
-Q twice_area(const QLoop& L) {
-  Q s = 0;
+// Sign of twice the signed area. Filtered as the sum of the fan's orientations from vertex 0
+// (the same number exactly): n - 2 terms of error <= 32 kU M^2 and size <= 8 M^2 each, summed
+// with rounding <= n kU / 2 of their sizes.
+int area_sign(const QLoop& L) {
   const size_t n = L.size();
+  double m = 0, sum = 0;
+  for (size_t k = 0; k < n; ++k) m = std::max({m, std::abs(L.dx[k]), std::abs(L.dy[k])});
+  for (size_t k = 1; k + 1 < n; ++k)
+    sum += (L.dx[k] - L.dx[0]) * (L.dy[k + 1] - L.dy[0]) - (L.dy[k] - L.dy[0]) * (L.dx[k + 1] - L.dx[0]);
+  const double err = 2 * double(n) * (32 + 4 * double(n)) * kU * m * m + kTiny;
+  if (sum > err) return 1;
+  if (sum < -err) return -1;
+  Q s = 0;
   for (size_t k = 0; k < n; ++k) s += L.x[k] * L.y[(k + 1) % n] - L.x[(k + 1) % n] * L.y[k];
-  return s;
+  return int(sign_of(s));
 }
 
 // Counter-clockwise and convex (every turn left or straight, total turning one revolution):
 // then simple, with no call into CGAL.
+bool convex_ccw_exact(const QLoop& L) {
+  const size_t n = L.size();
+  double turning = 0;
+  for (size_t k = 0; k < n; ++k) {
+    const size_t k1 = (k + 1) % n, k2 = (k + 2) % n;
+    if (cross_sign(L, k, k1, k2) < 0) return false;
+    const double ax = Q(L.x[k1] - L.x[k]).get_d(), ay = Q(L.y[k1] - L.y[k]).get_d();
+    const double bx = Q(L.x[k2] - L.x[k1]).get_d(), by = Q(L.y[k2] - L.y[k1]).get_d();
+    turning += std::atan2(ax * by - ay * bx, ax * bx + ay * by);
+  }
+  return std::abs(turning - 2 * M_PI) < 1.0;
+}
+// The same decision, in doubles where every turn is certainly strictly left: each turn is then
+// an angle in (0, pi), their sum a multiple of 2 pi known far better than the 1.0 allowed. A
+// straight or reversing turn (where the doubles could give +pi or -pi) goes the exact way.
 bool convex_ccw(const QLoop& L) {
   const size_t n = L.size();
   double turning = 0;
   for (size_t k = 0; k < n; ++k) {
     const size_t k1 = (k + 1) % n, k2 = (k + 2) % n;
-    if (sign_of(cross(L, k, k1, k2)) < 0) return false;
-    const double ax = Q(L.x[k1] - L.x[k]).get_d(), ay = Q(L.y[k1] - L.y[k]).get_d();
-    const double bx = Q(L.x[k2] - L.x[k1]).get_d(), by = Q(L.y[k2] - L.y[k1]).get_d();
+    const int f = filtered_orientation(L.dx[k], L.dy[k], L.dx[k1], L.dy[k1], L.dx[k2], L.dy[k2]);
+    if (f < 0) return false;
+    if (f == 0) return convex_ccw_exact(L);
+    const double ax = L.dx[k1] - L.dx[k], ay = L.dy[k1] - L.dy[k];
+    const double bx = L.dx[k2] - L.dx[k1], by = L.dy[k2] - L.dy[k1];
     turning += std::atan2(ax * by - ay * bx, ax * bx + ay * by);
   }
   return std::abs(turning - 2 * M_PI) < 1.0;
@@ -158,6 +245,25 @@ Polygon2 to_polygon(const QLoop& L) {
   pts.reserve(L.size());
   for (size_t k = 0; k < L.size(); ++k) pts.emplace_back(FT(L.x[k]), FT(L.y[k]));
   return Polygon2(pts.begin(), pts.end());
+}
+
+// A counter-clockwise convex loop containing every point of `pts` (exact doubles; on its
+// boundary counts): then it contains their convex hull.
+bool convex_loop_contains(const QLoop& L, const std::vector<Vec2>& pts) {
+  if (!convex_ccw(L)) return false;
+  const size_t n = L.size();
+  for (size_t k = 0; k < n; ++k) {
+    const size_t k1 = (k + 1) % n;
+    for (const Vec2& p : pts) {
+      int f = filtered_orientation(L.dx[k], L.dy[k], L.dx[k1], L.dy[k1], p.x(), p.y());
+      if (f == 0) {
+        const Q px(p.x()), py(p.y());
+        f = int(sign_of((L.x[k1] - L.x[k]) * (py - L.y[k]) - (L.y[k1] - L.y[k]) * (px - L.x[k])));
+      }
+      if (f < 0) return false;
+    }
+  }
+  return true;
 }
 
 bool is_simple_loop(const QLoop& L) { return convex_ccw(L) || to_polygon(L).is_simple(); }
@@ -200,15 +306,11 @@ std::vector<QLoop> merge_object_loops(std::vector<QLoop> loops) {
         // A from a+1 round to a (its edge a: u -> v is dropped), then B from b+2 round to b-1.
         for (size_t t = 1; t <= na; ++t) {
           const size_t k = (a + t) % na;
-          M.x.push_back(A.x[k]);
-          M.y.push_back(A.y[k]);
-          M.labels.push_back(k == a ? B.labels[(b + 1) % nb] : A.labels[k]);
+          M.push(A, k, k == a ? B.labels[(b + 1) % nb] : A.labels[k]);
         }
         for (size_t t = 2; t < nb; ++t) {
           const size_t k = (b + t) % nb;
-          M.x.push_back(B.x[k]);
-          M.y.push_back(B.y[k]);
-          M.labels.push_back(B.labels[k]);
+          M.push(B, k, B.labels[k]);
         }
         // Remove spikes p -> c -> p.
         for (bool spiked = true; spiked && M.size() >= 3;) {
@@ -247,7 +349,7 @@ std::vector<QLoop> merge_object_loops(std::vector<QLoop> loops) {
   }
   std::vector<QLoop> out;
   for (size_t k = 0; k < loops.size(); ++k) {
-    if (members[k].size() == 1 || (sign_of(twice_area(loops[k])) > 0 && is_simple_loop(loops[k]))) {
+    if (members[k].size() == 1 || (area_sign(loops[k]) > 0 && is_simple_loop(loops[k]))) {
       out.push_back(std::move(loops[k]));
     } else {
       for (size_t o : members[k]) out.push_back(originals[o]);
@@ -271,35 +373,57 @@ HPoint to_homogeneous(const Frame& fr, const Vec3& x) {
   return {fr.P[i] * w + (Q(x[i]) - fr.P[i]) * fr.dP, fr.P[j] * w + (Q(x[j]) - fr.P[j]) * fr.dP, w};
 }
 
+// Filter of project_blocker's clips: true when every vertex is certainly inside all five
+// half-spaces (most blockers), where the clips change nothing. Each clip function is a - b with
+// a, b approximated within 1.5 kU (one product), so its double errs by <= 2 kU (|a| + |b|).
+bool certainly_unclipped(const Frame& fr, const std::vector<HPoint>& h) {
+  const double dP = fr.dP.get_d();
+  auto below = [](double a, double b) { return filtered_difference(a, b) < 0; };
+  for (const HPoint& p : h)
+    if (!below(p.w, dP) || !below(p.u, fr.bu1 * p.w) || !below(fr.bu0 * p.w, p.u) || !below(p.v, fr.bv1 * p.w) ||
+        !below(fr.bv0 * p.w, p.v))
+      return false;
+  return true;
+}
+
 // Clips one blocker (homogeneous vertices, labels of its edges) to the part in front of the
 // emitter plane and inside the cone over B, and projects it through P: a counter-clockwise loop
 // of positive area, repeated points removed (not yet checked for simplicity). nullopt when
 // nothing of positive area is left.
 std::optional<QLoop> project_blocker(const Frame& fr, std::vector<HPoint> h, std::vector<Label> labels,
                                      PolygonId polygon) {
-  const Q& dP = fr.dP;
-  // In front of (or on) the emitter plane: h(x) >= 0  <=>  W <= d_P.
-  clip(
-      h, labels, [&](const HPoint& p) -> Q { return p.W - dP; }, Label{Label::Trace, polygon});
-  // The cone from P over B (W > 0 inside it, except at P itself).
-  const Q bu0(fr.bu0), bu1(fr.bu1), bv0(fr.bv0), bv1(fr.bv1);
-  const Label cone{Label::Cone, -1};
-  clip(
-      h, labels, [&](const HPoint& p) -> Q { return p.U - bu1 * p.W; }, cone);
-  clip(
-      h, labels, [&](const HPoint& p) -> Q { return bu0 * p.W - p.U; }, cone);
-  clip(
-      h, labels, [&](const HPoint& p) -> Q { return p.V - bv1 * p.W; }, cone);
-  clip(
-      h, labels, [&](const HPoint& p) -> Q { return bv0 * p.W - p.V; }, cone);
+  // The first clip is affine in (U, V, W) and sees only the blocker's own vertices; its
+  // crossings are positive multiples of the points (clip), as are the later clips' (all linear),
+  // which leaves U/W, V/W and the signs of linear functions unchanged.
+  if (!certainly_unclipped(fr, h)) {
+    const Q& dP = fr.dP;
+    const double dPd = dP.get_d();
+    // In front of (or on) the emitter plane: h(x) >= 0  <=>  W <= d_P.
+    clip(
+        h, labels, [&](const HPoint& p) -> Q { return p.W - dP; },
+        [&](const HPoint& p) { return filtered_difference(p.w, dPd); }, Label{Label::Trace, polygon});
+    // The cone from P over B (W > 0 inside it, except at P itself).
+    const Q bu0(fr.bu0), bu1(fr.bu1), bv0(fr.bv0), bv1(fr.bv1);
+    const Label cone{Label::Cone, -1};
+    clip(
+        h, labels, [&](const HPoint& p) -> Q { return p.U - bu1 * p.W; },
+        [&](const HPoint& p) { return filtered_difference(p.u, fr.bu1 * p.w); }, cone);
+    clip(
+        h, labels, [&](const HPoint& p) -> Q { return bu0 * p.W - p.U; },
+        [&](const HPoint& p) { return filtered_difference(fr.bu0 * p.w, p.u); }, cone);
+    clip(
+        h, labels, [&](const HPoint& p) -> Q { return p.V - bv1 * p.W; },
+        [&](const HPoint& p) { return filtered_difference(p.v, fr.bv1 * p.w); }, cone);
+    clip(
+        h, labels, [&](const HPoint& p) -> Q { return bv0 * p.W - p.V; },
+        [&](const HPoint& p) { return filtered_difference(fr.bv0 * p.w, p.v); }, cone);
+  }
   if (h.size() < 3) return std::nullopt;
   QLoop L;
   for (const HPoint& p : h) {
     if (sign_of(p.W) <= 0) return std::nullopt;  // contains P: degenerate, cannot block
-    L.x.push_back(p.U / p.W);
-    L.y.push_back(p.V / p.W);
+    L.push(p.U / p.W, p.V / p.W, labels[L.size()]);
   }
-  L.labels = std::move(labels);
   // Drop repeated points (zero-length edges).
   for (bool changed = true; changed && L.size() >= 3;) {
     changed = false;
@@ -311,12 +435,14 @@ std::optional<QLoop> project_blocker(const Frame& fr, std::vector<HPoint> h, std
       }
   }
   if (L.size() < 3) return std::nullopt;
-  const int area = sign_of(twice_area(L));
+  const int area = area_sign(L);
   if (area == 0) return std::nullopt;
   if (area < 0) {
     // Reverse: the edge from new vertex k to k+1 is the old edge from n-2-k to n-1-k.
     std::reverse(L.x.begin(), L.x.end());
     std::reverse(L.y.begin(), L.y.end());
+    std::reverse(L.dx.begin(), L.dx.end());
+    std::reverse(L.dy.begin(), L.dy.end());
     const size_t n = L.labels.size();
     std::vector<Label> rl(n);
     for (size_t k = 0; k < n; ++k) rl[k] = L.labels[(2 * n - 2 - k) % n];
@@ -696,9 +822,12 @@ struct Projected {
 
 // Steps 1–2: every candidate blocker that survives the skip rules, clipped and projected
 // exactly; faces of one object that share edges merged into one loop where that is exact.
-// `projected_count` counts the blockers projected (before merging).
+// `projected_count` counts the blockers projected (before merging). `covered` is set (and
+// nothing returned) when one convex loop contains the whole emitter: nothing is visible.
 std::vector<Projected> project_blockers(const Frame& fr, const BlockerRules& br, const Vec3& P,
-                                        const std::vector<PolygonId>& candidates, long& projected_count) {
+                                        const std::vector<PolygonId>& candidates, long& projected_count,
+                                        bool& covered) {
+  covered = false;
   const Scene& scene = br.scene;
   const Emitter& em = br.em;
   std::vector<std::pair<ObjectId, QLoop>> loops;
@@ -777,7 +906,14 @@ std::vector<Projected> project_blockers(const Frame& fr, const BlockerRules& br,
     std::vector<QLoop> group;
     while (e < loops.size() && loops[e].first == loops[k].first) group.push_back(std::move(loops[e++].second));
     if (loops[k].first >= 0) group = merge_object_loops(std::move(group));
-    for (QLoop& L : group) final_loops.push_back(std::move(L));
+    for (QLoop& L : group) {
+      // The emitter minus a region containing it is empty, whatever the other blockers are.
+      if (convex_loop_contains(L, br.emitter_2d)) {
+        covered = true;
+        return {};
+      }
+      final_loops.push_back(std::move(L));
+    }
     k = e;
   }
   std::vector<Projected> projected;
@@ -794,14 +930,15 @@ std::vector<PolygonWH2> visible_part(const Emitter& em, const std::vector<Point2
     if (p.orientation() == CGAL::CLOCKWISE) p.reverse_orientation();
     return p;
   };
-  std::vector<Polygon2> blocker_polys;
-  blocker_polys.reserve(projected.size() + em.hole_begin.size());
-  for (const Projected& pr : projected) blocker_polys.push_back(pr.polygon);
-  for (int l = 1; l < em.loops(); ++l) blocker_polys.push_back(loop(l));  // holes: never emitting
-  PolygonSet2 shadow;
-  shadow.join(blocker_polys.begin(), blocker_polys.end());
+  // One difference per blocker: on the few small polygons a point sees, k overlays of two
+  // polygons cost less than the aggregated join of the k and one overlay (the regularized
+  // result is the same set, so the same polygons with holes).
   PolygonSet2 visible(loop(0));
-  visible.difference(shadow);
+  for (int l = 1; l < em.loops(); ++l) visible.difference(loop(l));  // holes: never emitting
+  for (const Projected& pr : projected) {
+    if (visible.is_empty()) break;
+    visible.difference(pr.polygon);
+  }
   std::vector<PolygonWH2> result;
   visible.polygons_with_holes(std::back_inserter(result));
   return result;
@@ -914,7 +1051,13 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   st.nodes_visited = qs.nodes_visited;
   const BlockerRules rules{
       scene_, em, ed.v2, ed.convex, ed.back_faces_only, object_orientation_, e_off, em.normal.dot(P - e0), tol_};
-  const std::vector<Projected> projected = project_blockers(fr, rules, P, candidates, st.blockers_projected);
+  bool covered = false;
+  const std::vector<Projected> projected = project_blockers(fr, rules, P, candidates, st.blockers_projected, covered);
+  if (covered) {
+    canonicalize(inst);
+    if (stats) *stats += st;
+    return inst;
+  }
   if (projected.empty()) {
     inst = full_instance(eid, em);
     if (stats) *stats += st;
