@@ -209,36 +209,11 @@ double BackprojectionEvaluator::loop_area(EmitterId k, const FaceBackprojection&
 }
 
 double BackprojectionEvaluator::factor(const FaceBackprojection& bp, const Vec3& P, const Vec3& n, BpScratch& s) const {
-  const Emitter& em = scene_.emitters[bp.emitter];
-  if (!(em.normal.dot(P) - em.offset > 0) || bp.empty()) return 0.0;
-  positions(bp, P, s);
-  const double h = n.dot(P);
-  s.x2.clear(), s.xn.clear(), s.ac.clear();
-  for (int k = 0; k < bp.loops(); ++k) {
-    const int b = bp.loop_begin(k), e = bp.loop_end[k];
-    // Horizon clip (Sutherland–Hodgman against n.x >= n.P), as geometry/irradiance.cpp.
-    s.clip.clear();
-    for (int i = b; i < e; ++i) {
-      const Vec3& a = s.pos[i];
-      const Vec3& c = s.pos[i + 1 < e ? i + 1 : b];
-      const double da = n.dot(a) - h, dc = n.dot(c) - h;
-      if (da >= 0) s.clip.push_back(a);
-      if ((da >= 0) != (dc >= 0)) s.clip.push_back(a + (da / (da - dc)) * (c - a));
-    }
-    const size_t m = s.clip.size();
-    if (m < 3) continue;
-    for (size_t i = 0; i < m; ++i) {
-      const Vec3 a = s.clip[i] - P;
-      const Vec3 c = s.clip[(i + 1) % m] - P;
-      const Vec3 x = c.cross(a);
-      const double x2 = x.squaredNorm();
-      if (!(x2 > 0)) continue;  // |x| = 0: P collinear with the edge, no plane, no contribution
-      s.x2.push_back(x2), s.xn.push_back(x.dot(n)), s.ac.push_back(a.dot(c));
-    }
-  }
-  // The terms atan2(|x|, a.c) (x.n / |x|), several edges at a time (eq1_terms.h).
-  const double sum = eq1_edge_sum(s.x2.data(), s.xn.data(), s.ac.data(), s.x2.size());
-  return 0.5 * sum;
+  // Eq. 1 with horizon clipping over the element positions at P (eq1_terms.h: the same
+  // evaluation as at several points of one face at once).
+  double F = 0.0;
+  eq1_factors(*this, bp, &P, &n, 1, &F, s);
+  return F;
 }
 
 RGB BackprojectionEvaluator::irradiance(const FaceBackprojection& bp, const Vec3& P, const Vec3& n,

@@ -72,9 +72,9 @@ class BackprojectionStore {
 struct BpScratch {
   std::vector<Vec3> pos;   // element positions at P
   std::vector<Vec3> clip;  // one horizon-clipped loop
-  // Per edge (a, b) of the clipped loops, seen from P, with x = b x a: |x|^2, x.n and a.b, from
-  // which Eq. 1's term atan2(|x|, a.b) (x.n / |x|) is taken two edges at a time (SIMD).
-  std::vector<double> x2, xn, ac;
+  // Eq. 1 at up to four points at once (eq1_terms.h): the element positions of each point, and
+  // a clipped loop's, by coordinate and lane.
+  std::vector<double> lanes, clip_lanes;
 };
 
 class BackprojectionEvaluator {

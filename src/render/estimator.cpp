@@ -5,6 +5,7 @@
 #include "backprojection/instance.h"
 #include "render/mc.h"
 #include "scene/error.h"
+#include "util/random.h"
 
 #include <functional>
 
@@ -51,6 +52,12 @@ class ExplicitEstimator final : public IrradianceEstimator {
 };
 
 }  // namespace
+
+void IrradianceEstimator::estimate_points(std::span<const ShadingPoint> points, std::span<SampleEstimate> out,
+                                          EstimatorCounters& counters) const {
+  Pcg32 rng(0, 0);  // exact methods draw no numbers
+  for (size_t i = 0; i < points.size(); ++i) out[i] = estimate_sample(points[i], PixelSample{}, rng, counters);
+}
 
 std::unique_ptr<IrradianceEstimator> make_estimator(const std::string& method, const Scene& scene,
                                                     const RayTracer& tracer, int spp) {

@@ -79,6 +79,12 @@ class IrradianceEstimator {
     (void)sample;
     return {estimate(x, rng, counters), kNoRegion};
   }
+  // Exact methods: the samples of several points at once (a run of a pixel row's samples),
+  // out[i] as estimate_sample of points[i] gives it — whatever the other points, so an image
+  // does not depend on how its samples are grouped. The mesh method evaluates the points of one
+  // mesh face together (Eq. 1 over four points at a time); the default takes them one by one.
+  virtual void estimate_points(std::span<const ShadingPoint> points, std::span<SampleEstimate> out,
+                               EstimatorCounters& counters) const;
 };
 
 // method: "explicit" or "mc" (spp samples per emitter per point).

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "backprojection/classify.h"
+#include "backprojection/eq1_terms.h"
 #include "geometry/predicates.h"
 
 namespace penumbra {
@@ -181,45 +182,73 @@ class MeshEstimator final : public IrradianceEstimator {
   std::string name() const override { return "mesh"; }
   bool exact() const override { return true; }
   Estimate estimate(const ShadingPoint& x, Pcg32&, EstimatorCounters& counters) const override {
-    return shade(x, counters, nullptr);
+    SampleEstimate s;
+    estimate_points({&x, 1}, {&s, 1}, counters);
+    return s.estimate;
   }
   // Region: the face found on each emitter's receiver mesh (paper §5.1: irradiance is smooth
   // inside a face of the discontinuity mesh).
   SampleEstimate estimate_sample(const ShadingPoint& x, const PixelSample&, Pcg32&,
                                  EstimatorCounters& counters) const override {
-    return shade_with_region([&](uint64_t* region) { return shade(x, counters, region); });
+    SampleEstimate s;
+    estimate_points({&x, 1}, {&s, 1}, counters);
+    return s;
   }
-
- private:
-  Estimate shade(const ShadingPoint& x, EstimatorCounters& counters, uint64_t* region) const {
-    Estimate est;
-    ++counters.points;
+  // Per emitter, in order: each point's face on its receiver's mesh, then Eq. 1 over the
+  // face's stored lists, at up to four consecutive points of one backprojection at once
+  // (eq1_terms.h; a point's value does not depend on the others).
+  void estimate_points(std::span<const ShadingPoint> points, std::span<SampleEstimate> out,
+                       EstimatorCounters& counters) const override {
     Local& l = local_.local();
-    const PolygonId polygon = x.polygon >= 0 ? x.polygon : polygon_of(x);
-    if (polygon < 0) return est;
     if (l.hint.empty()) l.hint.assign(records_, -1);
+    l.polygon.resize(points.size());
+    for (size_t i = 0; i < points.size(); ++i) {
+      ++counters.points;
+      out[i] = {Estimate{}, 0x9e3779b97f4a7c15ULL};  // the region hash's seed (shade_with_region)
+      l.polygon[i] = points[i].polygon >= 0 ? points[i].polygon : polygon_of(points[i]);
+    }
     for (EmitterId k = 0; k < EmitterId(scene_.emitters.size()); ++k) {
       if (layer_of_[size_t(k)] < 0) continue;
       const MeshLayer& layer = layers_[size_t(layer_of_[size_t(k)])];
-      const ReceiverRecord* rec = layer.dm->find(polygon, k);
-      if (!rec) continue;
       const Emitter& e = scene_.emitters[k];
-      if (e.normal.dot(x.p) <= e.offset) continue;
-      const ReceiverMesh& m = *rec->mesh;
-      const size_t ri = size_t(rec - layer.dm->receivers().data());
-      const size_t gi = size_t(long(ri) + offset_[size_t(k)]);  // as in one mesh of all emitters
-      int& hint = l.hint[gi];
-      const FaceHandle f = find_face(layer.faces->receiver(ri), m, m.frame().to_2d(x.p), hint, l.locate);
-      if (!f || f == m.unbounded_face()) continue;
-      hint = f.i;
-      if (region) *region = (*region ^ (uint64_t(gi) << 32 | uint32_t(f.i))) * 0x100000001b3ULL;
-      const FaceBackprojection* bp = layer.bps->of(m, f);
-      if (!bp) continue;
-      est.value += eval_.irradiance(*bp, x.p, x.n, l.scratch);
+      // The points waiting for Eq. 1 over one backprojection.
+      const FaceBackprojection* bp = nullptr;
+      int count = 0;
+      size_t idx[4];
+      Vec3 P[4], n[4];
+      const auto flush = [&] {
+        double F[4];
+        if (count) eq1_factors(eval_, *bp, P, n, count, F, l.scratch);
+        for (int j = 0; j < count; ++j) out[idx[j]].estimate.value += e.radiance * F[j];
+        count = 0;
+      };
+      for (size_t i = 0; i < points.size(); ++i) {
+        const ShadingPoint& x = points[i];
+        if (l.polygon[i] < 0) continue;
+        const ReceiverRecord* rec = layer.dm->find(l.polygon[i], k);
+        if (!rec) continue;
+        if (e.normal.dot(x.p) <= e.offset) continue;
+        const ReceiverMesh& m = *rec->mesh;
+        const size_t ri = size_t(rec - layer.dm->receivers().data());
+        const size_t gi = size_t(long(ri) + offset_[size_t(k)]);  // as in one mesh of all emitters
+        int& hint = l.hint[gi];
+        const FaceHandle f = find_face(layer.faces->receiver(ri), m, m.frame().to_2d(x.p), hint, l.locate);
+        if (!f || f == m.unbounded_face()) continue;
+        hint = f.i;
+        uint64_t& region = out[i].region;
+        region = (region ^ (uint64_t(gi) << 32 | uint32_t(f.i))) * 0x100000001b3ULL;
+        const FaceBackprojection* fb = layer.bps->of(m, f);
+        if (!fb || fb->empty()) continue;  // umbra: nothing
+        if (fb != bp || count == 4) flush(), bp = fb;
+        idx[count] = i, P[count] = x.p, n[count] = x.n, ++count;
+      }
+      flush();
     }
-    return est;
+    for (size_t i = 0; i < points.size(); ++i)
+      if (out[i].region == kNoRegion) --out[i].region;
   }
 
+ private:
   static bool inside(const MeshFaceIndex::FaceGeom& g, const Vec2& q) {
     if (!g.straight || q.x() < g.box.lo.x() || q.x() > g.box.hi.x() || q.y() < g.box.lo.y() || q.y() > g.box.hi.y())
       return false;
@@ -270,7 +299,8 @@ class MeshEstimator final : public IrradianceEstimator {
     return -1;
   }
   struct Local {
-    std::vector<int> hint;  // per receiver record (numbered as one mesh): the last face found
+    std::vector<int> hint;           // per receiver record (numbered as one mesh): the last face found
+    std::vector<PolygonId> polygon;  // per point of estimate_points: its receiver polygon
     BpScratch scratch;
     LocateScratch locate;
   };

@@ -93,6 +93,14 @@ struct Sample {
   uint64_t region;
 };
 
+// A sample that reaches the estimator: its shading point, and the receiver's reflectance and
+// side (polygon and which face), with which its estimate becomes the sample's value and region.
+struct Receiving {
+  ShadingPoint sp;
+  RGB rho;
+  uint64_t side;
+};
+
 // Whether the estimator tells regions of smooth irradiance apart (the exact methods); without
 // an estimator ("primary"), the receiver polygon is the region.
 bool estimator_regions(const IrradianceEstimator* e) {
@@ -253,14 +261,26 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
     std::vector<uint8_t> taken;  // per sample of the pixel being refined: shaded or set
     std::vector<Vec2> light_uv;
     std::vector<double> acc;  // span x span targets x (r, g, b, weight) for one sampled pixel
+    // A run of samples shaded together (shade_run): its samples, and of those that reach the
+    // estimator, the shading points, their finishing data, estimates and places in the run.
+    std::vector<Sample> run;
+    std::vector<ShadingPoint> points;
+    std::vector<Receiving> receiving;
+    std::vector<SampleEstimate> estimates;
+    std::vector<int> slot;
   };
   tbb::enumerable_thread_specific<Local> locals;
   const EmitterFronts fronts(scene);
   Progress progress("render", rows, o.progress);
 
-  // One pixel sample i of sampled pixel (px, py), whose scrambles are `key`.
-  auto shade = [&](Local& local, int px, int py, const PixelSampler::PixelKey& key, int i) -> Sample {
-    Sample out{Vec2::Zero(), RGB::Zero(), kRegionMiss};
+  // One pixel sample i of sampled pixel (px, py), whose scrambles are `key` (read only when the
+  // primary ray is traced), up to the estimator: its position, and its value and region where
+  // the ray sees no receiving side (nothing, an emitter, the back of a one-sided polygon) or
+  // there is no estimator ("primary"); otherwise false, with the shading point and what the
+  // estimate is finished with (finish).
+  auto begin = [&](Local& local, int px, int py, const PixelSampler::PixelKey& key, int i, Sample& out,
+                   Receiving& rec) -> bool {
+    out = {Vec2::Zero(), RGB::Zero(), kRegionMiss};
     ++local.samples;
     Ray ray;
     Hit hit;
@@ -280,22 +300,32 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
     if ((light > 0).any()) {
       out.value = o.quantity == Quantity::Radiance ? light : RGB::Zero();
       out.region = mix_region(kRegionEmitter, uint64_t(light.sum() * 1e6));
-      return out;
+      return false;
     }
-    if (!hit.hit) return out;
+    if (!hit.hit) return false;
     ++local.hits;
-    ShadingPoint sp;
+    ShadingPoint& sp = rec.sp;
     if (!shading_point_from_hit(scene, hit.polygon, hit.point, ray.dir, sp)) {
       out.region = mix_region(kRegionBack, uint64_t(hit.polygon));
-      return out;
+      return false;
     }
-    const uint64_t side = uint64_t(hit.polygon) * 2 + (sp.n.dot(scene.polygons[hit.polygon].normal) < 0);
-    const RGB& rho = scene.objects[scene.polygons[hit.polygon].object].reflectance;
+    rec.side = uint64_t(hit.polygon) * 2 + (sp.n.dot(scene.polygons[hit.polygon].normal) < 0);
+    rec.rho = scene.objects[scene.polygons[hit.polygon].object].reflectance;
     if (!estimator) {  // "primary": the floor every renderer pays, shaded by reflectance
-      out.value = rho * std::abs(sp.n.dot(ray.dir));
-      out.region = side;
-      return out;
+      out.value = rec.rho * std::abs(sp.n.dot(ray.dir));
+      out.region = rec.side;
+      return false;
     }
+    return true;
+  };
+  const auto finish = [&](const SampleEstimate& se, const Receiving& rec, Sample& out) {
+    out.value = o.quantity == Quantity::Radiance ? RGB(rec.rho * se.estimate.value / M_PI) : se.estimate.value;
+    out.region = se.region == kNoRegion ? kNoRegion : mix_region(se.region, rec.side);
+  };
+  auto shade = [&](Local& local, int px, int py, const PixelSampler::PixelKey& key, int i) -> Sample {
+    Sample out;
+    Receiving rec;
+    if (!begin(local, px, py, key, i, out, rec)) return out;
     // The light sample of each emitter (exact methods do not take one).
     local.light_uv.resize(emitters);
     if (!estimator->exact())
@@ -304,11 +334,39 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
     Pcg32 rng(o.seed,
               (uint64_t(uint32_t(py + oy + reach)) << 40 ^ uint64_t(uint32_t(px + ox + reach)) << 20) * uint64_t(n) +
                   uint64_t(i));
-    const SampleEstimate se = estimator->estimate_sample(sp, PixelSample{local.light_uv}, rng, local.c);
-    out.value = o.quantity == Quantity::Radiance ? RGB(rho * se.estimate.value / M_PI) : se.estimate.value;
-    out.region = se.region == kNoRegion ? kNoRegion : mix_region(se.region, side);
+    finish(estimator->estimate_sample(rec.sp, PixelSample{local.light_uv}, rng, local.c), rec, out);
     return out;
   };
+  // Samples [0, m) of sampled pixels [px0, px1) of row py into local.run (pixel by pixel): as
+  // shade() of each, but an exact estimator gets all of their shading points in one call
+  // (IrradianceEstimator::estimate_points, whose values do not depend on the batch).
+  const bool batch = estimator && estimator->exact();
+  const auto shade_run = [&](Local& local, int py, int px0, int px1, int m) {
+    local.run.resize(size_t(px1 - px0) * size_t(m));
+    if (!batch) {
+      for (int px = px0; px < px1; ++px) {
+        const PixelSampler::PixelKey key = sampler.key(px + ox, py + oy);
+        for (int i = 0; i < m; ++i) local.run[size_t(px - px0) * m + i] = shade(local, px, py, key, i);
+      }
+      return;
+    }
+    local.points.clear(), local.receiving.clear(), local.slot.clear();
+    for (int px = px0; px < px1; ++px) {
+      const PixelSampler::PixelKey key = hits ? PixelSampler::PixelKey{} : sampler.key(px + ox, py + oy);
+      for (int i = 0; i < m; ++i) {
+        const int q = (px - px0) * m + i;
+        Receiving rec;
+        if (!begin(local, px, py, key, i, local.run[size_t(q)], rec)) continue;
+        local.points.push_back(rec.sp), local.receiving.push_back(rec), local.slot.push_back(q);
+      }
+    }
+    local.estimates.resize(local.points.size());
+    estimator->estimate_points(local.points, local.estimates, local.c);
+    for (size_t k = 0; k < local.points.size(); ++k)
+      finish(local.estimates[k], local.receiving[k], local.run[size_t(local.slot[k])]);
+  };
+  // Pixels per run: about 64 samples.
+  const auto run_pixels = [&](int m) { return std::max(1, 64 / m); };
 
   // Adaptive sampling, pass 1: the first `start` samples of every sampled pixel and of a ring of
   // pixels around them (so that a crop decides as the full image does), kept (values as float:
@@ -332,12 +390,15 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
       tbb::parallel_for(tbb::blocked_range<int>(0, rows + 2, 1), [&](const tbb::blocked_range<int>& range) {
         Local& local = locals.local();
         for (int r = range.begin(); r < range.end(); ++r)
-          for (int px = -ring; px < W + ring; ++px) {
-            FirstSample* f = first_of(px, r - ring);
-            const PixelSampler::PixelKey key = sampler.key(px + ox, r - ring + oy);
-            for (int i = 0; i < start; ++i) {
-              const Sample q = shade(local, px, r - ring, key, i);
-              f[i] = {q.value.cast<float>(), q.region};
+          for (int px0 = -ring; px0 < W + ring; px0 += run_pixels(start)) {
+            const int px1 = std::min(W + ring, px0 + run_pixels(start));
+            shade_run(local, r - ring, px0, px1, start);
+            for (int px = px0; px < px1; ++px) {
+              FirstSample* f = first_of(px, r - ring);
+              for (int i = 0; i < start; ++i) {
+                const Sample& q = local.run[size_t(px - px0) * start + i];
+                f[i] = {q.value.cast<float>(), q.region};
+              }
             }
           }
       });
@@ -431,6 +492,7 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
       for (int r = range.begin(); r < range.end(); ++r) {
         const int py = r - reach;
         if (reach > 0) bands[size_t(r)].assign(size_t(span) * W * 4, 0.0f);
+        int run_begin = -reach, run_end = -reach;  // without adaptive sampling: the run holding px
         for (int px = -reach; px < W + reach; ++px) {
           std::vector<Sample>& smp = local.samples_buf;
           const PixelSampler::PixelKey key = sampler.key(px + ox, py + oy);
@@ -480,7 +542,11 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
             ++local.refined;
             splat(n);
           } else {
-            for (int i = 0; i < n; ++i) smp[size_t(i)] = shade(local, px, py, key, i);
+            if (px == run_end) {
+              run_begin = px, run_end = std::min(W + reach, px + run_pixels(n));
+              shade_run(local, py, run_begin, run_end, n);
+            }
+            std::copy_n(local.run.begin() + long(px - run_begin) * n, n, smp.begin());
             splat(n);
           }
           if (reach == 0) {
