@@ -24,9 +24,11 @@ struct BpScratch;
 
 // The edge sums of one loop seen from four points: vertex i of lane j is
 // (vx, vy, vz)[4 i + j] (m vertices, m >= 1), lane j's point p[4 c + j] and normal n[4 c + j]
-// for coordinate c. Adds each edge's term to sum[j], in edge order.
-void eq1_loop_sums(const double* vx, const double* vy, const double* vz, size_t m, const double* p, const double* n,
-                   double* sum);
+// for coordinate c. Adds each edge's term to sum[j], in edge order. Returns the lanes (bit j)
+// whose every vertex lies on the receiving side of the horizon, n.v - h[j] >= 0 (the others'
+// sums count the loop unclipped).
+unsigned eq1_loop_sums(const double* vx, const double* vy, const double* vz, size_t m, const double* p, const double* n,
+                       const double* h, double* sum);
 
 // Eq. 1 factors F = irradiance / radiance of `bp`'s instances at points P[j] with receiver
 // normals n[j], j < count (1 .. 4): 0 behind the emitter's plane or for an empty backprojection;
@@ -37,10 +39,10 @@ void eq1_factors(const BackprojectionEvaluator& eval, const FaceBackprojection& 
 
 // The two implementations of eq1_loop_sums (exposed for the tests). The AVX2 one may only be
 // called where eq1_avx2_supported().
-void eq1_loop_sums_sse2(const double* vx, const double* vy, const double* vz, size_t m, const double* p,
-                        const double* n, double* sum);
-void eq1_loop_sums_avx2(const double* vx, const double* vy, const double* vz, size_t m, const double* p,
-                        const double* n, double* sum);
+unsigned eq1_loop_sums_sse2(const double* vx, const double* vy, const double* vz, size_t m, const double* p,
+                            const double* n, const double* h, double* sum);
+unsigned eq1_loop_sums_avx2(const double* vx, const double* vy, const double* vz, size_t m, const double* p,
+                            const double* n, const double* h, double* sum);
 bool eq1_avx2_supported();
 
 }  // namespace penumbra

@@ -7,16 +7,22 @@
 
 namespace penumbra {
 
-void eq1_loop_sums_avx2(const double* vx, const double* vy, const double* vz, size_t m, const double* p,
-                        const double* n, double* sum) {
+unsigned eq1_loop_sums_avx2(const double* vx, const double* vy, const double* vz, size_t m, const double* p,
+                            const double* n, const double* h, double* sum) {
   const __m256d px = _mm256_loadu_pd(p), py = _mm256_loadu_pd(p + 4), pz = _mm256_loadu_pd(p + 8);
   const __m256d nx = _mm256_loadu_pd(n), ny = _mm256_loadu_pd(n + 4), nz = _mm256_loadu_pd(n + 8);
   const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
-  __m256d s = _mm256_loadu_pd(sum);
+  const __m256d hh = _mm256_loadu_pd(h);
+  __m256d s = _mm256_loadu_pd(sum), above = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
   const __m256d a0x = _mm256_sub_pd(_mm256_loadu_pd(vx), px), a0y = _mm256_sub_pd(_mm256_loadu_pd(vy), py),
                 a0z = _mm256_sub_pd(_mm256_loadu_pd(vz), pz);
   __m256d ax = a0x, ay = a0y, az = a0z;
   for (size_t i = 0; i < m; ++i) {
+    // Vertex i on the receiving side of the horizon: n.v - h >= 0.
+    const __m256d vi = _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(nx, _mm256_loadu_pd(vx + 4 * i)), _mm256_mul_pd(ny, _mm256_loadu_pd(vy + 4 * i))),
+        _mm256_mul_pd(nz, _mm256_loadu_pd(vz + 4 * i)));
+    above = _mm256_and_pd(above, _mm256_cmp_pd(_mm256_sub_pd(vi, hh), zero, _CMP_GE_OQ));
     __m256d cx = a0x, cy = a0y, cz = a0z;
     if (i + 1 < m) {
       cx = _mm256_sub_pd(_mm256_loadu_pd(vx + 4 * (i + 1)), px);
@@ -41,6 +47,7 @@ void eq1_loop_sums_avx2(const double* vx, const double* vy, const double* vz, si
     ax = cx, ay = cy, az = cz;
   }
   _mm256_storeu_pd(sum, s);
+  return unsigned(_mm256_movemask_pd(above));
 }
 
 }  // namespace penumbra

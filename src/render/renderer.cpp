@@ -93,10 +93,9 @@ struct Sample {
   uint64_t region;
 };
 
-// A sample that reaches the estimator: its shading point, and the receiver's reflectance and
-// side (polygon and which face), with which its estimate becomes the sample's value and region.
+// Of a sample that reaches the estimator: the receiver's reflectance and side (polygon and
+// which face), with which its estimate becomes the sample's value and region.
 struct Receiving {
-  ShadingPoint sp;
   RGB rho;
   uint64_t side;
 };
@@ -279,7 +278,7 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
   // there is no estimator ("primary"); otherwise false, with the shading point and what the
   // estimate is finished with (finish).
   auto begin = [&](Local& local, int px, int py, const PixelSampler::PixelKey& key, int i, Sample& out,
-                   Receiving& rec) -> bool {
+                   ShadingPoint& sp, Receiving& rec) -> bool {
     out = {Vec2::Zero(), RGB::Zero(), kRegionMiss};
     ++local.samples;
     Ray ray;
@@ -304,7 +303,6 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
     }
     if (!hit.hit) return false;
     ++local.hits;
-    ShadingPoint& sp = rec.sp;
     if (!shading_point_from_hit(scene, hit.polygon, hit.point, ray.dir, sp)) {
       out.region = mix_region(kRegionBack, uint64_t(hit.polygon));
       return false;
@@ -324,8 +322,9 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
   };
   auto shade = [&](Local& local, int px, int py, const PixelSampler::PixelKey& key, int i) -> Sample {
     Sample out;
+    ShadingPoint sp;
     Receiving rec;
-    if (!begin(local, px, py, key, i, out, rec)) return out;
+    if (!begin(local, px, py, key, i, out, sp, rec)) return out;
     // The light sample of each emitter (exact methods do not take one).
     local.light_uv.resize(emitters);
     if (!estimator->exact())
@@ -334,7 +333,7 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
     Pcg32 rng(o.seed,
               (uint64_t(uint32_t(py + oy + reach)) << 40 ^ uint64_t(uint32_t(px + ox + reach)) << 20) * uint64_t(n) +
                   uint64_t(i));
-    finish(estimator->estimate_sample(rec.sp, PixelSample{local.light_uv}, rng, local.c), rec, out);
+    finish(estimator->estimate_sample(sp, PixelSample{local.light_uv}, rng, local.c), rec, out);
     return out;
   };
   // Samples [0, m) of sampled pixels [px0, px1) of row py into local.run (pixel by pixel): as
@@ -355,9 +354,13 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
       const PixelSampler::PixelKey key = hits ? PixelSampler::PixelKey{} : sampler.key(px + ox, py + oy);
       for (int i = 0; i < m; ++i) {
         const int q = (px - px0) * m + i;
+        ShadingPoint& sp = local.points.emplace_back();
         Receiving rec;
-        if (!begin(local, px, py, key, i, local.run[size_t(q)], rec)) continue;
-        local.points.push_back(rec.sp), local.receiving.push_back(rec), local.slot.push_back(q);
+        if (!begin(local, px, py, key, i, local.run[size_t(q)], sp, rec)) {
+          local.points.pop_back();
+          continue;
+        }
+        local.receiving.push_back(rec), local.slot.push_back(q);
       }
     }
     local.estimates.resize(local.points.size());
@@ -492,6 +495,21 @@ Image render(const Scene& scene, const RayTracer& tracer, const IrradianceEstima
       for (int r = range.begin(); r < range.end(); ++r) {
         const int py = r - reach;
         if (reach > 0) bands[size_t(r)].assign(size_t(span) * W * 4, 0.0f);
+        if (!adaptive && unit_weights) {
+          // Every sample weighs 1 in its own pixel only: the pixel is the mean of its samples,
+          // summed in order from 0 as the splat below sums them (the same bits).
+          for (int px0 = 0; px0 < W; px0 += run_pixels(n)) {
+            const int px1 = std::min(W, px0 + run_pixels(n));
+            shade_run(local, py, px0, px1, n);
+            for (int px = px0; px < px1; ++px) {
+              RGB sum = RGB::Zero();
+              for (int i = 0; i < n; ++i) sum += local.run[size_t(px - px0) * n + i].value;
+              image.at(px, py) = RGB(sum[0], sum[1], sum[2]) / double(n);
+            }
+          }
+          progress.advance();
+          continue;
+        }
         int run_begin = -reach, run_end = -reach;  // without adaptive sampling: the run holding px
         for (int px = -reach; px < W + reach; ++px) {
           std::vector<Sample>& smp = local.samples_buf;

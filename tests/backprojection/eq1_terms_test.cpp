@@ -26,7 +26,7 @@ namespace {
 struct Lanes {
   size_t m = 0;
   std::vector<double> v[3];
-  double p[12], n[12];
+  double p[12], n[12], h[4];  // h: n.P, the horizon
   Vec3 vertex(size_t i, int l) const { return {v[0][4 * i + l], v[1][4 * i + l], v[2][4 * i + l]}; }
   Vec3 point(int l) const { return {p[l], p[4 + l], p[8 + l]}; }
   Vec3 normal(int l) const { return {n[l], n[4 + l], n[8 + l]}; }
@@ -41,6 +41,7 @@ Lanes random_lanes(std::mt19937_64& rng, size_t m) {
     const double scale = std::pow(10.0, 4 * u(rng));
     const Vec3 P = scale * Vec3(u(rng), u(rng), u(rng)), n = Vec3(u(rng), u(rng), u(rng)).normalized();
     for (int c = 0; c < 3; ++c) x.p[4 * c + l] = P[c], x.n[4 * c + l] = n[c];
+    x.h[l] = n.dot(P);
     for (size_t i = 0; i < m; ++i)
       for (int c = 0; c < 3; ++c) x.v[c][4 * i + l] = scale * u(rng);
   }
@@ -66,12 +67,16 @@ TEST(Eq1Terms, LoopSumsMatchTheScalarFormulaWithLibmAtan2) {
   for (int trial = 0; trial < 2000; ++trial) {
     const Lanes x = random_lanes(rng, size_t(1 + trial % 11));
     double got[4] = {0, 0, 0, 0};
-    eq1_loop_sums(x.v[0].data(), x.v[1].data(), x.v[2].data(), x.m, x.p, x.n, got);
+    const unsigned above = eq1_loop_sums(x.v[0].data(), x.v[1].data(), x.v[2].data(), x.m, x.p, x.n, x.h, got);
     for (int l = 0; l < 4; ++l) {
       double mag = 0;
       const double want = scalar_sum(x, l, &mag);
       // 1 ulp per atan2 (both), a few roundings per term: far below the 1e-9 of the exactness claims.
       EXPECT_LE(std::abs(got[l] - want), 1e-15 * mag + 1e-300) << "trial " << trial << " lane " << l;
+      // The lanes whose loop lies wholly above the horizon (random: no vertex on it).
+      bool whole = true;
+      for (size_t i = 0; i < x.m; ++i) whole &= x.normal(l).dot(x.vertex(i, l) - x.point(l)) >= 0;
+      EXPECT_EQ(bool(above >> l & 1), whole) << "trial " << trial << " lane " << l;
     }
   }
 }
@@ -83,19 +88,20 @@ TEST(Eq1Terms, ALaneDoesNotDependOnTheOthers) {
   for (int trial = 0; trial < 500; ++trial) {
     const Lanes x = random_lanes(rng, size_t(1 + trial % 9));
     double all[4] = {0.25, -1.5, 0, 3};
-    eq1_loop_sums(x.v[0].data(), x.v[1].data(), x.v[2].data(), x.m, x.p, x.n, all);
+    const unsigned above = eq1_loop_sums(x.v[0].data(), x.v[1].data(), x.v[2].data(), x.m, x.p, x.n, x.h, all);
     for (int l = 0; l < 4; ++l) {
       Lanes y = x;
       for (int r = 0; r < 4; ++r) {
         for (int c = 0; c < 3; ++c) {
-          y.p[4 * c + r] = x.p[4 * c + l], y.n[4 * c + r] = x.n[4 * c + l];
+          y.p[4 * c + r] = x.p[4 * c + l], y.n[4 * c + r] = x.n[4 * c + l], y.h[r] = x.h[l];
           for (size_t i = 0; i < x.m; ++i) y.v[c][4 * i + r] = x.v[c][4 * i + l];
         }
       }
       const double start[4] = {0.25, -1.5, 0, 3};
       double one[4] = {start[l], start[l], start[l], start[l]};
-      eq1_loop_sums(y.v[0].data(), y.v[1].data(), y.v[2].data(), y.m, y.p, y.n, one);
+      const unsigned above1 = eq1_loop_sums(y.v[0].data(), y.v[1].data(), y.v[2].data(), y.m, y.p, y.n, y.h, one);
       EXPECT_EQ(all[l], one[0]) << "trial " << trial << " lane " << l;
+      EXPECT_EQ(above >> l & 1, above1 & 1) << "trial " << trial << " lane " << l;
       EXPECT_EQ(one[0], one[3]) << "trial " << trial;
     }
   }
@@ -107,8 +113,9 @@ TEST(Eq1Terms, Avx2AndSse2AgreeBitForBit) {
   for (int trial = 0; trial < 2000; ++trial) {
     const Lanes x = random_lanes(rng, size_t(1 + trial % 13));
     double a[4] = {0, 0, 0, 0}, b[4] = {0, 0, 0, 0};
-    eq1_loop_sums_avx2(x.v[0].data(), x.v[1].data(), x.v[2].data(), x.m, x.p, x.n, a);
-    eq1_loop_sums_sse2(x.v[0].data(), x.v[1].data(), x.v[2].data(), x.m, x.p, x.n, b);
+    const unsigned ma = eq1_loop_sums_avx2(x.v[0].data(), x.v[1].data(), x.v[2].data(), x.m, x.p, x.n, x.h, a);
+    const unsigned mb = eq1_loop_sums_sse2(x.v[0].data(), x.v[1].data(), x.v[2].data(), x.m, x.p, x.n, x.h, b);
+    EXPECT_EQ(ma, mb) << "trial " << trial;
     for (int l = 0; l < 4; ++l) EXPECT_EQ(a[l], b[l]) << "trial " << trial << " lane " << l;
   }
 }
@@ -121,12 +128,12 @@ TEST(Eq1Terms, AnEdgeThroughThePointAddsNothing) {
   const Vec3 tri[3] = {{1, 0, 1}, {2, 0, 2}, {0, 1, 1}};
   for (int l = 0; l < 4; ++l) {
     for (int c = 0; c < 3; ++c) {
-      x.p[4 * c + l] = 0, x.n[4 * c + l] = c == 2 ? 1 : 0;
+      x.p[4 * c + l] = 0, x.n[4 * c + l] = c == 2 ? 1 : 0, x.h[l] = 0;
       for (size_t i = 0; i < 3; ++i) x.v[c][4 * i + l] = tri[i][c];
     }
   }
   double got[4] = {0, 0, 0, 0};
-  eq1_loop_sums(x.v[0].data(), x.v[1].data(), x.v[2].data(), 3, x.p, x.n, got);
+  EXPECT_EQ(eq1_loop_sums(x.v[0].data(), x.v[1].data(), x.v[2].data(), 3, x.p, x.n, x.h, got), 15u);
   double mag = 0;
   const double want = scalar_sum(x, 0, &mag);
   EXPECT_TRUE(std::isfinite(got[0]));
