@@ -237,9 +237,10 @@ struct Ctx {
   const BackprojectionEvaluator& eval;
   EmitterId k;
   Vec3 qf, qt;
-  double tol;               // 1e-9 of the scene size
-  std::string* rule;        // names of the splices applied, for the tests
-  const RayTracer* tracer;  // shadow rays deciding whether a new corner triangle is seen (may be null)
+  const Vec3* receiver_normal;  // the plane of qf and qt (may be null: unknown)
+  double tol;                   // 1e-9 of the scene size
+  std::string* rule;            // names of the splices applied, for the tests
+  const RayTracer* tracer;      // shadow rays deciding whether a new corner triangle is seen (may be null)
   // Faces seen edge-on that the old lists do not show (F0): checked against the result.
   std::vector<PolygonId>* absent_faces;
 };
@@ -1157,6 +1158,116 @@ bool parallel_notch(const Ctx& c, Work& w, const Line& L, int v1, int v2) {
   return true;
 }
 
+// Scene vertex v lies in the receiver's own plane, and that plane cuts the emitter: a polygon at
+// v is parallel to the receiver, holds both points, and has emitter vertices strictly on both
+// sides (events/receiver_horizon.h). Seen from there every edge of that plane projects onto one
+// line, the horizon, which crosses the emitter.
+bool vertex_on_receiver_horizon(const Ctx& c, int v) {
+  if (!c.receiver_normal || v < 0 || v >= int(c.adj.vertex_polygons.size())) return false;
+  const Emitter& em = c.scene.emitters[c.k];
+  for (PolygonId p : c.adj.vertex_polygons[v]) {
+    const Polygon& poly = c.scene.polygons[p];
+    if (!(std::abs(poly.normal.dot(*c.receiver_normal)) > 1 - 1e-12) ||
+        !(std::abs(poly.normal.dot(c.qf) - poly.offset) <= c.tol) ||
+        !(std::abs(poly.normal.dot(c.qt) - poly.offset) <= c.tol))
+      continue;
+    bool above = false, below = false;
+    for (const Vec3& x : em.vertices) {
+      const double s = poly.normal.dot(x) - poly.offset;
+      above |= s > c.tol, below |= s < -c.tol;
+    }
+    if (above && below) return true;
+  }
+  return false;
+}
+
+// An emitter edge E x vertex v event on the receiver's horizon (v in the receiver's plane, which
+// cuts the emitter). The edges at v lying in that plane all project onto the horizon H, so at
+// v' only an edge t at v leaving the plane can make a corner with H: the chord's end on E
+// passing v' is the triple point (H, t', E), a flip with L1 = the in-plane line naming the chord
+// and L2 = t. Without such a silhouette edge the event only renames the chord's end (its in-plane
+// lines coincide from every point of the plane): the region, and its elements' positions, are the
+// same on both sides, and the lists stay ("H").
+bool horizon_vertex_event(const Ctx& c, Work& w, int v, const Line& L3) {
+  const Vec3& n = *c.receiver_normal;
+  const double off = n.dot(c.qt);
+  auto in_plane = [&](int e) {
+    const Edge& ed = c.scene.edges[e];
+    return std::abs(n.dot(c.scene.vertices[ed.v0]) - off) <= c.tol &&
+           std::abs(n.dot(c.scene.vertices[ed.v1]) - off) <= c.tol;
+  };
+  const auto& at_v = c.adj.vertex_edges[v];
+  auto incident = [&](const Line& l) {
+    return !l.emitter && l.id >= 0 && std::find(at_v.begin(), at_v.end(), l.id) != at_v.end();
+  };
+  auto horizon_line = [&](const Line& l) { return !l.emitter && l.id >= 0 && in_plane(l.id); };
+  // The corner at v' in the lists: an edge at v leaving the plane, and the horizon (named by
+  // any in-plane edge whose projection holds v') or another edge at v: Fig. 8 with its own lines.
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i]) continue;
+    const auto ls = lines_of(w.el[i], *w.em);
+    for (int s = 0; s < 2; ++s)
+      if (incident(ls[s]) && !horizon_line(ls[s]) && (horizon_line(ls[1 - s]) || incident(ls[1 - s])))
+        return flip(c, w, ls[1 - s], ls[s], L3);
+  }
+  // Edges at v leaving the plane that are silhouettes at the new point.
+  std::vector<int> outs, ins;
+  for (EdgeId e : at_v) {
+    if (in_plane(e)) {
+      for (PolygonId p : c.scene.edges[e].polygons)
+        if (!(std::abs(c.scene.polygons[p].normal.dot(n)) > 1 - 1e-12)) {
+          ins.push_back(e);  // an in-plane edge of a polygon seen from the plane: a source on H
+          break;
+        }
+      continue;
+    }
+    const auto& ps = c.scene.edges[e].polygons;
+    if (ps.size() == 1) {
+      outs.push_back(e);
+    } else if (ps.size() == 2) {
+      const Polygon &a = c.scene.polygons[ps[0]], &b = c.scene.polygons[ps[1]];
+      const double sa = a.normal.dot(c.qt) - a.offset, sb = b.normal.dot(c.qt) - b.offset;
+      if ((sa > c.tol && sb < -c.tol) || (sa < -c.tol && sb > c.tol)) outs.push_back(e);
+    }
+  }
+  if (outs.empty()) {
+    // v' itself on the chord (the explicit computation keeps it where rounding puts q a hair off
+    // the plane) passes out across E: X -> a|b -> E|b becomes X -> E|a (or the mirror image).
+    for (size_t i = 0; i < w.el.size(); ++i) {
+      if (!w.alive[i]) continue;
+      const auto ls = lines_of(w.el[i], *w.em);
+      if (!(incident(ls[0]) && incident(ls[1]) && horizon_line(ls[0]) && horizon_line(ls[1]))) continue;
+      const int X = w.prv[i], Y = w.nxt[i];
+      const auto a = w.in_line(int(i)), b = w.out_line(int(i));
+      if (!a || !b || X == Y) return false;
+      if (w.out_line(Y) && *w.out_line(Y) == L3) {
+        w.el[Y] = *element_of(*a, L3, *w.em);
+      } else if (w.in_line(X) && *w.in_line(X) == L3) {
+        w.el[X] = *element_of(*b, L3, *w.em);
+      } else {
+        break;
+      }
+      w.kill(int(i));
+      w.link(X, Y);
+      *c.rule += "H- ";
+      return true;
+    }
+    *c.rule += "H ";
+    return true;
+  }
+  if (outs.size() != 1 || ins.empty()) return false;
+  // The chord's name: the in-plane line the lists pair with E (H meets E once), else the
+  // smallest in-plane source at v.
+  int h = *std::min_element(ins.begin(), ins.end());
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i]) continue;
+    const auto ls = lines_of(w.el[i], *w.em);
+    for (int s = 0; s < 2; ++s)
+      if (ls[s] == L3 && horizon_line(ls[1 - s])) h = ls[1 - s].id;
+  }
+  return flip(c, w, Line{false, h}, Line{false, outs[0]}, L3);
+}
+
 bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
   const Emitter& m = *w.em;
   switch (g.type) {
@@ -1165,6 +1276,11 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
       return flip(c, w, Line{true, m.prev(s)}, Line{true, s}, Line{false, g.ids[1]});
     }
     case SurfaceType::EmitterEdgeVertex: {  // Fig. 8
+      // An emitter edge x vertex event on the receiver's horizon (v in the receiver's plane): the
+      // chord's end on E passes v', where the in-plane edges naming the horizon there change;
+      // those lines all coincide with the horizon from every point of the plane, so the region,
+      // and its elements' positions, are the same on both sides: the lists stay.
+      if (vertex_on_receiver_horizon(c, g.ids[1])) return horizon_vertex_event(c, w, g.ids[1], Line{true, g.ids[0]});
       const Line L3{true, g.ids[0]};
       Line L1, L2;
       return vertex_corner(c, w, g.ids[1], L3, L1, L2) && flip(c, w, L1, L2, L3);
@@ -1265,7 +1381,7 @@ std::string IncrementalUpdater::check(const FaceBackprojection& bp, const Vec3& 
 
 IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& from, const GeneratorList& gens,
                                                      const Vec3& q_from, const Vec3& q_to, FaceBackprojection& out,
-                                                     std::string* rule) const {
+                                                     std::string* rule, const Vec3* receiver_normal) const {
   std::vector<Generator> g;
   std::vector<PolygonId> patches;  // faces seen edge-on, by coplanar patch
   bool d0 = false;
@@ -1302,7 +1418,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   const Emitter& m = scene_.emitters[from.emitter];
   std::string names;
   std::vector<PolygonId> absent;
-  const Ctx c{scene_, adj_, eval_, from.emitter, q_from, q_to, tol_, &names, tracer_, &absent};
+  const Ctx c{scene_, adj_, eval_, from.emitter, q_from, q_to, receiver_normal, tol_, &names, tracer_, &absent};
   // A scene edge parallel to an emitter edge: all the edge's triple points at once.
   // (Where its splices do not apply, the triple points are tried one at a time below.)
   if (ParallelGroup pg; parallel_group(c, g, pg)) {
@@ -1340,7 +1456,19 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   std::sort(g.begin(), g.end());
   bool any_rule = false;
   // Several coincident surfaces on one edge: their flips are at distinct triple points (or the
-  // edge is degenerate); try the orders and keep the first whose result checks.
+  // edge is degenerate); try the orders and keep the first whose result checks, preferring one
+  // where every flip acts: "P0" (a corner triangle that would appear is not seen) is decided on
+  // the lists as they stand, so where two triple points meet (a blocker corner reaching an
+  // emitter edge just as another edge's projection does) the order that updates the other first
+  // is the one that sees it.
+  std::optional<FaceBackprojection> best;
+  std::string best_names;
+  int best_p0 = std::numeric_limits<int>::max();
+  auto count_p0 = [](const std::string& n) {
+    int k = 0;
+    for (size_t at = n.find("P0 "); at != std::string::npos; at = n.find("P0 ", at + 1)) ++k;
+    return k;
+  };
   do {
     Work w = Work::of(from, m);
     names.clear();
@@ -1353,12 +1481,20 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     FaceBackprojection r;
     r.emitter = from.emitter;
     if (!w.extract(r)) continue;
-    if (!check(r, q_to).empty()) continue;
+    if (const std::string why = check(r, q_to); !why.empty()) {
+      if (rule) *rule = names + "(check: " + why + ")";
+      continue;
+    }
     if (std::any_of(absent.begin(), absent.end(), [&](PolygonId f) { return projection_overlaps(c, f, r); })) continue;
-    out = std::move(r);
-    if (rule) *rule = names;
-    return Result::Ok;
+    const int p0 = count_p0(names);
+    if (p0 < best_p0) best = std::move(r), best_names = names, best_p0 = p0;
+    if (p0 == 0) break;
   } while (std::next_permutation(g.begin(), g.end()));
+  if (best) {
+    out = std::move(*best);
+    if (rule) *rule = best_names;
+    return Result::Ok;
+  }
   if (!any_rule) return g.size() > 1 ? Result::Multi : Result::NoRule;
   return Result::Check;
 }
@@ -1511,7 +1647,7 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
           const int g = m.neighbour(h).i;
           if (g <= 0 || !done[g] || !crossable(h)) continue;
           const GeneratorList& gens = m.generators(m.edge(h));
-          auto r = updater.cross(L[g], gens, q[g], q[f], L[f]);
+          auto r = updater.cross(L[g], gens, q[g], q[f], L[f], nullptr, &rec.normal);
           if (r == IncrementalUpdater::Result::Ok &&
               !updater.boundary_seen(L[f], q[f], q[f] + 1e-7 * scale * rec.normal, scratch)) {
             r = IncrementalUpdater::Result::Check;

@@ -88,8 +88,10 @@ class IncrementalUpdater {
   // shadow ray sees it; without one it always appears.
   IncrementalUpdater(const Scene& scene, const SceneAdjacency& adj, const RayTracer* tracer = nullptr);
   enum class Result { Ok, D0, NoRule, Check, Multi };
+  // receiver_normal: the receiver's plane normal (both points lie in that plane); without it the
+  // events on the receiver's own horizon (events/receiver_horizon.h) are not recognized.
   Result cross(const FaceBackprojection& from, const GeneratorList& gens, const Vec3& q_from, const Vec3& q_to,
-               FaceBackprojection& out, std::string* rule = nullptr) const;
+               FaceBackprojection& out, std::string* rule = nullptr, const Vec3* receiver_normal = nullptr) const;
   // Geometric sanity of lists at a point: loops of >= 3 elements whose consecutive elements
   // share exactly one line, positions on the emitter, no two edges crossing, area within the
   // emitter's. "" when it holds.

@@ -181,6 +181,19 @@ struct CrossingTally {
   }
 };
 
+// The two lists bound the same visible region at q, whatever the names of coincident lines (the
+// verifier's comparison): seen from a receiver's own plane every edge in that plane projects onto
+// one line, and which of them the explicit computation names at each end of a boundary piece there
+// depends on the rounding of q.
+inline bool same_region_at(const Scene& scene, const FaceBackprojection& a, const FaceBackprojection& b,
+                           const Vec3& q) {
+  const BackprojectionEvaluator ev(scene);
+  const Emitter& em = scene.emitters[a.emitter];
+  double size = 0;
+  for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
+  return a.emitter == b.emitter && same_visible_region(ev.instance(a, q), ev.instance(b, q), 1e-9 * size);
+}
+
 inline CrossingTally cross_every_edge(MeshedScene& m) {
   const VerifyReport rep = verify_explicit(m);
   std::set<std::tuple<int, int, int>> incomplete;
@@ -216,11 +229,11 @@ inline CrossingTally cross_every_edge(MeshedScene& m) {
         const Vec3 &qf = dir ? q[fb.i] : q[fa.i], &qt = dir ? q[fa.i] : q[fb.i];
         FaceBackprojection out;
         std::string rule;
-        const auto r = up.cross(from, gens, qf, qt, out, &rule);
+        const auto r = up.cross(from, gens, qf, qt, out, &rule, &rec.normal);
         std::string outcome;
         switch (r) {
           case IncrementalUpdater::Result::Ok:
-            if (out == want) {
+            if (out == want || same_region_at(m.scene, out, want, qt)) {
               outcome = "ok";
               ++t.ok;
               ++t.ok_rules[rule];

@@ -117,3 +117,43 @@ TEST(IncrementalRules, CoplanarFacesOfTwoObjectsSeenEdgeOn) {
 
 }  // namespace
 }  // namespace penumbra
+
+namespace penumbra {
+namespace {
+
+// Receivers whose own plane cuts the light (events/receiver_horizon.h): the sides of a box under
+// the square light, rotated so that no edge is parallel to a light edge. From a point of a side
+// every edge in its plane projects onto the horizon, so an emitter edge x vertex event at an
+// in-plane vertex v only renames the chord's end ("H": the lists stay), removes v' where the
+// explicit lists kept it on the chord ("H-"), or, where an edge at v leaves the plane as a
+// silhouette, flips the corner between it and the horizon. Every crossing agrees with the
+// explicit lists of the other side (the same visible region: which in-plane edge names the chord
+// is the explicit computation's choice at each point), and the traversal loses no face.
+TEST(IncrementalRules, EventsOnTheReceiversOwnHorizon) {
+  std::map<std::string, long> used;
+  long fallbacks_total = 0;
+  for (double angle : {0.15, 0.6}) {
+    SceneBuilder b = testing::floor_and_square_light("test:box-sides-cut-the-light");
+    const ObjectId o = b.add_object("box", RGB::Constant(0.5), false);
+    Vec3 c[8];
+    for (int i = 0; i < 8; ++i)
+      c[i] = testing::rot_z(Vec3((i & 1) ? 0.72 : 0.31, (i & 2) ? 0.69 : 0.28, (i & 4) ? 1.05 : 0.55), 0.5, 0.5, angle);
+    b.add_hexahedron(o, c, "box");
+    const auto m = testing::mesh_it(b.build());
+    const testing::CrossingTally t = testing::cross_every_edge(*m);
+    t.print("box sides, angle " + std::to_string(angle));
+    EXPECT_EQ(t.wrong, 0);
+    for (auto& [rule, n] : t.ok_rules)
+      for (const char* r : {"H ", "H- "})
+        if (rule.find(r) != std::string::npos) used[r] += n;
+    long fallbacks = 0;
+    EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
+    fallbacks_total += fallbacks;
+  }
+  EXPECT_GT(used["H "], 0);
+  EXPECT_GT(used["H- "], 0);
+  std::printf("[ report   ] box sides: H x%ld, H- x%ld, %ld fallbacks\n", used["H "], used["H- "], fallbacks_total);
+}
+
+}  // namespace
+}  // namespace penumbra

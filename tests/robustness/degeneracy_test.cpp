@@ -169,14 +169,14 @@ const Case kCases[] = {
     {"light_coplanar_with_wall", light_coplanar_with_wall, Expect::Verified},
     {"two_sided_polygon", two_sided_polygon, Expect::Verified},
     {"zero_thickness_plate", zero_thickness_plate, Expect::Verified},
-    {"t_junctions", t_junctions, Expect::ExplicitVerified},
-    {"coincident_edges", coincident_edges, Expect::ExplicitVerified},
+    {"t_junctions", t_junctions, Expect::Verified},
+    {"coincident_edges", coincident_edges, Expect::Verified},
     // Side planes cut the light: complete since non-emitter EV events are meshed by default.
     {"coincident_boxes", coincident_boxes, Expect::Verified},
-    {"touching_at_a_vertex", touching_at_a_vertex, Expect::ExplicitVerified},
+    {"touching_at_a_vertex", touching_at_a_vertex, Expect::Verified},
     {"standing_on_a_vertex", standing_on_a_vertex, Expect::Verified},
     {"thin_slivers", thin_slivers, Expect::Verified},
-    {"tiny_receiver", tiny_receiver, Expect::ExplicitVerified},
+    {"tiny_receiver", tiny_receiver, Expect::Verified},
 };
 
 class Degeneracy : public ::testing::TestWithParam<Case> {};
@@ -200,7 +200,8 @@ TEST_P(Degeneracy, MeshValidAndVerified) {
         c.name, mname, m->stats.s, m->bp_stats.faces_light, m->bp_stats.faces_penumbra, m->bp_stats.faces_umbra,
         rep.faces_complete, rep.faces_checked, rep.worst_relative_error);
     for (const IncompleteFace& f : rep.incomplete)
-      std::printf("[ report   ]   incomplete: receiver %d face %d: %s\n", f.polygon, f.face, f.likely_missing.c_str());
+      std::printf("[ report   ]   incomplete: receiver %d face %d: %s\n     stored %s\n     expect %s\n", f.polygon,
+                  f.face, f.likely_missing.c_str(), f.stored.c_str(), f.expected.c_str());
     // rep.locate_disagreements is not checked: it also counts points within the snap distance
     // of an edge (locate answers "edge" there), frequent in the thin faces these scenes make.
     const bool check =
