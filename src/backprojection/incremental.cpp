@@ -1188,26 +1188,91 @@ bool vertex_on_receiver_horizon(const Ctx& c, int v) {
 // and L2 = t. Without such a silhouette edge the event only renames the chord's end (its in-plane
 // lines coincide from every point of the plane): the region, and its elements' positions, are the
 // same on both sides, and the lists stay ("H").
-bool horizon_vertex_event(const Ctx& c, Work& w, int v, const Line& L3) {
+// A scene edge lying in the receiver's plane (known from Ctx::receiver_normal): from every point
+// of that plane it projects onto the horizon.
+bool horizon_line(const Ctx& c, const Line& l) {
+  if (!c.receiver_normal || l.emitter || l.id < 0 || l.id >= int(c.scene.edges.size())) return false;
   const Vec3& n = *c.receiver_normal;
   const double off = n.dot(c.qt);
-  auto in_plane = [&](int e) {
-    const Edge& ed = c.scene.edges[e];
-    return std::abs(n.dot(c.scene.vertices[ed.v0]) - off) <= c.tol &&
-           std::abs(n.dot(c.scene.vertices[ed.v1]) - off) <= c.tol;
+  const Edge& ed = c.scene.edges[l.id];
+  return std::abs(n.dot(c.scene.vertices[ed.v0]) - off) <= c.tol &&
+         std::abs(n.dot(c.scene.vertices[ed.v1]) - off) <= c.tol;
+}
+
+// The lists in one form along the horizon of a receiver whose plane cuts the light. Seen from
+// the plane all its edges are one line, so the explicit computation, deciding collinearity on
+// the rounded point, may keep a vertex a|b between two of them, and names each end of a chord
+// by the in-plane edge whose projection holds it — two different edges at the two ends. Neither
+// is a triple point: the vertex is dropped (X -> a|b -> Y with Y on b becomes X -> Y with Y on
+// a) and a chord's far end takes its near end's name, so consecutive elements share exactly one
+// line again and the update rules find the names they look for. Positions do not change.
+bool normalize_horizon(const Ctx& c, Work& w) {
+  if (!c.receiver_normal) return false;
+  const Emitter& m = *w.em;
+  auto renamed = [&](int j, const Line& from, const Line& to) -> std::optional<BpElement> {
+    const auto ls = lines_of(w.el[j], m);
+    const Line& other = ls[0] == from ? ls[1] : ls[0];
+    return element_of(to, other, m);
   };
+  bool changed = false;
+  for (bool again = true; again;) {
+    again = false;
+    for (size_t i = 0; i < w.el.size() && !again; ++i) {
+      if (!w.alive[i]) continue;
+      const auto ls = lines_of(w.el[i], m);
+      const int X = w.prv[i], Y = w.nxt[i];
+      if (horizon_line(c, ls[0]) && horizon_line(c, ls[1])) {
+        const auto a = w.in_line(int(i)), b = w.out_line(int(i));
+        if (!a || !b || w.loop_size(int(i)) <= 3) return changed;
+        const auto e = renamed(Y, *b, *a);
+        if (!e) return changed;
+        const BpElement keep = w.el[Y];
+        w.el[Y] = *e;
+        w.link(X, Y);
+        if (!w.shared(X, Y) || !w.shared(Y, w.nxt[Y])) {  // not a chord vertex after all
+          w.el[Y] = keep;
+          w.link(X, int(i)), w.link(int(i), Y);
+          continue;
+        }
+        w.kill(int(i));
+        again = changed = true;
+        continue;
+      }
+      if (w.shared(int(i), Y)) continue;
+      const auto ly = lines_of(w.el[Y], m);
+      for (const Line& hi : ls)
+        for (const Line& hy : ly)
+          if (!again && !(hi == hy) && horizon_line(c, hi) && horizon_line(c, hy)) {
+            const auto e = renamed(Y, hy, hi);
+            if (!e) continue;
+            const BpElement keep = w.el[Y];
+            w.el[Y] = *e;
+            if (!w.shared(int(i), Y) || !w.shared(Y, w.nxt[Y])) {
+              w.el[Y] = keep;
+              continue;
+            }
+            again = changed = true;
+          }
+    }
+  }
+  return changed;
+}
+
+bool horizon_vertex_event(const Ctx& c, Work& w, int v, const Line& L3) {
+  const Vec3& n = *c.receiver_normal;
+  auto in_plane = [&](int e) { return horizon_line(c, Line{false, e}); };
   const auto& at_v = c.adj.vertex_edges[v];
   auto incident = [&](const Line& l) {
     return !l.emitter && l.id >= 0 && std::find(at_v.begin(), at_v.end(), l.id) != at_v.end();
   };
-  auto horizon_line = [&](const Line& l) { return !l.emitter && l.id >= 0 && in_plane(l.id); };
+  auto on_horizon = [&](const Line& l) { return horizon_line(c, l); };
   // The corner at v' in the lists: an edge at v leaving the plane, and the horizon (named by
   // any in-plane edge whose projection holds v') or another edge at v: Fig. 8 with its own lines.
   for (size_t i = 0; i < w.el.size(); ++i) {
     if (!w.alive[i]) continue;
     const auto ls = lines_of(w.el[i], *w.em);
     for (int s = 0; s < 2; ++s)
-      if (incident(ls[s]) && !horizon_line(ls[s]) && (horizon_line(ls[1 - s]) || incident(ls[1 - s])))
+      if (incident(ls[s]) && !on_horizon(ls[s]) && (on_horizon(ls[1 - s]) || incident(ls[1 - s])))
         return flip(c, w, ls[1 - s], ls[s], L3);
   }
   // Edges at v leaving the plane that are silhouettes at the new point.
@@ -1231,27 +1296,6 @@ bool horizon_vertex_event(const Ctx& c, Work& w, int v, const Line& L3) {
     }
   }
   if (outs.empty()) {
-    // v' itself on the chord (the explicit computation keeps it where rounding puts q a hair off
-    // the plane) passes out across E: X -> a|b -> E|b becomes X -> E|a (or the mirror image).
-    for (size_t i = 0; i < w.el.size(); ++i) {
-      if (!w.alive[i]) continue;
-      const auto ls = lines_of(w.el[i], *w.em);
-      if (!(incident(ls[0]) && incident(ls[1]) && horizon_line(ls[0]) && horizon_line(ls[1]))) continue;
-      const int X = w.prv[i], Y = w.nxt[i];
-      const auto a = w.in_line(int(i)), b = w.out_line(int(i));
-      if (!a || !b || X == Y) return false;
-      if (w.out_line(Y) && *w.out_line(Y) == L3) {
-        w.el[Y] = *element_of(*a, L3, *w.em);
-      } else if (w.in_line(X) && *w.in_line(X) == L3) {
-        w.el[X] = *element_of(*b, L3, *w.em);
-      } else {
-        break;
-      }
-      w.kill(int(i));
-      w.link(X, Y);
-      *c.rule += "H- ";
-      return true;
-    }
     *c.rule += "H ";
     return true;
   }
@@ -1263,7 +1307,7 @@ bool horizon_vertex_event(const Ctx& c, Work& w, int v, const Line& L3) {
     if (!w.alive[i]) continue;
     const auto ls = lines_of(w.el[i], *w.em);
     for (int s = 0; s < 2; ++s)
-      if (ls[s] == L3 && horizon_line(ls[1 - s])) h = ls[1 - s].id;
+      if (ls[s] == L3 && on_horizon(ls[1 - s])) h = ls[1 - s].id;
   }
   return flip(c, w, Line{false, h}, Line{false, outs[0]}, L3);
 }
@@ -1419,17 +1463,25 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   std::string names;
   std::vector<PolygonId> absent;
   const Ctx c{scene_, adj_, eval_, from.emitter, q_from, q_to, receiver_normal, tol_, &names, tracer_, &absent};
+  FaceBackprojection base = from;
+  std::string prefix;
+  if (Work w = Work::of(from, m); normalize_horizon(c, w)) {
+    base = FaceBackprojection();
+    base.emitter = from.emitter;
+    if (!w.extract(base)) return Result::Check;
+    prefix = "Hn ";
+  }
   // A scene edge parallel to an emitter edge: all the edge's triple points at once.
   // (Where its splices do not apply, the triple points are tried one at a time below.)
   if (ParallelGroup pg; parallel_group(c, g, pg)) {
-    Work w = Work::of(from, m);
+    Work w = Work::of(base, m);
     FaceBackprojection r;
     r.emitter = from.emitter;
     if (cross_parallel(c, w, pg)) {
       merge_opposite_pieces(c, w);
       if (w.extract(r) && check(r, q_to).empty()) {
         out = std::move(r);
-        if (rule) *rule = names;
+        if (rule) *rule = prefix + names;
         return Result::Ok;
       }
     }
@@ -1442,12 +1494,12 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     const bool fig8 = g[0].type == SurfaceType::EmitterEdgeVertex;
     const Line L = fig8 ? Line{true, g[0].ids[0]} : Line{false, g[0].ids[1]};
     const int v1 = fig8 ? g[0].ids[1] : g[0].ids[0], v2 = fig8 ? g[1].ids[1] : g[1].ids[0];
-    Work w = Work::of(from, m);
+    Work w = Work::of(base, m);
     FaceBackprojection r;
     r.emitter = from.emitter;
     if (parallel_notch(c, w, L, v1, v2) && w.extract(r) && check(r, q_to).empty()) {
       out = std::move(r);
-      if (rule) *rule = names;
+      if (rule) *rule = prefix + names;
       return Result::Ok;
     }
     names.clear();
@@ -1470,7 +1522,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     return k;
   };
   do {
-    Work w = Work::of(from, m);
+    Work w = Work::of(base, m);
     names.clear();
     absent.clear();
     bool ok = true;
@@ -1482,7 +1534,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     r.emitter = from.emitter;
     if (!w.extract(r)) continue;
     if (const std::string why = check(r, q_to); !why.empty()) {
-      if (rule) *rule = names + "(check: " + why + ")";
+      if (rule) *rule = prefix + names + "(check: " + why + ")";
       continue;
     }
     if (std::any_of(absent.begin(), absent.end(), [&](PolygonId f) { return projection_overlaps(c, f, r); })) continue;
@@ -1492,7 +1544,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   } while (std::next_permutation(g.begin(), g.end()));
   if (best) {
     out = std::move(*best);
-    if (rule) *rule = best_names;
+    if (rule) *rule = prefix + best_names;
     return Result::Ok;
   }
   if (!any_rule) return g.size() > 1 ? Result::Multi : Result::NoRule;

@@ -124,11 +124,12 @@ namespace {
 // Receivers whose own plane cuts the light (events/receiver_horizon.h): the sides of a box under
 // the square light, rotated so that no edge is parallel to a light edge. From a point of a side
 // every edge in its plane projects onto the horizon, so an emitter edge x vertex event at an
-// in-plane vertex v only renames the chord's end ("H": the lists stay), removes v' where the
-// explicit lists kept it on the chord ("H-"), or, where an edge at v leaves the plane as a
-// silhouette, flips the corner between it and the horizon. Every crossing agrees with the
-// explicit lists of the other side (the same visible region: which in-plane edge names the chord
-// is the explicit computation's choice at each point), and the traversal loses no face.
+// in-plane vertex v only renames the chord's end ("H": the lists stay), or, where an edge at v
+// leaves the plane as a silhouette, flips the corner between it and the horizon; explicit lists
+// that keep v' on the chord or name its two ends by different in-plane edges are first put in
+// one form ("Hn"). Every crossing agrees with the explicit lists of the other side (the same
+// visible region: which in-plane edge names the chord is the explicit computation's choice at
+// each point), and the traversal loses no face.
 TEST(IncrementalRules, EventsOnTheReceiversOwnHorizon) {
   std::map<std::string, long> used;
   long fallbacks_total = 0;
@@ -144,15 +145,15 @@ TEST(IncrementalRules, EventsOnTheReceiversOwnHorizon) {
     t.print("box sides, angle " + std::to_string(angle));
     EXPECT_EQ(t.wrong, 0);
     for (auto& [rule, n] : t.ok_rules)
-      for (const char* r : {"H ", "H- "})
+      for (const char* r : {"H ", "Hn "})
         if (rule.find(r) != std::string::npos) used[r] += n;
     long fallbacks = 0;
     EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
     fallbacks_total += fallbacks;
   }
   EXPECT_GT(used["H "], 0);
-  EXPECT_GT(used["H- "], 0);
-  std::printf("[ report   ] box sides: H x%ld, H- x%ld, %ld fallbacks\n", used["H "], used["H- "], fallbacks_total);
+  EXPECT_GT(used["Hn "], 0);
+  std::printf("[ report   ] box sides: H x%ld, Hn x%ld, %ld fallbacks\n", used["H "], used["Hn "], fallbacks_total);
 }
 
 }  // namespace
