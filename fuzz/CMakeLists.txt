@@ -39,9 +39,24 @@ target_link_libraries(penumbra_fuzz_lib PUBLIC Eigen3::Eigen CGAL::CGAL nlohmann
 target_compile_options(penumbra_fuzz_lib PUBLIC -frounding-math ${SAN} -fsanitize=fuzzer-no-link)
 target_link_options(penumbra_fuzz_lib PUBLIC ${SAN})
 
+# fuzz_mesh needs the receiver mesh and geometry only: a library of its own, so that its build
+# is short and libFuzzer's scan of the coverage counters after every execution covers only
+# that code.
+file(GLOB FUZZ_MESH_SOURCES CONFIGURE_DEPENDS ${ROOT}/src/geometry/*.cpp ${ROOT}/src/mesh/*.cpp)
+list(FILTER FUZZ_MESH_SOURCES EXCLUDE REGEX ".*/src/mesh/svg\\.cpp$")
+add_library(penumbra_fuzz_mesh_lib STATIC ${FUZZ_MESH_SOURCES})
+target_include_directories(penumbra_fuzz_mesh_lib PUBLIC ${ROOT}/src)
+target_link_libraries(penumbra_fuzz_mesh_lib PUBLIC Eigen3::Eigen CGAL::CGAL)
+target_compile_options(penumbra_fuzz_mesh_lib PUBLIC -frounding-math ${SAN} -fsanitize=fuzzer-no-link)
+target_link_options(penumbra_fuzz_mesh_lib PUBLIC ${SAN})
+
 foreach(t fuzz_obj fuzz_json fuzz_mesh)
   add_executable(${t} ${t}.cpp)
-  target_link_libraries(${t} PRIVATE penumbra_fuzz_lib)
+  if(t STREQUAL fuzz_mesh)
+    target_link_libraries(${t} PRIVATE penumbra_fuzz_mesh_lib)
+  else()
+    target_link_libraries(${t} PRIVATE penumbra_fuzz_lib)
+  endif()
   target_compile_options(${t} PRIVATE -fsanitize=fuzzer)
   target_link_options(${t} PRIVATE -fsanitize=fuzzer)
 endforeach()

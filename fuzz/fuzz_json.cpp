@@ -19,5 +19,7 @@ int fuzz_json_one(const uint8_t* data, size_t size) {
 }
 
 #ifndef PENUMBRA_FUZZ_REPLAY
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) { return fuzz_json_one(data, size); }
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  return penumbra::fuzz::run_input(data, size, fuzz_json_one);
+}
 #endif

@@ -231,6 +231,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (v && std::strcmp(v, "both") == 0) return StepValidation::Both;
     return StepValidation::Changes;
   }();
-  return fuzz_mesh_run(data, size, segments_only, how);
+  return fuzz::run_input(data, size,
+                         [&](const uint8_t* d, size_t n) { return fuzz_mesh_run(d, n, segments_only, how); });
 }
 #endif

@@ -19,5 +19,7 @@ int fuzz_obj_one(const uint8_t* data, size_t size) {
 }
 
 #ifndef PENUMBRA_FUZZ_REPLAY
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) { return fuzz_obj_one(data, size); }
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  return penumbra::fuzz::run_input(data, size, fuzz_obj_one);
+}
 #endif

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -58,17 +59,45 @@ inline std::string write_file(const std::string& name, std::string_view text) {
 
 // A broken contract. Under libFuzzer it aborts (the input is saved as an artifact); when the
 // regression test replays saved inputs (PENUMBRA_FUZZ_REPLAY) it throws, so the test fails.
+// With PENUMBRA_FUZZ_FINDINGS=DIR a campaign goes on past findings instead: the input and the
+// message are saved in DIR (finding-HASH, finding-HASH.txt) and the execution ends normally, so
+// the process is not restarted after each one (a restart re-runs the whole corpus; fuzz_mesh
+// met a known finding every few thousand executions and spent its time restarting).
 struct Finding : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+inline const char* findings_dir() {
+  static const char* dir = std::getenv("PENUMBRA_FUZZ_FINDINGS");
+  return dir && *dir ? dir : nullptr;
+}
 [[noreturn]] inline void finding(const std::string& what) {
 #ifdef PENUMBRA_FUZZ_REPLAY
   throw Finding(what);
 #else
+  if (findings_dir()) throw Finding(what);
   std::fprintf(stderr, "FUZZ FINDING: %s\n", what.c_str());
   std::abort();
 #endif
 }
+
+#ifndef PENUMBRA_FUZZ_REPLAY
+// Runs one libFuzzer execution; under PENUMBRA_FUZZ_FINDINGS a finding is saved, not fatal.
+template <class Run>
+int run_input(const uint8_t* data, size_t size, Run&& run) {
+  if (!findings_dir()) return run(data, size);
+  try {
+    return run(data, size);
+  } catch (const Finding& f) {
+    const std::string bytes(reinterpret_cast<const char*>(data), size);
+    char name[32];
+    std::snprintf(name, sizeof name, "finding-%016zx", std::hash<std::string>{}(bytes));
+    const std::string base = std::string(findings_dir()) + "/" + name;
+    std::ofstream(base, std::ios::binary) << bytes;
+    std::ofstream(base + ".txt") << f.what() << "\n";
+    return 0;
+  }
+}
+#endif
 
 // Runs `load` (returning a Scene) under the contract.
 template <class Load>

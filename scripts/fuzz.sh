@@ -6,12 +6,15 @@
 # the JSON examples in docs/SCENES.md (never committed); the growing corpus is kept in
 # build-fuzz/corpus/TARGET between runs. A crash, leak, timeout or sanitizer report leaves its
 # input in build-fuzz/artifacts/ and makes the script exit non-zero: turn it into a test.
+# With -fork=1 -ignore_crashes=1 a long campaign goes on past findings (each kept in artifacts/).
+# PENUMBRA_FUZZ_BUILD=DIR builds and runs in DIR instead of build-fuzz (a campaign can keep its
+# binary while the code changes in another build directory).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 target="${1:?usage: scripts/fuzz.sh fuzz_obj|fuzz_json|fuzz_mesh|all SECONDS}"
 seconds="${2:?usage: scripts/fuzz.sh TARGET SECONDS}"
 shift 2
-B=build-fuzz
+B="${PENUMBRA_FUZZ_BUILD:-build-fuzz}"
 cmake -S fuzz -B $B -DCMAKE_CXX_COMPILER=clang++ >/dev/null
 cmake --build $B -j"$(nproc)" >/dev/null
 shared=../shared
@@ -70,7 +73,11 @@ run() {
     echo "fuzz.sh: $name FAILED (exit $rc); full log $log, input in $B/artifacts/" >&2
     return $rc
   fi
-  echo "fuzz.sh: $name ok: $(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$') executions, corpus $(ls "$corpus" | wc -l) (log $log)" >&2
+  # Executions: libFuzzer's final count, or under -fork the last total of the parent's "#N:" lines.
+  local runs
+  runs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$' | awk '{s += $1} END {print s + 0}')
+  [ "$runs" != 0 ] || runs=$(grep -o '^#[0-9]*: cov' "$log" | tail -1 | tr -dc 0-9)
+  echo "fuzz.sh: $name ok: ${runs:-0} executions, corpus $(ls "$corpus" | wc -l), $(ls "$B/artifacts" | grep -c "^$name-") artifacts (log $log)" >&2
 }
 
 if [ "$target" = all ]; then

@@ -313,6 +313,17 @@ void WedgeCaster::visible_runs(const Wedge& w, CastScratch& s, std::vector<CastS
     if (tb - ta <= 1e-12) continue;
     const double tm = 0.5 * (ta + tb);
     const Vec2 O = rf.origin(tm), r = rf.feature(tm) - O;
+    // Hits within the tie distance (1e-9 x the scene's size) of each other are at one point —
+    // coplanar polygons of different objects, e.g. a box's bottom on the table it rests on —
+    // and rounding must not pick between them: the ray meeting its polygon from behind (leaving
+    // a solid, so what lies under it is covered) wins, then the lower polygon id.
+    const double tie = 1e-9 * scale_ / r.norm();
+    const Vec3 ray = r.x() * rf.fr.u + r.y() * rf.fr.v;
+    auto preferred = [&](int i, int j) {  // at a tie, is piece i rather than piece j the hit?
+      const PolygonId a = s.pieces[i].polygon, b = s.pieces[j].polygon;
+      const bool ba = ray.dot(scene_.polygons[a].normal) > 0, bb = ray.dot(scene_.polygons[b].normal) > 0;
+      return ba != bb ? ba : a < b;
+    };
     int best = -1;
     double best_lam = INFINITY;
     for (size_t i = 0; i < s.pieces.size(); ++i) {
@@ -322,7 +333,9 @@ void WedgeCaster::visible_runs(const Wedge& w, CastScratch& s, std::vector<CastS
       const double den = cross2(r, dy);
       if (den == 0) continue;
       const double lam = cross2(y0 - O, dy) / den;
-      if (lam > leps && lam < best_lam) best_lam = lam, best = int(i);
+      if (!(lam > leps)) continue;
+      if (best < 0 || lam < best_lam - tie || (lam <= best_lam + tie && preferred(int(i), best)))
+        best_lam = std::min(lam, best_lam), best = int(i);
     }
     // The last feature along the ray: v (lambda = 1), or a non-emitter EV wedge's far edge.
     double far = 1;

@@ -22,8 +22,12 @@ struct Conic {
   Vec2 grad(const Vec2& p) const { return Vec2(2 * a * p.x() + b * p.y() + d, b * p.x() + 2 * c * p.y() + e); }
   // Scaled so the largest |coefficient| is 1 (predicates and tolerances see a fixed scale).
   Conic normalized() const;
-  // Same zero set: proportional coefficients (after normalization, to relative tolerance).
-  bool same_curve(const Conic& o, double tol = 1e-12) const;
+  // Same zero set where the coordinates are at most `extent` in magnitude: proportional
+  // coefficients to relative tolerance tol, each weighted by the size of its monomial there
+  // (a, b, c by extent², d, e by extent, f by 1). Bare coefficients have different units: at
+  // coordinates ~1e6 the quadratic terms of any two conics are ~1e-12 of f, and an ellipse and
+  // a hyperbola crossing there were "the same curve" (their crossing dropped, found by fuzz_mesh).
+  bool same_curve(const Conic& o, double tol = 1e-12, double extent = 1.0) const;
   // Discriminant in y at x: (b x + e)^2 - 4 c (a x^2 + d x + f). Real points iff >= 0.
   double discriminant_at(double x) const {
     const double bb = b * x + e, cc = (a * x + d) * x + f;

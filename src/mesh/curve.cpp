@@ -127,15 +127,35 @@ const std::vector<std::pair<double, double>>& gauss_legendre() {
 }  // namespace
 
 // ---------------------------------------------------------------- Conic
+namespace {
+// The magnitude of the coordinates two curves span (the size Conic::same_curve weighs by).
+double coordinate_extent(const Curve& a, const Curve& b) {
+  double m = 0;
+  for (const Curve* c : {&a, &b}) {
+    const Box2 bb = c->bbox();
+    m = std::max({m, bb.lo.cwiseAbs().maxCoeff(), bb.hi.cwiseAbs().maxCoeff()});
+  }
+  return m;
+}
+}  // namespace
+
 Conic Conic::normalized() const {
   const double m = std::max({std::abs(a), std::abs(b), std::abs(c), std::abs(d), std::abs(e), std::abs(f)});
   if (m == 0) return *this;
   return Conic{a / m, b / m, c / m, d / m, e / m, f / m};
 }
 
-bool Conic::same_curve(const Conic& o, double tol) const {
-  const Conic p = normalized(), q = o.normalized();
-  const std::array<double, 6> x{p.a, p.b, p.c, p.d, p.e, p.f}, y{q.a, q.b, q.c, q.d, q.e, q.f};
+bool Conic::same_curve(const Conic& o, double tol, double extent) const {
+  const double s = extent > 0 && std::isfinite(extent) ? extent : 1.0;
+  auto weighted = [s](const Conic& k) {
+    std::array<double, 6> w{k.a * s * s, k.b * s * s, k.c * s * s, k.d * s, k.e * s, k.f};
+    double m = 0;
+    for (double v : w) m = std::max(m, std::abs(v));
+    if (m > 0)
+      for (double& v : w) v /= m;
+    return w;
+  };
+  const std::array<double, 6> x = weighted(*this), y = weighted(o);
   bool same = true, opp = true;
   for (int i = 0; i < 6; ++i) {
     same = same && std::abs(x[i] - y[i]) <= tol;
@@ -503,9 +523,10 @@ void Curve::xs_at_y(double y, std::vector<double>& out) const {
 bool Curve::same_support(const Curve& o) const {
   if (is_segment() != o.is_segment()) return false;
   if (is_segment()) return true;
-  return q_.same_curve(o.q_, 1e-9) && (q_.c == 0 || branch_ == o.branch_ ||
-                                       // opposite-sign normalization flips the branch label
-                                       std::signbit(q_.c) != std::signbit(o.q_.c));
+  return q_.same_curve(o.q_, 1e-9, coordinate_extent(*this, o)) &&
+         (q_.c == 0 || branch_ == o.branch_ ||
+          // opposite-sign normalization flips the branch label
+          std::signbit(q_.c) != std::signbit(o.q_.c));
 }
 
 void Curve::polyline(std::vector<Vec2>& out, int n, bool include_source) const {
@@ -656,7 +677,7 @@ void seg_arc(const Curve& s, const Curve& c, bool swapped, std::vector<CurveHit>
 
 void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
   const Conic &q1 = c1.conic(), &q2 = c2.conic();
-  if (q1.same_curve(q2, 1e-9)) return;
+  if (q1.same_curve(q2, 1e-9, coordinate_extent(c1, c2))) return;
   const double lo = std::max(c1.xmin(), c2.xmin()), hi = std::min(c1.xmax(), c2.xmax());
   const double L = std::max(c1.length_estimate(), c2.length_estimate());
   const double slack = 1e-9 * L;

@@ -593,6 +593,16 @@ int ReceiverMesh::ray_shoot_face(const Vec2& p) const {
   if (p.x() < g.box.lo.x() || p.x() >= g.box.hi.x() || p.y() >= g.box.hi.y()) return 0;
   const int ix = std::clamp(int(std::floor((p.x() - g.box.lo.x()) / g.cw)), 0, g.nx - 1);
   int iy = std::clamp(int(std::floor((p.y() - g.box.lo.y()) / g.ch)), 0, g.ny - 1);
+  // The end vertex edges a and b share that is nearest to p in x (-1: none).
+  auto shared_end_near = [&](int a, int b) {
+    int w = -1;
+    for (int i : {2 * a, 2 * a + 1})
+      for (int j : {2 * b, 2 * b + 1})
+        if (hes_[i].origin == hes_[j].origin &&
+            (w < 0 || std::abs(verts_[hes_[i].origin].p.x() - p.x()) < std::abs(verts_[w].p.x() - p.x())))
+          w = hes_[i].origin;
+    return w;
+  };
   int best = -1;
   double by = 0;
   for (; iy < g.ny; ++iy) {
@@ -621,6 +631,19 @@ int ReceiverMesh::ray_shoot_face(const Vec2& p) const {
         lower = below > 0;
       } else if (std::abs(y - by) > eps_) {
         lower = y < by;
+      } else if (const int w = shared_end_near(e, best); w >= 0) {
+        // Both pass a vertex w they share, at p.x up to the snap distance: which is lower beside
+        // w on p's side is the angular order at w (as the mesh links them), not their rounded y
+        // (an arc's y near its end is only known to ~1e-12 of its coordinates, and a point
+        // 2e-12 left of an arc's end below it located in the face above, found by fuzz_mesh).
+        const int ha = hes_[2 * e].origin == w ? 2 * e : 2 * e + 1;
+        const int hb = hes_[2 * best].origin == w ? 2 * best : 2 * best + 1;
+        const Vec2& pw = verts_[w].p;
+        // Leaving w to the right (w left of p) the lower comes first counter-clockwise from -y;
+        // leaving to the left, last counter-clockwise from +x.
+        const int o = pw.x() <= p.x() ? compare_dirs(pw, dir_key(ha), dir_key(hb), true)
+                                      : -compare_dirs(pw, dir_key(ha), dir_key(hb), false);
+        lower = o != 0 ? o < 0 : y < by;
       } else {
         // Same point above p (a shared vertex at p.x): compare leaving to the right.
         const Curve& cb = edges_[best].curve;

@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "cli/test_support.h"
+#include "test_paths.h"
 
 namespace penumbra::testing {
 namespace {
@@ -138,6 +139,53 @@ TEST(OutputContract, BadInputLeavesNoOutput) {
     expect_one_line_naming(r, name);
     EXPECT_EQ(stray_files(d, inputs), std::vector<std::string>{});
   }
+}
+
+// Every scene input a fuzzer found a problem with (tests/robustness/fuzz_inputs/fuzz_obj, _json)
+// through every command: each either succeeds or fails with the one-line message naming the file
+// (exit 2) and leaves no output behind — never an internal error (exit 1) or a crash.
+TEST(OutputContract, FuzzFindingsThroughEveryCommand) {
+  int runs = 0;
+  for (const char* target : {"fuzz_obj", "fuzz_json"}) {
+    const fs::path kept = fs::path(source_dir()) / "tests/robustness/fuzz_inputs" / target;
+    if (!fs::is_directory(kept)) continue;
+    for (const auto& input : fs::directory_iterator(kept)) {
+      const std::string d = fresh_dir(std::string("fuzz-") + target);
+      // The targets' formats (fuzz/fuzz_obj.cpp, fuzz/fuzz_json.cpp): the scene, then the file
+      // it names after a "%%MTL" / "%%OBJ" line.
+      const bool obj = std::string(target) == "fuzz_obj";
+      const std::string text = slurp(input.path().string()), mark = obj ? "\n%%MTL\n" : "\n%%OBJ\n";
+      const size_t cut = text.find(mark);
+      const std::string scene = d + (obj ? "/scene.obj" : "/scene.json");
+      write_file(scene, text.substr(0, cut));
+      write_file(d + (obj ? "/scene.mtl" : "/part.obj"),
+                 cut == std::string::npos ? "" : text.substr(cut + mark.size()));
+      write_file(d + "/good.csv", "x,y,z,nx,ny,nz\n0.2,0.3,0,0,0,1\n");
+      const std::vector<std::string> inputs = {obj ? "scene.obj" : "scene.json", obj ? "scene.mtl" : "part.obj",
+                                               "good.csv"};
+      for (const std::string& args : {
+               "info " + scene,
+               "mesh " + scene + " -o " + d + "/mesh.json --stats " + d + "/stats.json",
+               "render " + scene + " --width 8 --height 8 --spp 1 -o " + d + "/out.png",
+               "irradiance " + scene + " --points " + d + "/good.csv -o " + d + "/out.csv",
+               "backprojection " + scene + " --point 0.2,0.3,0.1",
+               "verify " + scene + " --report-only --json " + d + "/report.json",
+               "bake " + scene + " --width 8 --height 8 -o " + d + "/out.glb",
+               "animate " + scene + " --path 0,0,0 --frames 1 --width 8 --height 8 -o " + d + "/frame-%d.png",
+           }) {
+        SCOPED_TRACE(input.path().filename().string() + ": " + args);
+        const RunResult r = run_limited(args, d, 0);
+        ++runs;
+        EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 2) << "exit " << r.exit_code << ": " << r.err;
+        if (r.exit_code == 2) {
+          expect_one_line_naming(r, d + "/");
+          EXPECT_EQ(stray_files(d, inputs), std::vector<std::string>{});
+        }
+        for (const std::string& f : stray_files(d, inputs)) fs::remove_all(d + "/" + f);
+      }
+    }
+  }
+  EXPECT_GT(runs, 0) << "no kept fuzz inputs of the scene readers";
 }
 
 TEST(OutputContract, DevicesAreWrittenInPlace) {
