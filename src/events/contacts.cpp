@@ -142,4 +142,32 @@ std::vector<ContactSegment> d0_contacts(const Scene& scene, const VoxelGrid& gri
   return out;
 }
 
+std::vector<char> vertices_resting_on_edges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid& grid,
+                                            double tol) {
+  std::vector<char> out(scene.vertices.size(), 0);
+  std::vector<uint32_t> stamp(grid.polygon_count(), 0);
+  uint32_t query = 0;
+  std::vector<PolygonId> near;
+  for (VertexId v = 0; v < VertexId(scene.vertices.size()); ++v) {
+    if (adj.vertex_polygons[v].empty()) continue;
+    const ObjectId own = scene.polygons[adj.vertex_polygons[v][0]].object;
+    const Vec3& p = scene.vertices[v];
+    Bounds3 box;
+    box.extend(p - Vec3::Constant(tol)), box.extend(p + Vec3::Constant(tol));
+    near.clear();
+    grid.polygons_in_box(box, stamp, query, near);
+    for (PolygonId q : near) {
+      if (scene.polygons[q].object == own) continue;
+      for (EdgeId e : scene.polygons[q].edges) {
+        const Vec3 &a = scene.vertices[scene.edges[e].v0], &c = scene.vertices[scene.edges[e].v1];
+        const Vec3 d = c - a;
+        const double t = (p - a).dot(d) / std::max(d.squaredNorm(), 1e-300);
+        if (!(t > 0 && t < 1) || (p - a).norm() <= tol || (p - c).norm() <= tol) continue;
+        if ((a + t * d - p).norm() <= tol) out[v] = 1;
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace penumbra

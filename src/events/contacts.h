@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "events/voxel_grid.h"
+#include "scene/adjacency.h"
 #include "scene/scene.h"
 
 namespace penumbra {
@@ -32,6 +33,13 @@ std::vector<std::pair<double, double>> clip_segment_to_polygon(const Scene& scen
 std::vector<ContactSegment> interpenetration_contacts(const Scene& scene,
                                                       const std::vector<std::pair<ObjectId, ObjectId>>& pairs,
                                                       double tol);
+
+// Vertices where a corner of one object rests on an edge of another, inside it (a T-contact: a
+// chair base's arm ending on its neighbour's side), flagged 1. The two objects' outline seen from
+// a point has a corner there that neither object has alone, so v's EV wedges are events though
+// the support tests at v (NOTES §1, on v's own object) reject them. `tol` absolute.
+std::vector<char> vertices_resting_on_edges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid& grid,
+                                            double tol);
 
 // The trace of the plane n.x = d on polygon p: the parts of the line where the two planes meet
 // that lie inside p (its outline included). Empty when the plane does not cut p by more than

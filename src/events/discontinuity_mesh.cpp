@@ -34,6 +34,7 @@ struct MeshingInputs {
   const VoxelGrid& grid;
   const SceneAdjacency& adj;
   const std::vector<ContactSegment>& contacts;
+  const std::vector<char>& resting;  // vertices resting on another object's edge
   const WedgeCaster& caster;
   const EeeCaster& eee_caster;
 };
@@ -107,13 +108,13 @@ std::vector<ContactSegment> find_contacts(const Scene& scene, const VoxelGrid& g
 // (their generators' surface index is their position in c.wedges).
 void identify_wedges(const MeshingInputs& in, const Receivers& recs, EmitterContext& c) {
   auto t = Clock::now();
-  if (in.opt.emitter_ev) c.wedges = emitter_ev_wedges(in.scene, in.adj, c.k, 0, &c.counts);
+  if (in.opt.emitter_ev) c.wedges = emitter_ev_wedges(in.scene, in.adj, c.k, 0, &c.counts, &in.resting);
   c.t_wedges = since(t);
   c.first_nonemitter = c.wedges.size();
   if (in.opt.nonemitter_ev) {
     t = Clock::now();
     std::vector<Wedge> more = nonemitter_ev_wedges(in.scene, in.adj, in.opt.use_grid ? &in.grid : nullptr, c.k,
-                                                   int(c.wedges.size()), &c.nonemitter);
+                                                   int(c.wedges.size()), &c.nonemitter, &in.resting);
     c.wedges.insert(c.wedges.end(), more.begin(), more.end());
     c.t_nonemitter = since(t);
   }
@@ -399,7 +400,8 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingScen
                        std::to_string(grid.resolution().z());
   const WedgeCaster caster(scene, adj, opt.use_grid ? &grid : nullptr);
   const EeeCaster eee_caster(scene, adj, opt.use_grid ? &grid : nullptr);
-  const MeshingInputs in{scene, opt, scale, grid, adj, contacts, caster, eee_caster};
+  const std::vector<char> resting = vertices_resting_on_edges(scene, adj, grid, 1e-7 * scale);
+  const MeshingInputs in{scene, opt, scale, grid, adj, contacts, resting, caster, eee_caster};
 
   // Emitters are independent (each has its own receiver meshes) and run in parallel.
   std::deque<EmitterContext> ctx;

@@ -22,8 +22,9 @@ struct Scratch {
 
 class Finder {
  public:
-  Finder(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid, EmitterId k)
-      : scene_(scene), adj_(adj), grid_(grid), em_(scene.emitters[k]), k_(k) {
+  Finder(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid, EmitterId k,
+         const std::vector<char>* resting)
+      : scene_(scene), adj_(adj), grid_(grid), em_(scene.emitters[k]), k_(k), resting_(resting) {
     scale_ = std::max(1e-300, scene.bounds().extent());
     front_eps_ = 1e-9 * scale_;
     centroid_ = Vec3::Zero();
@@ -62,8 +63,10 @@ class Finder {
   // plane (the box's front face: its top edge bounds the shadow in front of it, its bottom edge
   // behind). The per-vertex wedges above hold the rays through f's corners; the rays through
   // its interior are covered by the fans from the two ends of each chord interval through f's
-  // edges (the fan of an inner chord point lies between those and the corners' rays).
-  void face_fill(PolygonId f, std::vector<Wedge>& out) const {
+  // edges (the fan of an inner chord point lies between those and the corners' rays), and where
+  // other polygons crossing the plane hide some of those rays, by the fans from the chord
+  // through the ends of their cuts (occluder_fans).
+  void face_fill(PolygonId f, Scratch& s, std::vector<Wedge>& out) const {
     const Polygon& p = scene_.polygons[f];
     bool in_front = false;
     for (VertexId q : p.vertices) in_front |= height(scene_.vertices[q]) > front_eps_;
@@ -108,6 +111,81 @@ class Finder {
           w.emitter_side = 0;
           out.push_back(w);
         }
+      occluder_fans(f, xs[c].second, xs[c + 1].second, s, out);
+    }
+  }
+
+  // Rays of f's plane from the chord qa..qb that touch f and pass through the point o where an
+  // edge of another polygon pierces the plane (an end of that polygon's cut). Where polygons
+  // crossing the plane leave only a window between their cuts (a chair's back post between the
+  // seat and the back: the rays from the chord's ends through f are all hidden), the rays seen
+  // from a point P of the plane that touch f and reach the chord form a range bounded by rays
+  // through a window's end, not by rays through f's corners or from the chord's ends; without
+  // these fans the face-plane event has gaps on the receivers beyond. Each fan takes the chord
+  // points whose line through o meets f, the emitter-edge x vertex form (origins on the chord,
+  // through o), cast as the other face-plane wedges.
+  void occluder_fans(PolygonId f, const Vec3& qa, const Vec3& qb, Scratch& s, std::vector<Wedge>& out) const {
+    const Polygon& p = scene_.polygons[f];
+    const double tol = kTol * scale_;
+    Bounds3 box;
+    for (VertexId v : p.vertices) box.extend(scene_.vertices[v]);
+    const double pad = box.extent();
+    box.extend(qa), box.extend(qb);
+    box.lo -= Vec3::Constant(pad), box.hi += Vec3::Constant(pad);
+    s.polygons.clear();
+    if (grid_) {
+      if (s.stamp.size() != grid_->polygon_count()) s.stamp.assign(grid_->polygon_count(), 0), s.query = 0;
+      grid_->polygons_in_box(box, s.stamp, s.query, s.polygons);
+    } else {
+      for (PolygonId q = 0; q < PolygonId(scene_.polygons.size()); ++q) s.polygons.push_back(q);
+    }
+    s.edges.clear();
+    for (PolygonId q : s.polygons)
+      for (EdgeId e : scene_.polygons[q].edges) s.edges.push_back(e);
+    std::sort(s.edges.begin(), s.edges.end());
+    s.edges.erase(std::unique(s.edges.begin(), s.edges.end()), s.edges.end());
+    auto side = [&](const Vec3& x) { return p.normal.dot(x) - p.offset; };
+    const Vec3 dq = qb - qa;
+    for (EdgeId e : s.edges) {
+      const Vec3 &a = scene_.vertices[scene_.edges[e].v0], &b = scene_.vertices[scene_.edges[e].v1];
+      const double ha = side(a), hb = side(b);
+      if (std::abs(ha) <= tol || std::abs(hb) <= tol || (ha > 0) == (hb > 0)) continue;
+      const Vec3 o = a + (b - a) * (ha / (ha - hb));
+      // In the box, with the grid or without (the same fans either way).
+      if (height(o) <= front_eps_ || !(o.array() >= box.lo.array()).all() || !(o.array() <= box.hi.array()).all())
+        continue;
+      // u of the chord point whose line through o passes f's corner c (lines in the plane).
+      std::vector<double> us{0.0, 1.0};
+      for (VertexId c : p.vertices) {
+        const Vec3 oc = scene_.vertices[c] - o;
+        const double den = dq.cross(oc).dot(p.normal);
+        if (std::abs(den) <= 1e-15 * dq.norm() * oc.norm()) continue;
+        const double u = (o - qa).cross(oc).dot(p.normal) / den;
+        if (u > 0 && u < 1) us.push_back(u);
+      }
+      std::sort(us.begin(), us.end());
+      auto meets_f = [&](const Vec3& q) {  // does the line q..o pass through f (not just touch it)?
+        const Vec3 n = (o - q).cross(p.normal);
+        bool pos = false, neg = false;
+        for (VertexId c : p.vertices) {
+          const double d = n.dot(scene_.vertices[c] - o);
+          pos |= d > tol * n.norm(), neg |= d < -tol * n.norm();
+        }
+        return pos && neg;
+      };
+      for (size_t i = 0; i + 1 < us.size(); ++i) {
+        const Vec3 g0 = qa + dq * us[i], g1 = qa + dq * us[i + 1];
+        if ((g1 - g0).norm() <= 1e-12 * scale_ || !meets_f(0.5 * (g0 + g1))) continue;
+        Wedge w;
+        w.generator.type = SurfaceType::NonEmitterEV;
+        w.generator.emitter = k_;
+        w.generator.ids = {-1, e, f};
+        w.gen_a = g0, w.gen_b = g1;
+        w.blk_a = w.blk_b = o;
+        w.normal = p.normal, w.offset = p.offset;
+        w.emitter_side = 0;
+        out.push_back(w);
+      }
     }
   }
 
@@ -327,8 +405,8 @@ class Finder {
         if (std::abs(hm - hv) <= 1e-12 * scale_) continue;
         const Vec3 glo = project(pv, hv, elo), ghi = project(pv, hv, ehi);
         if (!glo.allFinite() || !ghi.allFinite() || (ghi - glo).norm() <= 1e-12 * scale_) continue;
-        if (!plane_supports_vertex(scene_, adj_, v, n, d, kTol) && !silhouette_vertex_from(scene_, adj_, v, glo) &&
-            !silhouette_vertex_from(scene_, adj_, v, ghi) &&
+        if (!(resting_ && (*resting_)[v]) && !plane_supports_vertex(scene_, adj_, v, n, d, kTol) &&
+            !silhouette_vertex_from(scene_, adj_, v, glo) && !silhouette_vertex_from(scene_, adj_, v, ghi) &&
             !silhouette_vertex_from(scene_, adj_, v, 0.5 * (glo + ghi)))
           continue;
         Wedge w = make_wedge(v, e, pv, n, d, glo, ghi);
@@ -413,6 +491,7 @@ class Finder {
   const VoxelGrid* grid_;
   const Emitter& em_;
   EmitterId k_;
+  const std::vector<char>* resting_;  // vertices resting on another object's edge, or null
   double scale_ = 1, front_eps_ = 0;
   Vec3 centroid_;
   bool convex_ = true;
@@ -421,8 +500,9 @@ class Finder {
 }  // namespace
 
 std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
-                                        EmitterId k, int first_surface_id, NonEmitterEvCounts* counts) {
-  const Finder finder(scene, adj, grid, k);
+                                        EmitterId k, int first_surface_id, NonEmitterEvCounts* counts,
+                                        const std::vector<char>* resting) {
+  const Finder finder(scene, adj, grid, k, resting);
   const Emitter& em = scene.emitters[k];
   const double front_eps = 1e-9 * std::max(1e-300, scene.bounds().extent());
   const size_t nv = scene.vertices.size();
@@ -452,7 +532,8 @@ std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency
     append(per[v]);
   }
   std::vector<Wedge> fills;
-  for (PolygonId f = 0; f < PolygonId(scene.polygons.size()); ++f) finder.face_fill(f, fills);
+  Scratch fill_scratch;
+  for (PolygonId f = 0; f < PolygonId(scene.polygons.size()); ++f) finder.face_fill(f, fill_scratch, fills);
   append(fills);
   c.surfaces = long(out.size());
   if (counts) *counts = c;

@@ -33,7 +33,10 @@ struct NonEmitterEvCounts {
 
 // The non-emitter EV wedges of emitter k, with surface ids from `first_surface_id` in a fixed
 // order (by vertex, then edge). `grid` may be null (every polygon is a candidate).
+// `resting` (optional): as for emitter_ev_wedges, the vertices resting on another object's
+// edge, whose wedges (v, e) skip the support test at v.
 std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
-                                        EmitterId k, int first_surface_id, NonEmitterEvCounts* counts);
+                                        EmitterId k, int first_surface_id, NonEmitterEvCounts* counts,
+                                        const std::vector<char>* resting = nullptr);
 
 }  // namespace penumbra

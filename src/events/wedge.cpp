@@ -107,7 +107,7 @@ bool plane_supports_vertex(const Scene& scene, const SceneAdjacency& adj, Vertex
 }
 
 std::vector<Wedge> emitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, EmitterId k, int first_surface_id,
-                                     WedgeCounts* counts) {
+                                     WedgeCounts* counts, const std::vector<char>* resting) {
   constexpr double kTol = 1e-9;  // on unit-vector dot products: a face within ~1e-9 rad of the plane is in it
   const Emitter& em = scene.emitters[k];
   const int m = int(em.vertices.size());
@@ -184,8 +184,10 @@ std::vector<Wedge> emitter_ev_wedges(const Scene& scene, const SceneAdjacency& a
       // a', b' concurrent, NOTES §2; NOTES §1's support rule is too strict here — the verifier
       // found the missing faces). Seen from beyond v, v is on the outline exactly when it is
       // seen from E (central symmetry through v flips every face's facing, not the outline).
-      if (blocker == 2 && !(silhouette_vertex_from(scene, adj, v, a) || silhouette_vertex_from(scene, adj, v, b) ||
-                            silhouette_vertex_from(scene, adj, v, 0.5 * (a + b))))
+      // A vertex resting on another object's edge is a corner of the two objects' outline.
+      if (blocker == 2 && !(resting && (*resting)[v]) &&
+          !(silhouette_vertex_from(scene, adj, v, a) || silhouette_vertex_from(scene, adj, v, b) ||
+            silhouette_vertex_from(scene, adj, v, 0.5 * (a + b))))
         continue;
       Wedge w;
       w.generator.type = SurfaceType::EmitterEdgeVertex;

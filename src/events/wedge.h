@@ -76,7 +76,11 @@ struct WedgeCounts {
 // feature, feature in front of the emitter). `maximal` marks the wedges whose plane separates the
 // emitter from the blocker (the light/penumbra boundary of [CaFu91], §3.2.1). Surface ids are
 // assigned in a deterministic order starting at `first_surface_id`.
+// `resting` (optional, per vertex): the vertices resting on another object's edge
+// (vertices_resting_on_edges), whose emitter-edge x vertex wedges are kept whatever the support
+// test at v says.
 std::vector<Wedge> emitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, EmitterId emitter,
-                                     int first_surface_id, WedgeCounts* counts);
+                                     int first_surface_id, WedgeCounts* counts,
+                                     const std::vector<char>* resting = nullptr);
 
 }  // namespace penumbra

@@ -74,7 +74,16 @@ bool rests_inside(const Scene& scene, PolygonId pid, const Wedge& w, double tol)
   const DropAxisFrame fr(p.normal);
   std::vector<Vec2> q;
   for (VertexId x : p.vertices) q.push_back(fr.to2(scene.vertices[x]));
-  return point_in_polygon(q, fr.to2(v)) == PolygonSide::Inside;
+  const Vec2 v2 = fr.to2(v);
+  if (point_in_polygon(q, v2) != PolygonSide::Inside) return false;
+  // On an edge of p within tol (a vertex resting on another object's edge, a point where an
+  // edge pierces a plane): on the outline, not inside, whichever side rounding put it.
+  for (size_t i = 0; i < q.size(); ++i) {
+    const Vec2 a = q[i], d = q[(i + 1) % q.size()] - a;
+    const double t = std::clamp((v2 - a).dot(d) / std::max(d.squaredNorm(), 1e-300), 0.0, 1.0);
+    if ((a + t * d - v2).norm() <= tol) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -91,10 +100,15 @@ WedgeCaster::WedgeCaster(const Scene& scene, const SceneAdjacency& adj, const Vo
 bool WedgeCaster::incident(const Wedge& w, PolygonId p) const {
   if (w.generator.type == SurfaceType::NonEmitterEV && w.generator.ids[2] >= 0) {
     // A face-plane wedge: its rays run in the plane of polygon ids[2] and graze the polygons
-    // around it along its outline.
+    // around it along its outline; a fan (ids[0] = -1) also touches the polygons of its edge
+    // ids[1] (the face's own edge, or the edge pierced at the point the rays pass through).
     for (VertexId v : scene_.polygons[w.generator.ids[2]].vertices) {
       const auto& l = adj_.vertex_polygons[v];
       if (std::find(l.begin(), l.end(), p) != l.end()) return true;
+    }
+    if (w.generator.ids[0] < 0) {
+      const auto& q = scene_.edges[w.generator.ids[1]].polygons;
+      return std::find(q.begin(), q.end(), p) != q.end();
     }
     return false;
   }

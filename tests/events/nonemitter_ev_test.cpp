@@ -9,6 +9,7 @@
 #include "backprojection/classify.h"
 #include "backprojection/explicit.h"
 #include "backprojection/verifier.h"
+#include "events/contacts.h"
 #include "events/nonemitter_ev.h"
 #include "robustness/robustness_support.h"
 #include "scene/builtin.h"
@@ -267,6 +268,77 @@ TEST(NonEmitterEv, FaceSeenEdgeOnSplitsTheFloorUnderItsMiddle) {
   vo.threads = 1;
   const VerifyReport ri = verify_backprojections(m->dm, inc, *m->tracer, vo);
   EXPECT_EQ(ri.faces_complete, ri.faces_checked);
+}
+
+// The chair of builtin:desk-chair cut down to its seat, one back post and the back, over the
+// floor under the ceiling light: the plane of the post's side face cuts the light, and seen from
+// the floor behind the chair the post shows between the seat and the back, through a window whose
+// ends are where the seat's and the back's edges pierce that plane. Every ray from the chord's
+// ends or through the post's corners is hidden by the seat or the back, so the face-plane event
+// on the floor (the post's silhouette passing from one of its parallel edges to the other) comes
+// only from the rays through the window's ends: without them it had a gap there, with faces whose
+// lists name the wrong edge and miss a sliver (6.7 % of the irradiance in desk-chair). The
+// oracle: the explicit backprojection at points of every face.
+// Polygons `floor` of builtin scene `name` as one floor object, the named objects whole, and the
+// scene's lights.
+Scene part_of_builtin(const std::string& name, const std::vector<PolygonId>& floor,
+                      const std::vector<std::string>& objects) {
+  const Scene full = make_builtin_scene(name);
+  SceneBuilder b("test:part-of-" + name);
+  auto copy = [&](ObjectId o, const std::vector<PolygonId>& polygons) {
+    for (PolygonId p : polygons) {
+      std::vector<Vec3> vs;
+      for (VertexId v : full.polygons[p].vertices) vs.push_back(full.vertices[v]);
+      b.add_polygon(o, vs, "");
+    }
+  };
+  copy(b.add_object("floor", RGB::Constant(0.8), false), floor);
+  for (const std::string& n : objects)
+    for (ObjectId o = 0; o < ObjectId(full.objects.size()); ++o)
+      if (full.objects[o].name == n) {  // the first of that name
+        copy(b.add_object(n, RGB::Constant(0.5), false), full.objects[o].polygons);
+        break;
+      }
+  for (const Emitter& e : full.emitters) b.add_emitter(e.name, e.vertices, e.radiance, e.name);
+  return b.build();
+}
+
+// The seat, the post at x ~ 2.45 (the first back bar) and the back of desk-chair's chair.
+Scene chair_post_scene() {
+  return part_of_builtin("desk-chair", {9, 10}, {"chair-seat", "chair-back-bar", "chair-back"});
+}
+
+TEST(NonEmitterEv, FacePlaneSeenThroughAWindowBetweenOccluders) {
+  const auto m = mesh_with(chair_post_scene(), true);
+  const VerifyReport r = testing::verify_explicit(*m);
+  std::string bad;
+  for (const IncompleteFace& f : r.incomplete)
+    bad += "\n  receiver " + std::to_string(f.polygon) + ": stored " + f.stored + ", explicit " + f.expected;
+  EXPECT_EQ(r.faces_complete, r.faces_checked) << bad;
+  EXPECT_LE(r.worst_relative_error, r.tolerance);
+}
+
+// A vertex of one object resting on another's edge (T-contact): a leg of 2desks-2chairs' chair
+// base ends on the side of the hub, so the two objects' outline has a corner at the leg's end
+// that neither has alone; the support test at that vertex, on the leg alone, rejects its EV
+// wedges. In the full scene the floor beside the hub missed the event (worst face 5.24 relative
+// error; 6384 / 6389 faces complete before, 6403 / 6404 after). This cut-down scene is complete
+// with or without the resting flags (it does not reproduce the full scene's failure): it checks
+// that the T-contact is found and that its extra wedges leave every face exact. Oracle: the
+// explicit backprojection at points of every face.
+TEST(NonEmitterEv, VertexRestingOnAnotherObjectsEdge) {
+  const Scene scene = part_of_builtin("2desks-2chairs", {4}, {"chair0/chair-hub", "chair0/chair-leg-4"});
+  const SceneAdjacency adj(scene);
+  const VoxelGrid grid(scene);
+  const std::vector<char> resting = vertices_resting_on_edges(scene, adj, grid, 1e-7 * scene.bounds().extent());
+  EXPECT_GT(std::count(resting.begin(), resting.end(), 1), 0);
+  const auto m = mesh_with(Scene(scene), true);
+  const VerifyReport r = testing::verify_explicit(*m);
+  std::string bad;
+  for (const IncompleteFace& f : r.incomplete)
+    bad += "\n  receiver " + std::to_string(f.polygon) + ": stored " + f.stored + ", explicit " + f.expected;
+  EXPECT_EQ(r.faces_complete, r.faces_checked) << bad;
+  EXPECT_LE(r.worst_relative_error, r.tolerance);
 }
 
 // On builtin scenes with the explicit lists per face, non-emitter EV events make fewer faces

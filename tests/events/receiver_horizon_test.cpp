@@ -192,7 +192,7 @@ TEST(ReceiverHorizon, LightWithAHoleCutByTheReceiverPlane) {
     }
   }
   ASSERT_TRUE(outer && hole);
-  const VerifyReport r = verify_dense(*m);
+  const VerifyReport r = testing::verify_explicit(*m);
   EXPECT_TRUE(r.pass()) << incomplete(r);
   // The mesh's irradiance (stored lists, Eq. 1) equals the explicit one at random points of the
   // box's side faces, which see the light across the horizon.
