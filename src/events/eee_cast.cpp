@@ -195,6 +195,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   // 1. Candidate polygons: the grid's polygons around the rulings from the emitter to where they
   // leave the scene box, sampled along t in chunks (each chunk's box padded by its chord).
   s.candidates.clear();
+  s.chunks.clear();
   if (grid_) {
     if (s.stamp.size() != grid_->polygon_count()) s.stamp.assign(grid_->polygon_count(), 0), s.query = 0;
     bool first = true;
@@ -227,10 +228,23 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
           grid_->polygons_in_box(bx, s.stamp, s.query, s.more);
           first = false;
           s.candidates.insert(s.candidates.end(), s.more.begin(), s.more.end());
+          s.chunks.push_back(bx);
         }
         prev_a = a, prev_b = b, have_prev = true;
       }
     }
+    // The grid lists whole voxels: keep the polygons whose own box meets a chunk's box (a
+    // polygon a ruling hits in front of the emitter is within the chunk boxes).
+    auto meets_a_chunk = [&](PolygonId pid) {
+      Bounds3 pb;
+      for (VertexId v : scene_.polygons[pid].vertices) pb.extend(scene_.vertices[v]);
+      for (const Bounds3& c : s.chunks)
+        if ((pb.lo.array() <= c.hi.array()).all() && (c.lo.array() <= pb.hi.array()).all()) return true;
+      return false;
+    };
+    s.candidates.erase(
+        std::remove_if(s.candidates.begin(), s.candidates.end(), [&](PolygonId pid) { return !meets_a_chunk(pid); }),
+        s.candidates.end());
     std::sort(s.candidates.begin(), s.candidates.end());
   } else {
     for (PolygonId p = 0; p < PolygonId(scene_.polygons.size()); ++p) s.candidates.push_back(p);

@@ -69,6 +69,7 @@ struct EeeScratch {
   };
   std::vector<Piece> pieces;
   std::vector<double> breaks, local;
+  std::vector<Bounds3> chunks;  // the boxes of the rulings' chunks (candidate search)
 };
 
 class EeeCaster {
