@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -1268,6 +1269,7 @@ Vec2 ReceiverMesh::interior_point(FaceHandle f) const {
   Vec2 best = verts_[hes_[hs[0].i].origin].p;
   std::vector<std::pair<double, int>> xs;
   std::vector<double> tmp;
+  std::vector<Vec2> candidates;
   for (const auto& [y, half_gap] : lines) {
     xs.clear();
     for (int e : es) {
@@ -1282,11 +1284,30 @@ Vec2 ReceiverMesh::interior_point(FaceHandle f) const {
     for (size_t i = 0; i + 1 < xs.size(); ++i) {
       parity ^= xs[i].second;
       const double w = std::min(0.5 * (xs[i + 1].first - xs[i].first), half_gap);
-      if (parity && w > best_w) {
+      if (!parity) continue;
+      candidates.emplace_back(0.5 * (xs[i].first + xs[i + 1].first), y);
+      if (w > best_w) {
         best_w = w;
-        best = Vec2(0.5 * (xs[i].first + xs[i + 1].first), y);
+        best = candidates.back();
       }
     }
+  }
+  // The scanline score measures clearance along and across the line only: in a sliver whose
+  // edges are nearly horizontal and converge (aspect 1e-6), the best-scored point can lie within
+  // the snap distance of a slanted edge, where locate() answers "on an edge". Only then are the
+  // candidates ranked by their true distance to the boundary (the common case is unchanged).
+  auto clearance = [&](const Vec2& p) {
+    double d = std::numeric_limits<double>::infinity();
+    for (int e : es) d = std::min(d, edges_[e].curve.distance(p, nullptr));
+    return d;
+  };
+  if (candidates.size() > 1 && clearance(best) <= 4 * eps_) {
+    double best_d = -1;
+    for (const Vec2& p : candidates)
+      if (const double d = clearance(p); d > best_d) {
+        best_d = d;
+        best = p;
+      }
   }
   return best;
 }
