@@ -303,6 +303,16 @@ Scene part_of_builtin(const std::string& name, const std::vector<PolygonId>& flo
   return b.build();
 }
 
+// Every face's stored list equals the explicit one, and the irradiance is exact; the message
+// names each incomplete face.
+void expect_every_face_complete(const VerifyReport& r) {
+  std::string bad;
+  for (const IncompleteFace& f : r.incomplete)
+    bad += "\n  receiver " + std::to_string(f.polygon) + ": stored " + f.stored + ", explicit " + f.expected;
+  EXPECT_EQ(r.faces_complete, r.faces_checked) << bad;
+  EXPECT_LE(r.worst_relative_error, r.tolerance);
+}
+
 // The seat, the post at x ~ 2.45 (the first back bar) and the back of desk-chair's chair.
 Scene chair_post_scene() {
   return part_of_builtin("desk-chair", {9, 10}, {"chair-seat", "chair-back-bar", "chair-back"});
@@ -310,12 +320,7 @@ Scene chair_post_scene() {
 
 TEST(NonEmitterEv, FacePlaneSeenThroughAWindowBetweenOccluders) {
   const auto m = mesh_with(chair_post_scene(), true);
-  const VerifyReport r = testing::verify_explicit(*m);
-  std::string bad;
-  for (const IncompleteFace& f : r.incomplete)
-    bad += "\n  receiver " + std::to_string(f.polygon) + ": stored " + f.stored + ", explicit " + f.expected;
-  EXPECT_EQ(r.faces_complete, r.faces_checked) << bad;
-  EXPECT_LE(r.worst_relative_error, r.tolerance);
+  expect_every_face_complete(testing::verify_explicit(*m));
 }
 
 // A vertex of one object resting on another's edge (T-contact): a leg of 2desks-2chairs' chair
@@ -333,12 +338,7 @@ TEST(NonEmitterEv, VertexRestingOnAnotherObjectsEdge) {
   const std::vector<char> resting = vertices_resting_on_edges(scene, adj, grid, 1e-7 * scene.bounds().extent());
   EXPECT_GT(std::count(resting.begin(), resting.end(), 1), 0);
   const auto m = mesh_with(Scene(scene), true);
-  const VerifyReport r = testing::verify_explicit(*m);
-  std::string bad;
-  for (const IncompleteFace& f : r.incomplete)
-    bad += "\n  receiver " + std::to_string(f.polygon) + ": stored " + f.stored + ", explicit " + f.expected;
-  EXPECT_EQ(r.faces_complete, r.faces_checked) << bad;
-  EXPECT_LE(r.worst_relative_error, r.tolerance);
+  expect_every_face_complete(testing::verify_explicit(*m));
 }
 
 // On builtin scenes with the explicit lists per face, non-emitter EV events make fewer faces
