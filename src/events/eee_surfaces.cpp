@@ -214,20 +214,9 @@ std::vector<std::array<int, 3>> trace_edge_volumes(const Scene& scene, const Vox
       const Segment3 se = segment_of(scene, e);
       pts.push_back(se.a), pts.push_back(se.b);
       const auto planes = hull_planes(pts, eps);
-      L.polygons.clear();
-      if (grid) {
-        if (L.stamp.size() != grid->polygon_count()) L.stamp.assign(grid->polygon_count(), 0), L.query = 0;
-        Bounds3 box;
-        for (const Vec3& p : pts) box.extend(p);
-        grid->polygons_in_box(box, L.stamp, L.query, L.polygons);
-      } else {
-        for (PolygonId p = 0; p < PolygonId(scene.polygons.size()); ++p) L.polygons.push_back(p);
-      }
-      L.edges.clear();
-      for (PolygonId p : L.polygons)
-        for (EdgeId x : scene.polygons[p].edges) L.edges.push_back(x);
-      std::sort(L.edges.begin(), L.edges.end());
-      L.edges.erase(std::unique(L.edges.begin(), L.edges.end()), L.edges.end());
+      Bounds3 box;
+      for (const Vec3& p : pts) box.extend(p);
+      edges_of_polygons_in_box(scene, grid, box, L.stamp, L.query, L.polygons, L.edges);
       L.c.candidates += long(L.edges.size());
       L.examined.clear();
       for (EdgeId x : L.edges) {

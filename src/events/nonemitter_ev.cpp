@@ -132,18 +132,7 @@ class Finder {
     const double pad = box.extent();
     box.extend(qa), box.extend(qb);
     box.lo -= Vec3::Constant(pad), box.hi += Vec3::Constant(pad);
-    s.polygons.clear();
-    if (grid_) {
-      if (s.stamp.size() != grid_->polygon_count()) s.stamp.assign(grid_->polygon_count(), 0), s.query = 0;
-      grid_->polygons_in_box(box, s.stamp, s.query, s.polygons);
-    } else {
-      for (PolygonId q = 0; q < PolygonId(scene_.polygons.size()); ++q) s.polygons.push_back(q);
-    }
-    s.edges.clear();
-    for (PolygonId q : s.polygons)
-      for (EdgeId e : scene_.polygons[q].edges) s.edges.push_back(e);
-    std::sort(s.edges.begin(), s.edges.end());
-    s.edges.erase(std::unique(s.edges.begin(), s.edges.end()), s.edges.end());
+    edges_of_polygons_in_box(scene_, grid_, box, s.stamp, s.query, s.polygons, s.edges);
     auto side = [&](const Vec3& x) { return p.normal.dot(x) - p.offset; };
     const Vec3 dq = qb - qa;
     for (EdgeId e : s.edges) {

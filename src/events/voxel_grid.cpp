@@ -157,4 +157,21 @@ void VoxelGrid::polygons_in_box(const Bounds3& box, std::vector<uint32_t>& stamp
   std::sort(out.begin(), out.end());
 }
 
+void edges_of_polygons_in_box(const Scene& scene, const VoxelGrid* grid, const Bounds3& box,
+                              std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& polygons,
+                              std::vector<EdgeId>& edges) {
+  polygons.clear();
+  if (grid) {
+    if (stamp.size() != grid->polygon_count()) stamp.assign(grid->polygon_count(), 0), query = 0;
+    grid->polygons_in_box(box, stamp, query, polygons);
+  } else {
+    for (PolygonId q = 0; q < PolygonId(scene.polygons.size()); ++q) polygons.push_back(q);
+  }
+  edges.clear();
+  for (PolygonId q : polygons)
+    for (EdgeId e : scene.polygons[q].edges) edges.push_back(e);
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+}
+
 }  // namespace penumbra

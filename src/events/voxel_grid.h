@@ -49,4 +49,11 @@ class VoxelGrid {
   std::vector<PolygonId> ids_;
 };
 
+// The edges of every polygon `polygons_in_box` lists for `box` (all of the scene's polygons
+// without a grid), sorted and each once; `polygons` receives those polygons. Same scratch rules:
+// `stamp` is resized to the grid's polygon count when it does not match.
+void edges_of_polygons_in_box(const Scene& scene, const VoxelGrid* grid, const Bounds3& box,
+                              std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& polygons,
+                              std::vector<EdgeId>& edges);
+
 }  // namespace penumbra
