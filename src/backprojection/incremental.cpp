@@ -46,9 +46,13 @@
 // Which splice applies is read from the old lists plus one orientation (convex/reflex at c12 at
 // the old face's point) and, for the inserted crossings, their order along L3 at the new
 // face's point. P0: where none of the three elements is present and the new triangle is not
-// seen (a shadow ray to its centroid: the triple point is hidden or off the emitter), the lists
-// stay. Each result is checked geometrically at the new face's point (check()) and by shadow
-// rays (boundary_seen); a failure falls back to the explicit computation.
+// seen, the lists stay (the triple point is hidden or off the emitter). Seen means: at a point of
+// the triangle on the emitter (its incentre, near where the lines met: two nearly parallel lines
+// make it long and thin), on the visible side of each line where each hides a half-plane of its
+// own, and no other polygon on the way; else a shadow ray. Loops the crossing makes from nothing
+// (a corner triangle, or a strip between two parallel edges' projections: two E_eEE triple points
+// at once, P2' then P1) must be hidden by no other polygon (new_loops_seen). Each result is checked geometrically at
+// the new face's point (check()) and by shadow rays (boundary_seen); a failure falls back to the explicit computation.
 #include "backprojection/incremental.h"
 
 #include <tbb/blocked_range.h>
@@ -127,10 +131,12 @@ struct Work {
   std::vector<BpElement> el;
   std::vector<int> nxt, prv;
   std::vector<char> alive;
+  int old_count = 0;  // elements [0, old_count) come from the old lists; later ones were added by this crossing
 
   static Work of(const FaceBackprojection& bp, const Emitter& em) {
     Work w;
     w.em = &em;
+    w.old_count = int(bp.elements.size());
     for (int k = 0; k < bp.loops(); ++k) {
       const int b = bp.loop_begin(k), e = bp.loop_end[k];
       for (int i = b; i < e; ++i) {
@@ -343,8 +349,13 @@ bool flip_at_corner(const Ctx& c, Work& w, const Triple& t) {
       return true;
     }
   }
-  const Vec3 px = c.eval.position(c.k, w.el[X], c.qf), pc = c.eval.position(c.k, w.el[i12], c.qf),
-             py = c.eval.position(c.k, w.el[Y], c.qf);
+  // The corner's convexity before the event: at the old point, or, for a corner that an earlier
+  // triple point of this crossing made (a new corner triangle about to be cut by the next
+  // line: two parallel scene edges' strip opening across two emitter edges), between the two
+  // events, where it has the shape it has at the new point.
+  const Vec3& qc = std::max({X, i12, Y}) >= w.old_count ? c.qt : c.qf;
+  const Vec3 px = c.eval.position(c.k, w.el[X], qc), pc = c.eval.position(c.k, w.el[i12], qc),
+             py = c.eval.position(c.k, w.el[Y], qc);
   const double turn = (pc - px).cross(py - pc).dot(en);
   if (turn > 0) {
     // P1: L3 cuts the convex visible corner off.
@@ -434,6 +445,134 @@ bool flip_one_crossing(const Ctx& c, Work& w, const Triple& t) {
   return true;
 }
 
+// Which side of line L is visible at X (a point of the emitter plane), seen from q: +1 the side
+// nothing on L hides (inside the emitter for an emitter edge; away from the edge's blocker
+// for a scene edge, whose polygons' projections all lie on one side of e' near it), -1 the other,
+// 0 unknown (a plane trace, an edge whose polygons project to both sides or are seen edge-on).
+int visible_side(const Ctx& c, const Line& L, const Vec3& q, const Vec3& X) {
+  const Emitter& em = c.scene.emitters[c.k];
+  if (L.emitter) {
+    const Vec3& a = em.vertices[L.id];
+    const Vec3 d = em.vertices[size_t(em.next(L.id))] - a;
+    const double s = em.normal.dot(d.cross(X - a));
+    return s > 0 ? 1 : s < 0 ? -1 : 0;
+  }
+  if (L.id < 0) return 0;
+  const Edge& e = c.scene.edges[L.id];
+  const Vec3 &v0 = c.scene.vertices[e.v0], &v1 = c.scene.vertices[e.v1];
+  const Vec3 n = (v0 - q).cross(v1 - q);  // the plane of q and e: its trace on the emitter plane is e'
+  int blocker = 0;
+  for (PolygonId pid : e.polygons) {
+    const Polygon& p = c.scene.polygons[pid];
+    // Into the polygon, perpendicular to e in its plane (the polygon is CCW about its normal, so
+    // its inside lies to the left of each of its edges in vertex order).
+    const size_t nv = p.vertices.size();
+    Vec3 dir = Vec3::Zero();
+    for (size_t i = 0; i < nv; ++i)
+      if (p.edges[i] == L.id) dir = c.scene.vertices[p.vertices[(i + 1) % nv]] - c.scene.vertices[p.vertices[i]];
+    const double s = n.dot(p.normal.cross(dir));
+    // A polygon seen edge-on (the receiver's own, where q lies in its plane) hides no half-plane.
+    if (!(std::abs(s) > 1e-12 * n.norm() * dir.squaredNorm())) continue;
+    const int side = s > 0 ? 1 : -1;
+    if (blocker != 0 && side != blocker) return 0;  // not a silhouette edge from q
+    blocker = side;
+  }
+  if (blocker == 0) return 0;
+  const double x = n.dot(X - q);
+  return x == 0 ? 0 : (x > 0) == (blocker > 0) ? -1 : 1;
+}
+
+// Whether lines a and b each hide a half-plane of their own near their crossing: not two scene
+// edges with a common vertex (the blocker there is a wedge, convex or reflex), nor two emitter
+// edges at a reflex emitter vertex.
+bool lines_independent(const Ctx& c, const Line& a, const Line& b) {
+  const Emitter& em = c.scene.emitters[c.k];
+  if (a.emitter && b.emitter) {
+    const int s = em.next(a.id) == b.id ? b.id : em.next(b.id) == a.id ? a.id : -1;
+    if (s < 0) return true;
+    const Vec3 &p = em.vertices[size_t(em.prev(s))], &v = em.vertices[s], &n = em.vertices[size_t(em.next(s))];
+    return em.normal.dot((v - p).cross(n - v)) > 0;  // convex: inside = both half-planes
+  }
+  if (a.emitter || b.emitter) return true;
+  if (a.id < 0 || b.id < 0) return false;
+  const Edge &x = c.scene.edges[a.id], &y = c.scene.edges[b.id];
+  return x.v0 != y.v0 && x.v0 != y.v1 && x.v1 != y.v0 && x.v1 != y.v1;
+}
+
+// A segment from q to target meets no polygon other than those of the lines' scene edges (the
+// ray to a new corner triangle passes between those edges, too close for single-precision
+// tracing to tell which side). Each hit is confirmed in double precision (the segment crosses
+// the polygon's plane at a point strictly inside it): near q, single-precision traversal also
+// reports the faces next to the receiver's.
+bool seen_past_lines(const Ctx& c, const Vec3& target, const std::vector<Line>& lines) {
+  const Vec3 d = target - c.qt;
+  double t0 = 1e-7;
+  for (int steps = 0; steps < 16; ++steps) {
+    const Hit h = c.tracer->intersect(c.qt, d, t0, 1.0 - 1e-9);
+    if (!h.hit) return true;
+    t0 = std::max(t0, h.t) + 1e-6;
+    const Polygon& hp = c.scene.polygons[h.polygon];
+    bool own = false;
+    for (const Line& L : lines)
+      if (!L.emitter && L.id >= 0)
+        for (PolygonId p : c.scene.edges[L.id].polygons) own = own || p == h.polygon;
+    if (own) continue;
+    const double s0 = hp.normal.dot(c.qt) - hp.offset, s1 = hp.normal.dot(target) - hp.offset;
+    if (!((s0 > c.tol && s1 < -c.tol) || (s0 < -c.tol && s1 > c.tol))) continue;
+    const Vec3 x = c.qt + (s0 / (s0 - s1)) * d;
+    const DropAxisFrame fr(hp.normal);
+    std::vector<Vec2> loop;
+    for (VertexId v : hp.vertices) loop.push_back(fr.to2(c.scene.vertices[v]));
+    if (point_in_polygon(loop, fr.to2(x)) == PolygonSide::Inside) return false;
+  }
+  return false;
+}
+
+// A point of the new corner triangle a, b, c (on the emitter plane) to decide whether it is seen:
+// its incentre (near its shortest side, which is where the three lines met: when two of them
+// are nearly parallel the triangle is long and thin, and the strip between them is seen from
+// there on even where a blocker hides its far part), else, when that lies off the emitter, the
+// centroid of the triangle clipped to a convex emitter without holes, else the centroid.
+Vec3 triangle_witness(const Emitter& em, const Vec3& a, const Vec3& b, const Vec3& c, bool ccw) {
+  const double la = (b - c).norm(), lb = (c - a).norm(), lc = (a - b).norm();
+  const Vec3 centroid = (a + b + c) / 3.0;
+  const Vec3 incentre = la + lb + lc > 0 ? Vec3((la * a + lb * b + lc * c) / (la + lb + lc)) : centroid;
+  const DropAxisFrame fr(em.normal);
+  std::vector<std::vector<Vec2>> loops(size_t(em.loops()));
+  for (size_t k = 0; k < em.vertices.size(); ++k) loops[size_t(em.loop_of(int(k)))].push_back(fr.to2(em.vertices[k]));
+  if (point_in_loops(loops, fr.to2(incentre)) == PolygonSide::Inside) return incentre;
+  const int n = int(em.vertices.size());
+  if (em.loops() != 1) return centroid;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 &p = em.vertices[size_t(em.prev(i))], &v = em.vertices[i], &q = em.vertices[size_t(em.next(i))];
+    if (!(em.normal.dot((v - p).cross(q - v)) > 0)) return centroid;
+  }
+  std::vector<Vec3> poly = ccw ? std::vector<Vec3>{a, b, c} : std::vector<Vec3>{a, c, b};
+  for (int i = 0; i < n && !poly.empty(); ++i) {
+    const Vec3& o = em.vertices[i];
+    const Vec3 d = em.vertices[size_t(em.next(i))] - o;
+    auto side = [&](const Vec3& x) { return em.normal.dot(d.cross(x - o)); };
+    std::vector<Vec3> out;
+    for (size_t j = 0; j < poly.size(); ++j) {
+      const Vec3 &x = poly[j], &y = poly[(j + 1) % poly.size()];
+      const double sx = side(x), sy = side(y);
+      if (sx >= 0) out.push_back(x);
+      if ((sx >= 0) != (sy >= 0)) out.push_back(x + (sx / (sx - sy)) * (y - x));
+    }
+    poly = std::move(out);
+  }
+  if (poly.size() < 3) return centroid;
+  // Area centroid of the clipped polygon (a fan from its first vertex).
+  Vec3 sum = Vec3::Zero();
+  double total = 0;
+  for (size_t j = 1; j + 1 < poly.size(); ++j) {
+    const double w = std::abs(em.normal.dot((poly[j] - poly[0]).cross(poly[j + 1] - poly[0])));
+    sum += w * (poly[0] + poly[j] + poly[j + 1]) / 3.0;
+    total += w;
+  }
+  return total > 0 ? Vec3(sum / total) : centroid;
+}
+
 // Nothing near the triple point: P5' (a notch into a boundary piece of L3) or P2' (a new
 // visible corner triangle).
 bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
@@ -457,12 +596,41 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
   // lists stay as they are (the triple point is hidden, or off the emitter).
   if (c.tracer) {
     const Emitter& em = c.scene.emitters[c.k];
-    const Vec3 g = (p12 + p13 + p23) / 3.0;
+    const Vec3 g = triangle_witness(em, p13, p12, p23, area > 0);
     const DropAxisFrame fr(em.normal);
     std::vector<std::vector<Vec2>> loops(size_t(em.loops()));
     for (size_t k = 0; k < em.vertices.size(); ++k) loops[size_t(em.loop_of(int(k)))].push_back(fr.to2(em.vertices[k]));
-    const bool seen = point_in_loops(loops, fr.to2(g)) == PolygonSide::Inside &&
-                      !c.tracer->occluded(c.qt, g - c.qt, 1e-7, 1.0 - 1e-9);
+    bool seen = point_in_loops(loops, fr.to2(g)) == PolygonSide::Inside;
+    // Where each line hides one half-plane of its own (no two scene lines of one vertex), the
+    // visible cell near the triple point is the one on the visible side of all three: the six
+    // sectors keep their visibility across the event and none is visible (none of the three
+    // crossings is on the old lists), so the new triangle is seen exactly when it is that cell and
+    // nothing else hides it. The side tests are exact where a shadow ray to a small triangle
+    // grazes the two edges it passes between.
+    const std::vector<Line> ls{t.L1, t.L2, t.L3};
+    int sides[3];
+    for (int i = 0; i < 3; ++i) sides[i] = visible_side(c, ls[size_t(i)], c.qt, g);
+    const bool independent =
+        lines_independent(c, t.L1, t.L2) && lines_independent(c, t.L1, t.L3) && lines_independent(c, t.L2, t.L3);
+    if (independent && !(seen && sides[0] > 0 && sides[1] > 0 && sides[2] > 0)) {
+      // The cell beside T' across L3 (two of its vertices, c13 and c23): visible there, it was
+      // visible before the event too, at the corner c12, which the old lists do not show: c12 lies
+      // far off (L1 and L2 nearly parallel, a strip between two parallel edges whose far part a
+      // third blocker hides) and the strip's other end is bounded by lines this event does not
+      // name. No rule.
+      const Vec3 m = 0.5 * (p13 + p23), away = m - p12;
+      const double an = away.norm();
+      if (an > 0) {
+        const Vec3 x = m + (0.5 * (p13 - p23).norm() / an) * away;
+        bool in_cell = point_in_loops(loops, fr.to2(x)) == PolygonSide::Inside;
+        for (int i = 0; i < 3 && in_cell; ++i) in_cell = visible_side(c, ls[size_t(i)], c.qt, x) > 0;
+        if (in_cell && seen_past_lines(c, x, ls)) return false;
+      }
+    }
+    if (seen && sides[0] && sides[1] && sides[2] && independent)
+      seen = sides[0] > 0 && sides[1] > 0 && sides[2] > 0 && seen_past_lines(c, g, ls);
+    else
+      seen = seen && !c.tracer->occluded(c.qt, g - c.qt, 1e-7, 1.0 - 1e-9);
     if (!seen) {
       *c.rule += "P0 ";
       return true;
@@ -1312,6 +1480,87 @@ bool horizon_vertex_event(const Ctx& c, Work& w, int v, const Line& L3) {
   return flip(c, w, Line{false, h}, Line{false, outs[0]}, L3);
 }
 
+// Loops of `r` made wholly by this crossing (none of their elements in the old lists: a corner
+// triangle or a strip appearing) are hidden nowhere by a polygon other than those of their own
+// lines: a thin strip between two parallel edges' projections is below the spacing of
+// boundary_seen's rays, and where a third blocker hides its middle, the corner triangles it was
+// built from do not know. A convex loop is tested exactly (each candidate blocker projected
+// through q onto the emitter plane and clipped to the loop); other loops by a ray to their
+// vertices' centroid.
+bool new_loops_seen(const Ctx& c, const FaceBackprojection& old, const FaceBackprojection& r) {
+  if (!c.tracer) return true;
+  const Emitter& em = c.scene.emitters[c.k];
+  const double e_off = em.normal.dot(em.vertices[0]);
+  for (int k = 0; k < r.loops(); ++k) {
+    const int b = r.loop_begin(k), e = r.loop_end[k];
+    bool fresh = true;
+    for (int i = b; i < e && fresh; ++i)
+      fresh = std::find(old.elements.begin(), old.elements.end(), r.elements[i]) == old.elements.end();
+    if (!fresh) continue;
+    std::vector<Vec3> pts;
+    std::vector<Line> ls;
+    for (int i = b; i < e; ++i) {
+      pts.push_back(c.eval.position(c.k, r.elements[i], c.qt));
+      for (const Line& l : lines_of(r.elements[i], em))
+        if (std::find(ls.begin(), ls.end(), l) == ls.end()) ls.push_back(l);
+    }
+    const size_t n = pts.size();
+    bool convex = true;
+    for (size_t i = 0; i < n && convex; ++i)
+      convex = em.normal.dot((pts[i] - pts[(i + n - 1) % n]).cross(pts[(i + 1) % n] - pts[i])) > 0;
+    if (!convex) {
+      Vec3 g = Vec3::Zero();
+      for (const Vec3& x : pts) g += x;
+      if (!seen_past_lines(c, g / double(n), ls)) return false;
+      continue;
+    }
+    std::vector<PolygonId> cand;
+    c.tracer->polygons_in_pyramid(c.qt, pts, cand);
+    double size = 0;
+    for (const Vec3& x : pts) size = std::max(size, (x - pts[0]).norm());
+    for (PolygonId pid : cand) {
+      const Polygon& p = c.scene.polygons[pid];
+      bool own = std::abs(p.normal.dot(c.qt) - p.offset) <= c.tol;  // the receiver
+      for (const Line& L : ls)
+        if (!L.emitter && L.id >= 0)
+          for (PolygonId q : c.scene.edges[L.id].polygons) own = own || q == pid;
+      if (own) continue;
+      // Project through q onto the emitter plane; a polygon wholly behind q or beyond the emitter
+      // hides nothing, one reaching across either plane is taken to hide the loop.
+      std::vector<Vec3> proj;
+      int front = 0, other = 0;
+      for (VertexId v : p.vertices) {
+        const Vec3 d = c.scene.vertices[v] - c.qt;
+        const double dn = em.normal.dot(d), t = (e_off - em.normal.dot(c.qt)) / dn;
+        if (dn != 0 && t > 1)
+          ++front, proj.push_back(c.qt + t * d);
+        else
+          ++other;
+      }
+      if (front == 0) continue;
+      if (other > 0) return false;
+      // Clip the projection to the convex loop (CCW about the emitter normal).
+      for (size_t i = 0; i < n && !proj.empty(); ++i) {
+        const Vec3 &o = pts[i], d = pts[(i + 1) % n] - pts[i];
+        auto side = [&](const Vec3& x) { return em.normal.dot(d.cross(x - o)); };
+        std::vector<Vec3> out;
+        for (size_t j = 0; j < proj.size(); ++j) {
+          const Vec3 &x = proj[j], &y = proj[(j + 1) % proj.size()];
+          const double sx = side(x), sy = side(y);
+          if (sx >= 0) out.push_back(x);
+          if ((sx >= 0) != (sy >= 0)) out.push_back(x + (sx / (sx - sy)) * (y - x));
+        }
+        proj = std::move(out);
+      }
+      double area = 0;
+      for (size_t j = 1; j + 1 < proj.size(); ++j)
+        area += em.normal.dot((proj[j] - proj[0]).cross(proj[j + 1] - proj[0]));
+      if (std::abs(area) > 1e-9 * size * size) return false;
+    }
+  }
+  return true;
+}
+
 bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
   const Emitter& m = *w.em;
   switch (g.type) {
@@ -1538,6 +1787,10 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
       continue;
     }
     if (std::any_of(absent.begin(), absent.end(), [&](PolygonId f) { return projection_overlaps(c, f, r); })) continue;
+    if (!new_loops_seen(c, base, r)) {
+      if (rule) *rule = prefix + names + "(new loop not seen)";
+      continue;
+    }
     const int p0 = count_p0(names);
     if (p0 < best_p0) best = std::move(r), best_names = names, best_p0 = p0;
     if (p0 == 0) break;

@@ -77,17 +77,45 @@ TEST(IncrementalRules, BlockerEdgeParallelToASceneEdge) {
   const auto m = testing::mesh_it(b.build());
   const testing::CrossingTally t = testing::cross_every_edge(*m);
   t.print("parallel plates");
-  long notches = 0;
+  long notches = 0, strips = 0;
   for (auto& [rule, n] : t.ok_rules) notches += rule.find("N") != std::string::npos ? n : 0;
   EXPECT_GT(notches, 0);
-  // Not derived yet (the probes miss it): the gap between the two plates' parallel edges opening
-  // at a light corner, two E_eEE triple points (E0, e, e2) and (E1, e, e2) at once with e ∥ e2
-  // (a strip between two scene lines, not between a scene line and E). Every other crossing
-  // agrees.
-  long strip_gap = 0;
-  for (auto& [k, n] : t.by_kind) strip_gap += k.rfind("EeEE+EeEE: WRONG", 0) == 0 ? n : 0;
-  EXPECT_LE(strip_gap, 1);
-  EXPECT_EQ(t.wrong - strip_gap, 0);
+  // The gap between the two plates' parallel edges opening at a light corner: two E_eEE triple
+  // points (E0, e, e2) and (E1, e, e2) at once with e ∥ e2, a strip between two scene lines. The
+  // first gives a long thin corner triangle whose apex lies off the light (seen from its
+  // incentre, near where the lines met), the second cuts that apex off.
+  for (auto& [rule, n] : t.ok_rules) strips += rule == "P2' P1 " ? n : 0;
+  EXPECT_GT(strips, 0);
+  EXPECT_EQ(t.wrong, 0);
+}
+
+// The gap between two parallel bars at different heights (a chair's seat and back, rotated so
+// that their edges are parallel to each other and to no light edge), with a post in the middle of
+// the gap: crossing the plane of the two parallel edges, the strip between their projections
+// opens across the light at once. Where the light's edges bound it (E_eEE pairs) it appears
+// whole; where the post hides its middle, or its far end lies beyond the post, a corner triangle
+// would be wrong (the strip's other end is bounded by the post's lines, which the event does not
+// name): the crossing must not claim it.
+TEST(IncrementalRules, StripBetweenParallelEdgesOpening) {
+  SceneBuilder b = testing::floor_and_square_light("test:parallel-bars");
+  auto box = [&](const std::string& name, const Vec3& lo, const Vec3& hi) {
+    const ObjectId o = b.add_object(name, RGB::Constant(0.5), false);
+    Vec3 c[8];
+    for (int i = 0; i < 8; ++i)
+      c[i] = testing::rot_z(Vec3((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z()), 0.5,
+                            0.5, 0.21);
+    b.add_hexahedron(o, c, name);
+  };
+  box("seat", {-0.3, 0.25, 0.8}, {1.3, 0.45, 0.85});
+  box("back", {-0.3, 0.5, 1.2}, {1.3, 0.6, 1.25});
+  box("post", {0.42, 0.43, 0.92}, {0.52, 0.48, 1.13});
+  const auto m = testing::mesh_it(b.build());
+  const testing::CrossingTally t = testing::cross_every_edge(*m);
+  t.print("parallel bars");
+  EXPECT_EQ(t.wrong, 0);
+  long fallbacks = 0;
+  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
+  std::printf("[ report   ] parallel bars: %ld fallbacks\n", fallbacks);
 }
 
 // Two boxes of different objects with their faces flush in one vertical plane through the
