@@ -13,6 +13,7 @@
 #include <cmath>
 #include <optional>
 
+#include "backprojection/explicit_filtered.h"
 #include "geometry/polygon.h"
 
 #if !defined(CGAL_HAS_THREADS)
@@ -39,23 +40,7 @@ using Polygon2 = CGAL::Polygon_2<K>;
 using PolygonWH2 = CGAL::Polygon_with_holes_2<K>;
 using PolygonSet2 = CGAL::Polygon_set_2<K>;
 
-// The line a boundary piece lies on. Lower kind = higher priority when collinear sources compete.
-struct Label {
-  enum Kind : uint8_t { EmitterEdge = 0, SceneEdge = 1, Trace = 2, Unknown = 3, Cone = 4 };
-  Kind kind = Unknown;
-  int id = -1;  // emitter edge index, EdgeId, or PolygonId of the trace
-};
-bool better(const Label& a, const Label& b) { return a.kind != b.kind ? a.kind < b.kind : a.id < b.id; }
-int scene_line(const Label& l) {
-  switch (l.kind) {
-    case Label::SceneEdge:
-      return l.id;
-    case Label::Trace:
-      return plane_trace_id(l.id);
-    default:
-      return kUnknownSceneLine;
-  }
-}
+using Label = ExplicitLabel;
 
 // Double filters of the exact signs below (clips, orientations, areas). mpq_get_d truncates, so a double approximation
 // of an exact number q has |q_d - q| <= kU |q|, and kU also bounds the rounding of one double operation; each filter's
@@ -820,13 +805,38 @@ struct Projected {
   std::vector<Label> labels;
 };
 
-// Steps 1–2: every candidate blocker that survives the skip rules, clipped and projected
-// exactly; faces of one object that share edges merged into one loop where that is exact.
-// `projected_count` counts the blockers projected (before merging). `covered` is set (and
+// Step 1's skip rules and double filter: the candidates that go on to the projection, in order.
+std::vector<PolygonId> select_blockers(const BlockerRules& br, const DropAxisFrame& axes, double bu0, double bu1,
+                                       double bv0, double bv1, const Vec3& P,
+                                       const std::vector<PolygonId>& candidates) {
+  const Scene& scene = br.scene;
+  const Emitter& em = br.em;
+  std::vector<PolygonId> selected;
+  std::vector<Vec3> verts;
+  for (PolygonId p : candidates) {
+    const Polygon& poly = scene.polygons[p];
+    const double side = poly.normal.dot(P) - poly.offset;
+    if (std::abs(side) <= br.tol) continue;                                                   // P on its plane
+    if (br.back_faces_only[poly.object] && br.orientation[poly.object] * side > 0) continue;  // front face
+    verts.clear();
+    bool in_front = false;
+    for (size_t k = 0; k < poly.vertices.size(); ++k) {
+      verts.push_back(scene.vertices[poly.vertices[k]]);
+      if (em.normal.dot(verts.back()) - br.e_off > br.tol) in_front = true;
+    }
+    if (!in_front) continue;  // on or behind the emitter plane
+    if (!may_touch_emitter(verts, P, em.normal, br.dP, axes, br.emitter_2d, br.emitter_convex, bu0, bu1, bv0, bv1))
+      continue;
+    selected.push_back(p);
+  }
+  return selected;
+}
+
+// Step 2: every selected blocker clipped and projected exactly; faces of one object that share edges merged into one
+// loop where that is exact. `projected_count` counts the blockers projected (before merging). `covered` is set (and
 // nothing returned) when one convex loop contains the whole emitter: nothing is visible.
-std::vector<Projected> project_blockers(const Frame& fr, const BlockerRules& br, const Vec3& P,
-                                        const std::vector<PolygonId>& candidates, long& projected_count,
-                                        bool& covered) {
+std::vector<Projected> project_blockers(const Frame& fr, const BlockerRules& br, const std::vector<PolygonId>& selected,
+                                        long& projected_count, bool& covered) {
   covered = false;
   const Scene& scene = br.scene;
   const Emitter& em = br.em;
@@ -852,21 +862,10 @@ std::vector<Projected> project_blockers(const Frame& fr, const BlockerRules& br,
     return cache.back().second;
   };
   projected_count = 0;
-  for (PolygonId p : candidates) {
+  for (PolygonId p : selected) {
     const Polygon& poly = scene.polygons[p];
-    const double side = poly.normal.dot(P) - poly.offset;
-    if (std::abs(side) <= br.tol) continue;                                                   // P on its plane
-    if (br.back_faces_only[poly.object] && br.orientation[poly.object] * side > 0) continue;  // front face
     verts.clear();
-    bool in_front = false;
-    for (size_t k = 0; k < poly.vertices.size(); ++k) {
-      verts.push_back(scene.vertices[poly.vertices[k]]);
-      if (em.normal.dot(verts.back()) - br.e_off > br.tol) in_front = true;
-    }
-    if (!in_front) continue;  // on or behind the emitter plane
-    if (!may_touch_emitter(verts, P, em.normal, br.dP, fr.axes, br.emitter_2d, br.emitter_convex, fr.bu0, fr.bu1,
-                           fr.bv0, fr.bv1))
-      continue;
+    for (VertexId v : poly.vertices) verts.push_back(scene.vertices[v]);
     labels.clear();
     std::vector<HPoint> h;
     h.reserve(poly.vertices.size() + 4);
@@ -983,25 +982,15 @@ void label_visible_part(const Frame& fr, const Emitter& em, double e_off, const 
       const Label& lout = L.start[k];
       BpVertex v;
       v.position = lift(L.pts[k]);
-      if (lin.kind == Label::EmitterEdge && lout.kind == Label::EmitterEdge) {
-        const int a = lin.id, b = lout.id;
-        int vid = -1;
-        if (b == em.next(a))
-          vid = b;
-        else if (a == em.next(b))
-          vid = a;
-        else {  // not adjacent (cannot happen for a simple emitter): find the vertex by position
+      v.element = element_of(em, lin, lout);
+      if (v.element.type == BpElement::Type::EmitterVertex) {
+        int vid = v.element.a;
+        if (vid < 0) {  // not adjacent (cannot happen for a simple emitter): find the vertex by position
           for (size_t q = 0; q < m; ++q)
             if (epts[q] == L.pts[k]) vid = static_cast<int>(q);
+          v.element = BpElement::emitter_vertex(vid);
         }
-        v.element = BpElement::emitter_vertex(vid);
         if (vid >= 0) v.position = em.vertices[vid];
-      } else if (lin.kind == Label::EmitterEdge) {
-        v.element = BpElement::emitter_edge_scene_edge(lin.id, scene_line(lout));
-      } else if (lout.kind == Label::EmitterEdge) {
-        v.element = BpElement::emitter_edge_scene_edge(lout.id, scene_line(lin));
-      } else {
-        v.element = BpElement::scene_edge_scene_edge(scene_line(lin), scene_line(lout));
       }
       loop.vertices.push_back(v);
     }
@@ -1025,15 +1014,30 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   BackprojectionInstance inst;
   inst.emitter = eid;
 
-  Frame fr(em.normal);
-  for (int k = 0; k < 3; ++k) {
-    fr.n[k] = Q(em.normal[k]);
-    fr.P[k] = Q(P[k]);
-  }
-  // The exact emitter plane: normal em.normal through emitter vertex 0.
+  // The exact emitter plane: normal em.normal through emitter vertex 0. The sign of P's height
+  // above it by a double filter (each of the three terms errs by <= 2 kU of its size), exactly
+  // when that cannot tell.
   const Vec3& e0 = em.vertices[0];
-  fr.dP = fr.n[0] * (fr.P[0] - Q(e0[0])) + fr.n[1] * (fr.P[1] - Q(e0[1])) + fr.n[2] * (fr.P[2] - Q(e0[2]));
-  if (sign_of(fr.dP) <= 0) {  // behind or on the emitter plane: it emits nothing towards P
+  Frame fr(em.normal);
+  bool exact_frame = false;
+  auto make_exact_frame = [&] {
+    for (int k = 0; k < 3; ++k) {
+      fr.n[k] = Q(em.normal[k]);
+      fr.P[k] = Q(P[k]);
+    }
+    fr.dP = fr.n[0] * (fr.P[0] - Q(e0[0])) + fr.n[1] * (fr.P[1] - Q(e0[1])) + fr.n[2] * (fr.P[2] - Q(e0[2]));
+    exact_frame = true;
+  };
+  const double dPd = em.normal.dot(P - e0);
+  double dP_size = 0;
+  for (int k = 0; k < 3; ++k) dP_size += std::abs(em.normal[k]) * (std::abs(P[k]) + std::abs(e0[k]));
+  const double dP_err = 8 * kU * dP_size + kTiny;
+  int side = dPd > dP_err ? 1 : (dPd < -dP_err ? -1 : 0);
+  if (side == 0) {
+    make_exact_frame();
+    side = int(sign_of(fr.dP));
+  }
+  if (side <= 0) {  // behind or on the emitter plane: it emits nothing towards P
     if (stats) *stats += st;
     return inst;
   }
@@ -1043,16 +1047,45 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   fr.bv1 = ed.bv1;
   const double e_off = em.normal.dot(e0);
 
-  // 1. Blockers, 2. their projections.
+  // 1. Blockers.
   std::vector<PolygonId> candidates;
   PyramidQueryStats qs;
   tracer_.polygons_in_pyramid(P, em.outer(), candidates, &qs);
   st.blockers_tested = qs.polygons_found;
   st.nodes_visited = qs.nodes_visited;
-  const BlockerRules rules{
-      scene_, em, ed.v2, ed.convex, ed.back_faces_only, object_orientation_, e_off, em.normal.dot(P - e0), tol_};
+  const BlockerRules rules{scene_, em, ed.v2, ed.convex, ed.back_faces_only, object_orientation_, e_off, dPd, tol_};
+  const std::vector<PolygonId> selected =
+      select_blockers(rules, fr.axes, fr.bu0, fr.bu1, fr.bv0, fr.bv1, P, candidates);
+
+  // 2–4 by the filtered path where its filters decide every sign (explicit_filtered.h), else
+  // exactly.
+  if (filtered_path_) {
+    double reach = 0;  // the farthest corner of B from P, rounded up
+    for (const double u : {fr.bu0, fr.bu1})
+      for (const double v : {fr.bv0, fr.bv1}) {
+        Vec3 x;
+        x[fr.axes.i] = u;
+        x[fr.axes.j] = v;
+        x[fr.axes.drop] = (e_off - em.normal[fr.axes.i] * u - em.normal[fr.axes.j] * v) / em.normal[fr.axes.drop];
+        reach = std::max(reach, (x - P).norm());
+      }
+    reach = reach * (1 + 1e-6) + 1e3 * tol_;
+    const FilteredFrame ff{scene_, em, eid, fr.axes, P, e_off, tol_, fr.bu0, fr.bu1, fr.bv0, fr.bv1, reach};
+    bool overlay = false;
+    long projected_count = 0;
+    if (std::optional<BackprojectionInstance> r = filtered_backprojection(ff, selected, projected_count, overlay)) {
+      inst = std::move(*r);
+      canonicalize(inst);
+      st.blockers_projected = projected_count;
+      st.exact_computations = overlay;
+      st.filtered = 1;
+      if (stats) *stats += st;
+      return inst;
+    }
+  }
+  if (!exact_frame) make_exact_frame();
   bool covered = false;
-  const std::vector<Projected> projected = project_blockers(fr, rules, P, candidates, st.blockers_projected, covered);
+  const std::vector<Projected> projected = project_blockers(fr, rules, selected, st.blockers_projected, covered);
   if (covered) {
     canonicalize(inst);
     if (stats) *stats += st;

@@ -43,6 +43,11 @@
 // boundary) get the same topology as exact geometry would. The only tolerances are the two skip
 // rules of step 1 and the final conversion of vertex positions to double.
 //
+// Steps 2–4 are first tried by the filtered path (explicit_filtered.h: double arithmetic with
+// rigorous error bounds, an overlay instead of CGAL's Booleans), which gives up, leaving the
+// point to the exact computation above, wherever a bound cannot decide a sign; so the results
+// are the exact ones either way, and most points never construct an exact number.
+//
 // compute() is const and thread-safe: all state is per call; the scene and ray tracer are read.
 #pragma once
 #include <vector>
@@ -60,13 +65,15 @@ class ExplicitBackprojector {
     long blockers_tested = 0;     // polygons the pyramid query returned
     long blockers_projected = 0;  // of those, clipped and projected into the Booleans
     long nodes_visited = 0;       // BVH nodes of the pyramid queries
-    long exact_computations = 0;  // points that needed the CGAL Booleans (others were fully lit)
+    long exact_computations = 0;  // points that needed the Booleans (others were fully lit or covered)
+    long filtered = 0;            // points the filtered path answered (explicit_filtered.h)
     Stats& operator+=(const Stats& o) {
       points += o.points;
       blockers_tested += o.blockers_tested;
       blockers_projected += o.blockers_projected;
       nodes_visited += o.nodes_visited;
       exact_computations += o.exact_computations;
+      filtered += o.filtered;
       return *this;
     }
   };
@@ -81,6 +88,10 @@ class ExplicitBackprojector {
   RGB irradiance(const Vec3& P, const Vec3& n, Stats* stats = nullptr) const;
 
   const Scene& scene() const { return scene_; }
+
+  // Whether compute() tries the filtered path first (explicit_filtered.h; on by default). Off,
+  // every point goes the exact CGAL way: the oracle the filtered path is tested against.
+  void set_filtered_path(bool on) { filtered_path_ = on; }
 
  private:
   // Per emitter: its 2-D frame and, per object, whether only the object's back faces need be
@@ -99,6 +110,7 @@ class ExplicitBackprojector {
   double tol_;                           // 1e-9 of the scene size
   std::vector<int> object_orientation_;  // per object: +1 closed outward, -1 closed inward, 0 open
   std::vector<EmitterData> emitters_;
+  bool filtered_path_ = true;
 };
 
 }  // namespace penumbra
