@@ -2,6 +2,7 @@
 #include "backprojection/explicit_filtered.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "geometry/predicates.h"
@@ -39,24 +40,29 @@ constexpr double kTiny = 1e-300;
 struct Ed {
   double v = 0, e = 0;
 };
+// Thrown (and caught in filtered_backprojection) when a filter cannot decide.
+struct Undecided {};
+// Bounds of the exact value, rounded outwards.
+inline double upper(Ed x) { return x.v + x.e + 2 * kU * (std::abs(x.v) + x.e) + kTiny; }
+inline double lower(Ed x) { return x.v - x.e - 2 * kU * (std::abs(x.v) + x.e) - kTiny; }
 // An exact zero (0 with bound 0) stays exact: a point at P's height has W = 0 exactly (explicit.h
 // step 2), and the clips must see that.
 inline bool exact_zero(Ed a) { return a.v == 0 && a.e == 0; }
-inline Ed operator+(Ed a, Ed b) {
+[[gnu::always_inline]] inline Ed operator+(Ed a, Ed b) {
   if (exact_zero(a)) return b;
   if (exact_zero(b)) return a;
   const double v = a.v + b.v;
   if (v == 0 && a.e == 0 && b.e == 0) return {0, 0};  // a sum of doubles that rounds to 0 is 0
   return {v, (a.e + b.e + kU * std::abs(v)) * kGrow + kTiny};
 }
-inline Ed operator-(Ed a, Ed b) { return a + Ed{-b.v, b.e}; }
-inline Ed operator*(Ed a, Ed b) {
+[[gnu::always_inline]] inline Ed operator-(Ed a, Ed b) { return a + Ed{-b.v, b.e}; }
+[[gnu::always_inline]] inline Ed operator*(Ed a, Ed b) {
   if (exact_zero(a) || exact_zero(b)) return {0, 0};
   const double v = a.v * b.v;
   return {v, (std::abs(a.v) * b.e + std::abs(b.v) * a.e + a.e * b.e + kU * std::abs(v)) * kGrow + kTiny};
 }
-// Requires |b.v| > b.e (the caller checked the sign of b).
-inline Ed operator/(Ed a, Ed b) {
+[[gnu::always_inline]] inline Ed operator/(Ed a, Ed b) {
+  if (!(std::abs(b.v) > b.e)) throw Undecided{};  // the divisor's sign must be certain
   const double v = a.v / b.v;
   const double lo = (std::abs(b.v) - b.e) / kGrow;
   return {v, ((a.e + std::abs(v) * b.e) / lo + kU * std::abs(v)) * kGrow + kTiny};
@@ -65,8 +71,6 @@ inline Ed exact(double x) { return {x, 0}; }
 // +1 / -1 when certain, 0 when the bound cannot tell.
 inline int sign(Ed x) { return x.v > x.e ? 1 : (x.v < -x.e ? -1 : 0); }
 
-// Thrown (and caught in filtered_backprojection) when a filter cannot decide.
-struct Undecided {};
 inline int certain(Ed x) {
   const int s = sign(x);
   if (s == 0) throw Undecided{};
@@ -95,7 +99,18 @@ uint64_t clip_id(const ExplicitLabel& edge, int plane, PolygonId polygon) {
           : (uint64_t(uint32_t(polygon)) << 4) | uint64_t(edge.kind == ExplicitLabel::Cone ? edge.id : 0);
   return (uint64_t(3 + edge.kind) << 60) | (uint64_t(plane) << 56) | (owner & ((uint64_t(1) << 56) - 1));
 }
-Ed orient(const Pt& a, const Pt& b, const Pt& c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
+// (b - a) x (c - a), its bound propagated as the Ed operations would, in one expression.
+Ed orient(const Pt& a, const Pt& b, const Pt& c) {
+  const double dx1 = b.x.v - a.x.v, dy2 = c.y.v - a.y.v, dy1 = b.y.v - a.y.v, dx2 = c.x.v - a.x.v;
+  const double ex1 = (b.x.e + a.x.e + kU * std::abs(dx1)) * kGrow + kTiny,
+               ey2 = (c.y.e + a.y.e + kU * std::abs(dy2)) * kGrow + kTiny,
+               ey1 = (b.y.e + a.y.e + kU * std::abs(dy1)) * kGrow + kTiny,
+               ex2 = (c.x.e + a.x.e + kU * std::abs(dx2)) * kGrow + kTiny;
+  const double p1 = dx1 * dy2, p2 = dy1 * dx2, v = p1 - p2;
+  const double e1 = (std::abs(dx1) * ey2 + std::abs(dy2) * ex1 + ex1 * ey2 + kU * std::abs(p1)) * kGrow + kTiny,
+               e2 = (std::abs(dy1) * ex2 + std::abs(dx2) * ey1 + ey1 * ex2 + kU * std::abs(p2)) * kGrow + kTiny;
+  return {v, (e1 + e2 + kU * std::abs(v)) * kGrow + kTiny};
+}
 
 // A homogeneous point (U/W, V/W) of the frame with its id; `on_plane` for a blocker vertex put
 // on the emitter plane (W = d_P, its own frame coordinates: exact).
@@ -112,7 +127,7 @@ struct Poly {
   std::vector<int> pts;    // indices into the point table
   std::vector<ExplicitLabel> labels;
   int sigma = 1;
-  Ed xlo, xhi, ylo, yhi;  // bounding box (values; errors folded in by the users)
+  double xlo = -INFINITY, xhi = INFINITY, ylo = -INFINITY, yhi = INFINITY;  // bounding box, rounded outwards
 };
 
 struct Overlay {
@@ -167,9 +182,7 @@ bool inside_ray(const Overlay& ov, const Poly& r, const Pt& m, bool swap) {
 // The same, whichever ray decides (a vertex level with m along one axis is rarely level along
 // both).
 bool inside(const Overlay& ov, const Poly& r, const Pt& m) {
-  if (m.x.v + m.x.e < r.xlo.v - r.xlo.e || m.x.v - m.x.e > r.xhi.v + r.xhi.e || m.y.v + m.y.e < r.ylo.v - r.ylo.e ||
-      m.y.v - m.y.e > r.yhi.v + r.yhi.e)
-    return false;
+  if (upper(m.x) < r.xlo || lower(m.x) > r.xhi || upper(m.y) < r.ylo || lower(m.y) > r.yhi) return false;
   try {
     return inside_ray(ov, r, m, false);
   } catch (const Undecided&) { return inside_ray(ov, r, m, true); }
@@ -180,8 +193,8 @@ bool inside(const Overlay& ov, const Poly& r, const Pt& m) {
 // rewrites a crossing's coordinate the plane fixes (U = b W on a cone plane, exactly: so a point
 // at infinity, W = 0, keeps U = 0 exactly).
 template <class FS, class FV, class ON>
-void clip(std::vector<HPt>& h, std::vector<ExplicitLabel>& labels, FS fs, FV fv, ON on_plane, ExplicitLabel cut,
-          int plane, PolygonId polygon) {
+void clip(std::vector<HPt>& h, std::vector<ExplicitLabel>& labels, std::vector<HPt>& op, std::vector<ExplicitLabel>& ol,
+          FS fs, FV fv, ON on_plane, ExplicitLabel cut, int plane, PolygonId polygon) {
   const size_t n = h.size();
   if (n == 0) return;
   int sg[64];
@@ -191,8 +204,8 @@ void clip(std::vector<HPt>& h, std::vector<ExplicitLabel>& labels, FS fs, FV fv,
     (sg[k] > 0 ? any_out : any_in) = true;
   }
   if (!any_out) return;
-  std::vector<HPt> op;
-  std::vector<ExplicitLabel> ol;
+  op.clear();
+  ol.clear();
   if (any_in) {
     // The crossing as in the exact path, a positive multiple of the point (no division).
     auto cross = [&](size_t a, size_t b) {
@@ -282,8 +295,8 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
   }
   const Ed bu0 = exact(fr.bu0), bu1 = exact(fr.bu1), bv0 = exact(fr.bv0), bv1 = exact(fr.bv1);
   projected = 0;
-  std::vector<HPt> h;
-  std::vector<ExplicitLabel> labels;
+  std::vector<HPt> h, h0, op;  // scratch, reused across blockers
+  std::vector<ExplicitLabel> labels, l0, ol;
   for (PolygonId p : blockers) {
     const Polygon& poly = scene.polygons[p];
     h.clear();
@@ -316,7 +329,7 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
     // to nothing, which the clips below could not tell for the edges nearly at P's height.
     {
       double delta = -INFINITY;
-      for (const HPt& q : h) delta = std::max(delta, q.W.v + q.W.e);
+      for (const HPt& q : h) delta = std::max(delta, upper(q.W));
       if (delta <= 0) continue;  // behind P: nothing of it is in the cone
       if (delta < 1e-6 * dP.v) {
         double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -330,7 +343,7 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
           const double g = std::max({lo[k] - fr.P[k], fr.P[k] - hi[k], 0.0});
           d2 += g * g;
         }
-        if (std::sqrt(d2) * (1 - 1e-9) > fr.cone_reach * delta / (dP.v - dP.e) * (1 + 1e-9)) continue;
+        if (std::sqrt(d2) * (1 - 1e-9) > fr.cone_reach * delta / lower(dP) * (1 + 1e-9)) continue;
       }
     }
     // The clips of the exact path. A vertex on the emitter plane has W = d_P exactly, so its
@@ -344,33 +357,37 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
       switch (plane) {
         case 0:
           clip(
-              hh, ll, [&](const HPt& q) { return q.on_plane ? 0 : certain_or_zero(q.W - dP); },
+              hh, ll, op, ol, [&](const HPt& q) { return q.on_plane ? 0 : certain_or_zero(q.W - dP); },
               [&](const HPt& q) { return q.W - dP; }, [](HPt&) {}, ExplicitLabel{ExplicitLabel::Trace, p}, 0, p);
           break;
         case 1:
           clip(
-              hh, ll, [&](const HPt& q) { return q.on_plane ? sgn_of(q.x, fr.bu1) : certain_or_zero(q.U - bu1 * q.W); },
+              hh, ll, op, ol,
+              [&](const HPt& q) { return q.on_plane ? sgn_of(q.x, fr.bu1) : certain_or_zero(q.U - bu1 * q.W); },
               [&](const HPt& q) { return q.U - bu1 * q.W; }, [&](HPt& c) { c.U = bu1 * c.W; }, cone(1), 1, p);
           break;
         case 2:
           clip(
-              hh, ll, [&](const HPt& q) { return q.on_plane ? sgn_of(fr.bu0, q.x) : certain_or_zero(bu0 * q.W - q.U); },
+              hh, ll, op, ol,
+              [&](const HPt& q) { return q.on_plane ? sgn_of(fr.bu0, q.x) : certain_or_zero(bu0 * q.W - q.U); },
               [&](const HPt& q) { return bu0 * q.W - q.U; }, [&](HPt& c) { c.U = bu0 * c.W; }, cone(2), 2, p);
           break;
         case 3:
           clip(
-              hh, ll, [&](const HPt& q) { return q.on_plane ? sgn_of(q.y, fr.bv1) : certain_or_zero(q.V - bv1 * q.W); },
+              hh, ll, op, ol,
+              [&](const HPt& q) { return q.on_plane ? sgn_of(q.y, fr.bv1) : certain_or_zero(q.V - bv1 * q.W); },
               [&](const HPt& q) { return q.V - bv1 * q.W; }, [&](HPt& c) { c.V = bv1 * c.W; }, cone(3), 3, p);
           break;
         default:
           clip(
-              hh, ll, [&](const HPt& q) { return q.on_plane ? sgn_of(fr.bv0, q.y) : certain_or_zero(bv0 * q.W - q.V); },
+              hh, ll, op, ol,
+              [&](const HPt& q) { return q.on_plane ? sgn_of(fr.bv0, q.y) : certain_or_zero(bv0 * q.W - q.V); },
               [&](const HPt& q) { return bv0 * q.W - q.V; }, [&](HPt& c) { c.V = bv0 * c.W; }, cone(4), 4, p);
       }
     };
     {
-      const std::vector<HPt> h0 = h;
-      const std::vector<ExplicitLabel> l0 = labels;
+      h0 = h;
+      l0 = labels;
       try {
         for (int plane : {0, 1, 2, 3, 4}) clip_plane(h, labels, plane);
       } catch (const Undecided&) {
@@ -414,14 +431,14 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
 
   // Bounding boxes; the emitter's orientation.
   for (Poly& r : ov.polys) {
-    r.xlo = r.ylo = Ed{INFINITY, 0};
-    r.xhi = r.yhi = Ed{-INFINITY, 0};
+    r.xlo = r.ylo = INFINITY;
+    r.xhi = r.yhi = -INFINITY;
     for (int k : r.pts) {
       const Pt& q = ov.pts[k];
-      if (q.x.v - q.x.e < r.xlo.v - r.xlo.e) r.xlo = q.x;
-      if (q.x.v + q.x.e > r.xhi.v + r.xhi.e) r.xhi = q.x;
-      if (q.y.v - q.y.e < r.ylo.v - r.ylo.e) r.ylo = q.y;
-      if (q.y.v + q.y.e > r.yhi.v + r.yhi.e) r.yhi = q.y;
+      r.xlo = std::min(r.xlo, lower(q.x));
+      r.xhi = std::max(r.xhi, upper(q.x));
+      r.ylo = std::min(r.ylo, lower(q.y));
+      r.yhi = std::max(r.yhi, upper(q.y));
     }
   }
   {
@@ -453,9 +470,8 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
 
   // Segments: every edge that may meet the emitter's box, shared edges once.
   auto box_misses_emitter = [&](const Pt& a, const Pt& b) {
-    const double exlo = E.xlo.v, exhi = E.xhi.v, eylo = E.ylo.v, eyhi = E.yhi.v;  // exact doubles
-    return (a.x.v + a.x.e < exlo && b.x.v + b.x.e < exlo) || (a.x.v - a.x.e > exhi && b.x.v - b.x.e > exhi) ||
-           (a.y.v + a.y.e < eylo && b.y.v + b.y.e < eylo) || (a.y.v - a.y.e > eyhi && b.y.v - b.y.e > eyhi);
+    return (upper(a.x) < E.xlo && upper(b.x) < E.xlo) || (lower(a.x) > E.xhi && lower(b.x) > E.xhi) ||
+           (upper(a.y) < E.ylo && upper(b.y) < E.ylo) || (lower(a.y) > E.yhi && lower(b.y) > E.yhi);
   };
   std::vector<Segment> segs;
   for (size_t r = 0; r < ov.polys.size(); ++r) {
@@ -541,12 +557,16 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
     while (line_class[size_t(k)] != k) k = line_class[size_t(k)] = line_class[size_t(line_class[size_t(k)])];
     return k;
   };
-  auto box_apart = [&](const Segment& s, const Segment& t) {
-    const Pt &a = ov.pts[s.a], &b = ov.pts[s.b], &c = ov.pts[t.a], &d = ov.pts[t.b];
-    auto lo = [](const Ed& p, const Ed& q) { return std::min(p.v - p.e, q.v - q.e); };
-    auto hi = [](const Ed& p, const Ed& q) { return std::max(p.v + p.e, q.v + q.e); };
-    return hi(a.x, b.x) < lo(c.x, d.x) || hi(c.x, d.x) < lo(a.x, b.x) || hi(a.y, b.y) < lo(c.y, d.y) ||
-           hi(c.y, d.y) < lo(a.y, b.y);
+  // Bounding boxes of the segments (rounded outwards): boxes apart, segments apart.
+  std::vector<std::array<double, 4>> box(segs.size());
+  for (size_t k = 0; k < segs.size(); ++k) {
+    const Pt &a = ov.pts[segs[k].a], &b = ov.pts[segs[k].b];
+    box[k] = {std::min(lower(a.x), lower(b.x)), std::max(upper(a.x), upper(b.x)), std::min(lower(a.y), lower(b.y)),
+              std::max(upper(a.y), upper(b.y))};
+  }
+  auto box_apart = [&](size_t s, size_t t) {
+    const auto &p = box[s], &q = box[t];
+    return p[1] < q[0] || q[1] < p[0] || p[3] < q[2] || q[3] < p[2];
   };
   // Three passes over the pairs that may meet: lines first (collinear segments join one class),
   // then endpoints on another segment's line (T-junctions), then proper crossings. Where lines
@@ -559,7 +579,7 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
   std::vector<Pair> pairs;
   for (size_t si = 0; si < segs.size(); ++si)
     for (size_t ti = si + 1; ti < segs.size(); ++ti) {
-      if (box_apart(segs[si], segs[ti])) continue;
+      if (box_apart(si, ti)) continue;
       Pair pr{int(si), int(ti), side(si, segs[ti].a), side(si, segs[ti].b), 2, 2};
       if (pr.o1 == 0 && pr.o2 == 0) {  // one line: each is split at the other's endpoints
         pr.o3 = pr.o4 = 0;
@@ -774,8 +794,6 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
     for (size_t k : outers) {
       Poly R;
       for (int pc : loops[k].pieces) R.pts.push_back(pieces[pc].from);
-      R.xlo = R.ylo = Ed{-INFINITY, 0};
-      R.xhi = R.yhi = Ed{INFINITY, 0};
       outer_polys.push_back(std::move(R));
     }
   for (size_t k = 0; k < loops.size(); ++k) {
