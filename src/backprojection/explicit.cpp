@@ -599,7 +599,11 @@ struct LabelledLoop {
 // when exactly one source survives it is the one. Otherwise the survivors are decided exactly:
 // at each end, the best (see `better`) collinear source that contains that end and extends
 // along the edge from it.
-LabelledLoop label_loop(const Polygon2& poly, const std::vector<Source>& sources, double thr) {
+// `same_line(a, b)`: the two sources' scene edges lie in one plane through P to the skip
+// tolerance, so they project onto one line (see the removal below).
+template <class SameLine>
+LabelledLoop label_loop(const Polygon2& poly, const std::vector<Source>& sources, double thr,
+                        const SameLine& same_line) {
   LabelledLoop L;
   L.pts.assign(poly.vertices_begin(), poly.vertices_end());
   const size_t n = L.pts.size();
@@ -658,7 +662,11 @@ LabelledLoop label_loop(const Polygon2& poly, const std::vector<Source>& sources
   }
   // Remove vertices between collinear edges (not crossings of two lines), except emitter
   // vertices of an emitter with a straight angle (two distinct emitter edges). The merged edge
-  // keeps the first edge's start source and the second's end source.
+  // keeps the first edge's start source and the second's end source. Two scene edges in one
+  // plane through P within the skip tolerance (the receiver's own edges on its horizon line)
+  // are collinear too: the exact sign of their projections' kink is the rounding of the input
+  // (a planar receiver's corner is on the line or not depending on the scene's scale, so the
+  // lists changed under scaling: docs/ARCHITECTURE.md, robustness policy).
   for (bool changed = true; changed && L.pts.size() > 3;) {
     changed = false;
     const size_t m = L.pts.size();
@@ -666,7 +674,7 @@ LabelledLoop label_loop(const Polygon2& poly, const std::vector<Source>& sources
       const size_t kp = (k + m - 1) % m, kn = (k + 1) % m;
       const Label &lin = L.end[kp], &lout = L.start[k];
       if (lin.kind == Label::EmitterEdge && lout.kind == Label::EmitterEdge && lin.id != lout.id) continue;
-      if (!CGAL::collinear(L.pts[kp], L.pts[k], L.pts[kn])) continue;
+      if (!same_line(lin, lout) && !CGAL::collinear(L.pts[kp], L.pts[k], L.pts[kn])) continue;
       L.end[kp] = L.end[k];
       L.pts.erase(L.pts.begin() + static_cast<long>(k));
       L.start.erase(L.start.begin() + static_cast<long>(k));
@@ -945,9 +953,10 @@ std::vector<PolygonWH2> visible_part(const Emitter& em, const std::vector<Point2
 
 // Step 4: the bp-element of every vertex of the visible part, from the labels of its two
 // incident lines, and the vertices lifted back onto the emitter plane.
-void label_visible_part(const Frame& fr, const Emitter& em, double e_off, const std::vector<Point2>& epts,
-                        const std::vector<Projected>& projected, const std::vector<PolygonWH2>& result,
-                        BackprojectionInstance& inst) {
+void label_visible_part(const Scene& scene, const Vec3& P, double tol, const Frame& fr, const Emitter& em, double e_off,
+                        const std::vector<Point2>& epts, const std::vector<Projected>& projected,
+                        const std::vector<PolygonWH2>& result, BackprojectionInstance& inst) {
+  auto same_line = [&](const Label& a, const Label& b) { return on_one_projected_line(scene, P, tol, a, b); };
   const size_t m = em.vertices.size();
   // Distances in the frame are compared with thr = 1e-9 of the frame's scale.
   const double frame_scale = std::max(
@@ -974,7 +983,7 @@ void label_visible_part(const Frame& fr, const Emitter& em, double e_off, const 
     return x;
   };
   auto make_loop = [&](const Polygon2& poly) {
-    const LabelledLoop L = label_loop(poly, sources, thr);
+    const LabelledLoop L = label_loop(poly, sources, thr, same_line);
     BpLoop loop;
     const size_t n = L.pts.size();
     for (size_t k = 0; k < n; ++k) {
@@ -1104,7 +1113,7 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
     const Vec2 q = fr.axes.to2(v);
     epts.emplace_back(q.x(), q.y());
   }
-  label_visible_part(fr, em, e_off, epts, projected, visible_part(em, epts, projected), inst);
+  label_visible_part(scene_, P, tol_, fr, em, e_off, epts, projected, visible_part(em, epts, projected), inst);
   canonicalize(inst);
   if (stats) *stats += st;
   return inst;

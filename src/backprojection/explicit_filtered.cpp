@@ -9,6 +9,21 @@
 
 namespace penumbra {
 
+bool on_one_projected_line(const Scene& scene, const Vec3& P, double tol, const ExplicitLabel& a,
+                           const ExplicitLabel& b) {
+  if (a.kind != ExplicitLabel::SceneEdge || b.kind != ExplicitLabel::SceneEdge || a.id == b.id) return false;
+  const Edge &ea = scene.edges[size_t(a.id)], &eb = scene.edges[size_t(b.id)];
+  const Vec3 &A = scene.vertices[ea.v0], u = scene.vertices[ea.v1] - A;
+  const Vec3 &C = scene.vertices[eb.v0], &D = scene.vertices[eb.v1];
+  const Vec3 nc = u.cross(C - A), nd = u.cross(D - A);
+  const bool c_far = nc.norm() >= nd.norm();
+  const Vec3 n = c_far ? nc : nd;
+  const double len = n.norm(), ul = u.norm();
+  if (!(ul > 0)) return false;
+  if (len <= tol * ul) return true;  // b on a's line
+  return std::abs(n.dot((c_far ? D : C) - A)) <= tol * len && std::abs(n.dot(P - A)) <= tol * len;
+}
+
 BpElement element_of(const Emitter& em, const ExplicitLabel& lin, const ExplicitLabel& lout) {
   auto line = [](const ExplicitLabel& l) {
     switch (l.kind) {
@@ -743,11 +758,13 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
       k = out[pieces[k].to];
       if (k < 0) throw Undecided{};  // cannot happen for a closed boundary
     }
-    // Consecutive pieces on one line are one edge: keep only the corners.
+    // Consecutive pieces on one line are one edge: keep only the corners (not between two scene
+    // edges on one projected line, as the exact path's label_loop).
     std::vector<int> corners;
     const size_t n = L.pieces.size();
     for (size_t k = 0; k < n; ++k)
-      if (pieces[L.pieces[(k + n - 1) % n]].segment != pieces[L.pieces[k]].segment) {
+      if (const BoundaryPiece& a = pieces[L.pieces[(k + n - 1) % n]], &b = pieces[L.pieces[k]];
+          a.segment != b.segment && !on_one_projected_line(fr.scene, fr.P, fr.tol, a.label, b.label)) {
         corners.push_back(L.pieces[k]);
         L.arriving.push_back(L.pieces[(k + n - 1) % n]);
       }

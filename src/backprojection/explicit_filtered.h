@@ -45,6 +45,16 @@ inline bool better(const ExplicitLabel& a, const ExplicitLabel& b) {
 // not adjacent).
 BpElement element_of(const Emitter& em, const ExplicitLabel& in, const ExplicitLabel& out);
 
+// Whether scene edges a and b lie in one plane through P within tol, so that their projections
+// through P lie on one line and a vertex of the visible part between them is straight (a
+// receiver's own corner on its horizon line: the exact sign of its kink is the rounding of the
+// input, which changed with the scene's scale; docs/ARCHITECTURE.md, robustness policy). The
+// plane is that of a and the end of b farthest from a's line (the plane of P and an edge is
+// ill-conditioned for P near the edge); edges on one line count too. Both paths drop such
+// vertices.
+bool on_one_projected_line(const Scene& scene, const Vec3& P, double tol, const ExplicitLabel& a,
+                           const ExplicitLabel& b);
+
 // What the filtered path needs of the exact path's set-up (explicit.cpp): the emitter in its
 // frame, box B, the plane offset and skip tolerance of step 1.
 struct FilteredFrame {

@@ -221,7 +221,7 @@ void WedgeCaster::cast(const Wedge& w, CastScratch& s, CastCounters& counters, s
         left = std::move(next);
       }
       for (const auto& [a, b] : left)
-        if (b - a > 1e-12) s.runs.push_back({r.polygon, r.x0, r.x1, a, b});
+        if (b - a > 1e-12) s.runs.push_back({r.polygon, r.x0, r.x1, a, b, r.pt0, r.pt1});
     }
   }
   const double tol = 1e-9 * scale_;
@@ -253,6 +253,13 @@ struct RayFamily {
 }  // namespace
 
 Vec3 WedgeCaster::point_on(const Wedge& w, const CastScratch::Run& p, double t) const {
+  // A run ending where its piece ends (at the piece's own ray) ends at the piece's end point:
+  // intersecting that ray with the piece again multiplies the rounding of the coordinates by
+  // 1 / sin of a grazing angle, and far from the origin (a scene moved 1e4 of its sizes,
+  // coordinates rounded to 1e-12 of it) a trace ending on a receiver's outline stopped 1.3e-9
+  // of the receiver short of it (docs/ARCHITECTURE.md, robustness: invariance).
+  if (t == p.pt0) return p.x0;
+  if (t == p.pt1) return p.x1;
   const RayFamily rf(w);
   const Vec2 O = rf.origin(t), r = rf.feature(t) - O, y0 = rf.fr.to2(p.x0), dy = rf.fr.to2(p.x1) - y0;
   const double lam = cross2(y0 - O, dy) / cross2(r, dy);
@@ -319,7 +326,7 @@ void WedgeCaster::visible_runs(const Wedge& w, CastScratch& s, std::vector<CastS
   auto close_run = [&](double t_end) {
     if (current < 0) return;
     const auto& p = s.pieces[current];
-    runs.push_back({p.polygon, p.x0, p.x1, run_t0, t_end});
+    runs.push_back({p.polygon, p.x0, p.x1, run_t0, t_end, p.t0, p.t1});
     current = -1;
   };
   for (size_t k = 0; k + 1 < s.breaks.size(); ++k) {

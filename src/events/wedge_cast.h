@@ -41,11 +41,13 @@ struct CastScratch {
   };
   std::vector<Piece> pieces;
   long tested = 0;  // polygons cut in the last collection
-  // A visible run: rays t0..t1 first hit the piece x0..x1 of the polygon beyond the feature.
+  // A visible run: rays t0..t1 first hit the piece x0..x1 (at rays pt0, pt1) of the polygon
+  // beyond the feature.
   struct Run {
     PolygonId polygon;
     Vec3 x0, x1;
     double t0, t1;
+    double pt0, pt1;
   };
   std::vector<Run> runs, other_runs;
   std::vector<double> breaks;

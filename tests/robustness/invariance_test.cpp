@@ -151,7 +151,7 @@ void expect_invariant(const Scene& base, bool complete, size_t max_probes = 60,
       worst_unmoved = std::max(worst_unmoved, std::abs(e1 - e0) / std::max(e0, floor));
     }
     EXPECT_LE(worst, 1e-9);
-    if (!translated) EXPECT_LE(worst_unmoved, 1e-9);
+    if (!translated) { EXPECT_LE(worst_unmoved, 1e-9); }
     std::printf("[ report   ] %s, %s: irradiance %.1e relative (mapped back), %.1e (unmoved scene)\n",
                 base.source.c_str(), s.name.c_str(), worst, worst_unmoved);
   }
@@ -164,14 +164,10 @@ TEST(Invariance, BuiltinSimple) { expect_invariant(make_builtin_scene("simple"),
 // classes must still be invariant.
 TEST(Invariance, BuiltinCornell) { expect_invariant(make_builtin_scene("cornell"), false); }
 TEST(Invariance, BuiltinTable) { expect_invariant(make_builtin_scene("table"), true); }
-// Not yet under every similarity (docs/BENCHMARKS.md, "Reliability"): scaled by 1e-6, 1e4 or
-// 1e6 the explicit lists of the lamp head's faces (receivers 160, 162) name a corner of the
-// receiver on its horizon or not; translated by 1e5 per axis or 1e4 sizes (coordinates rounded
-// by 1e-12 of the scene) faces of receivers 146, 149 and 179 are split differently.
-TEST(Invariance, BuiltinDesk) {
-  expect_invariant(make_builtin_scene("desk"), true, 60,
-                   {"scale 1e-6", "scale 1e4", "scale 1e6", "translate 1e5 each axis", "translate 1e4 sizes"});
-}
+// Not yet translated by 1e5 per axis (2.5e4 of its sizes, beyond the 1e4 the requirement names;
+// docs/BENCHMARKS.md, "Reliability"): coordinates rounded to 1.5e-11 there, ~1e-10 of the lamp
+// head's 0.15 receivers, and traces ending on their outlines stop up to 1e-8 short of it.
+TEST(Invariance, BuiltinDesk) { expect_invariant(make_builtin_scene("desk"), true, 60, {"translate 1e5 each axis"}); }
 
 // Real scenes from ../shared/scenes/peer-models whose meshes are complete.
 class InvarianceShared : public ::testing::TestWithParam<const char*> {};
