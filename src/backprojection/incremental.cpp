@@ -629,8 +629,12 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
     }
     if (seen && sides[0] && sides[1] && sides[2] && independent)
       seen = sides[0] > 0 && sides[1] > 0 && sides[2] > 0 && seen_past_lines(c, g, ls);
-    else
-      seen = seen && !c.tracer->occluded(c.qt, g - c.qt, 1e-7, 1.0 - 1e-9);
+    else {
+      // Two lines of one vertex (Fig. 8, 9a): a shadow ray to the triangle's centroid.
+      const Vec3 gc = (p12 + p13 + p23) / 3.0;
+      seen = point_in_loops(loops, fr.to2(gc)) == PolygonSide::Inside &&
+             !c.tracer->occluded(c.qt, gc - c.qt, 1e-7, 1.0 - 1e-9);
+    }
     if (!seen) {
       *c.rule += "P0 ";
       return true;
@@ -1326,6 +1330,69 @@ bool parallel_notch(const Ctx& c, Work& w, const Line& L, int v1, int v2) {
   return true;
 }
 
+// The scene edge at v parallel to scene line L (not L itself), or -1.
+int edge_parallel_at(const Ctx& c, int v, const Line& L) {
+  if (L.emitter || L.id < 0 || v < 0 || v >= int(c.adj.vertex_edges.size())) return -1;
+  const Edge& le = c.scene.edges[L.id];
+  const Vec3 dl = (c.scene.vertices[le.v1] - c.scene.vertices[le.v0]).normalized();
+  for (EdgeId x : c.adj.vertex_edges[v]) {
+    if (x == L.id) continue;
+    const Edge& ed = c.scene.edges[x];
+    if ((c.scene.vertices[ed.v1] - c.scene.vertices[ed.v0]).normalized().cross(dl).norm() <= 1e-9) return x;
+  }
+  return -1;
+}
+
+// One end vertex v of a scene edge e parallel to a scene line L crossing L' (non-emitter EV), the
+// other end not (it lies on the lines that end the boundary piece: a book leaning on its
+// neighbour): e' and L' are parallel, so the triple points of every line crossing both happen at
+// once, and on a boundary piece of one of them that the other's projection spans, lying inside
+// the region with its blocker towards the piece, the boundary switches line: each end's element
+// renamed (a|L <-> a|e).
+bool parallel_switch(const Ctx& c, Work& w, const Line& L, int e) {
+  const Emitter& em = c.scene.emitters[c.k];
+  const double e_off = em.normal.dot(em.vertices[0]);
+  double size = 0;
+  for (const Vec3& x : em.vertices) size = std::max(size, (x - em.vertices[0]).norm());
+  auto project = [&](VertexId v, Vec3& out) {
+    const Vec3 d = c.scene.vertices[v] - c.qt;
+    const double dn = em.normal.dot(d);
+    if (!(dn != 0)) return false;
+    const double t = (e_off - em.normal.dot(c.qt)) / dn;
+    if (!(t > 1)) return false;
+    out = c.qt + t * d;
+    return true;
+  };
+  const Line Le{false, e};
+  int switched = 0;
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i] || int(i) >= w.old_count) continue;
+    const auto A = w.out_line(int(i));
+    if (!A || !(*A == L || *A == Le)) continue;
+    const Line B = *A == L ? Le : L;
+    const int j = w.nxt[i];
+    const auto ai = w.in_line(int(i)), aj = w.out_line(j);
+    if (!ai || !aj) continue;
+    const Vec3 pi = pos_new(c, w.el[i]), pj = pos_new(c, w.el[j]), d = pj - pi;
+    if (!(d.norm() > 1e-9 * size)) continue;
+    const Edge& be = c.scene.edges[B.id];
+    Vec3 b0, b1;
+    if (!project(be.v0, b0) || !project(be.v1, b1)) continue;
+    const Vec3 left = em.normal.cross(d).normalized();
+    if (!(left.dot(b0 - pi) > 1e-9 * size && left.dot(b1 - pi) > 1e-9 * size)) continue;  // B' inside
+    const double t0 = d.dot(b0 - pi) / d.squaredNorm(), t1 = d.dot(b1 - pi) / d.squaredNorm();
+    if (!(std::min(t0, t1) <= 1e-6 && std::max(t0, t1) >= 1 - 1e-6)) continue;  // spans the piece
+    if (!(visible_side(c, B, c.qt, 0.5 * (pi + pj)) < 0)) continue;             // B's blocker over the piece
+    const auto ni = element_of(*ai, B, em), nj = element_of(B, *aj, em);
+    if (!ni || !nj || w.find(*ni) >= 0 || w.find(*nj) >= 0) return false;
+    w.el[i] = *ni, w.el[size_t(j)] = *nj;
+    ++switched;
+  }
+  if (switched == 0) return false;
+  *c.rule += "Sl ";
+  return true;
+}
+
 // Scene vertex v lies in the receiver's own plane, and that plane cuts the emitter: a polygon at
 // v is parallel to the receiver, holds both points, and has emitter vertices strictly on both
 // sides (events/receiver_horizon.h). Seen from there every edge of that plane projects onto one
@@ -1727,6 +1794,39 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     FaceBackprojection r;
     r.emitter = from.emitter;
     if (cross_parallel(c, w, pg)) {
+      merge_opposite_pieces(c, w);
+      if (w.extract(r) && check(r, q_to).empty()) {
+        out = std::move(r);
+        if (rule) *rule = prefix + names;
+        return Result::Ok;
+      }
+    }
+    names.clear();
+  }
+  // End vertices of edges parallel to the scene line L they cross (non-emitter EV, all with one
+  // L): both ends of one edge give a notch, one end a line switch.
+  if (!g.empty() && std::all_of(g.begin(), g.end(), [&](const Generator& x) {
+        return x.type == SurfaceType::NonEmitterEV && x.ids[2] < 0 && x.ids[1] == g[0].ids[1] &&
+               edge_parallel_at(c, x.ids[0], Line{false, g[0].ids[1]}) >= 0;
+      })) {
+    const Line L{false, g[0].ids[1]};
+    std::vector<std::pair<int, std::vector<int>>> by_edge;  // parallel edge -> its vertices among the generators
+    for (const Generator& x : g) {
+      const int e = edge_parallel_at(c, x.ids[0], L);
+      auto it = std::find_if(by_edge.begin(), by_edge.end(), [&](const auto& p) { return p.first == e; });
+      if (it == by_edge.end())
+        by_edge.push_back({e, {x.ids[0]}});
+      else
+        it->second.push_back(x.ids[0]);
+    }
+    Work w = Work::of(base, m);
+    bool ok = true;
+    for (const auto& [e, vs] : by_edge)
+      ok = ok &&
+           (vs.size() == 2 ? parallel_notch(c, w, L, vs[0], vs[1]) : vs.size() == 1 && parallel_switch(c, w, L, e));
+    FaceBackprojection r;
+    r.emitter = from.emitter;
+    if (ok) {
       merge_opposite_pieces(c, w);
       if (w.extract(r) && check(r, q_to).empty()) {
         out = std::move(r);

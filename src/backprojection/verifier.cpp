@@ -15,6 +15,11 @@
 #include "util/random.h"
 
 namespace penumbra {
+
+const char* const kWrongListsLabel =
+    "no event inside the face (the explicit backprojection is the same at every checked point): its lists are "
+    "wrong (an incremental update, or a start, that the checks let through)";
+
 namespace {
 
 std::set<BpElement> elements_of(const BackprojectionInstance& inst) {
@@ -196,6 +201,8 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
       if (int(pts.size()) > opt.points_per_face) pts.resize(size_t(std::max(1, opt.points_per_face)));
       IncompleteFace bad;
       bad.polygon = rec.polygon, bad.emitter = rec.emitter, bad.face = fi, bad.cls = m.face_class(f);
+      std::string first_want;  // the explicit signature at the first point
+      bool uniform = true;     // ... and the same at every point
       for (const Vec2& q2 : pts) {
         const Vec3 P = m.frame().to_3d(q2);
         ++R.points;
@@ -215,6 +222,10 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
         R.worst_relative_error = std::max(R.worst_relative_error, rel);
         bad.worst_relative_error = std::max(bad.worst_relative_error, rel);
         const std::string sg = got.signature(), sw = want.signature();
+        if (first_want.empty())
+          first_want = sw;
+        else
+          uniform = uniform && sw == first_want;
         if (!bp || (sg != sw && !same_visible_region(got, want, eps))) {
           if (bad.bad_points++ == 0) {
             bad.point = P, bad.stored = bp ? sg : "(no backprojection)", bad.expected = sw;
@@ -222,6 +233,9 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
           }
         }
       }
+      // The explicit instance the same at every checked point: nothing changes inside the face, so
+      // no event is missing there; its lists themselves are wrong.
+      if (bp && bad.bad_points > 0 && uniform && bad.points > 1) bad.likely_missing = kWrongListsLabel;
       if (!bp) ++R.faces_without_backprojection;
       if (bad.bad_points == 0)
         ++R.faces_complete;

@@ -8,7 +8,9 @@
 //   (b) irradiance: |E_face - E_explicit| / max(E_explicit, floor) with floor = 1e-3 of the
 //       emitter's unoccluded irradiance at the point (luminance: the channel mean), so points
 //       deep in the penumbra's dark end are judged on an absolute scale, not on cancellation.
-// A face is complete when every sample agrees in (a). For an incomplete face the report guesses
+// A face is complete when every sample agrees in (a). Where the explicit instance is the same at
+// every checked point of an incomplete face, nothing changes inside it, so no event is missing
+// there: the face's lists are wrong (kWrongListsLabel). Otherwise the report guesses
 // the missing event from the elements the two instances do not share: a crossing of two
 // projected scene edges that share no vertex (an E_eEE or EEE event), one that does share a
 // vertex with an element on a scene line (a non-emitter EV event), a plane trace (a blocker
@@ -25,6 +27,9 @@
 namespace penumbra {
 
 class RayTracer;
+
+// The likely_missing of an incomplete face whose explicit instance is the same at all its points.
+extern const char* const kWrongListsLabel;
 
 struct VerifyOptions {
   int points_per_face = 4;

@@ -56,6 +56,31 @@ TEST(Verifier, FindsAPlantedError) {
   EXPECT_EQ(r.incomplete[0].face, face.i);
   EXPECT_EQ(r.incomplete[0].polygon, target->polygon);
   EXPECT_GT(r.worst_relative_error, 1e-6);
+  // The explicit instance is the same at both points: no event is missing, the lists are wrong.
+  EXPECT_STREQ(r.incomplete[0].likely_missing.c_str(), kWrongListsLabel);
+}
+
+// A mesh without its non-emitter events (two plates at different heights, D0 and emitter EV only)
+// with per-face explicit lists: each incomplete face holds a missing event (the explicit instance
+// changes inside it), and the report names an event class, not wrong lists.
+TEST(Verifier, MissingEventsAreNotReportedAsWrongLists) {
+  SceneBuilder b = testing::floor_and_square_light("test:two-plates");
+  auto plate = [&](const std::string& name, double cx, double cy, double h, double z, double a) {
+    const ObjectId o = b.add_object(name, RGB::Constant(0.5), false);
+    std::vector<Vec3> q = {{cx - h, cy - h, z}, {cx + h, cy - h, z}, {cx + h, cy + h, z}, {cx - h, cy + h, z}};
+    for (Vec3& p : q) p = testing::rot_z(p, 0.5, 0.5, a);
+    b.add_polygon(o, q, name);
+  };
+  plate("upper", 0.5, 0.5, 0.17, 1.3, 0.3);
+  plate("lower", 0.62, 0.57, 0.13, 0.8, 0.7);
+  MeshingOptions mo;
+  mo.threads = 1;
+  mo.nonemitter_ev = mo.eeee = mo.eee = false;
+  const auto m = mesh_it(b.build(), mo);
+  MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
+  const VerifyReport r = verify(*m, bps, 4);
+  ASSERT_FALSE(r.incomplete.empty());
+  for (const IncompleteFace& f : r.incomplete) EXPECT_STRNE(f.likely_missing.c_str(), kWrongListsLabel) << f.face;
 }
 
 // Regions compared by geometry: the lists of a face on a receiver's plane may name either of two

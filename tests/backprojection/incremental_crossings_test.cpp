@@ -118,6 +118,33 @@ TEST(IncrementalRules, StripBetweenParallelEdgesOpening) {
   std::printf("[ report   ] parallel bars: %ld fallbacks\n", fallbacks);
 }
 
+// Books standing on a desk near its back edge, touching each other (builtin:2desks): from the
+// floor behind the desk, the top back edge of the shorter middle book (parallel to the desk's back
+// edge, its ends on its neighbours' edges) passes over the desk edge's projection at once along
+// the window between the neighbours: the boundary switches from the desk edge to the book's
+// ("Sl"), and back. Every crossing agrees with the explicit lists.
+TEST(IncrementalRules, ParallelSceneEdgeSwitchesTheBoundary) {
+  SceneBuilder b = testing::floor_and_square_light("test:books");
+  auto box = [&](const std::string& name, const Vec3& lo, const Vec3& hi) {
+    const ObjectId o = b.add_object(name, RGB::Constant(0.5), false);
+    Vec3 c[8];
+    for (int i = 0; i < 8; ++i)
+      c[i] = Vec3((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
+    b.add_hexahedron(o, c, name);
+  };
+  box("desk-top", {-0.5, -0.5, 0.7}, {1.5, 0.6, 0.74});
+  box("book-0", {0.30, 0.35, 0.74}, {0.33, 0.56, 0.96});
+  box("book-1", {0.33, 0.35, 0.74}, {0.36, 0.56, 0.94});
+  box("book-2", {0.36, 0.35, 0.74}, {0.39, 0.56, 0.98});
+  const auto m = testing::mesh_it(b.build());
+  const testing::CrossingTally t = testing::cross_every_edge(*m);
+  t.print("books");
+  long switches = 0;
+  for (auto& [rule, n] : t.ok_rules) switches += rule.find("Sl ") != std::string::npos ? n : 0;
+  EXPECT_GT(switches, 0);
+  EXPECT_EQ(t.wrong, 0);
+}
+
 // Two boxes of different objects with their faces flush in one vertical plane through the
 // light (a drawer front flush with a desk's side): crossing that plane flips both faces at
 // once. Where one face was hidden behind the other's projection (F0), it may come out from
