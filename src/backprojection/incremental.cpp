@@ -69,6 +69,7 @@
 
 #include "accel/ray_tracer.h"
 #include "backprojection/explicit.h"
+#include "backprojection/umbra_certificate.h"
 #include "geometry/polygon.h"
 #include "geometry/predicates.h"
 #include "scene/error.h"
@@ -2003,7 +2004,14 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
     L.assign(n, FaceBackprojection());
     std::vector<Vec3> q(n);
     for (int f = 1; f < n; ++f) q[f] = m.frame().to_3d(m.interior_point(FaceHandle(f)));
+    // From scratch: the explicit computation, unless one blocker certifies the face sees nothing
+    // (umbra_certificate.h: its lists are then exactly the explicit ones, empty).
     auto explicit_face = [&](int f) {
+      if (method == BpMethod::Incremental && umbra_by_one_blocker(scene, tracer, rec.emitter, q[f], 1e-9 * scale)) {
+        ++s.umbra_certified;
+        L[f] = empty_lists(rec.emitter);
+        return;
+      }
       ++s.explicit_faces;
       L[f] = lists_of(explicit_bp.compute(rec.emitter, q[f]));
     };
@@ -2138,7 +2146,7 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
     st.multi_generator += s.multi_generator, st.seeded += s.seeded, st.explicit_starts += s.explicit_starts;
     st.fallbacks += s.fallbacks, st.fallback_d0 += s.fallback_d0, st.fallback_no_rule += s.fallback_no_rule;
     st.fallback_check += s.fallback_check, st.fallback_multi += s.fallback_multi;
-    st.probe_rejections += s.probe_rejections;
+    st.probe_rejections += s.probe_rejections, st.umbra_certified += s.umbra_certified;
   }
   st.distinct = out.store.size();
   st.stored_elements = out.store.stored_elements();

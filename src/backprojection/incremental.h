@@ -5,7 +5,8 @@
 // converted to the face's lists (face_backprojection.h).
 //
 // Incremental (§4.1): each receiver starts from one face computed explicitly (`explicit_starts`;
-// faces behind the emitter's plane are known to be empty); then a traversal crosses mesh edges
+// faces behind the emitter's plane are known to be empty; a face one convex blocker hides the
+// emitter from is empty without the exact computation, umbra_certificate.h); then a traversal crosses mesh edges
 // from faces already known into their neighbours, updating the lists from the crossed edge's
 // generators. When no neighbour's crossing succeeds (D0 edges out of a footprint, edges with
 // several generators that cannot be ordered, a configuration no rule matches, a result that
@@ -53,7 +54,10 @@ struct BackprojectionStats {
   long fallbacks = 0;        // faces computed explicitly because no crossing succeeded
   long fallback_d0 = 0, fallback_no_rule = 0, fallback_check = 0, fallback_multi = 0;  // last reason seen
   long probe_rejections = 0;  // crossings to all / none of the emitter refused by shadow rays
-  long distinct = 0;          // entries of the shared store
+  // Starts and fallbacks certified umbra by one blocker (umbra_certificate.h) instead of an
+  // explicit computation (counted in explicit_starts / fallbacks, not in explicit_faces).
+  long umbra_certified = 0;
+  long distinct = 0;  // entries of the shared store
   long stored_elements = 0;
   // The classes read from the lists (classify.h) and that stage's time (included in time_s).
   long faces_light = 0, faces_penumbra = 0, faces_umbra = 0, penumbral_groups = 0;

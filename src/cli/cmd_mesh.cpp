@@ -66,6 +66,7 @@ void add_mesh_command(CommandLine& cli) {
                  {"seeded_light_umbra", bst.seeded},
                  {"explicit_starts", bst.explicit_starts},
                  {"probe_rejections", bst.probe_rejections},
+                 {"umbra_certified", bst.umbra_certified},
                  {"fallback_reasons",
                   {{"d0", bst.fallback_d0},
                    {"no_rule", bst.fallback_no_rule},
