@@ -2051,6 +2051,9 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
         ++s.seeded;
       }
     std::vector<IncrementalUpdater::Result> last(n, IncrementalUpdater::Result::NoRule);
+    // A refused crossing is refused again when its face comes back to the queue (a known face's
+    // lists never change): each is tried once, its reason kept for the fallback statistics.
+    std::vector<signed char> refused(size_t(m.num_halfedges()), -1);
     for (;;) {
       while (!queue.empty()) {
         const int f = queue.front();
@@ -2059,6 +2062,10 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
         for (HalfedgeHandle h : m.boundary_halfedges(FaceHandle(f))) {
           const int g = m.neighbour(h).i;
           if (g <= 0 || !done[g] || !crossable(h)) continue;
+          if (refused[size_t(h.i)] >= 0) {
+            last[f] = IncrementalUpdater::Result(refused[size_t(h.i)]);
+            continue;
+          }
           const GeneratorList& gens = m.generators(m.edge(h));
           auto r = updater.cross(L[g], gens, q[g], q[f], L[f], nullptr, &rec.normal);
           if (r == IncrementalUpdater::Result::Ok &&
@@ -2067,6 +2074,7 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
             ++s.probe_rejections;
           }
           last[f] = r;
+          if (r != IncrementalUpdater::Result::Ok) refused[size_t(h.i)] = static_cast<signed char>(r);
           if (r == IncrementalUpdater::Result::Ok) {
             done[f] = 1;
             ++s.crossings;

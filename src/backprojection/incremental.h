@@ -53,7 +53,7 @@ struct BackprojectionStats {
   long explicit_starts = 0;  // explicit start faces (one per receiver, or part beyond the emitter plane)
   long fallbacks = 0;        // faces computed explicitly because no crossing succeeded
   long fallback_d0 = 0, fallback_no_rule = 0, fallback_check = 0, fallback_multi = 0;  // last reason seen
-  long probe_rejections = 0;  // crossings to all / none of the emitter refused by shadow rays
+  long probe_rejections = 0;  // crossings refused by shadow rays (each crossing is tried once)
   // Starts and fallbacks certified umbra by one blocker (umbra_certificate.h) instead of an
   // explicit computation (counted in explicit_starts / fallbacks, not in explicit_faces).
   long umbra_certified = 0;
