@@ -700,6 +700,28 @@ void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
   std::vector<double> xs0, xs;
   proots(R, deg, lo - slack, hi + slack, xs0);
   std::sort(xs0.begin(), xs0.end());
+  auto gap = [&](double x) { return c1.y_at_x(x) - c2.y_at_x(x); };
+  // A touching point is a double root of R, which proots finds as an extremum of R within 1e-11
+  // of R's terms. Where the conics nearly coincide R's coefficients cancel, the extremum's value
+  // is mostly rounding, and the touching point was missed: the arcs were left touching unsplit
+  // (fuzz_mesh: two circles 1e-5 apart touching near their vertical tangents, under the clang
+  // build). So an extremum of R with no root of R up to its neighbouring extrema (R is monotone
+  // there) where the arcs meet to the near-tangent radius, 1e-7 of their length
+  // (docs/ARCHITECTURE.md, mesh/ robustness policy), is that touching point, judged on the arcs'
+  // own distance rather than on R's value.
+  {
+    std::vector<double> crit;
+    proots(pderiv(R, deg), deg - 1, lo, hi, crit);
+    std::sort(crit.begin(), crit.end());
+    const size_t roots = xs0.size();
+    for (size_t k = 0; k < crit.size(); ++k) {
+      const double x = crit[k], xl = k ? crit[k - 1] : lo - slack, xr = k + 1 < crit.size() ? crit[k + 1] : hi + slack;
+      bool root_near = false;
+      for (size_t i = 0; i < roots; ++i) root_near = root_near || (xs0[i] >= xl && xs0[i] <= xr);
+      if (!root_near && x > lo && x < hi && std::abs(gap(x)) <= 1e-7 * L) xs0.push_back(x);
+    }
+    std::sort(xs0.begin(), xs0.end());
+  }
   // Roots closer than the tangency tolerance are one double root (a tangency), as in seg_arc.
   const double tol_x = 3e-7 * (L + (hi - lo));
   for (size_t i = 0; i < xs0.size();) {
@@ -717,7 +739,6 @@ void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
   // the unsplit pieces ran across the edge — "edge ends lie in different faces" on office-1.)
   // A root without a change of sign is a touching point, kept when the arcs meet there to 1e-6
   // of their length, or a root of other branches.
-  auto gap = [&](double x) { return c1.y_at_x(x) - c2.y_at_x(x); };
   auto sgn = [](double v) { return (v > 0) - (v < 0); };
   const int n = int(xs.size());
   for (int k = 0; k < n; ++k) {

@@ -24,6 +24,20 @@ bool within_each_other(const Curve& a, const Curve& b, double r) {
     if (a.distance(b.point_at(i / 8.0), nullptr) > r || b.distance(a.point_at(i / 8.0), nullptr) > r) return false;
   return true;
 }
+// Whether curve `on` (an edge ending at v) stays within r of `other` from the touching point X to
+// v, judged at 8 points of `on` between their x (or parameters, for segments). Where two conics
+// nearly coincide (two circles 1e-5 apart) they stay within 1e-13 of each other over a stretch
+// ~1e-6 long around their tangency, and the touching point computed from different arcs of the
+// same two conics moves along it by more than the near-tangent radius (found by fuzz_mesh): a
+// touching point whose stretch to a vertex is one curve at the snap distance is that vertex.
+bool coincide_towards(const Curve& on, const Curve& other, const Vec2& X, const Vec2& v, double r) {
+  double u0 = 0, u1 = 0;
+  on.distance(X, &u0);
+  on.distance(v, &u1);
+  for (int i = 1; i <= 8; ++i)
+    if (!(other.distance(on.point_at(u0 + (u1 - u0) * i / 8.0), nullptr) <= r)) return false;
+  return true;
+}
 double signed_area(const std::vector<Vec2>& p) {
   double a = 0;
   for (size_t i = 0; i < p.size(); ++i) a += cross2(p[i], p[(i + 1) % p.size()]);
@@ -986,6 +1000,12 @@ std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c)
         int endv = -1;
         for (int h : {2 * e, 2 * e + 1})
           if ((verts_[hes_[h].origin].p - X).norm() <= r) endv = hes_[h].origin;
+        for (int h : {2 * e, 2 * e + 1}) {  // a touching stretch running into an end of e
+          const Vec2& w = verts_[hes_[h].origin].p;
+          if (endv < 0 && hit.tangent && (w - X).norm() <= opt_.join_relative * box_.diagonal() &&
+              coincide_towards(ec, pc.curve, X, w, eps_))
+            endv = hes_[h].origin;
+        }
         if (endv >= 0) {
           bool have = false;
           for (const CurveEvent& x : ev) have = have || x.v == endv;
@@ -1556,6 +1576,16 @@ std::string ReceiverMesh::validate_in(const ValidationScope& scope) const {
           if ((verts_[hes_[h].origin].p - hit.p).norm() <= r) at_shared = true;
         for (int h : {2 * e2, 2 * e2 + 1})
           if ((verts_[hes_[h].origin].p - hit.p).norm() <= r) at_shared = true;
+        // A touching stretch (see coincide_towards) from the hit to a vertex both edges end at.
+        for (int h : {2 * e, 2 * e + 1}) {
+          const int v = hes_[h].origin;
+          const Vec2& w = verts_[v].p;
+          if (!at_shared && hit.tangent && (v == hes_[2 * e2].origin || v == hes_[2 * e2 + 1].origin) &&
+              (w - hit.p).norm() <= opt_.join_relative * box_.diagonal() &&
+              coincide_towards(c, edges_[e2].curve, hit.p, w, eps_) &&
+              coincide_towards(edges_[e2].curve, c, hit.p, w, eps_))
+            at_shared = true;
+        }
         if (!at_shared) {
           err << "edges " << e << " and " << e2 << " cross at (" << hit.p.transpose() << ")";
           return err.str();
