@@ -186,27 +186,61 @@ void cast_wedges(const MeshingInputs& in, EmitterContext& c) {
   c.t_cast = since(t);
 }
 
+// One segment to insert into a receiver's mesh, in the order that receiver gets them.
+struct PendingSegment {
+  Vec3 a, b;
+  Generator g;
+};
+
+// Inserts each receiver's segments in their order, the receivers in parallel: a mesh depends
+// only on the sequence of its own insertions (and its last-inserted-edge hint), so the meshes do
+// not depend on the thread count or the schedule. `pending` is indexed by receiver record.
+// Returns the insertions made (segments longer than the mesh's snap tolerance) and the faces
+// they crossed.
+std::pair<long, long> insert_per_receiver(Receivers& recs, const std::vector<std::vector<PendingSegment>>& pending) {
+  std::vector<size_t> order;  // the receivers with work, the busiest first (balance only)
+  for (size_t r = 0; r < pending.size(); ++r)
+    if (!pending[r].empty()) order.push_back(r);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t x, size_t y) { return pending[x].size() > pending[y].size(); });
+  std::vector<std::pair<long, long>> made(order.size(), {0, 0});
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, order.size(), 1),
+      [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t i = range.begin(); i < range.end(); ++i) {
+          ReceiverMesh& m = *recs.records[order[i]].mesh;
+          for (const PendingSegment& s : pending[order[i]]) {
+            const Vec2 a2 = m.frame().to_2d(s.a), b2 = m.frame().to_2d(s.b);
+            if ((b2 - a2).norm() <= m.snap_tolerance()) continue;
+            const InsertResult r = m.insert(Curve::segment(a2, b2), s.g, m.last_hint());
+            ++made[i].first;
+            made[i].second += r.faces_crossed;
+          }
+        }
+      },
+      tbb::simple_partitioner());
+  std::pair<long, long> sum{0, 0};
+  for (const auto& [n, f] : made) sum.first += n, sum.second += f;
+  return sum;
+}
+
 // Stage 3, insert: D0 lines first, then the emitter plane's traces, then the events in wedge
-// order, each with the receiver's last-inserted-edge hint (§3.1). Sequential per emitter (the
-// receivers of one emitter are its own), so the mesh does not depend on the thread count.
+// order, each with the receiver's last-inserted-edge hint (§3.1). Each receiver gets its own
+// segments in that order; the receivers are filled in parallel (insert_per_receiver).
 void insert_events(const MeshingInputs& in, Receivers& recs, EmitterContext& c) {
   const auto t = Clock::now();
   const Emitter& em = in.scene.emitters[c.k];
-  auto insert = [&](PolygonId p, const Vec3& a, const Vec3& b, const Generator& g) {
-    ReceiverMesh* m = recs.mesh(c.k, p);
-    if (!m) return;
-    const Vec2 a2 = m->frame().to_2d(a), b2 = m->frame().to_2d(b);
-    if ((b2 - a2).norm() <= m->snap_tolerance()) return;
-    const InsertResult r = m->insert(Curve::segment(a2, b2), g, m->last_hint());
-    ++c.insertions;
-    c.faces_crossed += r.faces_crossed;
+  std::vector<std::vector<PendingSegment>> pending(recs.records.size());
+  auto add = [&](PolygonId p, const Vec3& a, const Vec3& b, const Generator& g) {
+    const int ri = recs.index[size_t(c.k) * recs.n_polygons + size_t(p)];
+    if (ri >= 0) pending[size_t(ri)].push_back({a, b, g});
   };
   for (const ContactSegment& cs : in.contacts) {
     Generator g;
     g.type = SurfaceType::D0Contact;
     g.emitter = c.k;
     g.ids = {cs.edge, -1, -1};
-    insert(cs.receiver, cs.a, cs.b, g);
+    add(cs.receiver, cs.a, cs.b, g);
   }
   // The emitter's plane where it cuts a receiver: the emitter lights its front side only, so
   // beyond the trace it is seen from behind and gives nothing (the explicit backprojection is
@@ -218,10 +252,13 @@ void insert_events(const MeshingInputs& in, Receivers& recs, EmitterContext& c) 
     g.emitter = c.k;
     g.ids = {c.k, -1, -1};
     for (const auto& [a, b] : plane_trace_on_polygon(in.scene, rec.polygon, em.normal, em.offset, 1e-9 * in.scale))
-      insert(rec.polygon, a, b, g);
+      add(rec.polygon, a, b, g);
   }
   for (size_t i = 0; i < c.wedges.size(); ++i)
-    for (const EventSegment& ev : c.events[i]) insert(ev.receiver, ev.a, ev.b, c.wedges[i].generator);
+    for (const EventSegment& ev : c.events[i]) add(ev.receiver, ev.a, ev.b, c.wedges[i].generator);
+  const auto [made, crossed] = insert_per_receiver(recs, pending);
+  c.insertions += made;
+  c.faces_crossed += crossed;
   c.t_insert = since(t);
 }
 
@@ -259,7 +296,8 @@ void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext&
                              int(c.wedges.size() + surfaces.size() + planes.size()), &c.eee);
     planes.insert(planes.end(), parallel.begin(), parallel.end());
   }
-  // Cast in parallel, inserted in wedge order (the mesh does not depend on the schedule).
+  // Cast in parallel, inserted in wedge order per receiver (the mesh does not depend on the
+  // schedule).
   std::vector<std::vector<EventSegment>> cast(planes.size());
   struct Local {
     CastScratch scratch;
@@ -270,17 +308,13 @@ void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext&
     Local& l = locals.local();
     for (size_t i = r.begin(); i < r.end(); ++i) in.caster.cast(planes[i], l.scratch, l.counters, cast[i]);
   });
-  for (size_t i = 0; i < planes.size(); ++i) {
-    const Wedge& w = planes[i];
+  std::vector<std::vector<PendingSegment>> pending(recs.records.size());
+  for (size_t i = 0; i < planes.size(); ++i)
     for (const EventSegment& ev : cast[i]) {
-      ReceiverMesh* m = recs.mesh(c.k, ev.receiver);
-      if (!m) continue;
-      const Vec2 a2 = m->frame().to_2d(ev.a), b2 = m->frame().to_2d(ev.b);
-      if ((b2 - a2).norm() <= m->snap_tolerance()) continue;
-      m->insert(Curve::segment(a2, b2), w.generator, m->last_hint());
-      ++c.eee.eeee_segments;
+      const int ri = recs.index[size_t(c.k) * recs.n_polygons + size_t(ev.receiver)];
+      if (ri >= 0) pending[size_t(ri)].push_back({ev.a, ev.b, planes[i].generator});
     }
-  }
+  c.eee.eeee_segments += insert_per_receiver(recs, pending).first;
 }
 
 // Stage 4, statistics: the paper's Table 1 columns (and Table 2's EV columns) summed over the

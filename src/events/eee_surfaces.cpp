@@ -590,7 +590,6 @@ std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneA
 
 void insert_eee_surfaces(const Scene& scene, const EeeCaster& caster, const std::vector<EeeSurface>& surfaces,
                          const std::function<ReceiverMesh*(PolygonId)>& receiver, EeeCounts& counts) {
-  (void)scene;
   auto t = Clock::now();
   std::vector<std::vector<EeeEvent>> events(surfaces.size());
   struct Local {
@@ -608,42 +607,72 @@ void insert_eee_surfaces(const Scene& scene, const EeeCaster& caster, const std:
   }
   counts.time_cast_s += since(t);
   t = Clock::now();
-  for (size_t i = 0; i < surfaces.size(); ++i) {
-    const EeeSurface& S = surfaces[i];
-    for (const EeeEvent& ev : events[i]) {
-      (S.emitter_edge() ? counts.eeee_segments : counts.eee_segments) += 1;
-      ReceiverMesh* mesh = receiver(ev.receiver);
-      if (!mesh) continue;
-      const ReceiverFrame& f = mesh->frame();
-      const Conic q = S.quadric.trace(f);
-      Box2 box;
-      for (const Vec2& p : mesh->outline()) box.extend(p);
-      box = box.inflated(0.01 * box.diagonal());
-      const Vec2 a = f.to_2d(ev.a), b = f.to_2d(ev.b), mid = f.to_2d(ev.mid);
-      if ((b - a).norm() <= mesh->snap_tolerance()) continue;
-      const std::vector<Curve> arcs = conic_arc_between(q, a, b, mid, box.lo, box.hi);
-      if (arcs.empty()) {
-        ++counts.dropped;
-        continue;
+  // Each receiver gets its pieces in surface order; the receivers are filled in parallel (a mesh
+  // depends only on the sequence of its own insertions, so not on the schedule).
+  struct Receiving {
+    ReceiverMesh* mesh;
+    std::vector<std::pair<size_t, size_t>> pieces;  // (surface, event)
+    long arcs = 0, dropped = 0;
+  };
+  std::vector<Receiving> receiving;
+  std::vector<int> slot(scene.polygons.size(), -1);
+  for (size_t i = 0; i < surfaces.size(); ++i)
+    for (size_t j = 0; j < events[i].size(); ++j) {
+      const EeeEvent& ev = events[i][j];
+      (surfaces[i].emitter_edge() ? counts.eeee_segments : counts.eee_segments) += 1;
+      int& r = slot[size_t(ev.receiver)];
+      if (r < 0) {
+        ReceiverMesh* mesh = receiver(ev.receiver);
+        if (!mesh) continue;
+        r = int(receiving.size());
+        receiving.push_back({mesh, {}});
       }
-      // An E_eEE piece at its emitter vertex (t = 0 or 1) starts at the vertex tagged with both
-      // EV wedges there (§3.3.1), the same point however its two constructions round.
-      auto joined = [&](double tt, const Vec2& p) {
-        if (!S.emitter_edge() || !(tt == 0.0 || tt == 1.0)) return VertexHandle();
-        const auto& tags = S.end_tags[tt == 0.0 ? 0 : 1];
-        if (tags[0] < 0) return VertexHandle();
-        return mesh->find_vertex_with_tags({tags[0], tags[1]}, p, 1e3 * mesh->snap_tolerance());
-      };
-      const VertexHandle js = joined(ev.t0, a), jt = joined(ev.t1, b);
-      for (size_t j = 0; j < arcs.size(); ++j) {
-        InsertHint h = mesh->last_hint();
-        if (j == 0) h.join_source = js;
-        if (j + 1 == arcs.size()) h.join_target = jt;
-        mesh->insert(arcs[j], S.generator, h);
-        ++counts.arcs;
-      }
+      receiving[size_t(r)].pieces.push_back({i, j});
     }
-  }
+  std::stable_sort(receiving.begin(), receiving.end(),  // the busiest first (balance only)
+                   [](const Receiving& x, const Receiving& y) { return x.pieces.size() > y.pieces.size(); });
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, receiving.size(), 1),
+      [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t ri = range.begin(); ri < range.end(); ++ri) {
+          Receiving& R = receiving[ri];
+          ReceiverMesh* mesh = R.mesh;
+          const ReceiverFrame& f = mesh->frame();
+          Box2 box;
+          for (const Vec2& p : mesh->outline()) box.extend(p);
+          box = box.inflated(0.01 * box.diagonal());
+          for (const auto& [i, j] : R.pieces) {
+            const EeeSurface& S = surfaces[i];
+            const EeeEvent& ev = events[i][j];
+            const Conic q = S.quadric.trace(f);
+            const Vec2 a = f.to_2d(ev.a), b = f.to_2d(ev.b), mid = f.to_2d(ev.mid);
+            if ((b - a).norm() <= mesh->snap_tolerance()) continue;
+            const std::vector<Curve> arcs = conic_arc_between(q, a, b, mid, box.lo, box.hi);
+            if (arcs.empty()) {
+              ++R.dropped;
+              continue;
+            }
+            // An E_eEE piece at its emitter vertex (t = 0 or 1) starts at the vertex tagged with
+            // both EV wedges there (§3.3.1), the same point however its two constructions round.
+            auto joined = [&](double tt, const Vec2& p) {
+              if (!S.emitter_edge() || !(tt == 0.0 || tt == 1.0)) return VertexHandle();
+              const auto& tags = S.end_tags[tt == 0.0 ? 0 : 1];
+              if (tags[0] < 0) return VertexHandle();
+              return mesh->find_vertex_with_tags({tags[0], tags[1]}, p, 1e3 * mesh->snap_tolerance());
+            };
+            const VertexHandle js = joined(ev.t0, a), jt = joined(ev.t1, b);
+            for (size_t k = 0; k < arcs.size(); ++k) {
+              InsertHint h = mesh->last_hint();
+              if (k == 0) h.join_source = js;
+              if (k + 1 == arcs.size()) h.join_target = jt;
+              mesh->insert(arcs[k], S.generator, h);
+              ++R.arcs;
+            }
+          }
+        }
+      },
+      tbb::simple_partitioner());
+  for (const Receiving& R : receiving) counts.arcs += R.arcs, counts.dropped += R.dropped;
   counts.time_insert_s += since(t);
 }
 

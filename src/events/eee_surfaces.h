@@ -99,8 +99,9 @@ std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* gri
 std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
                                                 EmitterId k, int first_surface_id, EeeCounts* counts);
 
-// Casts the surfaces (in parallel) and inserts their visible pieces, in surface order, into the
-// meshes `receiver(polygon)` returns (null: not a receiver of this emitter), as conic arcs; an
+// Casts the surfaces (in parallel) and inserts their visible pieces, in surface order on each
+// receiver (the receivers in parallel), into the meshes `receiver(polygon)` returns (null: not a
+// receiver of this emitter), as conic arcs; an
 // E_eEE piece starting or ending at its emitter vertex joins the vertex tagged by both EV wedges.
 void insert_eee_surfaces(const Scene& scene, const EeeCaster& caster, const std::vector<EeeSurface>& surfaces,
                          const std::function<ReceiverMesh*(PolygonId)>& receiver, EeeCounts& counts);
