@@ -182,30 +182,58 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     for (const auto& h : em_holes) boundary_breaks(Q, h, tlo, thi, fixed_breaks);
   }
   std::sort(fixed_breaks.begin(), fixed_breaks.end());
+  // Where the rulings are events at all (`live`: the elementary intervals of the fixed breaks
+  // whose middle ruling passes, merged). Only rulings there can make a receiver, so only the
+  // polygons they meet can change a run of the sweep: a polygon met elsewhere only adds breaks
+  // where the receiver is -1 on both sides. An edge reaching the emitter plane makes the height
+  // condition change between fixed breaks: then every valid ruling is searched.
+  std::vector<ParamInterval> live;
   {
-    bool any = false;
+    bool crossing = false;
+    for (EdgeId e : S.edges)
+      if (e >= 0)
+        crossing |=
+            !(height(scene_.vertices[scene_.edges[e].v0]) > eps && height(scene_.vertices[scene_.edges[e].v1]) > eps);
     Vec3 q, d, o;
     double far;
-    for (size_t i = 0; i + 1 < fixed_breaks.size() && !any; ++i)
-      if (fixed_breaks[i + 1] - fixed_breaks[i] > 1e-13)
-        any = ruling_ok(0.5 * (fixed_breaks[i] + fixed_breaks[i + 1]), q, d, o, far);
-    if (!any) return;
+    bool open = false;
+    for (size_t i = 0; i + 1 < fixed_breaks.size(); ++i) {
+      const double a = fixed_breaks[i], b = fixed_breaks[i + 1];
+      if (!(b - a > 1e-13)) continue;
+      if (ruling_ok(0.5 * (a + b), q, d, o, far)) {
+        if (open)
+          live.back().hi = b;
+        else
+          live.push_back({a, b}), open = true;
+      } else {
+        open = false;
+      }
+    }
+    if (live.empty()) return;
+    if (crossing) live = valid;
   }
 
-  // 1. Candidate polygons: the grid's polygons around the rulings from the emitter to where they
-  // leave the scene box, sampled along t in chunks (each chunk's box padded by its chord).
+  // 1. Candidate polygons: the grid's polygons around the live rulings from the emitter to where
+  // they leave the scene box, sampled along t in chunks (each chunk's box padded by its chord).
   s.candidates.clear();
   s.chunks.clear();
   if (grid_) {
     if (s.stamp.size() != grid_->polygon_count()) s.stamp.assign(grid_->polygon_count(), 0), s.query = 0;
     bool first = true;
-    for (const ParamInterval& iv : valid) {
-      constexpr int kSamples = 16;
+    for (const ParamInterval& iv : live) {
+      // 16 chunks over each valid interval: a live interval in it gets chunks no longer.
+      const ParamInterval* in = &valid.front();
+      for (const ParamInterval& v : valid)
+        if (v.lo <= iv.lo && iv.hi <= v.hi) in = &v;
+      const int samples = std::clamp(int(std::ceil(16 * (iv.hi - iv.lo) / (in->hi - in->lo))), 1, 16);
       Vec3 prev_a, prev_b;
       bool have_prev = false;
-      for (int i = 0; i <= kSamples; ++i) {
-        const double t = iv.lo + (iv.hi - iv.lo) * double(i) / kSamples;
+      for (int i = 0; i <= samples; ++i) {
+        double t = iv.lo + (iv.hi - iv.lo) * double(i) / samples;
         Vec3 q, d;
+        // A live interval may end at a ruling parallel to the emitter plane: its chunk starts
+        // just inside.
+        if (!ruling_at(t, q, d) && (i == 0 || i == samples)) t += (i == 0 ? 1e-7 : -1e-7) * (iv.hi - iv.lo);
         if (!ruling_at(t, q, d)) {
           have_prev = false;
           continue;
