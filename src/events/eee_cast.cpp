@@ -217,6 +217,11 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   // they leave the scene box, sampled along t in chunks (each chunk's box padded by its chord).
   s.candidates.clear();
   s.chunks.clear();
+  struct Slab {
+    Vec3 centre, normal;
+    double half_width = 0;
+  };
+  std::vector<Slab> slabs;  // per chunk
   if (grid_) {
     if (s.stamp.size() != grid_->polygon_count()) s.stamp.assign(grid_->polygon_count(), 0), s.query = 0;
     bool first = true;
@@ -257,17 +262,42 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
           first = false;
           s.candidates.insert(s.candidates.end(), s.more.begin(), s.more.end());
           s.chunks.push_back(bx);
+          // The chunk is a thin sliver between two rulings: the slab around the plane of its
+          // mean ruling and mean step, as thick as its corners reach from it, padded alike.
+          Slab sl;
+          sl.centre = 0.25 * (a + b + prev_a + prev_b);
+          sl.normal = ((b - a) + (prev_b - prev_a)).cross((a - prev_a) + (b - prev_b));
+          const double nn = sl.normal.norm();
+          if (nn > 0 && std::isfinite(nn)) {
+            sl.normal /= nn;
+            for (const Vec3& p : {a, b, prev_a, prev_b})
+              sl.half_width = std::max(sl.half_width, std::abs(sl.normal.dot(p - sl.centre)));
+            sl.half_width += pad;
+          } else {
+            sl.normal = Vec3::Zero();  // no plane: the box alone
+          }
+          slabs.push_back(sl);
         }
         prev_a = a, prev_b = b, have_prev = true;
       }
     }
-    // The grid lists whole voxels: keep the polygons whose own box meets a chunk's box (a
-    // polygon a ruling hits in front of the emitter is within the chunk boxes).
+    // The grid lists whole voxels: keep the polygons whose own box meets a chunk's box and that
+    // reach into its slab (a polygon a ruling hits in front of the emitter is within them).
     auto meets_a_chunk = [&](PolygonId pid) {
+      const Polygon& poly = scene_.polygons[pid];
       Bounds3 pb;
-      for (VertexId v : scene_.polygons[pid].vertices) pb.extend(scene_.vertices[v]);
-      for (const Bounds3& c : s.chunks)
-        if ((pb.lo.array() <= c.hi.array()).all() && (c.lo.array() <= pb.hi.array()).all()) return true;
+      for (VertexId v : poly.vertices) pb.extend(scene_.vertices[v]);
+      for (size_t c = 0; c < s.chunks.size(); ++c) {
+        const Bounds3& cb = s.chunks[c];
+        if (!((pb.lo.array() <= cb.hi.array()).all() && (cb.lo.array() <= pb.hi.array()).all())) continue;
+        const Slab& sl = slabs[c];
+        double lo = INFINITY, hi = -INFINITY;
+        for (VertexId v : poly.vertices) {
+          const double h = sl.normal.dot(scene_.vertices[v] - sl.centre);
+          lo = std::min(lo, h), hi = std::max(hi, h);
+        }
+        if (lo <= sl.half_width && hi >= -sl.half_width) return true;
+      }
       return false;
     };
     s.candidates.erase(
