@@ -469,39 +469,32 @@ std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* gri
   auto height = [&](const Vec3& x) { return em.normal.dot(x) - em.offset; };
   std::vector<char> shadow(scene.edges.size(), 0);
   for (EdgeId e = 0; e < EdgeId(scene.edges.size()); ++e) shadow[e] = shadow_edge(scene, k, e, eps);
-  std::vector<uint32_t> stamp;
-  uint32_t query = 0;
-  std::vector<PolygonId> polygons;
-  std::vector<EdgeId> edges;
-  std::vector<Wedge> out;
-  long planes = 0;
-  for (const Wedge& w : wedges) {
+  // Each wedge's plane is examined on its own (in parallel); the wedges found are numbered in
+  // the order of the wedges, as one sequential pass would.
+  struct Local {
+    std::vector<uint32_t> stamp;
+    uint32_t query = 0;
+    std::vector<PolygonId> polygons;
+    std::vector<EdgeId> edges;
+  };
+  tbb::enumerable_thread_specific<Local> locals;
+  std::vector<std::vector<Wedge>> found(wedges.size());
+  std::vector<char> plane(wedges.size(), 0);
+  auto examine = [&](const Wedge& w, Local& L, std::vector<Wedge>& here) {
     // The wedge (s, e) whose plane holds the emitter edge E starting at s: E parallel to e.
-    if (w.generator.type != SurfaceType::EmitterVertexEdge) continue;
+    if (w.generator.type != SurfaceType::EmitterVertexEdge) return false;
     const int E = w.generator.ids[0];
     const EdgeId e = w.generator.ids[1];
     const Vec3 ea = em.vertices[E], eb = em.vertices[em.next(E)];
     const Vec3 de = eb - ea, db = w.blk_b - w.blk_a;
-    if (de.cross(db).norm() > 1e-9 * de.norm() * db.norm() || std::abs(w.normal.dot(eb) - w.offset) > eps) continue;
-    ++planes;
+    if (de.cross(db).norm() > 1e-9 * de.norm() * db.norm() || std::abs(w.normal.dot(eb) - w.offset) > eps) return false;
     // The lines from E through e sweep the strip between them and, beyond e, a fan to the
     // scene's bounds: the polygons near it.
     Bounds3 box;
     for (const Vec3& x : {ea, eb, w.blk_a, w.blk_b}) box.extend(x);
     for (const Vec3& g : {ea, eb})
       for (const Vec3& b : {w.blk_a, w.blk_b}) box.extend(b + (b - g).normalized() * (4 * scale));
-    polygons.clear();
-    if (grid) {
-      if (stamp.size() != grid->polygon_count()) stamp.assign(grid->polygon_count(), 0), query = 0;
-      grid->polygons_in_box(box, stamp, query, polygons);
-    } else {
-      for (PolygonId p = 0; p < PolygonId(scene.polygons.size()); ++p) polygons.push_back(p);
-    }
-    edges.clear();
-    for (PolygonId p : polygons)
-      for (EdgeId x : scene.polygons[p].edges) edges.push_back(x);
-    std::sort(edges.begin(), edges.end());
-    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    edges_of_polygons_in_box(scene, grid, box, L.stamp, L.query, L.polygons, L.edges);
     // The rays from E(t) through a point y meet e's segment for t between the lines from y
     // through e's ends (E's line parametrized by t, 0 at ea, 1 at eb).
     auto t_on_E = [&](const Vec3& y, const Vec3& q) {
@@ -509,7 +502,7 @@ std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* gri
       const double den = de.cross(r).dot(n);
       return den == 0 ? std::numeric_limits<double>::quiet_NaN() : (y - ea).cross(r).dot(n) / den;
     };
-    for (EdgeId x : edges) {
+    for (EdgeId x : L.edges) {
       if (x == e || !shadow[x]) continue;
       const Vec3 xa = scene.vertices[scene.edges[x].v0], xb = scene.vertices[scene.edges[x].v1];
       const double ha = w.normal.dot(xa) - w.offset, hb = w.normal.dot(xb) - w.offset;
@@ -524,14 +517,27 @@ std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* gri
       j.generator.type = SurfaceType::EeEE;
       j.generator.emitter = k;
       j.generator.ids = {E, e, x};
-      j.generator.surface = first_surface_id + int(out.size());
       j.gen_a = ea + lo * de, j.gen_b = ea + hi * de;
       j.blk_a = j.blk_b = y;
       j.far_edge = true;
       j.far_a = w.blk_a, j.far_b = w.blk_b;
       j.normal = w.normal, j.offset = w.offset;
       j.emitter_side = w.emitter_side;
-      out.push_back(j);
+      here.push_back(j);
+    }
+    return true;
+  };
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, wedges.size(), 8), [&](const tbb::blocked_range<size_t>& r) {
+    Local& L = locals.local();
+    for (size_t i = r.begin(); i < r.end(); ++i) plane[i] = examine(wedges[i], L, found[i]);
+  });
+  std::vector<Wedge> out;
+  long planes = 0;
+  for (size_t i = 0; i < wedges.size(); ++i) {
+    planes += plane[i];
+    for (Wedge& j : found[i]) {
+      j.generator.surface = first_surface_id + int(out.size());
+      out.push_back(std::move(j));
     }
   }
   if (counts) {
