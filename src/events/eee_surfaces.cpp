@@ -350,15 +350,17 @@ std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency
         for (EdgeId x : ex) found.push_back({-1, std::min(e, x), std::max(e, x)});
       },
       /*coplanar=*/true);
-  std::vector<Wedge> out;
-  long pairs = 0;
-  for (const auto& key : keys) {
+  // Each pair is examined on its own (in parallel); the wedges found are numbered in the order
+  // of the pairs, as one sequential pass would.
+  std::vector<std::vector<Wedge>> found(keys.size());
+  std::vector<char> paired(keys.size(), 0);  // the plane of the pair cuts the emitter
+  auto examine = [&](const std::array<int, 3>& key, std::vector<Wedge>& here) {
     const EdgeId e1 = key[1], e2 = key[2];
     Segment3 s1 = segment_of(scene, e1), s2 = segment_of(scene, e2);
     const Vec3 d1 = s1.b - s1.a, d2 = s2.b - s2.a;
     Vec3 n = d1.cross(d2);
     if (n.norm() <= 1e-9 * d1.norm() * d2.norm()) n = d1.cross(s2.a - s1.a);
-    if (!(n.norm() > 0)) continue;
+    if (!(n.norm() > 0)) return false;
     n.normalize();
     const double d = n.dot(s1.a);
     // A polygon at either edge lying in the plane: a face seen edge-on, whose fans
@@ -367,7 +369,7 @@ std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency
     for (EdgeId e : {e1, e2})
       for (PolygonId f : scene.edges[e].polygons)
         face_plane |= std::abs(std::abs(scene.polygons[f].normal.dot(n)) - 1) <= 1e-9;
-    if (face_plane) continue;
+    if (face_plane) return false;
     // The parts of the edges in front of the emitter.
     auto front = [&](Segment3& sg) {
       const double ha = height(sg.a), hb = height(sg.b);
@@ -376,11 +378,11 @@ std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency
       if (hb < eps) sg.b = sg.b + (sg.a - sg.b) * ((eps - hb) / (ha - hb));
       return true;
     };
-    if (!front(s1) || !front(s2)) continue;
+    if (!front(s1) || !front(s2)) return false;
     // Up the plane, away from the emitter: every point in front of the emitter is seen from a
     // point X of the emitter plane at an angle in (-pi/2, pi/2) from it.
     Vec3 up = em.normal - em.normal.dot(n) * n;
-    if (up.norm() <= 1e-9) continue;  // the plane is the emitter's
+    if (up.norm() <= 1e-9) return false;  // the plane is the emitter's
     up.normalize();
     const Vec3 side = n.cross(up);
     std::vector<double> hs(m);
@@ -390,8 +392,7 @@ std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency
       if (std::abs(hs[i]) <= eps) hs[i] = 0;
       pos |= hs[i] >= 0, neg |= hs[i] < 0;
     }
-    if (!pos || !neg) continue;  // the plane misses the emitter
-    ++pairs;
+    if (!pos || !neg) return false;  // the plane misses the emitter
     for (int i = 0; i < m; ++i) {
       const int j = em.next(i);
       if ((hs[i] >= 0) == (hs[j] >= 0)) continue;
@@ -439,7 +440,6 @@ std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency
         w.generator.type = SurfaceType::EeEE;
         w.generator.emitter = k;
         w.generator.ids = {i, e1, e2};
-        w.generator.surface = first_surface_id + int(out.size());
         w.from_point = true;
         w.gen_a = w.gen_b = X;
         w.blk_a = hit(nearer, ta, &la), w.blk_b = hit(nearer, tb, &lb);
@@ -448,8 +448,21 @@ std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency
         w.far_a = hit(farther, ta, &la), w.far_b = hit(farther, tb, &lb);
         w.normal = n, w.offset = d;
         w.emitter_side = 0;
-        out.push_back(w);
+        here.push_back(w);
       }
+    }
+    return true;
+  };
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, keys.size(), 8), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i < r.end(); ++i) paired[i] = examine(keys[i], found[i]);
+  });
+  std::vector<Wedge> out;
+  long pairs = 0;
+  for (size_t i = 0; i < keys.size(); ++i) {
+    pairs += paired[i];
+    for (Wedge& w : found[i]) {
+      w.generator.surface = first_surface_id + int(out.size());
+      out.push_back(std::move(w));
     }
   }
   (void)adj;
