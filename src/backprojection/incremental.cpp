@@ -1349,7 +1349,9 @@ int edge_parallel_at(const Ctx& c, int v, const Line& L) {
 // neighbour): e' and L' are parallel, so the triple points of every line crossing both happen at
 // once, and on a boundary piece of one of them that the other's projection spans, lying inside
 // the region with its blocker towards the piece, the boundary switches line: each end's element
-// renamed (a|L <-> a|e).
+// renamed (a|L <-> a|e). Where the other's projection covers one end of the piece only, up to
+// the projection v' of its end vertex v, the boundary steps ("Sl+"): along it from that end to
+// v', back along v's other silhouette edge f (a chair's arm pad over its seat edge).
 bool parallel_switch(const Ctx& c, Work& w, const Line& L, int e) {
   const Emitter& em = c.scene.emitters[c.k];
   const double e_off = em.normal.dot(em.vertices[0]);
@@ -1366,6 +1368,7 @@ bool parallel_switch(const Ctx& c, Work& w, const Line& L, int e) {
   };
   const Line Le{false, e};
   int switched = 0;
+  bool step = false;
   for (size_t i = 0; i < w.el.size(); ++i) {
     if (!w.alive[i] || int(i) >= w.old_count) continue;
     const auto A = w.out_line(int(i));
@@ -1382,15 +1385,38 @@ bool parallel_switch(const Ctx& c, Work& w, const Line& L, int e) {
     const Vec3 left = em.normal.cross(d).normalized();
     if (!(left.dot(b0 - pi) > 1e-9 * size && left.dot(b1 - pi) > 1e-9 * size)) continue;  // B' inside
     const double t0 = d.dot(b0 - pi) / d.squaredNorm(), t1 = d.dot(b1 - pi) / d.squaredNorm();
-    if (!(std::min(t0, t1) <= 1e-6 && std::max(t0, t1) >= 1 - 1e-6)) continue;  // spans the piece
-    if (!(visible_side(c, B, c.qt, 0.5 * (pi + pj)) < 0)) continue;             // B's blocker over the piece
+    const double lo = std::min(t0, t1), hi = std::max(t0, t1);
+    if (!(lo <= 1e-6 && hi >= 1 - 1e-6)) {
+      // B' covers one end of the piece up to the projection v' of one of its end vertices: the
+      // boundary runs along B' from that end to v', back to A' along the other silhouette edge f
+      // at v, and on along A' (a step).
+      const bool from_x = lo <= 1e-6 && hi > 1e-6 && hi < 1 - 1e-6, to_y = hi >= 1 - 1e-6 && lo > 1e-6 && lo < 1 - 1e-6;
+      if (!from_x && !to_y) continue;
+      const VertexId v = (from_x ? (t0 > t1) : (t0 < t1)) ? be.v0 : be.v1;
+      const double tv = from_x ? hi : lo;
+      const std::vector<int> sil = silhouette_at(c, int(v), c.qt);
+      if (sil.size() != 2 || std::find(sil.begin(), sil.end(), B.id) == sil.end()) return false;
+      const Line f{false, sil[0] == B.id ? sil[1] : sil[0]};
+      if (!(visible_side(c, B, c.qt, pi + 0.5 * (from_x ? tv : 1 + tv) * d) < 0)) continue;
+      const auto corner = element_of(B, f, em), foot = element_of(f, *A, em);
+      const auto renamed = from_x ? element_of(*ai, B, em) : element_of(B, *aj, em);
+      if (!corner || !foot || !renamed || w.find(*corner) >= 0 || w.find(*foot) >= 0 || w.find(*renamed) >= 0)
+        return false;
+      const int n1 = w.add(from_x ? *corner : *foot), n2 = w.add(from_x ? *foot : *corner);
+      w.el[from_x ? i : size_t(j)] = *renamed;
+      w.link(int(i), n1), w.link(n1, n2), w.link(n2, j);
+      ++switched;
+      step = true;
+      continue;
+    }
+    if (!(visible_side(c, B, c.qt, 0.5 * (pi + pj)) < 0)) continue;  // B's blocker over the piece
     const auto ni = element_of(*ai, B, em), nj = element_of(B, *aj, em);
     if (!ni || !nj || w.find(*ni) >= 0 || w.find(*nj) >= 0) return false;
     w.el[i] = *ni, w.el[size_t(j)] = *nj;
     ++switched;
   }
   if (switched == 0) return false;
-  *c.rule += "Sl ";
+  *c.rule += step ? "Sl+ " : "Sl ";
   return true;
 }
 

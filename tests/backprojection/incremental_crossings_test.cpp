@@ -145,6 +145,34 @@ TEST(IncrementalRules, ParallelSceneEdgeSwitchesTheBoundary) {
   EXPECT_EQ(t.wrong, 0);
 }
 
+// The chairs' arm pads over their seat edges and the books on the desks (builtin:desk-chair,
+// builtin:2desks-2chairs): where a parallel edge's projection covers one end of a boundary piece
+// up to the projection of its end vertex, the boundary steps onto it ("Sl+"); where it spans the
+// piece, it switches ("Sl"). Every such crossing between faces with complete explicit lists gives
+// the other side's explicit lists. The crossings still wrong there (11 + 8: a blocker corner
+// entering an emitter edge at a corner of the region together with an E_eEE triple point, at the
+// chair hubs; handles of axis-aligned drawers) name other rules; their count may only fall.
+TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
+  long steps = 0, switches = 0;
+  for (auto [name, most_wrong] : {std::pair{"desk-chair", 5L}, std::pair{"2desks-2chairs", 19L}}) {
+    MeshingOptions o;
+    o.threads = 1;
+    const auto m = testing::mesh_it(make_builtin_scene(name), o);
+    const testing::CrossingTally t = testing::cross_every_edge(*m);
+    t.print(name);
+    for (auto& [rule, n] : t.ok_rules) {
+      steps += rule.find("Sl+ ") != std::string::npos ? n : 0;
+      switches += rule.find("Sl ") != std::string::npos ? n : 0;
+    }
+    for (auto& [kind, n] : t.by_kind)
+      EXPECT_TRUE(kind.find("WRONG") == std::string::npos || kind.find("Sl") == std::string::npos)
+          << name << ": " << kind;
+    EXPECT_LE(t.wrong, most_wrong) << name;
+  }
+  EXPECT_GT(steps, 0);
+  EXPECT_GT(switches, 0);
+}
+
 // Two boxes of different objects with their faces flush in one vertical plane through the
 // light (a drawer front flush with a desk's side): crossing that plane flips both faces at
 // once. Where one face was hidden behind the other's projection (F0), it may come out from
