@@ -529,6 +529,20 @@ bool seen_past_lines(const Ctx& c, const Vec3& target, const std::vector<Line>& 
   return false;
 }
 
+// `poly` clipped to the side of the line o + s d (in the plane of normal `nrm`) where
+// nrm · (d × (x − o)) ≥ 0: the inner side of an edge of a loop that is CCW about nrm.
+void clip_to_inner_side(std::vector<Vec3>& poly, const Vec3& nrm, const Vec3& o, const Vec3& d) {
+  auto side = [&](const Vec3& x) { return nrm.dot(d.cross(x - o)); };
+  std::vector<Vec3> out;
+  for (size_t j = 0; j < poly.size(); ++j) {
+    const Vec3 &x = poly[j], &y = poly[(j + 1) % poly.size()];
+    const double sx = side(x), sy = side(y);
+    if (sx >= 0) out.push_back(x);
+    if ((sx >= 0) != (sy >= 0)) out.push_back(x + (sx / (sx - sy)) * (y - x));
+  }
+  poly = std::move(out);
+}
+
 // A point of the new corner triangle a, b, c (on the emitter plane) to decide whether it is seen:
 // its incentre (near its shortest side, which is where the three lines met: when two of them
 // are nearly parallel the triangle is long and thin, and the strip between them is seen from
@@ -551,16 +565,7 @@ Vec3 triangle_witness(const Emitter& em, const Vec3& a, const Vec3& b, const Vec
   std::vector<Vec3> poly = ccw ? std::vector<Vec3>{a, b, c} : std::vector<Vec3>{a, c, b};
   for (int i = 0; i < n && !poly.empty(); ++i) {
     const Vec3& o = em.vertices[i];
-    const Vec3 d = em.vertices[size_t(em.next(i))] - o;
-    auto side = [&](const Vec3& x) { return em.normal.dot(d.cross(x - o)); };
-    std::vector<Vec3> out;
-    for (size_t j = 0; j < poly.size(); ++j) {
-      const Vec3 &x = poly[j], &y = poly[(j + 1) % poly.size()];
-      const double sx = side(x), sy = side(y);
-      if (sx >= 0) out.push_back(x);
-      if ((sx >= 0) != (sy >= 0)) out.push_back(x + (sx / (sx - sy)) * (y - x));
-    }
-    poly = std::move(out);
+    clip_to_inner_side(poly, em.normal, o, em.vertices[size_t(em.next(i))] - o);
   }
   if (poly.size() < 3) return centroid;
   // Area centroid of the clipped polygon (a fan from its first vertex).
@@ -1635,16 +1640,7 @@ bool new_loops_seen(const Ctx& c, const FaceBackprojection& old, const FaceBackp
       if (other > 0) return false;
       // Clip the projection to the convex loop (CCW about the emitter normal).
       for (size_t i = 0; i < n && !proj.empty(); ++i) {
-        const Vec3 &o = pts[i], d = pts[(i + 1) % n] - pts[i];
-        auto side = [&](const Vec3& x) { return em.normal.dot(d.cross(x - o)); };
-        std::vector<Vec3> out;
-        for (size_t j = 0; j < proj.size(); ++j) {
-          const Vec3 &x = proj[j], &y = proj[(j + 1) % proj.size()];
-          const double sx = side(x), sy = side(y);
-          if (sx >= 0) out.push_back(x);
-          if ((sx >= 0) != (sy >= 0)) out.push_back(x + (sx / (sx - sy)) * (y - x));
-        }
-        proj = std::move(out);
+        clip_to_inner_side(proj, em.normal, pts[i], pts[(i + 1) % n] - pts[i]);
       }
       double area = 0;
       for (size_t j = 1; j + 1 < proj.size(); ++j)

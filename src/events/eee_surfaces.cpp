@@ -246,6 +246,18 @@ std::vector<std::array<int, 3>> trace_edge_volumes(const Scene& scene, const Vox
   return keys;
 }
 
+// The wedges found per item (in parallel), concatenated in item order and numbered from
+// `first_surface_id` in that order, so the surface ids do not depend on the schedule.
+std::vector<Wedge> number_in_order(std::vector<std::vector<Wedge>>& found, int first_surface_id) {
+  std::vector<Wedge> out;
+  for (std::vector<Wedge>& f : found)
+    for (Wedge& w : f) {
+      w.generator.surface = first_surface_id + int(out.size());
+      out.push_back(std::move(w));
+    }
+  return out;
+}
+
 }  // namespace
 
 std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid, EmitterId k,
@@ -456,15 +468,9 @@ std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency
   tbb::parallel_for(tbb::blocked_range<size_t>(0, keys.size(), 8), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i < r.end(); ++i) paired[i] = examine(keys[i], found[i]);
   });
-  std::vector<Wedge> out;
   long pairs = 0;
-  for (size_t i = 0; i < keys.size(); ++i) {
-    pairs += paired[i];
-    for (Wedge& w : found[i]) {
-      w.generator.surface = first_surface_id + int(out.size());
-      out.push_back(std::move(w));
-    }
-  }
+  for (char x : paired) pairs += x;
+  std::vector<Wedge> out = number_in_order(found, first_surface_id);
   (void)adj;
   if (counts) {
     counts->eeee_coplanar_pairs += pairs;
@@ -544,15 +550,9 @@ std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* gri
     Local& L = locals.local();
     for (size_t i = r.begin(); i < r.end(); ++i) plane[i] = examine(wedges[i], L, found[i]);
   });
-  std::vector<Wedge> out;
   long planes = 0;
-  for (size_t i = 0; i < wedges.size(); ++i) {
-    planes += plane[i];
-    for (Wedge& j : found[i]) {
-      j.generator.surface = first_surface_id + int(out.size());
-      out.push_back(std::move(j));
-    }
-  }
+  for (char x : plane) planes += x;
+  std::vector<Wedge> out = number_in_order(found, first_surface_id);
   if (counts) {
     counts->eeee_parallel_planes += planes;
     counts->eeee_parallel_wedges += long(out.size());
