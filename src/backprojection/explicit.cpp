@@ -102,26 +102,7 @@ void clip(std::vector<HPoint>& pts, std::vector<Label>& labels, F f, FD fd, Labe
       if (sg[a] > 0) return HPoint{sa * pb.U - sb * pa.U, sa * pb.V - sb * pa.V, sa * pb.W - sb * pa.W};
       return HPoint{sb * pa.U - sa * pb.U, sb * pa.V - sa * pb.V, sb * pa.W - sa * pb.W};
     };
-    for (size_t a = 0; a < n; ++a) {
-      const size_t b = (a + 1) % n;
-      if (sg[a] <= 0) {
-        if (sg[b] <= 0) {
-          op.push_back(pts[a]);
-          ol.push_back(labels[a]);
-        } else if (sg[a] < 0) {
-          op.push_back(pts[a]);
-          ol.push_back(labels[a]);
-          op.push_back(cross(a, b));
-          ol.push_back(cut);
-        } else {
-          op.push_back(pts[a]);
-          ol.push_back(cut);
-        }
-      } else if (sg[b] < 0) {
-        op.push_back(cross(a, b));
-        ol.push_back(labels[a]);
-      }
-    }
+    emit_clipped(pts, sg, labels, cut, cross, op, ol);
   }
   pts.swap(op);
   labels.swap(ol);

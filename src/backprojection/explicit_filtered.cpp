@@ -236,26 +236,7 @@ void clip(std::vector<HPt>& h, std::vector<ExplicitLabel>& labels, std::vector<H
       on_plane(c);  // the crossing lies on the clip plane exactly
       return c;
     };
-    for (size_t a = 0; a < n; ++a) {
-      const size_t b = (a + 1) % n;
-      if (sg[a] <= 0) {
-        if (sg[b] <= 0) {
-          op.push_back(h[a]);
-          ol.push_back(labels[a]);
-        } else if (sg[a] < 0) {
-          op.push_back(h[a]);
-          ol.push_back(labels[a]);
-          op.push_back(cross(a, b));
-          ol.push_back(cut);
-        } else {
-          op.push_back(h[a]);
-          ol.push_back(cut);
-        }
-      } else if (sg[b] < 0) {
-        op.push_back(cross(a, b));
-        ol.push_back(labels[a]);
-      }
-    }
+    emit_clipped(h, sg, labels, cut, cross, op, ol);
   }
   h.swap(op);
   labels.swap(ol);

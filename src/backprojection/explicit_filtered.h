@@ -45,6 +45,34 @@ inline bool better(const ExplicitLabel& a, const ExplicitLabel& b) {
 // not adjacent).
 BpElement element_of(const Emitter& em, const ExplicitLabel& in, const ExplicitLabel& out);
 
+// The output step of Sutherland–Hodgman with per-edge labels (labels[k] labels the edge leaving
+// vertex k), shared by the exact and the filtered clip so both label alike: given each vertex's
+// sign sg[k] of the clip function (keep <= 0), appends the kept polygon to op/ol; a new piece
+// along the clip line gets `cut`, and `cross(a, b)` makes the crossing on edge a -> b.
+template <class P, class SG, class Cross>
+void emit_clipped(const std::vector<P>& pts, const SG& sg, const std::vector<ExplicitLabel>& labels,
+                  const ExplicitLabel& cut, Cross cross, std::vector<P>& op, std::vector<ExplicitLabel>& ol) {
+  const size_t n = pts.size();
+  for (size_t a = 0; a < n; ++a) {
+    const size_t b = (a + 1) % n;
+    if (sg[a] <= 0) {
+      op.push_back(pts[a]);
+      if (sg[b] <= 0) {
+        ol.push_back(labels[a]);
+      } else if (sg[a] < 0) {
+        ol.push_back(labels[a]);
+        op.push_back(cross(a, b));
+        ol.push_back(cut);
+      } else {
+        ol.push_back(cut);
+      }
+    } else if (sg[b] < 0) {
+      op.push_back(cross(a, b));
+      ol.push_back(labels[a]);
+    }
+  }
+}
+
 // Whether scene edges a and b lie in one plane through P within tol, so that their projections
 // through P lie on one line and a vertex of the visible part between them is straight (a
 // receiver's own corner on its horizon line: the exact sign of its kink is the rounding of the
