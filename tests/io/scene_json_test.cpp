@@ -196,9 +196,9 @@ TEST(JsonScene, BadInputsGiveOneLineErrors) {
 }
 
 TEST(JsonScene, MissingAndUnreadableFiles) {
-  const std::string missing = (fs::path(::testing::TempDir()) / "no-such-scene.json").string();
+  const std::string missing = (io_test::scratch_dir() / "no-such-scene.json").string();
   EXPECT_EQ(error_of(missing), missing + ": cannot open: no such file");
-  const fs::path dir = fs::path(::testing::TempDir()) / "penumbra_json_test" / "adir.json";
+  const fs::path dir = io_test::scratch_dir() / "penumbra_json_test" / "adir.json";
   fs::create_directories(dir);
   EXPECT_EQ(error_of(dir.string()), dir.string() + ": cannot read: is a directory");
   if (::geteuid() == 0) GTEST_SKIP() << "running as root: a file without read permission is still readable";

@@ -162,7 +162,7 @@ TEST(ObjScene, BadInputsGiveOneLineErrorsWithLineNumbers) {
     EXPECT_NE(m.find(c.message), std::string::npos) << c.name << ": " << m;
     EXPECT_EQ(m.find('\n'), std::string::npos) << c.name << ": " << m;
   }
-  const std::string missing = (fs::path(::testing::TempDir()) / "no-such.obj").string();
+  const std::string missing = (io_test::scratch_dir() / "no-such.obj").string();
   EXPECT_EQ(error_of(missing), missing + ": cannot open: no such file");
 }
 

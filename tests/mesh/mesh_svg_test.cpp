@@ -2,6 +2,8 @@
 // generator type, filled faces for classified faces, y axis pointing up.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
 
 #include "io/output_file.h"
@@ -41,7 +43,7 @@ TEST(MeshSvg, EdgesColouredByGeneratorFacesByClass) {
   EXPECT_EQ(count(svg, "stroke=\"#e7298a\" stroke-width"), 2u);  // two x-monotone arcs
   EXPECT_EQ(count(svg, "<path fill-rule"), 2u);                  // two classified faces
   EXPECT_NE(svg.find(svg_colour(FaceClass::Umbra)), std::string::npos);
-  const std::string path = ::testing::TempDir() + "/mesh_svg_test.svg";
+  const std::string path = ::testing::TempDir() + "/mesh_svg_test-" + std::to_string(::getpid()) + ".svg";
   write_output_text(path, svg);
   std::ifstream f(path);
   const std::string back((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
