@@ -289,7 +289,15 @@ bool WedgeCaster::collect_pieces(const Wedge& w, int on_side, CastScratch& s) co
         if (!clip_segment(a, b, Vec2(0, 0), sgn * A2, o)) return;
         if (!clip_segment(a, b, Vec2(0, 0), sgn * B2, -o)) return;
         if ((b - a).norm() <= tol) return;
-        const double ta = rf.ray_of(a), tb = rf.ray_of(b);
+        double ta = rf.ray_of(a), tb = rf.ray_of(b);
+        // A cut ending at the blocker vertex (v resting on another object's edge: a chair leg
+        // on its hub's side) runs along one ray, the ray of its other end; ray_of at the
+        // centre is 0 / 0, and its rounding spread the cut as a contact over rays that pass
+        // v freely. The object's other cuts still decide the rays it hides.
+        if (!rf.vgen) {
+          if (a.norm() <= tol) ta = tb;
+          if (b.norm() <= tol) tb = ta;
+        }
         if (!std::isfinite(ta) || !std::isfinite(tb)) return;
         s.pieces.push_back({pid, rf.fr.to3(a), rf.fr.to3(b), ta, tb});
       };

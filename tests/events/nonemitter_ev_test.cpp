@@ -341,6 +341,20 @@ TEST(NonEmitterEv, VertexRestingOnAnotherObjectsEdge) {
   expect_every_face_complete(testing::verify_explicit(*m));
 }
 
+// The other chair's hub and the leg whose end face lies flush on the hub's side face (p488 of
+// 2desks-2chairs), over the floor polygon beside them. The leg's bottom corner v rests on the
+// hub's bottom edge, and the plane of the light edge E1 and v cuts the hub's side face along a
+// ray of the wedge (E1, v) from v towards the light: that cut ends at v, the centre of the
+// wedge's rays, where the ray parameter is 0 / 0, and its rounding spread it as a contact over
+// the rays that pass v freely. The wedge gave no segment, and one floor face kept e980' (the
+// hub's bottom edge) over a part where the light's corner is bounded by e1045' alone (0.068
+// relative error, the only face 2desks-2chairs' explicit lists left incomplete). Oracle: the
+// explicit backprojection at points of every face.
+TEST(NonEmitterEv, CutEndingAtTheRestingVertexRunsAlongOneRay) {
+  const auto m = mesh_with(part_of_builtin("2desks-2chairs", {6}, {"chair1/chair-hub", "chair1/chair-leg-2"}), true);
+  expect_every_face_complete(testing::verify_explicit(*m));
+}
+
 // On builtin scenes with the explicit lists per face, non-emitter EV events make fewer faces
 // incomplete (the faces themselves, not the incremental propagation).
 TEST(NonEmitterEv, BuiltinScenesBecomeMoreComplete) {
