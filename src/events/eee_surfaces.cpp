@@ -59,8 +59,15 @@ bool shadow_edge(const Scene& scene, EmitterId k, EdgeId e, double eps) {
       if (std::abs(h) > std::abs(off)) off = h;
     }
   if (!(off < -eps)) return false;
-  for (const Vec3& s : em.vertices)
-    if ((f0.normal.dot(s) - f0.offset > 0) != (f1.normal.dot(s) - f1.offset > 0)) return true;
+  // The two face planes cut the emitter plane in two lines through the point where e's line
+  // meets it; vertices on opposite sectors (both faces seen from one, neither from another)
+  // put emitter points in a silhouette sector between them.
+  int pattern = -1;
+  for (const Vec3& s : em.vertices) {
+    const bool a = f0.normal.dot(s) - f0.offset > 0, b = f1.normal.dot(s) - f1.offset > 0;
+    if (a != b || (pattern >= 0 && pattern != int(a))) return true;
+    pattern = int(a);
+  }
   return false;  // all vertices see both faces alike: so does every point of the convex emitter
 }
 

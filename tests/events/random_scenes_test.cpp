@@ -123,6 +123,12 @@ TEST_P(RandomSolids, EveryFaceComplete) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RandomSolids, ::testing::Range(1, 21));
+// Seeds found incomplete beyond the first 20 (of 200 checked), kept as regression cases. 61: a
+// prism edge whose two faces are both seen from two vertices of the tilted light and both hidden
+// from the other two (a silhouette only from light points between them) was no shadow edge of
+// the EEE searches, so the E_eEE surface of it, a box edge and a light edge was never cast
+// (3 faces incomplete, 0.2 % error).
+INSTANTIATE_TEST_SUITE_P(Regressions, RandomSolids, ::testing::Values(61));
 
 }  // namespace
 }  // namespace penumbra
