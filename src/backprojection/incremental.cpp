@@ -66,10 +66,13 @@
 #include <deque>
 #include <limits>
 #include <optional>
+#include <span>
 
 #include "accel/ray_tracer.h"
 #include "backprojection/explicit.h"
 #include "backprojection/umbra_certificate.h"
+#include "events/contacts.h"
+#include "events/voxel_grid.h"
 #include "geometry/polygon.h"
 #include "geometry/predicates.h"
 #include "scene/error.h"
@@ -225,6 +228,8 @@ IncrementalUpdater::IncrementalUpdater(const Scene& scene, const SceneAdjacency&
         for (double f : {1e-3, 0.5}) probes_[k].push_back(em.vertices[i] + f * (c - em.vertices[i]));
     }
   }
+  // The meshing's T-contacts, with its tolerance (events/discontinuity_mesh.cpp).
+  resting_ = edges_under_vertices(scene, adj, VoxelGrid(scene), 1e-7 * std::max(scene.bounds().extent(), 1e-300));
 }
 
 bool IncrementalUpdater::in_resting_polygon(PolygonId p, const Vec3& q) const {
@@ -250,7 +255,15 @@ struct Ctx {
   const RayTracer* tracer;      // shadow rays deciding whether a new corner triangle is seen (may be null)
   // Faces seen edge-on that the old lists do not show (F0): checked against the result.
   std::vector<PolygonId>* absent_faces;
+  const std::vector<std::vector<EdgeId>>* resting;  // per vertex, the edges of other objects it rests on
 };
+
+// The edges of other objects whose interior holds scene vertex v (a T-contact: a chair leg's end
+// on its hub's side, a book's corner on its taller neighbour's edge).
+std::span<const EdgeId> resting_on(const Ctx& c, int v) {
+  if (v < 0 || v >= int(c.resting->size())) return {};
+  return (*c.resting)[size_t(v)];
+}
 
 // Direction of line L on the emitter plane seen from q (for ordering points along it).
 Vec3 line_direction(const Ctx& c, const Line& L, const Vec3& q) {
@@ -500,6 +513,72 @@ bool lines_independent(const Ctx& c, const Line& a, const Line& b) {
   return x.v0 != y.v0 && x.v0 != y.v1 && x.v1 != y.v0 && x.v1 != y.v1;
 }
 
+// The lines of the outline's corner at v' seen from q: v's silhouette edges, except where v rests
+// on an edge f of another object (a T-contact) with f a silhouette from q: then v' lies on f', the
+// two objects' outline has its corner between f' and the silhouette edge of v's object that
+// leaves f' on the side f's blocker does not hide, and the other silhouette edge runs behind that
+// blocker. (Points near v on an edge (v, w) project on w's side of the plane of q and f, so the
+// side of w decides.)
+std::vector<int> corner_silhouette(const Ctx& c, int v, const Vec3& q) {
+  std::vector<int> sil = silhouette_at(c, v, q);
+  if (sil.size() != 2) return sil;
+  auto other_end = [&](int e) {
+    const Edge& ed = c.scene.edges[e];
+    return c.scene.vertices[int(ed.v0) == v ? ed.v1 : ed.v0];
+  };
+  for (EdgeId f : resting_on(c, v)) {
+    const int sa = visible_side(c, Line{false, f}, q, other_end(sil[0]));
+    const int sb = visible_side(c, Line{false, f}, q, other_end(sil[1]));
+    if (sa > 0 && sb < 0) return {sil[0], f};
+    if (sb > 0 && sa < 0) return {sil[1], f};
+  }
+  return sil;
+}
+
+// The explicit lists at a T-contact vertex v resting on f: the corner a|b of v's object and the
+// crossing b|f, both at v' (b' and f' pass through v'), joined by a piece of b' that the
+// rounding of the contact leaves a few ulps long. They are the one corner a|f of the outline
+// (corner_silhouette); X -> a|b -> b|f -> Y becomes X -> a|f -> Y (and the mirror image), so
+// the update rules find the corner they look for. Positions move by that rounding only.
+bool normalize_resting(const Ctx& c, Work& w) {
+  const Emitter& m = *w.em;
+  auto common_vertex = [&](int a, int b) {
+    if (a < 0 || b < 0) return -1;
+    const Edge &x = c.scene.edges[a], &y = c.scene.edges[b];
+    if (x.v0 == y.v0 || x.v0 == y.v1) return int(x.v0);
+    if (x.v1 == y.v0 || x.v1 == y.v1) return int(x.v1);
+    return -1;
+  };
+  bool changed = false;
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i] || w.el[i].type != BpElement::Type::SceneEdgeSceneEdge) continue;
+    for (const int j : {w.nxt[i], w.prv[i]}) {
+      if (j == int(i) || w.el[j].type != BpElement::Type::SceneEdgeSceneEdge) continue;
+      const auto b = w.shared(int(i), j);
+      if (!b || b->id < 0) continue;
+      const auto li = lines_of(w.el[i], m), lj = lines_of(w.el[j], m);
+      const Line a = li[0] == *b ? li[1] : li[0], f = lj[0] == *b ? lj[1] : lj[0];
+      const int v = common_vertex(a.id, b->id);
+      const auto under = resting_on(c, v);
+      if (v < 0 || f.id < 0 || std::find(under.begin(), under.end(), f.id) == under.end()) continue;
+      const BpElement af = *element_of(a, f, m);
+      if (w.find(af) >= 0) continue;
+      const int X = j == w.nxt[i] ? w.prv[i] : w.prv[j], Y = j == w.nxt[i] ? w.nxt[j] : w.nxt[i];
+      if (X == j || Y == int(i) || X == Y) continue;
+      const int n = w.add(af);
+      if (!w.shared(X, n) || !w.shared(n, Y)) {
+        w.kill(n);
+        continue;
+      }
+      w.kill(int(i)), w.kill(j);
+      w.link(X, n), w.link(n, Y);
+      changed = true;
+      break;
+    }
+  }
+  return changed;
+}
+
 // A segment from q to target meets no polygon other than those of the lines' scene edges (the
 // ray to a new corner triangle passes between those edges, too close for single-precision
 // tracing to tell which side). Each hit is confirmed in double precision (the segment crosses
@@ -671,7 +750,11 @@ bool flip(const Ctx& c, Work& w, const Line& L1, const Line& L2, const Line& L3)
 bool vertex_corner(const Ctx& c, const Work& w, int v, const Line& L3, Line& L1, Line& L2) {
   if (v < 0 || v >= int(c.adj.vertex_edges.size())) return false;
   const auto& at_v = c.adj.vertex_edges[v];
-  auto incident = [&](int line) { return line >= 0 && std::find(at_v.begin(), at_v.end(), line) != at_v.end(); };
+  const auto under = resting_on(c, v);
+  auto incident = [&](int line) {
+    return line >= 0 && (std::find(at_v.begin(), at_v.end(), line) != at_v.end() ||
+                         std::find(under.begin(), under.end(), line) != under.end());
+  };
   std::vector<int> found;
   auto note = [&](int e) {
     if (std::find(found.begin(), found.end(), e) == found.end()) found.push_back(e);
@@ -687,7 +770,7 @@ bool vertex_corner(const Ctx& c, const Work& w, int v, const Line& L3, Line& L1,
       if (ls[s] == L3 && !ls[1 - s].emitter && incident(ls[1 - s].id)) note(ls[1 - s].id);
   }
   if (found.size() != 2) {
-    const std::vector<int> sil = silhouette_at(c, v, c.qt);
+    const std::vector<int> sil = corner_silhouette(c, v, c.qt);
     for (int e : found)
       if (std::find(sil.begin(), sil.end(), e) == sil.end()) return false;
     for (int e : sil) note(e);
@@ -1651,6 +1734,36 @@ bool new_loops_seen(const Ctx& c, const FaceBackprojection& old, const FaceBackp
   return true;
 }
 
+// Scene edges a and b meet at scene vertex v: v is an end of one and an end of, or rests on,
+// the other (a T-contact).
+bool edges_meet_at(const Ctx& c, int a, int b, int v) {
+  if (a < 0 || b < 0 || v < 0) return false;
+  auto end_of = [&](int e) { return int(c.scene.edges[e].v0) == v || int(c.scene.edges[e].v1) == v; };
+  auto on = [&](int e) {
+    const auto under = resting_on(c, v);
+    return end_of(e) || std::find(under.begin(), under.end(), e) != under.end();
+  };
+  return (end_of(a) && on(b)) || (end_of(b) && on(a));
+}
+
+// A surface of three lines two of which meet at a scene vertex v is not a quadric: it is the
+// plane of v and the third line, the EV surface of v (Fig. 8 for E_eEE (E, e1, e2) with e1, e2
+// meeting at v; Fig. 9a for EEE). Where that EV surface generates the same mesh edge, the
+// three-line generator is the same triple point again (the corner at v', corner_silhouette)
+// and is left out.
+bool repeats_an_ev_generator(const Ctx& c, const Generator& x, const std::vector<Generator>& g) {
+  if (x.type != SurfaceType::EeEE && x.type != SurfaceType::EEE) return false;
+  for (const Generator& y : g) {
+    if (x.type == SurfaceType::EeEE && y.type == SurfaceType::EmitterEdgeVertex && y.ids[0] == x.ids[0] &&
+        edges_meet_at(c, x.ids[1], x.ids[2], y.ids[1]))
+      return true;
+    if (x.type == SurfaceType::EEE && y.type == SurfaceType::NonEmitterEV && y.ids[2] < 0)
+      for (int r = 0; r < 3; ++r)
+        if (x.ids[r] == y.ids[1] && edges_meet_at(c, x.ids[(r + 1) % 3], x.ids[(r + 2) % 3], y.ids[0])) return true;
+  }
+  return false;
+}
+
 bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
   const Emitter& m = *w.em;
   switch (g.type) {
@@ -1801,14 +1914,21 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   const Emitter& m = scene_.emitters[from.emitter];
   std::string names;
   std::vector<PolygonId> absent;
-  const Ctx c{scene_, adj_, eval_, from.emitter, q_from, q_to, receiver_normal, tol_, &names, tracer_, &absent};
+  const Ctx c{scene_,          adj_, eval_,  from.emitter, q_from,  q_to,
+              receiver_normal, tol_, &names, tracer_,      &absent, &resting_};
+  {
+    const std::vector<Generator> all = g;
+    std::erase_if(g, [&](const Generator& x) { return repeats_an_ev_generator(c, x, all); });
+  }
   FaceBackprojection base = from;
   std::string prefix;
-  if (Work w = Work::of(from, m); normalize_horizon(c, w)) {
+  Work w0 = Work::of(from, m);
+  const bool on_horizon = normalize_horizon(c, w0), at_contact = normalize_resting(c, w0);
+  if (on_horizon || at_contact) {
     base = FaceBackprojection();
     base.emitter = from.emitter;
-    if (!w.extract(base)) return Result::Check;
-    prefix = "Hn ";
+    if (!w0.extract(base)) return Result::Check;
+    prefix = std::string(on_horizon ? "Hn " : "") + (at_contact ? "Tn " : "");
   }
   // A scene edge parallel to an emitter edge: all the edge's triple points at once.
   // (Where its splices do not apply, the triple points are tried one at a time below.)

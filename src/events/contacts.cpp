@@ -144,7 +144,15 @@ std::vector<ContactSegment> d0_contacts(const Scene& scene, const VoxelGrid& gri
 
 std::vector<char> vertices_resting_on_edges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid& grid,
                                             double tol) {
+  const std::vector<std::vector<EdgeId>> under = edges_under_vertices(scene, adj, grid, tol);
   std::vector<char> out(scene.vertices.size(), 0);
+  for (size_t v = 0; v < under.size(); ++v) out[v] = !under[v].empty();
+  return out;
+}
+
+std::vector<std::vector<EdgeId>> edges_under_vertices(const Scene& scene, const SceneAdjacency& adj,
+                                                      const VoxelGrid& grid, double tol) {
+  std::vector<std::vector<EdgeId>> out(scene.vertices.size());
   std::vector<uint32_t> stamp(grid.polygon_count(), 0);
   uint32_t query = 0;
   std::vector<PolygonId> near;
@@ -163,7 +171,8 @@ std::vector<char> vertices_resting_on_edges(const Scene& scene, const SceneAdjac
         const Vec3 d = c - a;
         const double t = (p - a).dot(d) / std::max(d.squaredNorm(), 1e-300);
         if (!(t > 0 && t < 1) || (p - a).norm() <= tol || (p - c).norm() <= tol) continue;
-        if ((a + t * d - p).norm() <= tol) out[v] = 1;
+        if ((a + t * d - p).norm() <= tol && std::find(out[v].begin(), out[v].end(), e) == out[v].end())
+          out[v].push_back(e);
       }
     }
   }

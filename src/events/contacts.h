@@ -40,6 +40,10 @@ std::vector<ContactSegment> interpenetration_contacts(const Scene& scene,
 // the support tests at v (NOTES §1, on v's own object) reject them. `tol` absolute.
 std::vector<char> vertices_resting_on_edges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid& grid,
                                             double tol);
+// The same contacts with the edges: per vertex, the edges of other objects whose interior holds
+// it (the incremental backprojection's corner at v', backprojection/incremental.cpp).
+std::vector<std::vector<EdgeId>> edges_under_vertices(const Scene& scene, const SceneAdjacency& adj,
+                                                      const VoxelGrid& grid, double tol);
 
 // The trace of the plane n.x = d on polygon p: the parts of the line where the two planes meet
 // that lie inside p (its outline included). Empty when the plane does not cut p by more than

@@ -13,6 +13,17 @@
 namespace penumbra {
 namespace {
 
+// An axis-aligned box [lo, hi] of its own object, rotated by `angle` about the vertical through (cx, cy).
+void add_rotated_box(SceneBuilder& b, const std::string& name, const Vec3& lo, const Vec3& hi, double cx, double cy,
+                     double angle) {
+  const ObjectId o = b.add_object(name, RGB::Constant(0.5), false);
+  Vec3 c[8];
+  for (int i = 0; i < 8; ++i)
+    c[i] = testing::rot_z(Vec3((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z()), cx, cy,
+                          angle);
+  b.add_hexahedron(o, c, name);
+}
+
 TEST(IncrementalCrossings, BuiltinScenesAgreeWithExplicitOnBothSides) {
   const char* env = std::getenv("PENUMBRA_CROSSING_SCENES");
   std::vector<std::string> scenes = {"table"};
@@ -99,12 +110,7 @@ TEST(IncrementalRules, BlockerEdgeParallelToASceneEdge) {
 TEST(IncrementalRules, StripBetweenParallelEdgesOpening) {
   SceneBuilder b = testing::floor_and_square_light("test:parallel-bars");
   auto box = [&](const std::string& name, const Vec3& lo, const Vec3& hi) {
-    const ObjectId o = b.add_object(name, RGB::Constant(0.5), false);
-    Vec3 c[8];
-    for (int i = 0; i < 8; ++i)
-      c[i] = testing::rot_z(Vec3((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z()), 0.5,
-                            0.5, 0.21);
-    b.add_hexahedron(o, c, name);
+    add_rotated_box(b, name, lo, hi, 0.5, 0.5, 0.21);
   };
   box("seat", {-0.3, 0.25, 0.8}, {1.3, 0.45, 0.85});
   box("back", {-0.3, 0.5, 1.2}, {1.3, 0.6, 1.25});
@@ -149,14 +155,12 @@ TEST(IncrementalRules, ParallelSceneEdgeSwitchesTheBoundary) {
 // builtin:2desks-2chairs): where a parallel edge's projection covers one end of a boundary piece
 // up to the projection of its end vertex, the boundary steps onto it ("Sl+"); where it spans the
 // piece, it switches ("Sl"). Every such crossing between faces with complete explicit lists gives
-// the other side's explicit lists. The crossings still wrong there (11 + 8: a blocker corner
-// entering an emitter edge at a corner of the region together with an E_eEE triple point, at the
-// chair hubs; handles of axis-aligned drawers; + 1 P4' across the light edge x vertex event at a
-// chair leg's corner resting on its hub's edge, whose outline edge there is the hub's, not the
-// leg's own silhouette) name other rules; their count may only fall.
+// the other side's explicit lists. The crossings still wrong there (5 + 5: drawer handles, an
+// E_eEE and an EEE corner triangle judged hidden, the chair seat) name other rules; their count
+// may only fall.
 TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
   long steps = 0, switches = 0;
-  for (auto [name, most_wrong] : {std::pair{"desk-chair", 5L}, std::pair{"2desks-2chairs", 20L}}) {
+  for (auto [name, most_wrong] : {std::pair{"desk-chair", 5L}, std::pair{"2desks-2chairs", 5L}}) {
     MeshingOptions o;
     o.threads = 1;
     const auto m = testing::mesh_it(make_builtin_scene(name), o);
@@ -182,12 +186,7 @@ TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
 TEST(IncrementalRules, CoplanarFacesOfTwoObjectsSeenEdgeOn) {
   SceneBuilder b = testing::floor_and_square_light("test:flush-boxes");
   auto box = [&](const std::string& name, const Vec3& lo, const Vec3& hi) {
-    const ObjectId o = b.add_object(name, RGB::Constant(0.5), false);
-    Vec3 c[8];
-    for (int i = 0; i < 8; ++i)
-      c[i] = testing::rot_z(Vec3((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z()), 0.5,
-                            0.5, 0.2);
-    b.add_hexahedron(o, c, name);
+    add_rotated_box(b, name, lo, hi, 0.5, 0.5, 0.2);
   };
   box("upper", {0.21, 0.26, 1.13}, {0.55, 0.71, 1.31});
   box("lower", {0.37, 0.32, 0.69}, {0.55, 0.83, 0.97});
@@ -198,6 +197,35 @@ TEST(IncrementalRules, CoplanarFacesOfTwoObjectsSeenEdgeOn) {
   long fallbacks = 0;
   EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
   std::printf("[ report   ] flush boxes: %ld fallbacks\n", fallbacks);
+}
+
+// A chair base's hub and two legs under the light, rotated so that no edge is parallel to a
+// light edge: each
+// leg's end rests on the hub's bottom edge (a T-contact), so seen from any point the leg's end
+// vertices v project onto the hub edge's projection f', and the two objects' outline has a corner
+// at v' between f' and the leg's bottom edge. A light edge sweeping over v' (Fig. 8), a scene edge
+// (Fig. 9a) or the E_eEE surface of the light edge, the leg edge and f (the same plane: repeated
+// on the mesh edge) flip that corner; the explicit lists name it by the leg's corner and a piece
+// of the leg's end edge a few ulps long ("Tn" puts it in one form). Every crossing agrees with
+// the explicit lists, and the traversal loses no face.
+TEST(IncrementalRules, VertexRestingOnAnotherObjectsEdge) {
+  SceneBuilder b = testing::floor_and_square_light("test:hub-and-legs");
+  auto box = [&](const std::string& name, const Vec3& lo, const Vec3& hi) {
+    add_rotated_box(b, name, lo, hi, 0.3, 0.4, 0.35);
+  };
+  box("hub", {0.18, 0.26, 0.5}, {0.42, 0.5, 0.62});
+  box("leg-a", {0.24, 0.5, 0.5}, {0.3, 1.0, 0.56});
+  box("leg-b", {0.42, 0.31, 0.5}, {0.85, 0.37, 0.56});
+  const auto m = testing::mesh_it(b.build());
+  const testing::CrossingTally t = testing::cross_every_edge(*m);
+  t.print("hub and legs");
+  long normalized = 0;
+  for (auto& [rule, n] : t.ok_rules) normalized += rule.find("Tn ") != std::string::npos ? n : 0;
+  EXPECT_GT(normalized, 0);
+  EXPECT_EQ(t.wrong, 0);  // 1 without the T-contact corner (and 15 fallbacks instead of 4)
+  long fallbacks = 0;
+  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
+  std::printf("[ report   ] hub and legs: %ld fallbacks\n", fallbacks);
 }
 
 }  // namespace
