@@ -608,10 +608,9 @@ bool seen_past_lines(const Ctx& c, const Vec3& target, const std::vector<Line>& 
   return false;
 }
 
-// `poly` clipped to the side of the line o + s d (in the plane of normal `nrm`) where
-// nrm · (d × (x − o)) ≥ 0: the inner side of an edge of a loop that is CCW about nrm.
-void clip_to_inner_side(std::vector<Vec3>& poly, const Vec3& nrm, const Vec3& o, const Vec3& d) {
-  auto side = [&](const Vec3& x) { return nrm.dot(d.cross(x - o)); };
+// `poly` clipped to the half-space m · (x − o) ≥ 0.
+void clip_to_halfspace(std::vector<Vec3>& poly, const Vec3& m, const Vec3& o) {
+  auto side = [&](const Vec3& x) { return m.dot(x - o); };
   std::vector<Vec3> out;
   for (size_t j = 0; j < poly.size(); ++j) {
     const Vec3 &x = poly[j], &y = poly[(j + 1) % poly.size()];
@@ -620,6 +619,12 @@ void clip_to_inner_side(std::vector<Vec3>& poly, const Vec3& nrm, const Vec3& o,
     if ((sx >= 0) != (sy >= 0)) out.push_back(x + (sx / (sx - sy)) * (y - x));
   }
   poly = std::move(out);
+}
+
+// `poly` clipped to the side of the line o + s d (in the plane of normal `nrm`) where
+// nrm · (d × (x − o)) ≥ 0: the inner side of an edge of a loop that is CCW about nrm.
+void clip_to_inner_side(std::vector<Vec3>& poly, const Vec3& nrm, const Vec3& o, const Vec3& d) {
+  clip_to_halfspace(poly, nrm.cross(d), o);
 }
 
 // A point of the new corner triangle a, b, c (on the emitter plane) to decide whether it is seen:
@@ -1698,6 +1703,7 @@ bool new_loops_seen(const Ctx& c, const FaceBackprojection& old, const FaceBackp
     }
     std::vector<PolygonId> cand;
     c.tracer->polygons_in_pyramid(c.qt, pts, cand);
+    const double q_side = em.normal.dot(c.qt) - e_off;  // q lies on the emitter's front (> 0)
     double size = 0;
     for (const Vec3& x : pts) size = std::max(size, (x - pts[0]).norm());
     for (PolygonId pid : cand) {
@@ -1707,23 +1713,21 @@ bool new_loops_seen(const Ctx& c, const FaceBackprojection& old, const FaceBackp
         if (!L.emitter && L.id >= 0)
           for (PolygonId q : c.scene.edges[L.id].polygons) own = own || q == pid;
       if (own) continue;
-      // Project through q onto the emitter plane; a polygon wholly behind q or beyond the emitter
-      // hides nothing, one reaching across either plane is taken to hide the loop.
+      // The part of the polygon inside the cone from q over the convex loop (CCW about the
+      // emitter normal: the planes through q and each loop edge, the loop inside) and in front of
+      // the emitter's plane, projected through q onto it: the part of the loop it hides. (Clipped
+      // in space, a polygon reaching behind q or beyond the emitter keeps only what it hides.)
+      std::vector<Vec3> part;
+      for (VertexId v : p.vertices) part.push_back(c.scene.vertices[v]);
+      for (size_t i = 0; i < n && !part.empty(); ++i)
+        clip_to_halfspace(part, (pts[(i + 1) % n] - c.qt).cross(pts[i] - c.qt) * (q_side > 0 ? 1.0 : -1.0), c.qt);
+      if (!part.empty()) clip_to_halfspace(part, em.normal * (q_side > 0 ? 1.0 : -1.0), em.vertices[0]);
       std::vector<Vec3> proj;
-      int front = 0, other = 0;
-      for (VertexId v : p.vertices) {
-        const Vec3 d = c.scene.vertices[v] - c.qt;
-        const double dn = em.normal.dot(d), t = (e_off - em.normal.dot(c.qt)) / dn;
-        if (dn != 0 && t > 1)
-          ++front, proj.push_back(c.qt + t * d);
-        else
-          ++other;
-      }
-      if (front == 0) continue;
-      if (other > 0) return false;
-      // Clip the projection to the convex loop (CCW about the emitter normal).
-      for (size_t i = 0; i < n && !proj.empty(); ++i) {
-        clip_to_inner_side(proj, em.normal, pts[i], pts[(i + 1) % n] - pts[i]);
+      for (const Vec3& x : part) {
+        const Vec3 d = x - c.qt;
+        const double dn = em.normal.dot(d);
+        if (std::abs(dn) > 0)
+          proj.push_back(c.qt + ((e_off - em.normal.dot(c.qt)) / dn) * d);  // the apex q adds nothing
       }
       double area = 0;
       for (size_t j = 1; j + 1 < proj.size(); ++j)

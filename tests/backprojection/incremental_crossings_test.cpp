@@ -179,6 +179,23 @@ TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
   EXPECT_GT(switches, 0);
 }
 
+// The traversal of builtin:desk-chair against the explicit lists: faces whose incremental lists
+// are incomplete where the explicit ones are complete, and faces computed explicitly because no
+// crossing into them succeeded (fallbacks), may only fall. A corner triangle or strip that a
+// crossing makes from nothing is checked against the other polygons in the cone from the new point
+// over it (new_loops_seen); a polygon reaching behind that point or beyond the light (a chair arm
+// post's neighbouring faces) is clipped to the cone, not taken to hide the loop: 75 fallbacks
+// before, 61 after.
+TEST(IncrementalRules, DeskChairTraversalLosesNoMoreFaces) {
+  MeshingOptions o;
+  o.threads = 1;
+  const auto m = testing::mesh_it(make_builtin_scene("desk-chair"), o);
+  long fallbacks = 0;
+  EXPECT_LE(testing::faces_lost_by_incremental(*m, &fallbacks), 2);
+  EXPECT_LE(fallbacks, 61);
+  std::printf("[ report   ] desk-chair: %ld fallbacks\n", fallbacks);
+}
+
 // Two boxes of different objects with their faces flush in one vertical plane through the
 // light (a drawer front flush with a desk's side): crossing that plane flips both faces at
 // once. Where one face was hidden behind the other's projection (F0), it may come out from
