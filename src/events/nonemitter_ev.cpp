@@ -132,6 +132,18 @@ class Finder {
     const double pad = box.extent();
     box.extend(qa), box.extend(qb);
     box.lo -= Vec3::Constant(pad), box.hi += Vec3::Constant(pad);
+    // The rays from the chord through f go on beyond f to the scene's bounds, and an edge
+    // piercing the plane anywhere along them (a box's edge far below the face) can end the
+    // window: the box also holds where those rays leave the scene.
+    const Bounds3 sb = scene_.bounds();
+    for (const Vec3& q : {qa, qb})
+      for (VertexId v : p.vertices) {
+        const Vec3 r = scene_.vertices[v] - q;
+        double t = INFINITY;
+        for (int a = 0; a < 3; ++a)
+          if (r[a] != 0) t = std::min(t, ((r[a] > 0 ? sb.hi[a] : sb.lo[a]) - q[a]) / r[a]);
+        if (std::isfinite(t) && t > 1) box.extend(Vec3(q + t * r));
+      }
     edges_of_polygons_in_box(scene_, grid_, box, s.stamp, s.query, s.polygons, s.edges);
     auto side = [&](const Vec3& x) { return p.normal.dot(x) - p.offset; };
     const Vec3 dq = qb - qa;

@@ -22,7 +22,7 @@ namespace {
 // about a random axis, at heights 0.25 .. 1.6 above the floor, over the lights' footprint, their
 // bounding spheres apart (no interpenetration). A level unit-square light at z = 2.4 and a
 // light tilted 25 degrees about an oblique axis beside it.
-Scene random_solids_scene(uint64_t seed) {
+Scene random_solids_scene(uint64_t seed, int solids = 3) {
   Pcg32 rng(seed, 0x5eed);
   auto u = [&](double lo, double hi) { return lo + (hi - lo) * rng.uniform(); };
   SceneBuilder b("test:random-solids-" + std::to_string(seed));
@@ -38,7 +38,7 @@ Scene random_solids_scene(uint64_t seed) {
     b.add_emitter("tilted", q, RGB::Constant(20), "tilted");
   }
   std::vector<std::pair<Vec3, double>> placed;  // bounding spheres
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < solids; ++i) {
     const bool box = rng.uniform() < 0.5;
     std::vector<Vec3> local;  // corners relative to the centre
     int sides = 4;
@@ -111,15 +111,29 @@ std::string describe(const Scene& scene, const VerifyReport& r, size_t show) {
 
 class RandomSolids : public ::testing::TestWithParam<int> {};
 
-// Every seed complete (since the crossings of the horizon's events inside the chord,
-// events/receiver_horizon.h: seeds 1, 3, 15 and 20 lacked those, by name only) and exact.
-TEST_P(RandomSolids, EveryFaceComplete) {
-  auto m = mesh_all(random_solids_scene(uint64_t(GetParam())));
+void expect_every_face_complete(Scene scene, const std::string& what) {
+  auto m = mesh_all(std::move(scene));
   for (const ReceiverRecord& rec : m->dm.receivers()) ASSERT_TRUE(rec.mesh->validate().empty());
   const VerifyReport r = testing::verify_explicit(*m);
   EXPECT_GT(r.faces_checked, 300);
-  EXPECT_LE(r.worst_relative_error, r.tolerance) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
-  EXPECT_TRUE(r.pass()) << "seed " << GetParam() << ": " << describe(m->scene, r, 8);
+  EXPECT_LE(r.worst_relative_error, r.tolerance) << what << ": " << describe(m->scene, r, 8);
+  EXPECT_TRUE(r.pass()) << what << ": " << describe(m->scene, r, 8);
+}
+
+// Every seed complete (since the crossings of the horizon's events inside the chord,
+// events/receiver_horizon.h: seeds 1, 3, 15 and 20 lacked those, by name only) and exact.
+TEST_P(RandomSolids, EveryFaceComplete) {
+  expect_every_face_complete(random_solids_scene(uint64_t(GetParam())), "seed " + std::to_string(GetParam()));
+}
+
+// Six solids, seed 21 (of 60 checked): a light island on the floor bounded by an edge of a box
+// face whose plane cuts the light and by the projections of two edges, of other boxes far below
+// that face, that pierce its plane. Across the plane the island passes from one of the face's
+// edges to the other; the face-plane fans through the piercing points (events/nonemitter_ev.h)
+// were looked for only within the face's size of the face, so that event was missing (2.5e-4
+// error).
+TEST(RandomSolidsRegressions, SixSolidsSeed21) {
+  expect_every_face_complete(random_solids_scene(21, 6), "six solids, seed 21");
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RandomSolids, ::testing::Range(1, 21));
