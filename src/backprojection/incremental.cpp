@@ -2102,6 +2102,10 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
       // scale with the 3-D ones by a bounded factor; a quarter leaves room for it).
       const double off = std::min({1e-3 * size, 0.25 * len, 0.25 * boundary_distance(fr.to2(mid), k, i - b)});
       if (!(off > 1e-6 * size)) continue;
+      // An edge along the receiver's own horizon (its plane cutting the light): the point outside
+      // lies behind the horizon, where the rays decide nothing (as for the probes below).
+      const Vec3 un = up.normalized();
+      if (std::abs(un.dot(a - q)) <= 1e-9 * size && std::abs(un.dot(c - q)) <= 1e-9 * size) continue;
       if (!seen(mid + off * left) || seen(mid - off * left)) return false;
     }
   }

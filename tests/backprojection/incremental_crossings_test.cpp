@@ -184,15 +184,16 @@ TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
 // crossing into them succeeded (fallbacks), may only fall. A corner triangle or strip that a
 // crossing makes from nothing is checked against the other polygons in the cone from the new point
 // over it (new_loops_seen); a polygon reaching behind that point or beyond the light (a chair arm
-// post's neighbouring faces) is clipped to the cone, not taken to hide the loop: 75 fallbacks
-// before, 61 after.
+// post's neighbouring faces) is clipped to the cone, not taken to hide the loop (75 fallbacks
+// before, 61 after); the shadow rays leave out the edges along the receiver's own horizon, whose
+// outer side lies behind it (61 before, 41 after).
 TEST(IncrementalRules, DeskChairTraversalLosesNoMoreFaces) {
   MeshingOptions o;
   o.threads = 1;
   const auto m = testing::mesh_it(make_builtin_scene("desk-chair"), o);
   long fallbacks = 0;
   EXPECT_LE(testing::faces_lost_by_incremental(*m, &fallbacks), 2);
-  EXPECT_LE(fallbacks, 61);
+  EXPECT_LE(fallbacks, 41);
   std::printf("[ report   ] desk-chair: %ld fallbacks\n", fallbacks);
 }
 
