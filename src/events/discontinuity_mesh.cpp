@@ -74,8 +74,12 @@ Receivers make_receivers(const Scene& scene, double scale, const std::vector<Emi
   Receivers r;
   r.n_polygons = scene.polygons.size();
   r.index.assign(r.n_polygons * scene.emitters.size(), -1);
-  for (EmitterId k : emitters)
-    for (PolygonId p = 0; p < PolygonId(r.n_polygons); ++p) {
+  // Each (emitter, polygon) slot is made on its own (in parallel), then kept in slot order.
+  std::vector<ReceiverRecord> slot(emitters.size() * r.n_polygons);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, slot.size(), 16), [&](const tbb::blocked_range<size_t>& range) {
+    for (size_t i = range.begin(); i < range.end(); ++i) {
+      const EmitterId k = emitters[i / r.n_polygons];
+      const PolygonId p = PolygonId(i % r.n_polygons);
       Vec3 normal;
       if (!receives_from(scene, p, k, 1e-9 * scale, &normal)) continue;
       const Polygon& poly = scene.polygons[p];
@@ -83,14 +87,18 @@ Receivers make_receivers(const Scene& scene, double scale, const std::vector<Emi
       for (VertexId v : poly.vertices) outline.push_back(scene.vertices[v]);
       ReceiverMesh::Options mo;
       mo.polygon_id = p;
-      ReceiverRecord rec;
+      ReceiverRecord& rec = slot[i];
       rec.polygon = p;
       rec.emitter = k;
       rec.normal = normal;
       rec.mesh = std::make_unique<ReceiverMesh>(ReceiverFrame::for_polygon(outline, poly.normal), outline, mo);
-      r.index[size_t(k) * r.n_polygons + p] = int(r.records.size());
-      r.records.push_back(std::move(rec));
     }
+  });
+  for (ReceiverRecord& rec : slot) {
+    if (!rec.mesh) continue;
+    r.index[size_t(rec.emitter) * r.n_polygons + size_t(rec.polygon)] = int(r.records.size());
+    r.records.push_back(std::move(rec));
+  }
   return r;
 }
 
@@ -125,10 +133,17 @@ void identify_wedges(const MeshingInputs& in, const Receivers& recs, EmitterCont
   if (!in.opt.emitter_ev) return;
   t = Clock::now();
   const Emitter& em = in.scene.emitters[c.k];
-  for (const ReceiverRecord& rec : recs.records) {
-    if (rec.emitter != c.k) continue;
-    for (const HorizonSegment& h : receiver_horizon_events(in.scene, in.adj, in.opt.use_grid ? &in.grid : nullptr, c.k,
-                                                           rec.polygon, in.contacts)) {
+  // Found per receiver in parallel, appended in receiver order (the same wedges as one pass).
+  std::vector<std::vector<HorizonSegment>> found(recs.records.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, recs.records.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i < r.end(); ++i)
+      if (recs.records[i].emitter == c.k)
+        found[i] = receiver_horizon_events(in.scene, in.adj, in.opt.use_grid ? &in.grid : nullptr, c.k,
+                                           recs.records[i].polygon, in.contacts);
+  });
+  for (size_t ri = 0; ri < recs.records.size(); ++ri) {
+    const ReceiverRecord& rec = recs.records[ri];
+    for (const HorizonSegment& h : found[ri]) {
       Wedge w;
       w.generator = h.generator;
       w.generator.surface = int(c.wedges.size());
@@ -386,6 +401,7 @@ MeshingSceneIndex::MeshingSceneIndex(const Scene& scene, bool with_d0)
     : grid(scene), adjacency(scene), d0(with_d0), scale(std::max(1e-300, scene.bounds().extent())) {
   const auto t0 = Clock::now();
   if (d0) contacts = find_contacts(scene, grid, scale);
+  resting = vertices_resting_on_edges(scene, adjacency, grid, 1e-7 * scale);
   time_s = since(t0);
 }
 
@@ -417,7 +433,8 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingScen
       throw std::invalid_argument("build_discontinuity_mesh: no emitter " + std::to_string(k));
   st.emitters = long(meshed.size());
 
-  Receivers recs = make_receivers(scene, scale, meshed);
+  tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
+  Receivers recs = arena.execute([&] { return make_receivers(scene, scale, meshed); });
   st.receivers = long(recs.records.size());
 
   // Scene-wide structures, shared read-only by every emitter's stages: the index's, with its
@@ -434,14 +451,15 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingScen
                        std::to_string(grid.resolution().z());
   const WedgeCaster caster(scene, adj, opt.use_grid ? &grid : nullptr);
   const EeeCaster eee_caster(scene, adj, opt.use_grid ? &grid : nullptr);
-  const std::vector<char> resting = vertices_resting_on_edges(scene, adj, grid, 1e-7 * scale);
+  const std::vector<char> resting_here =
+      index.scale == scale ? std::vector<char>{} : vertices_resting_on_edges(scene, adj, grid, 1e-7 * scale);
+  const std::vector<char>& resting = index.scale == scale ? index.resting : resting_here;
   const MeshingInputs in{scene, opt, scale, grid, adj, contacts, resting, caster, eee_caster};
 
   // Emitters are independent (each has its own receiver meshes) and run in parallel.
   std::deque<EmitterContext> ctx;
   for (EmitterId k : meshed) ctx.push_back(EmitterContext{k, {}, {}, {}, {}});
   Progress progress("mesh", long(meshed.size()) * 2, opt.progress);
-  tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(size_t(0), ctx.size(), [&](size_t i) {
       EmitterContext& c = ctx[i];

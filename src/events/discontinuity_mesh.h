@@ -73,15 +73,17 @@ struct MeshingStats {
 
 // What meshing needs of the scene's polygons alone, built once and shared by every mesh of the
 // same polygons under other emitters (the moving light, paper §5.2): the voxel grid, the
-// adjacency and the D0 / interpenetration contact lines. The contacts are found within a
-// fraction of the scene's size (emitters included); a scene of another size recomputes them.
+// adjacency, the D0 / interpenetration contact lines and the vertices resting on another
+// object's edge. Those two are found within a fraction of the scene's size (emitters included);
+// a scene of another size recomputes them.
 struct MeshingSceneIndex {
   MeshingSceneIndex(const Scene& scene, bool d0);
   VoxelGrid grid;
   SceneAdjacency adjacency;
   bool d0 = true;
-  double scale = 0;  // scene.bounds().extent() the contacts were found at
+  double scale = 0;  // scene.bounds().extent() the contacts and resting vertices were found at
   std::vector<ContactSegment> contacts;
+  std::vector<char> resting;  // per vertex (vertices_resting_on_edges)
   double time_s = 0;
 };
 
