@@ -312,7 +312,8 @@ void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext&
     planes.insert(planes.end(), parallel.begin(), parallel.end());
   }
   // Cast in parallel, inserted in wedge order per receiver (the mesh does not depend on the
-  // schedule).
+  // schedule); timed with the E_eEE surfaces' casting and insertion.
+  auto t = Clock::now();
   std::vector<std::vector<EventSegment>> cast(planes.size());
   struct Local {
     CastScratch scratch;
@@ -323,6 +324,8 @@ void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext&
     Local& l = locals.local();
     for (size_t i = r.begin(); i < r.end(); ++i) in.caster.cast(planes[i], l.scratch, l.counters, cast[i]);
   });
+  c.eee.time_cast_s += since(t);
+  t = Clock::now();
   std::vector<std::vector<PendingSegment>> pending(recs.records.size());
   for (size_t i = 0; i < planes.size(); ++i)
     for (const EventSegment& ev : cast[i]) {
@@ -330,6 +333,7 @@ void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext&
       if (ri >= 0) pending[size_t(ri)].push_back({ev.a, ev.b, planes[i].generator});
     }
   c.eee.eeee_segments += insert_per_receiver(recs, pending).first;
+  c.eee.time_insert_s += since(t);
 }
 
 // Stage 4, statistics: the paper's Table 1 columns (and Table 2's EV columns) summed over the
