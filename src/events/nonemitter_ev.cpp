@@ -127,6 +127,7 @@ class Finder {
   void occluder_fans(PolygonId f, const Vec3& qa, const Vec3& qb, Scratch& s, std::vector<Wedge>& out) const {
     const Polygon& p = scene_.polygons[f];
     const double tol = kTol * scale_;
+    auto side = [&](const Vec3& x) { return p.normal.dot(x) - p.offset; };
     Bounds3 box;
     for (VertexId v : p.vertices) box.extend(scene_.vertices[v]);
     const double pad = box.extent();
@@ -134,18 +135,23 @@ class Finder {
     box.lo -= Vec3::Constant(pad), box.hi += Vec3::Constant(pad);
     // The rays from the chord through f go on beyond f to the scene's bounds, and an edge
     // piercing the plane anywhere along them (a box's edge far below the face) can end the
-    // window: the box also holds where those rays leave the scene.
+    // window. That fan, cut by the scene's box, lies in the section of f's plane by that box,
+    // whose corners are where the plane meets the box's 12 edges (the points where the rays
+    // through f's corners leave the scene are not enough: the fan's far side runs along the
+    // box's faces, round its corners), so the box holds that section.
     const Bounds3 sb = scene_.bounds();
-    for (const Vec3& q : {qa, qb})
-      for (VertexId v : p.vertices) {
-        const Vec3 r = scene_.vertices[v] - q;
-        double t = INFINITY;
-        for (int a = 0; a < 3; ++a)
-          if (r[a] != 0) t = std::min(t, ((r[a] > 0 ? sb.hi[a] : sb.lo[a]) - q[a]) / r[a]);
-        if (std::isfinite(t) && t > 1) box.extend(Vec3(q + t * r));
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < 4; ++c) {  // the 4 edges of the scene box along axis a
+        Vec3 lo = sb.lo, hi;
+        lo[(a + 1) % 3] = c & 1 ? sb.hi[(a + 1) % 3] : sb.lo[(a + 1) % 3];
+        lo[(a + 2) % 3] = c & 2 ? sb.hi[(a + 2) % 3] : sb.lo[(a + 2) % 3];
+        hi = lo, hi[a] = sb.hi[a];
+        const double hl = side(lo), hh = side(hi);
+        if (hl == 0) box.extend(lo);
+        if (hh == 0) box.extend(hi);
+        if ((hl < 0 && hh > 0) || (hl > 0 && hh < 0)) box.extend(Vec3(lo + (hi - lo) * (hl / (hl - hh))));
       }
     edges_of_polygons_in_box(scene_, grid_, box, s.stamp, s.query, s.polygons, s.edges);
-    auto side = [&](const Vec3& x) { return p.normal.dot(x) - p.offset; };
     const Vec3 dq = qb - qa;
     for (EdgeId e : s.edges) {
       const Vec3 &a = scene_.vertices[scene_.edges[e].v0], &b = scene_.vertices[scene_.edges[e].v1];

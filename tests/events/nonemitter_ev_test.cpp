@@ -323,6 +323,42 @@ TEST(NonEmitterEv, FacePlaneSeenThroughAWindowBetweenOccluders) {
   expect_every_face_complete(testing::verify_explicit(*m));
 }
 
+// A small vertical plate high under the light, in the plane y = 0.5 that cuts the light, and far
+// below it two horizontal plates crossing that plane with a narrow slot between them, over a
+// floor just wider than the light. Seen from the floor under the slot the high plate shows only
+// through the slot, a window whose ends are where the plates' edges pierce the plane, far below
+// the face: the rays from the chord's middle through the face reach them, but every ray from a
+// chord end through a corner of the face leaves the scene through a side above z = 1.1. The
+// fans through those points must be cast (the region of the rays from the chord through the
+// face, out to the scene's bounds, is held by the section of the face's plane by the scene's
+// box, not by those rays' exit points); without them 3 floor faces under the slot named the
+// wrong edges (8e-4 error). Oracles: the piercing points computed here, and the explicit
+// backprojection at points of every face.
+TEST(NonEmitterEv, FacePlaneFansThroughPointsFarBelowTheFace) {
+  SceneBuilder b("test:fan-far-below");
+  const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
+  b.add_polygon(floor, {{-1, -1, 0}, {2, -1, 0}, {2, 2, 0}, {-1, 2, 0}}, "floor");
+  b.add_emitter("light", {{0, 0, 2}, {0, 1, 2}, {1, 1, 2}, {1, 0, 2}}, RGB::Constant(10), "light");
+  const ObjectId high = b.add_object("high", RGB::Constant(0.5), false);
+  b.add_polygon(high, {{0.45, 0.5, 1.8}, {0.55, 0.5, 1.8}, {0.55, 0.5, 1.9}, {0.45, 0.5, 1.9}}, "high");
+  const ObjectId low = b.add_object("low", RGB::Constant(0.5), false);
+  b.add_polygon(low, {{0.2, 0.4, 0.6}, {0.495, 0.4, 0.6}, {0.495, 0.6, 0.6}, {0.2, 0.6, 0.6}}, "low");
+  b.add_polygon(low, {{0.505, 0.4, 0.6}, {0.8, 0.4, 0.6}, {0.8, 0.6, 0.6}, {0.505, 0.6, 0.6}}, "low");
+  const Scene scene = b.build();
+  const PolygonId f = scene.objects[high].polygons[0];
+  const SceneAdjacency adj(scene);
+  const VoxelGrid grid(scene);
+  const std::vector<Wedge> ws = nonemitter_ev_wedges(scene, adj, &grid, 0, 0, nullptr);
+  for (const Vec3& o : {Vec3(0.495, 0.5, 0.6), Vec3(0.505, 0.5, 0.6)}) {
+    bool fan = false;
+    for (const Wedge& w : ws)
+      fan |= w.generator.ids[2] == f && !w.from_point && (w.blk_a - o).norm() < 1e-12 && (w.blk_b - o).norm() < 1e-12;
+    EXPECT_TRUE(fan) << "no face-plane fan through (" << o.x() << ", " << o.y() << ", " << o.z() << ")";
+  }
+  const auto m = mesh_with(Scene(scene), true);
+  expect_every_face_complete(testing::verify_explicit(*m));
+}
+
 // A vertex of one object resting on another's edge (T-contact): a leg of 2desks-2chairs' chair
 // base ends on the side of the hub, so the two objects' outline has a corner at the leg's end
 // that neither has alone; the support test at that vertex, on the leg alone, rejects its EV
