@@ -518,17 +518,38 @@ bool lines_independent(const Ctx& c, const Line& a, const Line& b) {
 // two objects' outline has its corner between f' and the silhouette edge of v's object that
 // leaves f' on the side f's blocker does not hide, and the other silhouette edge runs behind that
 // blocker. (Points near v on an edge (v, w) project on w's side of the plane of q and f, so the
-// side of w decides.)
+// side of w decides.) A silhouette edge whose other end w also lies on f runs along f' (a chair
+// leg's end edge on its hub's edge): its side is 0 in exact arithmetic and rounding alone would
+// pick it, so it is never taken; the corner is the other edge's with f when that one leaves f' on
+// the open side, else there is none to name (empty: the caller falls back).
 std::vector<int> corner_silhouette(const Ctx& c, int v, const Vec3& q) {
   std::vector<int> sil = silhouette_at(c, v, q);
   if (sil.size() != 2) return sil;
   auto other_end = [&](int e) {
     const Edge& ed = c.scene.edges[e];
-    return c.scene.vertices[int(ed.v0) == v ? ed.v1 : ed.v0];
+    return int(int(ed.v0) == v ? ed.v1 : ed.v0);
+  };
+  // The meshing's T-contact tolerance (1e-7 of the scene size; c.tol is 1e-9 of it).
+  const double contact_tol = 100 * c.tol;
+  auto on_f = [&](int w, EdgeId f) {
+    const auto under = resting_on(c, w);
+    if (std::find(under.begin(), under.end(), f) != under.end()) return true;
+    const Edge& fe = c.scene.edges[f];
+    const Vec3 &f0 = c.scene.vertices[fe.v0], &f1 = c.scene.vertices[fe.v1], &x = c.scene.vertices[w];
+    const Vec3 d = f1 - f0;
+    return (x - f0).cross(d).norm() <= contact_tol * d.norm();
   };
   for (EdgeId f : resting_on(c, v)) {
-    const int sa = visible_side(c, Line{false, f}, q, other_end(sil[0]));
-    const int sb = visible_side(c, Line{false, f}, q, other_end(sil[1]));
+    const int wa = other_end(sil[0]), wb = other_end(sil[1]);
+    const bool along_a = on_f(wa, f), along_b = on_f(wb, f);
+    if (along_a || along_b) {
+      if (along_a && along_b) return {};
+      const int g = along_a ? sil[1] : sil[0];
+      if (visible_side(c, Line{false, f}, q, c.scene.vertices[along_a ? wb : wa]) > 0) return {g, f};
+      return {};
+    }
+    const int sa = visible_side(c, Line{false, f}, q, c.scene.vertices[wa]);
+    const int sb = visible_side(c, Line{false, f}, q, c.scene.vertices[wb]);
     if (sa > 0 && sb < 0) return {sil[0], f};
     if (sb > 0 && sa < 0) return {sil[1], f};
   }
@@ -2065,6 +2086,7 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
   std::vector<std::vector<Vec2>> outline(size_t(em.loops()));  // the emitter's loops (holes too)
   for (size_t k = 0; k < em.vertices.size(); ++k) outline[size_t(em.loop_of(int(k)))].push_back(fr.to2(em.vertices[k]));
   const Vec3 up = origin - q;  // the receiving side
+  const Vec3 un = up.normalized();
   // Points behind the receiver's horizon decide nothing (the lists are not clipped by it: Eq. 1 is).
   auto above = [&](const Vec3& p) { return up.dot(p - origin) > 0; };
   auto seen = [&](const Vec3& p) {
@@ -2102,11 +2124,15 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
       // scale with the 3-D ones by a bounded factor; a quarter leaves room for it).
       const double off = std::min({1e-3 * size, 0.25 * len, 0.25 * boundary_distance(fr.to2(mid), k, i - b)});
       if (!(off > 1e-6 * size)) continue;
-      // An edge along the receiver's own horizon (its plane cutting the light): the point outside
-      // lies behind the horizon, where the rays decide nothing (as for the probes below).
-      const Vec3 un = up.normalized();
-      if (std::abs(un.dot(a - q)) <= 1e-9 * size && std::abs(un.dot(c - q)) <= 1e-9 * size) continue;
-      if (!seen(mid + off * left) || seen(mid - off * left)) return false;
+      const Vec3 inside = mid + off * left, outside = mid - off * left;
+      // An edge along the receiver's own horizon (its plane cutting the light): the one of its two
+      // points that lies behind the horizon decides nothing (as for the probes below); the other
+      // still must agree with the lists. On the plane: relative to the distance from q.
+      if (std::abs(un.dot(a - q)) <= 1e-9 * (a - q).norm() && std::abs(un.dot(c - q)) <= 1e-9 * (c - q).norm()) {
+        if ((above(inside) && !seen(inside)) || (above(outside) && seen(outside))) return false;
+        continue;
+      }
+      if (!seen(inside) || seen(outside)) return false;
     }
   }
   // Points spread over the emitter: seen exactly where the lists claim them (none for empty

@@ -244,6 +244,7 @@ TEST(IncrementalRules, VertexRestingOnAnotherObjectsEdge) {
   long fallbacks = 0;
   EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
   std::printf("[ report   ] hub and legs: %ld fallbacks\n", fallbacks);
+  EXPECT_LE(fallbacks, 4);  // 15 without the T-contact corner
 }
 
 }  // namespace
