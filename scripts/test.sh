@@ -30,8 +30,8 @@ PENUMBRA_FUZZ_SEGMENTS=1 scripts/fuzz.sh fuzz_mesh "$T" -seed=1 -runs="${PENUMBR
 # With conic arcs the sequence of seed 1 is not the same in every checkout: libFuzzer's
 # mutations use the values the binary compares, which include its build path, and a clean clone
 # elsewhere reached an open finding of the coefficient-form class (two almost coincident conics,
-# docs/BENCHMARKS.md "Reliability"; its input is
-# tests/robustness/fuzz_inputs/open/fuzz_mesh/arcs-cross-unsplit-22f26a90) after 1,076 inputs. So this run saves such findings
+# docs/BENCHMARKS.md "Reliability"; its input, since fixed, is
+# tests/robustness/fuzz_inputs/fuzz_mesh/arcs-cross-unsplit-22f26a90) after 1,076 inputs. So this run saves such findings
 # (PENUMBRA_FUZZ_FINDINGS) and lists them without failing; a crash, a sanitizer report, a hang
 # or a leak still fails CI, and the segments-only run above stays strict.
 F="$PWD/build-fuzz/findings/fuzz_mesh"

@@ -750,6 +750,30 @@ void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
     const bool inside = lo < left && left < xc && xc < right && right < hi;
     const int sl = inside ? sgn(gap(left)) : 0, sr = inside ? sgn(gap(right)) : 0;
     const bool crossing = sl != 0 && sr != 0 && sl != sr;
+    // A touching root at an end of the common x-range where both arcs end at one point (to the
+    // near-tangent radius) is that end point: there both arcs may have vertical tangents, and
+    // an error of 1e-10 in the root's x puts y ~1e-5 away along both (a circle and an ellipse
+    // sharing their left vertical tangent "crossed" 1.6e-5 below it, found by fuzz_mesh).
+    if (!crossing) {
+      const Vec2* shared_end = nullptr;
+      for (const double xe : {lo, hi}) {
+        if (!(std::abs(xc - xe) <= tol_x)) continue;
+        auto end_near = [&](const Curve& c) -> const Vec2* {
+          for (const Vec2* p : {&c.source(), &c.target()})
+            if (std::abs(p->x() - xe) <= tol_x) return p;
+          return nullptr;
+        };
+        const Vec2 *e1 = end_near(c1), *e2 = end_near(c2);
+        if (e1 && e2 && (*e1 - *e2).norm() <= 1e-7 * L) shared_end = e1->x() == xe ? e1 : e2;
+      }
+      if (shared_end) {
+        const Vec2 E = *shared_end;
+        bool dup = false;
+        for (const auto& h : out) dup = dup || (h.p - E).norm() <= 3e-7 * L;
+        if (!dup) out.push_back({arc_param(c1, E), arc_param(c2, E), E});
+        continue;
+      }
+    }
     Vec2 X(xc, 0.5 * (c1.y_at_x(xc) + c2.y_at_x(xc)));
     if (!crossing && std::abs(c1.y_at_x(xc) - c2.y_at_x(xc)) > 1e-6 * (L + 1e-300)) continue;
     X = polish(q1, &q2, X, X, X);

@@ -38,6 +38,18 @@ bool coincide_towards(const Curve& on, const Curve& other, const Vec2& X, const 
     if (!(other.distance(on.point_at(u0 + (u1 - u0) * i / 8.0), nullptr) <= r)) return false;
   return true;
 }
+// For curves a and b leaving v in the same x-direction: +1 if b lies counter-clockwise of a
+// beside v (the sign cross(t_a, t_b) would have), -1 if clockwise, 0 if undecided (not the same
+// x-direction, or their y differ by no more than rounding at the sample). Judged at half the
+// x-extent of the narrower one.
+int side_of_near_tangent(const Vec2& v, const Curve& a, const Curve& b) {
+  const double da = a.target().x() - v.x(), db = b.target().x() - v.x();
+  if (!(da > 0 && db > 0) && !(da < 0 && db < 0)) return 0;
+  const double x = v.x() + 0.5 * (std::abs(da) < std::abs(db) ? da : db);
+  const double ya = a.y_at_x(x), yb = b.y_at_x(x);
+  if (!(std::abs(ya - yb) > 1e-12 * (std::abs(ya) + std::abs(yb) + std::abs(x - v.x())))) return 0;
+  return (yb > ya) == (da > 0) ? 1 : -1;
+}
 double signed_area(const std::vector<Vec2>& p) {
   double a = 0;
   for (size_t i = 0; i < p.size(); ++i) a += cross2(p[i], p[(i + 1) % p.size()]);
@@ -244,6 +256,7 @@ ReceiverMesh::DirKey ReceiverMesh::dir_key(const Curve& c) const {
   k.other = c.target();
   k.t = c.tangent_out(true);
   k.curv = c.curvature_out(true);
+  k.c = c;
   return k;
 }
 
@@ -255,6 +268,7 @@ ReceiverMesh::DirKey ReceiverMesh::dir_key(int h) const {
   k.other = fwd ? e.curve.target() : e.curve.source();
   k.t = e.curve.tangent_out(fwd);
   k.curv = e.curve.curvature_out(fwd);
+  k.c = fwd ? e.curve : e.curve.reversed();
   return k;
 }
 
@@ -264,10 +278,20 @@ int ReceiverMesh::compare_dirs(const Vec2& v, const DirKey& a, const DirKey& b, 
   auto rot = [&](const Vec2& p) { return from_down ? Vec2(-p.y(), p.x()) : p; };  // -y -> +x
   auto half = [&](const DirKey& k) {
     if (k.seg) return direction_half(rot(v), rot(k.other));
+    // Seen from -y the half boundary is the vertical through v, and an arc, x-monotone, lies on
+    // the side it travels to: exact, whatever the rounding of a vertical tangent there (two
+    // ellipses leaving one vertical-tangent vertex upwards, one tangent tilted right by 1e-11
+    // and one not, fell in different halves: a cycle judged clockwise, found by fuzz_mesh).
+    if (from_down) return k.other.x() > v.x() ? 0 : 1;
     // Arc tangents are computed in floating point: within 1e-12 of the half boundary they are
-    // treated as exactly on it (e.g. vertical tangents at an x-extreme vertex, seen from -y).
+    // on it, and the arc then lies on the side of it its far end does (a conic arc is convex:
+    // it stays on one side of its tangent line).
     const Vec2 t = rot(k.t);
-    if (std::abs(t.y()) <= 1e-12) return t.x() > 0 ? 0 : 1;
+    if (std::abs(t.y()) <= 1e-12) {
+      const double side = k.other.y() - v.y();
+      if (side != 0) return side > 0 ? 0 : 1;
+      return t.x() > 0 ? 0 : 1;
+    }
     return t.y() > 0 ? 0 : 1;
   };
   const int ha = half(a), hb = half(b);
@@ -276,7 +300,20 @@ int ReceiverMesh::compare_dirs(const Vec2& v, const DirKey& a, const DirKey& b, 
     const int o = orient2d(v, a.other, b.other);
     return o > 0 ? -1 : (o < 0 ? 1 : 0);
   }
+  // Near-tangent directions (|sin| < 1e-3, where the mesh merges crossings into touching
+  // points) are ordered by where the curves run, not by their tangents at v: edges leaving v do
+  // not cross, so the sign of y_a - y_b at an x both reach decides (CGAL's compare_y_at_x_right).
+  // The tangents there agree to the error of the vertex's position on each conic (up to the
+  // near-tangent snap radius times the curvature): two crossings 2.7e-8 apart merged into one
+  // touching vertex left a circle's piece ordered on the wrong side of an ellipse ("edge ends lie
+  // in different faces", found by fuzz_mesh).
   const double cr = cross2(a.t, b.t);
+  // Opposite tangents in one half lie at its two ends (e.g. an arc tangent to the half boundary
+  // on its side, see half()): the one at the half's start (+x for half 0, -x for half 1, after
+  // rot) is first.
+  if (std::abs(cr) < 1e-3 && a.t.dot(b.t) < 0) return (rot(a.t).x() > rot(b.t).x()) == (ha == 0) ? -1 : 1;
+  if (std::abs(cr) < 1e-3)
+    if (const int s = side_of_near_tangent(v, a.c, b.c)) return s > 0 ? -1 : 1;
   if (std::abs(cr) > 1e-12) return cr > 0 ? -1 : 1;
   if (a.curv < b.curv) return -1;
   if (a.curv > b.curv) return 1;

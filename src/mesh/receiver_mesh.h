@@ -261,6 +261,7 @@ class ReceiverMesh {
     double curv = 0;
     bool seg = true;
     Vec2 other;
+    Curve c;  // the curve leaving the vertex (near-tangent directions are ordered on it)
   };
   struct Grid {
     Box2 box;
