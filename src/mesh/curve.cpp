@@ -589,6 +589,19 @@ bool on_arc(const Curve& c, const Vec2& X, double slack) {
   return c.branch() * dfdy >= -tol;
 }
 
+// The rounding of c.y_at_x(x) for an arc: that of the discriminant's terms, which near a vertical
+// tangent (D -> 0) the square root raises to ~sqrt(ulp) of the coordinates.
+double y_rounding(const Curve& c, double x) {
+  const Conic& q = c.conic();
+  const double y = c.y_at_x(x), u = 4 * std::numeric_limits<double>::epsilon();
+  if (q.c == 0) return u * std::abs(y);
+  const double B = q.b * x + q.e, C = (q.a * x + q.d) * x + q.f, D = B * B - 4 * q.c * C;
+  const double err = u * (B * B + 2 * std::abs(B) * (std::abs(q.b * x) + std::abs(q.e)) +
+                          4 * std::abs(q.c) * (std::abs(q.a * x * x) + std::abs(q.d * x) + std::abs(q.f)));
+  return (std::sqrt(std::max(D, 0.0) + err) - std::sqrt(std::max(D - err, 0.0))) / (2 * std::abs(q.c)) +
+         u * std::abs(y);
+}
+
 double arc_param(const Curve& c, const Vec2& X) {
   return std::clamp((X.x() - c.source().x()) / (c.target().x() - c.source().x()), 0.0, 1.0);
 }
@@ -740,6 +753,13 @@ void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
   // A root without a change of sign is a touching point, kept when the arcs meet there to 1e-6
   // of their length, or a root of other branches.
   auto sgn = [](double v) { return (v > 0) - (v < 0); };
+  // A sample is a witness only where y1 - y2 exceeds the rounding of the two y: a sample 1e-18
+  // from two arcs' shared vertical tangent (conics 8 sizes from the origin) saw rounding's sign
+  // and made their touching there a crossing 4e-12 away (found by fuzz_mesh).
+  auto witness = [&](double x) {
+    const double g = gap(x);
+    return std::abs(g) > y_rounding(c1, x) + y_rounding(c2, x) ? sgn(g) : 0;
+  };
   const int n = int(xs.size());
   for (int k = 0; k < n; ++k) {
     const double x = xs[k], xc = std::clamp(x, lo, hi);
@@ -748,7 +768,7 @@ void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
     const double left = 0.5 * ((k == 0 ? lo : std::clamp(xs[k - 1], lo, hi)) + xc);
     const double right = 0.5 * (xc + (k + 1 == n ? hi : std::clamp(xs[k + 1], lo, hi)));
     const bool inside = lo < left && left < xc && xc < right && right < hi;
-    const int sl = inside ? sgn(gap(left)) : 0, sr = inside ? sgn(gap(right)) : 0;
+    const int sl = inside ? witness(left) : 0, sr = inside ? witness(right) : 0;
     const bool crossing = sl != 0 && sr != 0 && sl != sr;
     // A touching root at an end of the common x-range where both arcs end at one point (to the
     // near-tangent radius) is that end point: there both arcs may have vertical tangents, and
