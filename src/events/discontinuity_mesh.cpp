@@ -287,12 +287,14 @@ void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext&
     if (rec.emitter == c.k) meshes.push_back(rec.mesh.get());
   std::vector<EeeSurface> surfaces;
   std::vector<std::array<int, 3>> crossing;
+  // The edge volumes, traced once for the three searches that read them.
+  const EeeEdgeVolumes volumes = trace_edge_volumes(in.scene, in.opt.use_grid ? &in.grid : nullptr, c.k, &c.eee);
   if (in.opt.eeee)
     surfaces = eeee_surfaces(in.scene, in.opt.use_grid ? &in.grid : nullptr, c.k, c.wedges, meshes,
-                             int(c.wedges.size()), &c.eee, &crossing);
+                             int(c.wedges.size()), &c.eee, &crossing, &volumes);
   if (in.opt.eee) {
     std::vector<EeeSurface> more = nonemitter_eee_surfaces(in.scene, in.adj, in.opt.use_grid ? &in.grid : nullptr, c.k,
-                                                           int(c.wedges.size() + surfaces.size()), &c.eee);
+                                                           int(c.wedges.size() + surfaces.size()), &c.eee, &volumes);
     surfaces.insert(surfaces.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
   }
   insert_eee_surfaces(
@@ -304,7 +306,7 @@ void insert_eee_events(const MeshingInputs& in, Receivers& recs, EmitterContext&
   if (in.opt.eeee) {
     const std::vector<Wedge> fans =
         eeee_coplanar_wedges(in.scene, in.adj, in.opt.use_grid ? &in.grid : nullptr, c.k,
-                             int(c.wedges.size() + surfaces.size() + planes.size()), &c.eee);
+                             int(c.wedges.size() + surfaces.size() + planes.size()), &c.eee, &volumes);
     planes.insert(planes.end(), fans.begin(), fans.end());
     const std::vector<Wedge> parallel =
         eeee_parallel_wedges(in.scene, in.opt.use_grid ? &in.grid : nullptr, c.k, c.wedges,

@@ -60,26 +60,35 @@ void roots_in(double c0, double c1, double c2, double lo, double hi, Out& out) {
   if (q != 0) add(c0 / q);
 }
 
-// Crossing-number test of x (on the polygon's plane) against a polygon, in the plane's
-// drop-axis projection; `poly` is the caller's buffer.
-bool inside_polygon(const std::vector<Vec3>& pts, const Vec3& normal, const Vec3& x, std::vector<Vec2>& poly) {
-  int ax = 0;
-  for (int a = 1; a < 3; ++a)
-    if (std::abs(normal[a]) > std::abs(normal[ax])) ax = a;
-  const int i0 = (ax + 1) % 3, i1 = (ax + 2) % 3;
-  poly.clear();
-  for (const Vec3& p : pts) poly.emplace_back(p[i0], p[i1]);
-  return point_in_polygon(poly, Vec2(x[i0], x[i1])) == PolygonSide::Inside;
-}
+// A polygon in the drop-axis projection of its plane, for crossing-number tests of points on
+// that plane (projected once, tested at many points).
+struct ProjectedPolygon {
+  int i0 = 0, i1 = 1;
+  std::vector<Vec2> poly;
+  void assign(const std::vector<Vec3>& pts, const Vec3& normal) {
+    int ax = 0;
+    for (int a = 1; a < 3; ++a)
+      if (std::abs(normal[a]) > std::abs(normal[ax])) ax = a;
+    i0 = (ax + 1) % 3, i1 = (ax + 2) % 3;
+    poly.clear();
+    for (const Vec3& p : pts) poly.emplace_back(p[i0], p[i1]);
+  }
+  bool inside(const Vec3& x) const { return point_in_polygon(poly, Vec2(x[i0], x[i1])) == PolygonSide::Inside; }
+};
 
 // The t where the rulings cross the boundary of the polygon `pts`: where a boundary edge meets
 // the quadric (a quadratic along the edge: Q is of degree 2), mapped to the first-edge parameter.
-void boundary_breaks(const EeeQuadric& q, const std::vector<Vec3>& pts, double lo, double hi,
-                     std::vector<double>& out) {
+// `at` is the caller's buffer for Q and its magnitude at the vertices (each shared by two edges).
+void boundary_breaks(const EeeQuadric& q, const std::vector<Vec3>& pts, double lo, double hi, std::vector<double>& out,
+                     std::vector<std::array<double, 2>>& at) {
+  at.clear();
+  for (const Vec3& p : pts) at.push_back(q.eval_with_magnitude(p));
   for (size_t i = 0; i < pts.size(); ++i) {
-    const Vec3 a = pts[i], b = pts[(i + 1) % pts.size()];
-    const double f0 = q.eval(a), fh = q.eval(0.5 * (a + b)), f1 = q.eval(b);
-    const double mag = q.magnitude(a) + q.magnitude(0.5 * (a + b)) + q.magnitude(b);
+    const size_t j = (i + 1) % pts.size();
+    const Vec3 a = pts[i], b = pts[j];
+    const auto h = q.eval_with_magnitude(0.5 * (a + b));
+    const double f0 = at[i][0], fh = h[0], f1 = at[j][0];
+    const double mag = at[i][1] + h[1] + at[j][1];
     if (std::max({std::abs(f0), std::abs(fh), std::abs(f1)}) <= 1e-12 * mag) continue;  // an edge on the quadric
     const double c2 = 2 * (f1 - 2 * fh + f0), c1 = f1 - f0 - c2;
     TwoRoots us;
@@ -94,6 +103,9 @@ void boundary_breaks(const EeeQuadric& q, const std::vector<Vec3>& pts, double l
 
 EeeCaster::EeeCaster(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid)
     : scene_(scene), adj_(adj), grid_(grid) {
+  polygon_box_.resize(scene.polygons.size());
+  for (size_t p = 0; p < scene.polygons.size(); ++p)
+    for (VertexId v : scene.polygons[p].vertices) polygon_box_[p].extend(scene.vertices[v]);
   box_ = scene.bounds();
   scale_ = std::max(1e-300, box_.extent());
   const Vec3 pad = Vec3::Constant(1e-6 * scale_);
@@ -132,11 +144,14 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   const std::vector<Vec3>& em_pts = em.hole_begin.empty() ? em.vertices : outer_copy;
   std::vector<std::vector<Vec3>> em_holes;
   for (int l = 1; l < em.loops(); ++l) em_holes.push_back(em.loop(l));
-  std::vector<Vec2> poly2;  // inside_polygon's buffer
+  ProjectedPolygon em_outer;
+  std::vector<ProjectedPolygon> em_projected_holes(em_holes.size());
+  em_outer.assign(em_pts, em.normal);
+  for (size_t h = 0; h < em_holes.size(); ++h) em_projected_holes[h].assign(em_holes[h], em.normal);
   auto in_emitter = [&](const Vec3& x) {
-    if (!inside_polygon(em_pts, em.normal, x, poly2)) return false;
-    for (const auto& h : em_holes)
-      if (inside_polygon(h, em.normal, x, poly2)) return false;
+    if (!em_outer.inside(x)) return false;
+    for (const auto& h : em_projected_holes)
+      if (h.inside(x)) return false;
     return true;
   };
 
@@ -178,8 +193,8 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
         roots_in(nd[0], nd[1], nd[2], tlo, thi, fixed_breaks);
       }
   if (!S.emitter_edge()) {
-    boundary_breaks(Q, em_pts, tlo, thi, fixed_breaks);
-    for (const auto& h : em_holes) boundary_breaks(Q, h, tlo, thi, fixed_breaks);
+    boundary_breaks(Q, em_pts, tlo, thi, fixed_breaks, s.at);
+    for (const auto& h : em_holes) boundary_breaks(Q, h, tlo, thi, fixed_breaks, s.at);
   }
   std::sort(fixed_breaks.begin(), fixed_breaks.end());
   // Where the rulings are events at all (`live`: the elementary intervals of the fixed breaks
@@ -213,18 +228,74 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     if (crossing) live = valid;
   }
 
-  // 1. Candidate polygons: the grid's polygons around the live rulings from the emitter to where
-  // they leave the scene box, sampled along t in chunks (each chunk's box padded by its chord).
+  // 1. Candidate polygons: those near the live rulings from the emitter to where they leave the
+  // scene box, sampled along t in chunks. A chunk is a long thin sliver between two rulings; the
+  // rulings between them stay within its pad (the longer of its two chords) of the convex hull
+  // of its four corners, so it is held by the region of its box (padded), the slab around the
+  // plane of its mean ruling and step (as thick as its corners reach from it, padded) and the
+  // prism over its corners' hull in that plane (padded): the grid's voxels meeting the region
+  // give the polygons, kept if no face plane of the region has all their vertices outside.
   s.candidates.clear();
-  s.chunks.clear();
-  struct Slab {
-    Vec3 centre, normal;
-    double half_width = 0;
-  };
-  std::vector<Slab> slabs;  // per chunk
   if (grid_) {
     if (s.stamp.size() != grid_->polygon_count()) s.stamp.assign(grid_->polygon_count(), 0), s.query = 0;
-    bool first = true;
+    s.regions.clear();
+    s.region_planes.clear();
+    auto chunk = [&](const Vec3& pa, const Vec3& pb, const Vec3& a, const Vec3& b) {
+      const double pad = std::max((a - pa).norm(), (b - pb).norm()) + eps;
+      Bounds3 bx;
+      for (const Vec3& p : {a, b, pa, pb}) bx.extend(p);
+      bx.lo -= Vec3::Constant(pad), bx.hi += Vec3::Constant(pad);
+      auto& planes = s.planes;
+      planes.clear();
+      const Vec3 centre = 0.25 * (a + b + pa + pb);
+      Vec3 n = ((b - a) + (pb - pa)).cross((a - pa) + (b - pb));
+      const double nn = n.norm();
+      if (nn > 0 && std::isfinite(nn)) {
+        n /= nn;
+        double half_width = 0;
+        for (const Vec3& p : {a, b, pa, pb}) half_width = std::max(half_width, std::abs(n.dot(p - centre)));
+        half_width += pad;
+        planes.push_back({n, n.dot(centre) + half_width});
+        planes.push_back({-n, -n.dot(centre) + half_width});
+        // The prism: the corners' convex hull in the plane's (u, v) coordinates, each hull edge
+        // a half-space whose normal lies in the plane.
+        const Vec3 u = n.unitOrthogonal(), v = n.cross(u);
+        std::array<Vec2, 4> q;
+        int m = 0;
+        for (const Vec3& p : {a, b, pb, pa}) q[size_t(m++)] = Vec2(u.dot(p - centre), v.dot(p - centre));
+        std::sort(q.begin(), q.end(),
+                  [](const Vec2& x, const Vec2& y) { return x.x() < y.x() || (x.x() == y.x() && x.y() < y.y()); });
+        auto cross2 = [](const Vec2& o, const Vec2& x, const Vec2& y) {
+          return (x.x() - o.x()) * (y.y() - o.y()) - (x.y() - o.y()) * (y.x() - o.x());
+        };
+        std::array<Vec2, 8> hull;  // Andrew's monotone chain, counter-clockwise
+        int h = 0;
+        for (int i = 0; i < 4; ++i) {
+          while (h >= 2 && cross2(hull[size_t(h - 2)], hull[size_t(h - 1)], q[size_t(i)]) <= 0) --h;
+          hull[size_t(h++)] = q[size_t(i)];
+        }
+        for (int i = 2, lower = h + 1; i >= 0; --i) {
+          while (h >= lower && cross2(hull[size_t(h - 2)], hull[size_t(h - 1)], q[size_t(i)]) <= 0) --h;
+          hull[size_t(h++)] = q[size_t(i)];
+        }
+        --h;  // the last point repeats the first
+        if (h >= 3)
+          for (int i = 0; i < h; ++i) {
+            const Vec2 e = hull[size_t((i + 1) % h)] - hull[size_t(i)];
+            const double len = e.norm();
+            if (!(len > 0)) continue;
+            const Vec2 out(e.y() / len, -e.x() / len);
+            const Vec3 w = out.x() * u + out.y() * v;
+            planes.push_back({w, w.dot(centre) + out.dot(hull[size_t(i)]) + pad});
+          }
+      }
+      // One stamp pass over all chunks: each polygon listed once.
+      if (!s.regions.empty()) --s.query;
+      grid_->polygons_in_region(bx, planes, eps, s.stamp, s.query, s.more);
+      s.candidates.insert(s.candidates.end(), s.more.begin(), s.more.end());
+      s.regions.push_back({bx, s.region_planes.size(), planes.size()});
+      s.region_planes.insert(s.region_planes.end(), planes.begin(), planes.end());
+    };
     for (const ParamInterval& iv : live) {
       // 16 chunks over each valid interval: a live interval in it gets chunks no longer.
       const ParamInterval* in = &valid.front();
@@ -252,51 +323,30 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
           continue;
         }
         const Vec3 b = a + mu * d;
-        if (have_prev) {
-          Bounds3 bx;
-          for (const Vec3& p : {a, b, prev_a, prev_b}) bx.extend(p);
-          const double pad = std::max((a - prev_a).norm(), (b - prev_b).norm()) + eps;
-          bx.lo -= Vec3::Constant(pad), bx.hi += Vec3::Constant(pad);
-          if (!first) --s.query;  // one stamp pass over all chunks: each polygon listed once
-          grid_->polygons_in_box(bx, s.stamp, s.query, s.more);
-          first = false;
-          s.candidates.insert(s.candidates.end(), s.more.begin(), s.more.end());
-          s.chunks.push_back(bx);
-          // The chunk is a thin sliver between two rulings: the slab around the plane of its
-          // mean ruling and mean step, as thick as its corners reach from it, padded alike.
-          Slab sl;
-          sl.centre = 0.25 * (a + b + prev_a + prev_b);
-          sl.normal = ((b - a) + (prev_b - prev_a)).cross((a - prev_a) + (b - prev_b));
-          const double nn = sl.normal.norm();
-          if (nn > 0 && std::isfinite(nn)) {
-            sl.normal /= nn;
-            for (const Vec3& p : {a, b, prev_a, prev_b})
-              sl.half_width = std::max(sl.half_width, std::abs(sl.normal.dot(p - sl.centre)));
-            sl.half_width += pad;
-          } else {
-            sl.normal = Vec3::Zero();  // no plane: the box alone
-          }
-          slabs.push_back(sl);
-        }
+        if (have_prev) chunk(prev_a, prev_b, a, b);
         prev_a = a, prev_b = b, have_prev = true;
       }
     }
-    // The grid lists whole voxels: keep the polygons whose own box meets a chunk's box and that
-    // reach into its slab (a polygon a ruling hits in front of the emitter is within them).
+    // The grid lists whole voxels: keep the polygons that meet a chunk's region, their box and
+    // then their vertices not wholly outside one of its face planes.
     auto meets_a_chunk = [&](PolygonId pid) {
-      const Polygon& poly = scene_.polygons[pid];
-      Bounds3 pb;
-      for (VertexId v : poly.vertices) pb.extend(scene_.vertices[v]);
-      for (size_t c = 0; c < s.chunks.size(); ++c) {
-        const Bounds3& cb = s.chunks[c];
-        if (!((pb.lo.array() <= cb.hi.array()).all() && (cb.lo.array() <= pb.hi.array()).all())) continue;
-        const Slab& sl = slabs[c];
-        double lo = INFINITY, hi = -INFINITY;
-        for (VertexId v : poly.vertices) {
-          const double h = sl.normal.dot(scene_.vertices[v] - sl.centre);
-          lo = std::min(lo, h), hi = std::max(hi, h);
+      const Bounds3& pbx = polygon_box_[size_t(pid)];
+      const Vec3 pc = pbx.center(), ph = 0.5 * pbx.diagonal();
+      for (const EeeScratch::Region& r : s.regions) {
+        if (!((pbx.lo.array() <= r.box.hi.array()).all() && (r.box.lo.array() <= pbx.hi.array()).all())) continue;
+        const VoxelGrid::HalfSpace *h0 = s.region_planes.data() + r.first, *h1 = h0 + r.count;
+        bool outside = false;
+        for (const VoxelGrid::HalfSpace* h = h0; h != h1 && !outside; ++h)
+          outside = h->n.dot(pc) - h->n.cwiseAbs().dot(ph) > h->d + eps;
+        for (const VoxelGrid::HalfSpace* h = h0; h != h1 && !outside; ++h) {
+          outside = true;
+          for (VertexId vid : scene_.polygons[pid].vertices)
+            if (h->n.dot(scene_.vertices[vid]) <= h->d + eps) {
+              outside = false;
+              break;
+            }
         }
-        if (lo <= sl.half_width && hi >= -sl.half_width) return true;
+        if (!outside) return true;
       }
       return false;
     };
@@ -319,6 +369,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   s.pieces.clear();
   s.breaks.clear();
   std::vector<Vec3> pts;
+  ProjectedPolygon projected;
   for (PolygonId pid : s.candidates) {
     if (incident(pid)) continue;
     const Polygon& p = scene_.polygons[pid];
@@ -328,8 +379,9 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     bool front = false;  // rulings light only what lies in front of the emitter
     for (const Vec3& x : pts) front |= height(x) > eps;
     if (!front) continue;
+    projected.assign(pts, p.normal);
     s.local.assign({tlo, thi});
-    boundary_breaks(Q, pts, tlo, thi, s.local);
+    boundary_breaks(Q, pts, tlo, thi, s.local, s.at);
     const auto nd = R.dot(p.normal);
     roots_in(nd[0], nd[1], nd[2], tlo, thi, s.local);
     std::sort(s.local.begin(), s.local.end());
@@ -338,7 +390,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
       if (!(b > a)) continue;
       Vec3 q, d, x;
       if (!ruling_at(0.5 * (a + b), q, d) || !hit_plane(q, d, p.normal, p.offset, x)) continue;
-      if (!inside_polygon(pts, p.normal, x, poly2)) continue;
+      if (!projected.inside(x)) continue;
       if (!s.pieces.empty() && s.pieces.back().polygon == pid && s.pieces.back().t1 == a)
         s.pieces.back().t1 = b;
       else
@@ -362,10 +414,15 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   };
   // The receiver of ruling t: the first polygon hit beyond the farthest edge, or -1 (occluded,
   // outside the emitter, not grazing an edge, or nothing beyond).
+  // Outside the live rulings no candidate was searched, so nothing is received there (the
+  // conditions of ruling_ok do not change between the fixed breaks).
+  auto in_live = [&](double t) {
+    return std::any_of(live.begin(), live.end(), [t](const ParamInterval& v) { return t >= v.lo && t <= v.hi; });
+  };
   auto receiver_at = [&](double t) -> PolygonId {
     Vec3 q, d, o;
     double far;
-    if (!ruling_ok(t, q, d, o, far)) return -1;
+    if (!in_live(t) || !ruling_ok(t, q, d, o, far)) return -1;
     PolygonId best = -1;
     double best_h = INFINITY;
     for (const auto& p : s.pieces) {

@@ -69,7 +69,15 @@ struct EeeScratch {
   };
   std::vector<Piece> pieces;
   std::vector<double> breaks, local;
-  std::vector<Bounds3> chunks;  // the boxes of the rulings' chunks (candidate search)
+  std::vector<std::array<double, 2>> at;  // Q at a polygon's vertices
+  // The candidate search: each chunk's region (its box and its face planes in region_planes),
+  // and the one being built.
+  struct Region {
+    Bounds3 box;
+    size_t first, count;
+  };
+  std::vector<Region> regions;
+  std::vector<VoxelGrid::HalfSpace> region_planes, planes;
 };
 
 class EeeCaster {
@@ -83,6 +91,7 @@ class EeeCaster {
   const Scene& scene_;
   const SceneAdjacency& adj_;
   const VoxelGrid* grid_;
+  std::vector<Bounds3> polygon_box_;
   Bounds3 box_;
   double scale_;
 };

@@ -104,6 +104,12 @@ double EeeQuadric::magnitude(const Vec3& x) const {
   return std::abs(f1_(y) * f2_(y)) + std::abs(f3_(y) * f4_(y));
 }
 
+std::array<double, 2> EeeQuadric::eval_with_magnitude(const Vec3& x) const {
+  const Vec3 y = x - origin_;
+  const double a = f1_(y) * f2_(y), b = f3_(y) * f4_(y);
+  return {a - b, std::abs(a) + std::abs(b)};
+}
+
 std::array<double, 10> EeeQuadric::coefficients() const {
   // X = Y + o: Q = X^T M X + 2 (g - M o).X + (o^T M o - 2 g.o + k).
   const Vec3 lin = 2.0 * (g_ - m_ * origin_);

@@ -56,6 +56,8 @@ class EeeQuadric {
   // A bound on the rounding of eval at x: the sum of the absolute values of the two products
   // (a relative test |eval| <= eps * magnitude means "on the quadric to eps").
   double magnitude(const Vec3& x) const;
+  // Both at once, the same bits as eval(x) and magnitude(x): {value, magnitude}.
+  std::array<double, 2> eval_with_magnitude(const Vec3& x) const;
   // The ten coefficients of Eq. 2 in world coordinates, in the paper's order
   // A x^2 + B y^2 + C z^2 + D yz + E xz + F xy + G x + H y + I z + J.
   std::array<double, 10> coefficients() const;

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 
 namespace penumbra {
@@ -186,67 +187,39 @@ std::vector<Wedge> eeee_crossing_wedges(const Scene& scene, EmitterId k, const s
 
 namespace {
 
-// The volume between each shadow edge e and the emitter (§3.3.2): the convex hull of both,
-// traced through the grid (its box's cells). For each e, `visit(e, examined, found)` gets the
-// shadow edges of the polygons met that are not outside the hull, not parallel to e and not
-// touching it (in parallel over e; `found` is the thread's list of triples to keep).
+// For each queued edge e of the traced volumes, `visit(e, examined, found)` gets the edges met
+// in its volume that are not parallel to e — or, with `coplanar`, those coplanar with e (parallel,
+// or whose lines cross): the degenerate pairs of eeee_coplanar_wedges — in parallel over e;
+// `found` is the thread's list of triples to keep, returned sorted and each once.
 struct VolumeCounts {
   long queue = 0, candidates = 0, examined = 0, quadrics = 0, culled = 0;
 };
-// `coplanar` selects, instead, the edges coplanar with e (parallel, or whose lines cross) that do
-// not touch it: the degenerate pairs (eeee_coplanar_wedges).
 template <class Visit>
-std::vector<std::array<int, 3>> trace_edge_volumes(const Scene& scene, const VoxelGrid* grid, EmitterId k,
-                                                   VolumeCounts& vc, Visit&& visit, bool coplanar = false) {
-  const Emitter& em = scene.emitters[k];
+std::vector<std::array<int, 3>> visit_edge_volumes(const Scene& scene, const EeeEdgeVolumes& vols, VolumeCounts& vc,
+                                                   Visit&& visit, bool coplanar = false) {
   const double eps = 1e-9 * std::max(1e-300, scene.bounds().extent());
-  const size_t ne = scene.edges.size();
-  std::vector<char> shadow(ne, 0);
-  for (EdgeId e = 0; e < EdgeId(ne); ++e) shadow[e] = shadow_edge(scene, k, e, eps);
   struct Local {
-    std::vector<uint32_t> stamp;
-    uint32_t query = 0;
-    std::vector<PolygonId> polygons;
-    std::vector<EdgeId> edges, examined;
+    std::vector<EdgeId> examined;
     std::vector<std::array<int, 3>> found;
     VolumeCounts c;
   };
   tbb::enumerable_thread_specific<Local> locals;
-  tbb::parallel_for(tbb::blocked_range<EdgeId>(0, EdgeId(ne), 32), [&](const tbb::blocked_range<EdgeId>& r) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, vols.queued.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
     Local& L = locals.local();
-    for (EdgeId e = r.begin(); e < r.end(); ++e) {
-      if (!shadow[e]) continue;
-      ++L.c.queue;
-      std::vector<Vec3> pts = em.vertices;
-      const Segment3 se = segment_of(scene, e);
-      pts.push_back(se.a), pts.push_back(se.b);
-      const auto planes = hull_planes(pts, eps);
-      Bounds3 box;
-      for (const Vec3& p : pts) box.extend(p);
-      edges_of_polygons_in_box(scene, grid, box, L.stamp, L.query, L.polygons, L.edges);
-      L.c.candidates += long(L.edges.size());
+    for (size_t i = r.begin(); i < r.end(); ++i) {
+      const EdgeId e = vols.queued[i];
       L.examined.clear();
-      for (EdgeId x : L.edges) {
-        if (x == e || !shadow[x] || adjacent(scene, x, e)) continue;
-        if (coplanar ? !coplanar_edges(scene, x, e, eps) : parallel(scene, x, e)) continue;
-        const Segment3 sx = segment_of(scene, x);
-        bool outside = false;
-        for (const auto& [n, d] : planes)
-          if (n.dot(sx.a) - d > eps && n.dot(sx.b) - d > eps) {
-            outside = true;
-            break;
-          }
-        if (!outside) L.examined.push_back(x);
-      }
+      for (EdgeId x : vols.met[i])
+        if (coplanar ? coplanar_edges(scene, x, e, eps) : !parallel(scene, x, e)) L.examined.push_back(x);
       L.c.examined += long(L.examined.size());
       visit(e, L.examined, L.found, L.c);
     }
   });
   std::vector<std::array<int, 3>> keys;
+  vc.queue += long(vols.queued.size()), vc.candidates += vols.candidates;
   for (Local& L : locals) {
     keys.insert(keys.end(), L.found.begin(), L.found.end());
-    vc.queue += L.c.queue, vc.candidates += L.c.candidates, vc.examined += L.c.examined;
-    vc.quadrics += L.c.quadrics, vc.culled += L.c.culled;
+    vc.examined += L.c.examined, vc.quadrics += L.c.quadrics, vc.culled += L.c.culled;
   }
   std::sort(keys.begin(), keys.end());
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
@@ -267,10 +240,60 @@ std::vector<Wedge> number_in_order(std::vector<std::vector<Wedge>>& found, int f
 
 }  // namespace
 
+EeeEdgeVolumes trace_edge_volumes(const Scene& scene, const VoxelGrid* grid, EmitterId k, EeeCounts* counts) {
+  const auto t0 = Clock::now();
+  const Emitter& em = scene.emitters[k];
+  const double eps = 1e-9 * std::max(1e-300, scene.bounds().extent());
+  const size_t ne = scene.edges.size();
+  std::vector<char> shadow(ne, 0);
+  EeeEdgeVolumes vols;
+  for (EdgeId e = 0; e < EdgeId(ne); ++e)
+    if ((shadow[size_t(e)] = shadow_edge(scene, k, e, eps))) vols.queued.push_back(e);
+  vols.met.resize(vols.queued.size());
+  struct Local {
+    std::vector<uint32_t> stamp;
+    uint32_t query = 0;
+    std::vector<PolygonId> polygons;
+    std::vector<EdgeId> edges;
+    long candidates = 0;
+  };
+  tbb::enumerable_thread_specific<Local> locals;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, vols.queued.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
+    Local& L = locals.local();
+    for (size_t i = r.begin(); i < r.end(); ++i) {
+      const EdgeId e = vols.queued[i];
+      std::vector<Vec3> pts = em.vertices;
+      const Segment3 se = segment_of(scene, e);
+      pts.push_back(se.a), pts.push_back(se.b);
+      const auto planes = hull_planes(pts, eps);
+      Bounds3 box;
+      for (const Vec3& p : pts) box.extend(p);
+      edges_of_polygons_in_box(scene, grid, box, L.stamp, L.query, L.polygons, L.edges);
+      L.candidates += long(L.edges.size());
+      for (EdgeId x : L.edges) {
+        if (x == e || !shadow[size_t(x)] || adjacent(scene, x, e)) continue;
+        const Segment3 sx = segment_of(scene, x);
+        bool outside = false;
+        for (const auto& [n, d] : planes)
+          if (n.dot(sx.a) - d > eps && n.dot(sx.b) - d > eps) {
+            outside = true;
+            break;
+          }
+        if (!outside) vols.met[i].push_back(x);
+      }
+    }
+  });
+  for (const Local& L : locals) vols.candidates += L.candidates;
+  if (counts) counts->time_eee_identify_s += since(t0);
+  return vols;
+}
+
 std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid, EmitterId k,
                                       const std::vector<Wedge>& wedges, const std::vector<const ReceiverMesh*>& meshes,
                                       int first_surface_id, EeeCounts* counts,
-                                      std::vector<std::array<int, 3>>* crossing) {
+                                      std::vector<std::array<int, 3>>* crossing, const EeeEdgeVolumes* volumes) {
+  const EeeEdgeVolumes traced = volumes ? EeeEdgeVolumes() : trace_edge_volumes(scene, grid, k, counts);
+  const EeeEdgeVolumes& vols = volumes ? *volumes : traced;
   const auto t0 = Clock::now();
   const Emitter& em = scene.emitters[k];
   const int m = int(em.vertices.size());
@@ -311,8 +334,8 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
   // ruling from the emitter edge crosses at the nearer one.
   const size_t tagged = triples.size();
   VolumeCounts vc;
-  const auto more = trace_edge_volumes(
-      scene, grid, k, vc,
+  const auto more = visit_edge_volumes(
+      scene, vols, vc,
       [&](EdgeId e, const std::vector<EdgeId>& ex, std::vector<std::array<int, 3>>& found, VolumeCounts&) {
         for (EdgeId x : ex)
           for (int E = 0; E < m; ++E) {
@@ -329,15 +352,25 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
     if (a == wedge_of.end() || b == wedge_of.end()) return {-1, -1};
     return {std::min(a->second, b->second), std::max(a->second, b->second)};
   };
-  for (const auto& [E, e1, e2] : triples) {
-    const auto q =
-        EeeQuadric::of({em.vertices[E], em.vertices[em.next(E)]}, segment_of(scene, e1), segment_of(scene, e2));
+  // The quadrics of the triples, in parallel (each depends on its triple alone).
+  const std::vector<std::array<int, 3>> ordered(triples.begin(), triples.end());
+  std::vector<std::optional<EeeQuadric>> quadrics(ordered.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, ordered.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i < r.end(); ++i) {
+      const auto& [E, e1, e2] = ordered[i];
+      quadrics[i] =
+          EeeQuadric::of({em.vertices[E], em.vertices[em.next(E)]}, segment_of(scene, e1), segment_of(scene, e2));
+    }
+  });
+  for (size_t i = 0; i < ordered.size(); ++i) {
+    const auto& [E, e1, e2] = ordered[i];
+    std::optional<EeeQuadric>& q = quadrics[i];
     if (!q) {
       if (crossing) crossing->push_back({E, e1, e2});
       continue;
     }
     if (q->valid().empty()) continue;
-    EeeSurface S{Generator{}, *q};
+    EeeSurface S{Generator{}, std::move(*q)};
     S.generator.type = SurfaceType::EeEE;
     S.generator.emitter = k;
     S.generator.ids = {E, e1, e2};
@@ -356,15 +389,18 @@ std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid,
 }
 
 std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
-                                        EmitterId k, int first_surface_id, EeeCounts* counts) {
+                                        EmitterId k, int first_surface_id, EeeCounts* counts,
+                                        const EeeEdgeVolumes* volumes) {
+  const EeeEdgeVolumes traced = volumes ? EeeEdgeVolumes() : trace_edge_volumes(scene, grid, k, counts);
+  const EeeEdgeVolumes& vols = volumes ? *volumes : traced;
   const auto t0 = Clock::now();
   const Emitter& em = scene.emitters[k];
   const int m = int(em.vertices.size());
   const double scale = std::max(1e-300, scene.bounds().extent()), eps = 1e-9 * scale;
   auto height = [&](const Vec3& x) { return em.normal.dot(x) - em.offset; };
   VolumeCounts vc;
-  const auto keys = trace_edge_volumes(
-      scene, grid, k, vc,
+  const auto keys = visit_edge_volumes(
+      scene, vols, vc,
       [&](EdgeId e, const std::vector<EdgeId>& ex, std::vector<std::array<int, 3>>& found, VolumeCounts&) {
         for (EdgeId x : ex) found.push_back({-1, std::min(e, x), std::max(e, x)});
       },
@@ -569,14 +605,17 @@ std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* gri
 }
 
 std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
-                                                EmitterId k, int first_surface_id, EeeCounts* counts) {
+                                                EmitterId k, int first_surface_id, EeeCounts* counts,
+                                                const EeeEdgeVolumes* volumes) {
   (void)adj;
+  const EeeEdgeVolumes traced = volumes ? EeeEdgeVolumes() : trace_edge_volumes(scene, grid, k, counts);
+  const EeeEdgeVolumes& vols = volumes ? *volumes : traced;
   const auto t0 = Clock::now();
   const Emitter& em = scene.emitters[k];
   const EmitterPlane ep(em);
   VolumeCounts vc;
-  const auto keys = trace_edge_volumes(
-      scene, grid, k, vc,
+  const auto keys = visit_edge_volumes(
+      scene, vols, vc,
       [&](EdgeId e, const std::vector<EdgeId>& ex, std::vector<std::array<int, 3>>& found, VolumeCounts& c) {
         for (size_t i = 0; i < ex.size(); ++i)
           for (size_t j = i + 1; j < ex.size(); ++j) {
@@ -596,9 +635,15 @@ std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneA
           }
       });
   std::vector<EeeSurface> out;
-  for (const auto& key : keys) {
-    const auto q = EeeQuadric::of(segment_of(scene, key[0]), segment_of(scene, key[1]), segment_of(scene, key[2]));
-    EeeSurface S{Generator{}, *q};
+  std::vector<std::optional<EeeQuadric>> quadrics(keys.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, keys.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i < r.end(); ++i)
+      quadrics[i] =
+          EeeQuadric::of(segment_of(scene, keys[i][0]), segment_of(scene, keys[i][1]), segment_of(scene, keys[i][2]));
+  });
+  for (size_t i = 0; i < keys.size(); ++i) {
+    const auto& key = keys[i];
+    EeeSurface S{Generator{}, std::move(*quadrics[i])};
     S.generator.type = SurfaceType::EEE;
     S.generator.emitter = k;
     S.generator.ids = key;

@@ -49,16 +49,32 @@ struct EeeCounts {
 // into += from, field by field (per-emitter counts summed for the scene).
 void accumulate(EeeCounts& into, const EeeCounts& from);
 
+// The volumes between the shadow edges of emitter k and the emitter (§3.3.2: each the convex
+// hull of a shadow edge e — a convex or boundary edge in front of the emitter that is a
+// silhouette seen from some point of it — and the emitter), traced once through the grid's
+// voxels in its box and read by the E_eEE, non-emitter EEE and coplanar-pair searches below:
+// per shadow edge, the shadow edges of the polygons met that are not wholly outside the hull
+// and do not touch e (the examined edges of Table 2 before the parallel / coplanar filter).
+struct EeeEdgeVolumes {
+  std::vector<EdgeId> queued;            // the shadow edges, increasing
+  std::vector<std::vector<EdgeId>> met;  // per queued edge, increasing
+  long candidates = 0;                   // edges of the polygons met, summed (Queue EEE)
+};
+// `grid` may be null (every polygon is met); the time goes to counts->time_eee_identify_s.
+EeeEdgeVolumes trace_edge_volumes(const Scene& scene, const VoxelGrid* grid, EmitterId k, EeeCounts* counts);
+
 // The E_eEE surfaces of emitter k found from the tags of the meshes' vertices (`wedges` are the
 // emitter's EV wedges: a tag is an index into them), and, beyond the paper, from the edge volumes
 // of the non-emitter EEE search (an emitter edge, a shadow edge and an edge in its volume): a
 // triple whose EV lines never meet visibly on a receiver has no tagged vertex. Surface ids from
 // `first_surface_id`; `grid` may be null.
 // `crossing` (may be null) receives the triples whose scene edges are coplanar and cross.
+// `volumes`: emitter k's traced edge volumes (null: traced here), as for the two below.
 std::vector<EeeSurface> eeee_surfaces(const Scene& scene, const VoxelGrid* grid, EmitterId k,
                                       const std::vector<Wedge>& wedges, const std::vector<const ReceiverMesh*>& meshes,
                                       int first_surface_id, EeeCounts* counts,
-                                      std::vector<std::array<int, 3>>* crossing = nullptr);
+                                      std::vector<std::array<int, 3>>* crossing = nullptr,
+                                      const EeeEdgeVolumes* volumes = nullptr);
 
 // The degenerate E_eEE triples (E, e1, e2) whose scene edges are coplanar and cross at a point X
 // inside both (overlapping coplanar blockers): the lines meeting all three are those through X
@@ -81,7 +97,8 @@ std::vector<Wedge> eeee_crossing_wedges(const Scene& scene, EmitterId k, const s
 // non-emitter EEE search; pairs in the plane of a polygon at either edge are left to the face's
 // own fans. Surface ids from `first_surface_id`; `grid` may be null.
 std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
-                                        EmitterId k, int first_surface_id, EeeCounts* counts);
+                                        EmitterId k, int first_surface_id, EeeCounts* counts,
+                                        const EeeEdgeVolumes* volumes = nullptr);
 
 // The degenerate E_eEE surfaces of an emitter edge E parallel to a scene edge e and a third
 // scene edge x crossing their plane at a point y: the lines meeting all three are the lines of
@@ -97,7 +114,8 @@ std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* gri
 
 // The non-emitter EEE surfaces of emitter k whose valid part cuts the emitter (grid may be null).
 std::vector<EeeSurface> nonemitter_eee_surfaces(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
-                                                EmitterId k, int first_surface_id, EeeCounts* counts);
+                                                EmitterId k, int first_surface_id, EeeCounts* counts,
+                                                const EeeEdgeVolumes* volumes = nullptr);
 
 // Casts the surfaces (in parallel) and inserts their visible pieces, in surface order on each
 // receiver (the receivers in parallel), into the meshes `receiver(polygon)` returns (null: not a

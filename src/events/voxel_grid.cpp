@@ -1,6 +1,7 @@
 #include "events/voxel_grid.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace penumbra {
@@ -155,6 +156,89 @@ void VoxelGrid::polygons_in_box(const Bounds3& box, std::vector<uint32_t>& stamp
         }
       }
   std::sort(out.begin(), out.end());
+}
+
+void VoxelGrid::polygons_in_region(const Bounds3& box, const std::vector<HalfSpace>& planes, double tol,
+                                   std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& out) const {
+  out.clear();
+  if (++query == 0) {
+    std::fill(stamp.begin(), stamp.end(), 0u);
+    query = 1;
+  }
+  Eigen::Vector3i lo, hi;
+  for (int a = 0; a < 3; ++a) {
+    if (box.hi[a] < bounds_.lo[a] || box.lo[a] > bounds_.hi[a]) return;
+    lo[a] = std::clamp(int(std::floor((box.lo[a] - bounds_.lo[a]) / cell_size_[a])), 0, res_[a] - 1);
+    hi[a] = std::clamp(int(std::floor((box.hi[a] - bounds_.lo[a]) / cell_size_[a])), 0, res_[a] - 1);
+  }
+  int dom = 2;
+  if (!planes.empty()) {
+    const Vec3& n = planes.front().n;
+    dom = 0;
+    for (int a = 1; a < 3; ++a)
+      if (std::abs(n[a]) > std::abs(n[dom])) dom = a;
+  }
+  const int a1 = (dom + 1) % 3, a2 = (dom + 2) % 3;
+  // Narrows [i0, i1] along `axis` to the voxels whose slice x[p] in [p0, p1], x[q] in [q0, q1]
+  // is not wholly outside a half-space: the lowest point of voxel i under n is m + n_axis x
+  // with x its lower face (n_axis > 0) or upper face (n_axis < 0), so i <= c (or i >= c - 1)
+  // for c = ((d + tol - m) / n_axis - lo) / size = base - m * scale, per half-space and axis.
+  struct Bound {
+    double base, scale;
+  };
+  std::array<Bound, 24> few;
+  std::vector<Bound> many(planes.size() > 8 ? planes.size() * 3 : 0);
+  Bound* bound = planes.size() > 8 ? many.data() : few.data();
+  for (size_t h = 0; h < planes.size(); ++h)
+    for (int a = 0; a < 3; ++a) {
+      const double nz = planes[h].n[a], inv = 1.0 / (nz * cell_size_[a]);
+      bound[3 * h + size_t(a)] = {nz == 0 ? 0.0 : (planes[h].d + tol) * inv - bounds_.lo[a] / cell_size_[a],
+                                  nz == 0 ? 0.0 : inv};
+    }
+  auto narrow = [&](int axis, int p, double p0, double p1, int q, double q0, double q1, int& i0, int& i1) {
+    for (size_t h = 0; h < planes.size(); ++h) {
+      const Vec3& n = planes[h].n;
+      const double m = n[p] * (n[p] > 0 ? p0 : p1) + n[q] * (n[q] > 0 ? q0 : q1);
+      const double nz = n[axis];
+      if (nz == 0) {
+        if (planes[h].d + tol - m < 0) i1 = i0 - 1;
+      } else {
+        const Bound& bd = bound[3 * h + size_t(axis)];
+        const double c = bd.base - m * bd.scale;
+        if (std::isnan(c)) continue;
+        if (nz > 0 && c < double(i1))
+          i1 = c < double(i0) ? i0 - 1 : int(std::floor(c));
+        else if (nz < 0 && c - 1 > double(i0))
+          i0 = c - 1 > double(i1) ? i1 + 1 : int(std::ceil(c - 1));
+      }
+      if (i0 > i1) return;
+    }
+  };
+  const double z0 = bounds_.lo[dom] + lo[dom] * cell_size_[dom], z1 = bounds_.lo[dom] + (hi[dom] + 1) * cell_size_[dom];
+  const double y0 = bounds_.lo[a2] + lo[a2] * cell_size_[a2], y1 = bounds_.lo[a2] + (hi[a2] + 1) * cell_size_[a2];
+  int i0 = lo[a1], i1 = hi[a1];
+  narrow(a1, a2, y0, y1, dom, z0, z1, i0, i1);
+  for (int i = i0; i <= i1; ++i) {
+    const double x0 = bounds_.lo[a1] + i * cell_size_[a1], x1 = x0 + cell_size_[a1];
+    int j0 = lo[a2], j1 = hi[a2];
+    narrow(a2, a1, x0, x1, dom, z0, z1, j0, j1);
+    for (int j = j0; j <= j1; ++j) {
+      const double w0 = bounds_.lo[a2] + j * cell_size_[a2], w1 = w0 + cell_size_[a2];
+      int k0 = lo[dom], k1 = hi[dom];
+      narrow(dom, a1, x0, x1, a2, w0, w1, k0, k1);
+      for (int k = k0; k <= k1; ++k) {
+        Eigen::Vector3i ijk;
+        ijk[a1] = i, ijk[a2] = j, ijk[dom] = k;
+        const int c = cell_index(ijk.x(), ijk.y(), ijk.z());
+        for (uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
+          const PolygonId id = ids_[s];
+          if (stamp[id] == query) continue;
+          stamp[id] = query;
+          out.push_back(id);
+        }
+      }
+    }
+  }
 }
 
 void edges_of_polygons_in_box(const Scene& scene, const VoxelGrid* grid, const Bounds3& box,

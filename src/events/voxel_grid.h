@@ -34,6 +34,19 @@ class VoxelGrid {
   void polygons_in_box(const Bounds3& box, std::vector<uint32_t>& stamp, uint32_t& query,
                        std::vector<PolygonId>& out) const;
 
+  // A half-space n.x <= d.
+  struct HalfSpace {
+    Vec3 n;
+    double d;
+  };
+  // Every polygon listed in a voxel that the box overlaps and that is not wholly outside one of
+  // the half-spaces, each once, unsorted (same scratch rules). The voxels are visited by columns
+  // along the dominant axis of the first half-space's normal, each column cut to the voxels the
+  // half-spaces leave, so a thin slab costs its area in voxels, not the box's volume. Voxels
+  // within `tol` of a half-space count as meeting it.
+  void polygons_in_region(const Bounds3& box, const std::vector<HalfSpace>& planes, double tol,
+                          std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& out) const;
+
   const Bounds3& bounds() const { return bounds_; }
   Eigen::Vector3i resolution() const { return res_; }
   size_t polygon_count() const { return n_polygons_; }

@@ -107,6 +107,66 @@ TEST_P(VoxelGridOracle, BoxCandidatesContainEveryPolygonMet) {
   }
 }
 
+// A box cut by a thin slab of random orientation and two half-spaces across it (the shape of
+// an EEE casting chunk, events/eee_cast.cpp): every polygon meeting the region is a candidate,
+// each once; without half-spaces the region query is the box query.
+TEST_P(VoxelGridOracle, RegionCandidatesContainEveryPolygonMet) {
+  const Scene scene = make_builtin_scene(GetParam());
+  const VoxelGrid grid(scene);
+  const Bounds3 box = scene.bounds();
+  const double size = box.extent(), tol = 1e-9 * size;
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> u(0, 1);
+  auto random_in_box = [&] {
+    return Vec3(box.lo.x() + u(rng) * box.diagonal().x(), box.lo.y() + u(rng) * box.diagonal().y(),
+                box.lo.z() + u(rng) * box.diagonal().z());
+  };
+  auto random_unit = [&] {
+    Vec3 v;
+    do v = Vec3(2 * u(rng) - 1, 2 * u(rng) - 1, 2 * u(rng) - 1);
+    while (!(v.norm() > 0.1 && v.norm() < 1));
+    return Vec3(v.normalized());
+  };
+  std::vector<uint32_t> stamp(grid.polygon_count(), 0);
+  uint32_t query = 0;
+  long met_total = 0, region_total = 0, box_total = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    Bounds3 q;
+    for (int k = 0; k < 2; ++k) q.extend(random_in_box());
+    const Vec3 c = random_in_box(), n = random_unit();
+    const double half = (trial % 3 == 0 ? 0.001 : 0.05) * size;
+    std::vector<VoxelGrid::HalfSpace> planes{{n, n.dot(c) + half}, {-n, -n.dot(c) + half}};
+    if (trial % 2) {  // two more across the slab, facing opposite ways
+      const Vec3 w = n.cross(random_unit()).normalized();
+      planes.push_back({w, w.dot(c) + 0.2 * size});
+      planes.push_back({-w, -w.dot(c) + 0.1 * size});
+    }
+    std::vector<PolygonId> got, in_box;
+    grid.polygons_in_region(q, planes, tol, stamp, query, got);
+    const std::set<PolygonId> have(got.begin(), got.end());
+    EXPECT_EQ(have.size(), got.size()) << "a candidate reported twice";
+    grid.polygons_in_box(q, stamp, query, in_box);
+    std::vector<std::pair<Vec3, double>> h{{Vec3::UnitX(), q.lo.x()}, {-Vec3::UnitX(), -q.hi.x()},
+                                           {Vec3::UnitY(), q.lo.y()}, {-Vec3::UnitY(), -q.hi.y()},
+                                           {Vec3::UnitZ(), q.lo.z()}, {-Vec3::UnitZ(), -q.hi.z()}};
+    for (const VoxelGrid::HalfSpace& p : planes) h.push_back({-p.n, -p.d});  // n.x <= d as (-n).x >= -d
+    for (PolygonId p = 0; p < PolygonId(scene.polygons.size()); ++p) {
+      if (!meets(polygon_points(scene, scene.polygons[p]), h)) continue;
+      ++met_total;
+      EXPECT_TRUE(have.count(p)) << GetParam() << " trial " << trial << ": polygon " << p << " meets the region";
+    }
+    for (PolygonId p : got)
+      EXPECT_TRUE(std::binary_search(in_box.begin(), in_box.end(), p)) << "a candidate outside the box's voxels";
+    region_total += long(got.size()), box_total += long(in_box.size());
+    std::vector<PolygonId> no_planes;
+    grid.polygons_in_region(q, {}, tol, stamp, query, no_planes);
+    std::sort(no_planes.begin(), no_planes.end());
+    EXPECT_EQ(no_planes, in_box);
+  }
+  EXPECT_GT(met_total, 0);
+  EXPECT_LT(region_total, box_total);  // the half-spaces prune voxels
+}
+
 INSTANTIATE_TEST_SUITE_P(Builtins, VoxelGridOracle, ::testing::Values("simple", "table", "desk", "cornell"));
 
 }  // namespace
