@@ -118,59 +118,51 @@ void VoxelGrid::polygons_near_convex_polygon(const std::vector<Vec3>& poly, cons
       for (int k = cell_of(dom, zlo - pad[dom]), k1 = cell_of(dom, zhi + pad[dom]); k <= k1; ++k) {
         Eigen::Vector3i ijk;
         ijk[a1] = i, ijk[a2] = j, ijk[dom] = k;
-        const int c = cell_index(ijk.x(), ijk.y(), ijk.z());
-        for (uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
-          const PolygonId id = ids_[s];
-          if (stamp[id] == query) continue;
-          stamp[id] = query;
-          out.push_back(id);
-        }
+        append_cell(cell_index(ijk.x(), ijk.y(), ijk.z()), stamp, query, out);
       }
     }
   }
   std::sort(out.begin(), out.end());  // deterministic order for the visibility step
 }
 
-void VoxelGrid::polygons_in_box(const Bounds3& box, std::vector<uint32_t>& stamp, uint32_t& query,
-                                std::vector<PolygonId>& out) const {
+bool VoxelGrid::start_box_query(const Bounds3& box, std::vector<uint32_t>& stamp, uint32_t& query,
+                                std::vector<PolygonId>& out, Eigen::Vector3i& lo, Eigen::Vector3i& hi) const {
   out.clear();
   if (++query == 0) {
     std::fill(stamp.begin(), stamp.end(), 0u);
     query = 1;
   }
-  Eigen::Vector3i lo, hi;
   for (int a = 0; a < 3; ++a) {
-    if (box.hi[a] < bounds_.lo[a] || box.lo[a] > bounds_.hi[a]) return;
+    if (box.hi[a] < bounds_.lo[a] || box.lo[a] > bounds_.hi[a]) return false;
     lo[a] = std::clamp(int(std::floor((box.lo[a] - bounds_.lo[a]) / cell_size_[a])), 0, res_[a] - 1);
     hi[a] = std::clamp(int(std::floor((box.hi[a] - bounds_.lo[a]) / cell_size_[a])), 0, res_[a] - 1);
   }
+  return true;
+}
+
+void VoxelGrid::append_cell(int c, std::vector<uint32_t>& stamp, uint32_t query, std::vector<PolygonId>& out) const {
+  for (uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
+    const PolygonId id = ids_[s];
+    if (stamp[id] == query) continue;
+    stamp[id] = query;
+    out.push_back(id);
+  }
+}
+
+void VoxelGrid::polygons_in_box(const Bounds3& box, std::vector<uint32_t>& stamp, uint32_t& query,
+                                std::vector<PolygonId>& out) const {
+  Eigen::Vector3i lo, hi;
+  if (!start_box_query(box, stamp, query, out, lo, hi)) return;
   for (int k = lo.z(); k <= hi.z(); ++k)
     for (int j = lo.y(); j <= hi.y(); ++j)
-      for (int i = lo.x(); i <= hi.x(); ++i) {
-        const int c = cell_index(i, j, k);
-        for (uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
-          const PolygonId id = ids_[s];
-          if (stamp[id] == query) continue;
-          stamp[id] = query;
-          out.push_back(id);
-        }
-      }
+      for (int i = lo.x(); i <= hi.x(); ++i) { append_cell(cell_index(i, j, k), stamp, query, out); }
   std::sort(out.begin(), out.end());
 }
 
 void VoxelGrid::polygons_in_region(const Bounds3& box, const std::vector<HalfSpace>& planes, double tol,
                                    std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& out) const {
-  out.clear();
-  if (++query == 0) {
-    std::fill(stamp.begin(), stamp.end(), 0u);
-    query = 1;
-  }
   Eigen::Vector3i lo, hi;
-  for (int a = 0; a < 3; ++a) {
-    if (box.hi[a] < bounds_.lo[a] || box.lo[a] > bounds_.hi[a]) return;
-    lo[a] = std::clamp(int(std::floor((box.lo[a] - bounds_.lo[a]) / cell_size_[a])), 0, res_[a] - 1);
-    hi[a] = std::clamp(int(std::floor((box.hi[a] - bounds_.lo[a]) / cell_size_[a])), 0, res_[a] - 1);
-  }
+  if (!start_box_query(box, stamp, query, out, lo, hi)) return;
   int dom = 2;
   if (!planes.empty()) {
     const Vec3& n = planes.front().n;
@@ -229,13 +221,7 @@ void VoxelGrid::polygons_in_region(const Bounds3& box, const std::vector<HalfSpa
       for (int k = k0; k <= k1; ++k) {
         Eigen::Vector3i ijk;
         ijk[a1] = i, ijk[a2] = j, ijk[dom] = k;
-        const int c = cell_index(ijk.x(), ijk.y(), ijk.z());
-        for (uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
-          const PolygonId id = ids_[s];
-          if (stamp[id] == query) continue;
-          stamp[id] = query;
-          out.push_back(id);
-        }
+        append_cell(cell_index(ijk.x(), ijk.y(), ijk.z()), stamp, query, out);
       }
     }
   }

@@ -54,6 +54,11 @@ class VoxelGrid {
 
  private:
   int cell_index(int i, int j, int k) const { return (k * res_.y() + j) * res_.x() + i; }
+  // A box query's start: a new stamp, `out` cleared, the box's voxel range (false: it misses the
+  // grid); and the polygons of voxel c not yet stamped, appended.
+  bool start_box_query(const Bounds3& box, std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& out,
+                       Eigen::Vector3i& lo, Eigen::Vector3i& hi) const;
+  void append_cell(int c, std::vector<uint32_t>& stamp, uint32_t query, std::vector<PolygonId>& out) const;
   Bounds3 bounds_;
   Eigen::Vector3i res_;
   Vec3 cell_size_;
