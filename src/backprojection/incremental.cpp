@@ -1957,17 +1957,20 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   }
   // A scene edge parallel to an emitter edge: all the edge's triple points at once.
   // (Where its splices do not apply, the triple points are tried one at a time below.)
-  if (ParallelGroup pg; parallel_group(c, g, pg)) {
-    Work w = Work::of(base, m);
+  // The lists of `w` become the answer when they check at q_to (the splice rules below).
+  auto accept = [&](Work& w) {
     FaceBackprojection r;
     r.emitter = from.emitter;
+    if (!w.extract(r) || !check(r, q_to).empty()) return false;
+    out = std::move(r);
+    if (rule) *rule = prefix + names;
+    return true;
+  };
+  if (ParallelGroup pg; parallel_group(c, g, pg)) {
+    Work w = Work::of(base, m);
     if (cross_parallel(c, w, pg)) {
       merge_opposite_pieces(c, w);
-      if (w.extract(r) && check(r, q_to).empty()) {
-        out = std::move(r);
-        if (rule) *rule = prefix + names;
-        return Result::Ok;
-      }
+      if (accept(w)) return Result::Ok;
     }
     names.clear();
   }
@@ -1992,15 +1995,9 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     for (const auto& [e, vs] : by_edge)
       ok = ok &&
            (vs.size() == 2 ? parallel_notch(c, w, L, vs[0], vs[1]) : vs.size() == 1 && parallel_switch(c, w, L, e));
-    FaceBackprojection r;
-    r.emitter = from.emitter;
     if (ok) {
       merge_opposite_pieces(c, w);
-      if (w.extract(r) && check(r, q_to).empty()) {
-        out = std::move(r);
-        if (rule) *rule = prefix + names;
-        return Result::Ok;
-      }
+      if (accept(w)) return Result::Ok;
     }
     names.clear();
   }
@@ -2012,13 +2009,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     const Line L = fig8 ? Line{true, g[0].ids[0]} : Line{false, g[0].ids[1]};
     const int v1 = fig8 ? g[0].ids[1] : g[0].ids[0], v2 = fig8 ? g[1].ids[1] : g[1].ids[0];
     Work w = Work::of(base, m);
-    FaceBackprojection r;
-    r.emitter = from.emitter;
-    if (parallel_notch(c, w, L, v1, v2) && w.extract(r) && check(r, q_to).empty()) {
-      out = std::move(r);
-      if (rule) *rule = prefix + names;
-      return Result::Ok;
-    }
+    if (parallel_notch(c, w, L, v1, v2) && accept(w)) return Result::Ok;
     names.clear();
   }
   if (g.size() > 3) return Result::Multi;
