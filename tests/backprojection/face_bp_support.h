@@ -170,6 +170,12 @@ struct CrossingTally {
   std::map<std::string, long> by_kind;        // "kind: outcome" -> count
   std::map<std::string, std::string> sample;  // one example each
   std::map<std::string, long> ok_rules;       // splice names of the crossings that gave the oracle's lists
+  // How many ok crossings used the splice named `tag` (its names contain it).
+  long ok_using(const std::string& tag) const {
+    long k = 0;
+    for (auto& [rule, n] : ok_rules) k += rule.find(tag) != std::string::npos ? n : 0;
+    return k;
+  }
   void print(const std::string& name) const {
     std::printf("[ report   ] %s: %ld crossings, %ld ok, %ld WRONG\n", name.c_str(), crossings, ok, wrong);
     std::string used;

@@ -62,9 +62,7 @@ TEST(IncrementalRules, BlockerEdgeParallelToAnEmitterEdge) {
     t.print("axis-aligned plate h=" + std::to_string(h));
     EXPECT_EQ(t.wrong, 0);
     EXPECT_GT(t.ok, 40);
-    for (auto& [rule, n] : t.ok_rules)
-      for (const char* r : {"N+ ", "N- ", "S ", "S+ ", "S- "})
-        if (rule.find(r) != std::string::npos) used[r] += n;
+    for (const char* r : {"N+ ", "N- ", "S ", "S+ ", "S- "}) used[r] += t.ok_using(r);
     long fallbacks = 0;
     EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
   }
@@ -88,8 +86,8 @@ TEST(IncrementalRules, BlockerEdgeParallelToASceneEdge) {
   const auto m = testing::mesh_it(b.build());
   const testing::CrossingTally t = testing::cross_every_edge(*m);
   t.print("parallel plates");
-  long notches = 0, strips = 0;
-  for (auto& [rule, n] : t.ok_rules) notches += rule.find("N") != std::string::npos ? n : 0;
+  const long notches = t.ok_using("N");
+  long strips = 0;
   EXPECT_GT(notches, 0);
   // The gap between the two plates' parallel edges opening at a light corner: two E_eEE triple
   // points (E0, e, e2) and (E1, e, e2) at once with e ∥ e2, a strip between two scene lines. The
@@ -145,8 +143,7 @@ TEST(IncrementalRules, ParallelSceneEdgeSwitchesTheBoundary) {
   const auto m = testing::mesh_it(b.build());
   const testing::CrossingTally t = testing::cross_every_edge(*m);
   t.print("books");
-  long switches = 0;
-  for (auto& [rule, n] : t.ok_rules) switches += rule.find("Sl ") != std::string::npos ? n : 0;
+  const long switches = t.ok_using("Sl ");
   EXPECT_GT(switches, 0);
   EXPECT_EQ(t.wrong, 0);
 }
@@ -166,10 +163,8 @@ TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
     const auto m = testing::mesh_it(make_builtin_scene(name), o);
     const testing::CrossingTally t = testing::cross_every_edge(*m);
     t.print(name);
-    for (auto& [rule, n] : t.ok_rules) {
-      steps += rule.find("Sl+ ") != std::string::npos ? n : 0;
-      switches += rule.find("Sl ") != std::string::npos ? n : 0;
-    }
+    steps += t.ok_using("Sl+ ");
+    switches += t.ok_using("Sl ");
     for (auto& [kind, n] : t.by_kind)
       EXPECT_TRUE(kind.find("WRONG") == std::string::npos || kind.find("Sl") == std::string::npos)
           << name << ": " << kind;
@@ -237,8 +232,7 @@ TEST(IncrementalRules, VertexRestingOnAnotherObjectsEdge) {
   const auto m = testing::mesh_it(b.build());
   const testing::CrossingTally t = testing::cross_every_edge(*m);
   t.print("hub and legs");
-  long normalized = 0;
-  for (auto& [rule, n] : t.ok_rules) normalized += rule.find("Tn ") != std::string::npos ? n : 0;
+  const long normalized = t.ok_using("Tn ");
   EXPECT_GT(normalized, 0);
   EXPECT_EQ(t.wrong, 0);  // 1 without the T-contact corner (and 15 fallbacks instead of 4)
   long fallbacks = 0;
@@ -276,9 +270,7 @@ TEST(IncrementalRules, EventsOnTheReceiversOwnHorizon) {
     const testing::CrossingTally t = testing::cross_every_edge(*m);
     t.print("box sides, angle " + std::to_string(angle));
     EXPECT_EQ(t.wrong, 0);
-    for (auto& [rule, n] : t.ok_rules)
-      for (const char* r : {"H ", "Hn "})
-        if (rule.find(r) != std::string::npos) used[r] += n;
+    for (const char* r : {"H ", "Hn "}) used[r] += t.ok_using(r);
     long fallbacks = 0;
     EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
     fallbacks_total += fallbacks;
