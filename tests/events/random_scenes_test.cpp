@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
 #include "../backprojection/face_bp_support.h"
@@ -143,6 +144,31 @@ INSTANTIATE_TEST_SUITE_P(Seeds, RandomSolids, ::testing::Range(1, 21));
 // the EEE searches, so the E_eEE surface of it, a box edge and a light edge was never cast
 // (3 faces incomplete, 0.2 % error).
 INSTANTIATE_TEST_SUITE_P(Regressions, RandomSolids, ::testing::Values(61));
+
+// A wider sweep, run on demand (the seeds beyond the test's, searched for regression cases):
+//   PENUMBRA_RANDOM_SOLIDS=1-200 build/penumbra_tests --gtest_filter='RandomSolidsSweep.*'
+//   PENUMBRA_RANDOM_SOLIDS=1-60x6 ...      (six solids per scene)
+// One line per seed (faces complete, worst relative error), then the failing seeds. Skipped when
+// the variable is unset, so the suite's time does not grow.
+TEST(RandomSolidsSweep, FromEnvironment) {
+  const char* spec = std::getenv("PENUMBRA_RANDOM_SOLIDS");
+  if (!spec) GTEST_SKIP() << "set PENUMBRA_RANDOM_SOLIDS=FIRST-LAST[xSOLIDS] to run the sweep";
+  int first = 0, last = 0, solids = 3;
+  const int n = std::sscanf(spec, "%d-%dx%d", &first, &last, &solids);
+  ASSERT_TRUE(n >= 2 && first <= last && solids >= 1)
+      << "PENUMBRA_RANDOM_SOLIDS: expected FIRST-LAST[xSOLIDS], got '" << spec << "'";
+  std::vector<int> failing;
+  for (int seed = first; seed <= last; ++seed) {
+    auto m = mesh_all(random_solids_scene(uint64_t(seed), solids));
+    const VerifyReport r = testing::verify_explicit(*m);
+    std::printf("seed %d (%d solids): %ld / %ld complete, worst %.3g\n", seed, solids, r.faces_complete,
+                r.faces_checked, r.worst_relative_error);
+    if (!r.pass()) failing.push_back(seed);
+  }
+  std::string list;
+  for (int seed : failing) list += " " + std::to_string(seed);
+  EXPECT_TRUE(failing.empty()) << failing.size() << " seeds incomplete:" << list;
+}
 
 }  // namespace
 }  // namespace penumbra
