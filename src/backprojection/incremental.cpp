@@ -79,6 +79,12 @@
 
 namespace penumbra {
 
+namespace {
+// The meshing's T-contact tolerance, relative to the scene size (events/discontinuity_mesh.cpp
+// finds the vertices resting on other objects' edges with it).
+constexpr double kContactTolerance = 1e-7;
+}  // namespace
+
 BpMethod parse_bp_method(const std::string& s) {
   if (s == "incremental") return BpMethod::Incremental;
   if (s == "explicit") return BpMethod::Explicit;
@@ -229,7 +235,8 @@ IncrementalUpdater::IncrementalUpdater(const Scene& scene, const SceneAdjacency&
     }
   }
   // The meshing's T-contacts, with its tolerance (events/discontinuity_mesh.cpp).
-  resting_ = edges_under_vertices(scene, adj, VoxelGrid(scene), 1e-7 * std::max(scene.bounds().extent(), 1e-300));
+  resting_ =
+      edges_under_vertices(scene, adj, VoxelGrid(scene), kContactTolerance * std::max(scene.bounds().extent(), 1e-300));
 }
 
 bool IncrementalUpdater::in_resting_polygon(PolygonId p, const Vec3& q) const {
@@ -243,6 +250,10 @@ bool IncrementalUpdater::in_resting_polygon(PolygonId p, const Vec3& q) const {
 
 namespace {
 
+struct Strip {
+  Vec3 mid, u;
+};
+
 struct Ctx {
   const Scene& scene;
   const SceneAdjacency& adj;
@@ -251,10 +262,15 @@ struct Ctx {
   Vec3 qf, qt;
   const Vec3* receiver_normal;  // the plane of qf and qt (may be null: unknown)
   double tol;                   // 1e-9 of the scene size
+  double contact_tol;           // the meshing's T-contact tolerance (kContactTolerance of the scene size)
   std::string* rule;            // names of the splices applied, for the tests
   const RayTracer* tracer;      // shadow rays deciding whether a new corner triangle is seen (may be null)
   // Faces seen edge-on that the old lists do not show (F0): checked against the result.
   std::vector<PolygonId>* absent_faces;
+  // Strips between two lines parallel from the new point that a crossing left as they were
+  // ("P0|"): each a point on its middle and the direction along it; checked against the result
+  // (parallel_strips_agree).
+  std::vector<Strip>* strips;
   const std::vector<std::vector<EdgeId>>* resting;  // per vertex, the edges of other objects it rests on
 };
 
@@ -529,8 +545,7 @@ std::vector<int> corner_silhouette(const Ctx& c, int v, const Vec3& q) {
     const Edge& ed = c.scene.edges[e];
     return int(int(ed.v0) == v ? ed.v1 : ed.v0);
   };
-  // The meshing's T-contact tolerance (1e-7 of the scene size; c.tol is 1e-9 of it).
-  const double contact_tol = 100 * c.tol;
+  const double contact_tol = c.contact_tol;
   auto on_f = [&](int w, EdgeId f) {
     const auto under = resting_on(c, w);
     if (std::find(under.begin(), under.end(), f) != under.end()) return true;
@@ -584,6 +599,18 @@ bool normalize_resting(const Ctx& c, Work& w) {
       if (v < 0 || f.id < 0 || std::find(under.begin(), under.end(), f.id) == under.end()) continue;
       const BpElement af = *element_of(a, f, m);
       if (w.find(af) >= 0) continue;
+      // The piece is the contact's rounding only: v lies within the contact tolerance of f, so
+      // seen from q its projection v' lies within that tolerance, magnified by the projection
+      // (|v' - q| / |v - q|), of f', and along b' within that over the sine of the angle
+      // between b' and f'. A longer piece is a boundary of its own.
+      {
+        const Vec3 pv = c.eval.position(c.k, w.el[i], c.qf), pf = c.eval.position(c.k, w.el[j], c.qf);
+        const Vec3 db = line_direction(c, *b, c.qf), df = line_direction(c, f, c.qf);
+        const double nb = db.norm(), nf = df.norm(), dv = (c.scene.vertices[size_t(v)] - c.qf).norm();
+        if (!(nb > 0 && nf > 0 && dv > 0)) continue;
+        const double sine = db.cross(df).norm() / (nb * nf), mag = (pv - c.qf).norm() / dv;
+        if (!((pv - pf).norm() * sine <= 2 * c.contact_tol * mag)) continue;
+      }
       const int X = j == w.nxt[i] ? w.prv[i] : w.prv[j], Y = j == w.nxt[i] ? w.nxt[j] : w.nxt[i];
       if (X == j || Y == int(i) || X == Y) continue;
       const int n = w.add(af);
@@ -613,12 +640,20 @@ bool seen_past_lines(const Ctx& c, const Vec3& target, const std::vector<Line>& 
     if (!h.hit) return true;
     t0 = std::max(t0, h.t) + 1e-6;
     const Polygon& hp = c.scene.polygons[h.polygon];
+    const double s0 = hp.normal.dot(c.qt) - hp.offset, s1 = hp.normal.dot(target) - hp.offset;
+    // A polygon whose plane holds q (the receiver, or one coplanar with it): the segment cannot
+    // cross it, but single-precision tracing keeps reporting it while the segment, leaving the
+    // plane at a grazing angle towards a triangle near the horizon, is within the tracer's error
+    // of it (its t recomputed in double is 0). Go on from where the segment is clear of it.
+    if (std::abs(s0) <= c.tol) {
+      if (std::abs(s1) > c.tol) t0 = std::max(t0, 4 * c.tracer->point_error(c.qt).norm() / std::abs(s1));
+      continue;
+    }
     bool own = false;
     for (const Line& L : lines)
       if (!L.emitter && L.id >= 0)
         for (PolygonId p : c.scene.edges[L.id].polygons) own = own || p == h.polygon;
     if (own) continue;
-    const double s0 = hp.normal.dot(c.qt) - hp.offset, s1 = hp.normal.dot(target) - hp.offset;
     if (!((s0 > c.tol && s1 < -c.tol) || (s0 < -c.tol && s1 > c.tol))) continue;
     const Vec3 x = c.qt + (s0 / (s0 - s1)) * d;
     const DropAxisFrame fr(hp.normal);
@@ -684,6 +719,61 @@ Vec3 triangle_witness(const Emitter& em, const Vec3& a, const Vec3& b, const Vec
   return total > 0 ? Vec3(sum / total) : centroid;
 }
 
+// L3 parallel to Lp (one of L1, L2) on the emitter plane from the new point: at the event the
+// two coincide, and the strip between them, on one side of the other line, flips visibility
+// along its whole length, up to lines the event does not name. No splice places it; the lists
+// stay ("P0|") where the strip is not seen, which the caller checks on the crossing's result
+// (parallel_strips_agree). False when the strip cannot be placed.
+bool note_parallel_strip(const Ctx& c, const Work& w, const Triple& t, const Line& Lp) {
+  if (!c.tracer || !c.receiver_normal) return false;
+  const Emitter& em = c.scene.emitters[c.k];
+  const Line& Lo = Lp == t.L1 ? t.L2 : t.L1;
+  const auto eo = element_of(Lo, t.L3, *w.em);
+  if (!eo) return false;
+  bool ok = true;
+  const Vec3 p12 = pos_new(c, t.e12), po = c.eval.position(c.k, *eo, c.qt, &ok);
+  if (!ok) return false;
+  double size = 0;
+  for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
+  const Vec3 across = po - p12;
+  if (!(across.norm() > 1e-6 * size)) return false;  // thinner than the rays resolve
+  const Vec3 u = line_direction(c, t.L3, c.qt);
+  if (!(u.norm() > 0)) return false;
+  c.strips->push_back({p12 + 0.5 * across, u.normalized()});
+  return true;
+}
+
+// Shadow rays to points along the middle of each strip left as it was agree with the result `r`
+// at the new point (behind the receiver's horizon nothing is decided: the lists are not clipped
+// by it).
+bool parallel_strips_agree(const Ctx& c, const FaceBackprojection& r) {
+  if (c.strips->empty()) return true;
+  const Emitter& em = c.scene.emitters[c.k];
+  double size = 0;
+  for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
+  BpScratch sc;
+  c.eval.positions(r, c.qt, sc);
+  const DropAxisFrame fr(em.normal);
+  std::vector<std::vector<Vec2>> loops, outline(size_t(em.loops()));
+  for (int k = 0; k < r.loops(); ++k) {
+    loops.emplace_back();
+    for (int i = r.loop_begin(k); i < r.loop_end[k]; ++i) loops.back().push_back(fr.to2(sc.pos[i]));
+  }
+  for (size_t k = 0; k < em.vertices.size(); ++k) outline[size_t(em.loop_of(int(k)))].push_back(fr.to2(em.vertices[k]));
+  const Vec3 origin = c.qt + 1e-7 * c.scene.bounds().extent() * *c.receiver_normal;
+  for (const Strip& st : *c.strips)
+    for (int k = -32; k <= 32; ++k) {
+      const Vec3 x = st.mid + (size * k / 16.0) * st.u;
+      if (point_in_loops(outline, fr.to2(x)) != PolygonSide::Inside) continue;
+      if (!(c.receiver_normal->dot(x - origin) > 0)) continue;
+      const PolygonSide claimed = loops.empty() ? PolygonSide::Outside : point_in_loops(loops, fr.to2(x));
+      if (claimed == PolygonSide::Boundary) continue;
+      const bool seen = !c.tracer->occluded(origin, x - origin, 0.0, 1.0 - 1e-9);
+      if (seen != (claimed == PolygonSide::Inside)) return false;
+    }
+  return true;
+}
+
 // Nothing near the triple point: P5' (a notch into a boundary piece of L3) or P2' (a new
 // visible corner triangle).
 bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
@@ -747,6 +837,19 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
              !c.tracer->occluded(c.qt, gc - c.qt, 1e-7, 1.0 - 1e-9);
     }
     if (!seen) {
+      // One of the three lines parallel to another on the emitter plane from the new point (an
+      // edge parallel to an emitter edge, or to another edge, both parallel to that plane):
+      // their crossing is at infinity, so the triangle above was not one; the lists stay only
+      // where the strip between the two parallel lines is not seen either.
+      bool ok13 = true, ok23 = true;
+      c.eval.position(c.k, t.e13, c.qt, &ok13);
+      c.eval.position(c.k, t.e23, c.qt, &ok23);
+      if (!ok13 || !ok23) {
+        if (!ok13 && !ok23) return false;
+        if (!note_parallel_strip(c, w, t, ok13 ? t.L2 : t.L1)) return false;
+        *c.rule += "P0| ";
+        return true;
+      }
       *c.rule += "P0 ";
       return true;
     }
@@ -1809,6 +1912,12 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
     case SurfaceType::NonEmitterEV: {                              // Fig. 9(a)
       if (g.ids[2] >= 0) return cross_face_plane(c, w, g.ids[2]);  // a face seen edge-on
       const Line L3{false, g.ids[1]};
+      // v on the receiver's horizon: as for Fig. 8 there, with the scene line sweeping over v'
+      // (the in-plane edges at v are one line, the horizon, from every point of the plane).
+      if (vertex_on_receiver_horizon(c, g.ids[0])) {
+        *c.rule += "Hv ";
+        return horizon_vertex_event(c, w, g.ids[0], L3);
+      }
       Line L1, L2;
       return vertex_corner(c, w, g.ids[0], L3, L1, L2) && flip(c, w, L1, L2, L3);
     }
@@ -1855,7 +1964,9 @@ std::string IncrementalUpdater::check(const FaceBackprojection& bp, const Vec3& 
       for (const Line& x : a)
         for (const Line& y : c) n += x == y;
       if (n != 1) return "consecutive elements share no line";
-      if (!s.pos[i].allFinite()) return "undefined position";
+      bool defined = true;
+      eval_.position(bp.emitter, bp.elements[i], q, &defined);
+      if (!defined || !s.pos[i].allFinite()) return "undefined position";
       // A scene line through an emitter vertex (a blocker touching the light there) meets both
       // emitter edges at that vertex: an update may then leave a zero-length edge, which the
       // explicit computation never has.
@@ -1939,8 +2050,10 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   const Emitter& m = scene_.emitters[from.emitter];
   std::string names;
   std::vector<PolygonId> absent;
-  const Ctx c{scene_,          adj_, eval_,  from.emitter, q_from,  q_to,
-              receiver_normal, tol_, &names, tracer_,      &absent, &resting_};
+  std::vector<Strip> strips;
+  const Ctx c{
+      scene_, adj_,    eval_,   from.emitter, q_from,   q_to, receiver_normal, tol_, kContactTolerance / 1e-9 * tol_,
+      &names, tracer_, &absent, &strips,      &resting_};
   {
     const std::vector<Generator> all = g;
     std::erase_if(g, [&](const Generator& x) { return repeats_an_ev_generator(c, x, all); });
@@ -2033,6 +2146,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     Work w = Work::of(base, m);
     names.clear();
     absent.clear();
+    strips.clear();
     bool ok = true;
     for (const Generator& x : g) ok = ok && apply_generator(c, w, x);
     if (!ok) continue;
@@ -2046,6 +2160,10 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
       continue;
     }
     if (std::any_of(absent.begin(), absent.end(), [&](PolygonId f) { return projection_overlaps(c, f, r); })) continue;
+    if (!parallel_strips_agree(c, r)) {
+      if (rule) *rule = prefix + names + "(strip seen)";
+      continue;
+    }
     if (!new_loops_seen(c, base, r)) {
       if (rule) *rule = prefix + names + "(new loop not seen)";
       continue;

@@ -152,12 +152,12 @@ TEST(IncrementalRules, ParallelSceneEdgeSwitchesTheBoundary) {
 // builtin:2desks-2chairs): where a parallel edge's projection covers one end of a boundary piece
 // up to the projection of its end vertex, the boundary steps onto it ("Sl+"); where it spans the
 // piece, it switches ("Sl"). Every such crossing between faces with complete explicit lists gives
-// the other side's explicit lists. The crossings still wrong there (5 + 5: drawer handles, an
-// E_eEE and an EEE corner triangle judged hidden, the chair seat) name other rules; their count
-// may only fall.
+// the other side's explicit lists. The crossings still wrong there (3 on desk-chair: an EEE and
+// two non-emitter EV corner triangles judged hidden, "P0") name other rules; their count may only
+// fall.
 TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
   long steps = 0, switches = 0;
-  for (auto [name, most_wrong] : {std::pair{"desk-chair", 5L}, std::pair{"2desks-2chairs", 5L}}) {
+  for (auto [name, most_wrong] : {std::pair{"desk-chair", 3L}, std::pair{"2desks-2chairs", 0L}}) {
     MeshingOptions o;
     o.threads = 1;
     const auto m = testing::mesh_it(make_builtin_scene(name), o);
@@ -181,14 +181,16 @@ TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
 // over it (new_loops_seen); a polygon reaching behind that point or beyond the light (a chair arm
 // post's neighbouring faces) is clipped to the cone, not taken to hide the loop (75 fallbacks
 // before, 61 after); the shadow rays leave out the edges along the receiver's own horizon, whose
-// outer side lies behind it (61 before, 41 after).
+// outer side lies behind it (61 before, 41 after); a non-emitter EV event at a vertex on the
+// receiver's horizon only renames the chord's end ("Hv": 2 faces lost on the chair seat's side
+// before, 0 after; 35 fallbacks).
 TEST(IncrementalRules, DeskChairTraversalLosesNoMoreFaces) {
   MeshingOptions o;
   o.threads = 1;
   const auto m = testing::mesh_it(make_builtin_scene("desk-chair"), o);
   long fallbacks = 0;
-  EXPECT_LE(testing::faces_lost_by_incremental(*m, &fallbacks), 2);
-  EXPECT_LE(fallbacks, 41);
+  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
+  EXPECT_LE(fallbacks, 35);
   std::printf("[ report   ] desk-chair: %ld fallbacks\n", fallbacks);
 }
 
@@ -278,6 +280,40 @@ TEST(IncrementalRules, EventsOnTheReceiversOwnHorizon) {
   EXPECT_GT(used["H "], 0);
   EXPECT_GT(used["Hn "], 0);
   std::printf("[ report   ] box sides: H x%ld, Hn x%ld, %ld fallbacks\n", used["H "], used["Hn "], fallbacks_total);
+}
+
+}  // namespace
+}  // namespace penumbra
+
+namespace penumbra {
+namespace {
+
+// builtin:2desks, every crossing against the explicit lists on both sides, for three rules:
+// - a non-emitter EV event (v, e) with v on the receiver's own horizon (a chair seat's side, whose
+//   in-plane edges at v are one line, the horizon, from every point of its plane): as for Fig. 8
+//   there, only the chord's end is renamed ("Hv"), not a corner flipped (P4' gave a spike out to
+//   v' and back on desk-chair's seat side and the chair hub of 2desks-2chairs);
+// - a triple point two of whose lines are parallel on the emitter plane (a drawer handle's edge
+//   parallel to a light edge, a drawer's top edge parallel to a lower drawer's side edge): the
+//   crossing of the two is at infinity, so no splice may name it ("undefined position"), and the
+//   lists stay ("P0|") only where shadow rays along the strip between the two lines agree with
+//   them (the handle's strip entering the light was kept hidden: 1 wrong crossing before);
+// - a corner triangle near the receiver's horizon judged by a ray that grazes the receiver's plane
+//   (2desks-2chairs' chair seat front, checked by ParallelSceneEdgesOfTheDeskScenes).
+// 3 wrong crossings before, 0 after.
+TEST(IncrementalRules, HorizonVerticesAndParallelLinesOfTheDeskScenes) {
+  MeshingOptions o;
+  o.threads = 1;
+  const auto m = testing::mesh_it(make_builtin_scene("2desks"), o);
+  const testing::CrossingTally t = testing::cross_every_edge(*m);
+  t.print("2desks");
+  EXPECT_EQ(t.wrong, 0);
+  EXPECT_GT(t.ok_using("Hv "), 0);
+  EXPECT_GT(t.ok_using("P0| "), 0);
+  long fallbacks = 0;
+  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);  // 2 before
+  EXPECT_LE(fallbacks, 31);                                          // 38 before
+  std::printf("[ report   ] 2desks: %ld fallbacks\n", fallbacks);
 }
 
 }  // namespace
