@@ -20,6 +20,10 @@ const char* const kWrongListsLabel =
     "no event inside the face (the explicit backprojection is the same at every checked point): its lists are "
     "wrong (an incremental update, or a start, that the checks let through)";
 
+const char* const kInaccurateLabel =
+    "none (the same backprojection at every checked point): the irradiance of its lists differs from the explicit "
+    "instance's (Eq. 1 evaluation)";
+
 namespace {
 
 std::set<BpElement> elements_of(const BackprojectionInstance& inst) {
@@ -135,19 +139,22 @@ bool same_visible_region(const BackprojectionInstance& a, const BackprojectionIn
 }
 
 nlohmann::json VerifyReport::to_json() const {
-  nlohmann::json inc = nlohmann::json::array();
-  for (const IncompleteFace& f : incomplete)
-    inc.push_back({{"polygon", f.polygon},
-                   {"emitter", f.emitter},
-                   {"face", f.face},
-                   {"class", face_class_name(f.cls)},
-                   {"points", f.points},
-                   {"bad_points", f.bad_points},
-                   {"point", {f.point.x(), f.point.y(), f.point.z()}},
-                   {"stored", f.stored},
-                   {"expected", f.expected},
-                   {"likely_missing", f.likely_missing},
-                   {"worst_relative_error", f.worst_relative_error}});
+  const auto faces = [](const std::vector<IncompleteFace>& list) {
+    nlohmann::json inc = nlohmann::json::array();
+    for (const IncompleteFace& f : list)
+      inc.push_back({{"polygon", f.polygon},
+                     {"emitter", f.emitter},
+                     {"face", f.face},
+                     {"class", face_class_name(f.cls)},
+                     {"points", f.points},
+                     {"bad_points", f.bad_points},
+                     {"point", {f.point.x(), f.point.y(), f.point.z()}},
+                     {"stored", f.stored},
+                     {"expected", f.expected},
+                     {"likely_missing", f.likely_missing},
+                     {"worst_relative_error", f.worst_relative_error}});
+    return inc;
+  };
   return {{"faces_checked", faces_checked},
           {"faces_complete", faces_complete},
           {"points", points},
@@ -157,7 +164,8 @@ nlohmann::json VerifyReport::to_json() const {
           {"worst_relative_error", worst_relative_error},
           {"tolerance", tolerance},
           {"pass", pass()},
-          {"incomplete", inc}};
+          {"incomplete", faces(incomplete)},
+          {"inaccurate", faces(inaccurate)}};
 }
 
 VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackprojections& bps,
@@ -201,6 +209,10 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
       if (int(pts.size()) > opt.points_per_face) pts.resize(size_t(std::max(1, opt.points_per_face)));
       IncompleteFace bad;
       bad.polygon = rec.polygon, bad.emitter = rec.emitter, bad.face = fi, bad.cls = m.face_class(f);
+      struct {
+        Vec3 point;
+        std::string stored, expected;
+      } worst{};               // where the irradiance differs most
       std::string first_want;  // the explicit signature at the first point
       bool uniform = true;     // ... and the same at every point
       for (const Vec2& q2 : pts) {
@@ -216,12 +228,21 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
           got = eval.instance(*bp, P);
           e_got = eval.irradiance(*bp, P, rec.normal, scratch);
         }
-        const double floor = 1e-3 * irradiance_from_emitter(em, P, rec.normal).mean();
+        // The floor's scale is the emitter's irradiance at P on a surface parallel to it, not on
+        // the receiver: where the receiver's plane cuts the emitter (a receiver nearly edge-on to
+        // it) the receiver's own unoccluded irradiance tends to 0 with the sliver of emitter left
+        // above its horizon, while Eq. 1's rounding does not. Its edge terms (each ~ gamma_i of
+        // the sliver) cancel to F, so double precision resolves F only to about 1e-16 of
+        // sum gamma_i: both evaluations there are rounding (docs/ARCHITECTURE.md, Verifier).
+        const double floor = 1e-3 * irradiance_from_emitter(em, P, -em.normal).mean();
         const double denom = std::max({std::abs(e_want.mean()), floor, 1e-300});
         const double rel = (e_got - e_want).abs().maxCoeff() / denom;
         R.worst_relative_error = std::max(R.worst_relative_error, rel);
-        bad.worst_relative_error = std::max(bad.worst_relative_error, rel);
         const std::string sg = got.signature(), sw = want.signature();
+        if (rel > bad.worst_relative_error) {
+          bad.worst_relative_error = rel;
+          worst = {P, sg, sw};
+        }
         if (first_want.empty())
           first_want = sw;
         else
@@ -237,10 +258,18 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
       // no event is missing there; its lists themselves are wrong.
       if (bp && bad.bad_points > 0 && uniform && bad.points > 1) bad.likely_missing = kWrongListsLabel;
       if (!bp) ++R.faces_without_backprojection;
-      if (bad.bad_points == 0)
+      if (bad.bad_points == 0) {
         ++R.faces_complete;
-      else
+        // Complete (its backprojection is the explicit one at every point) but its lists' Eq. 1
+        // misses the explicit instance's: an evaluation error, not a missing event.
+        if (bad.worst_relative_error > opt.tolerance) {
+          bad.point = worst.point, bad.stored = worst.stored, bad.expected = worst.expected;
+          bad.likely_missing = kInaccurateLabel;
+          R.inaccurate.push_back(bad);
+        }
+      } else {
         R.incomplete.push_back(bad);
+      }
     }
   };
   tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
@@ -257,6 +286,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
     out.locate_disagreements += r.locate_disagreements;
     out.worst_relative_error = std::max(out.worst_relative_error, r.worst_relative_error);
     for (auto& f : r.incomplete) out.incomplete.push_back(std::move(f));
+    for (auto& f : r.inaccurate) out.inaccurate.push_back(std::move(f));
   }
   return out;
 }

@@ -6,9 +6,13 @@
 //   (a) combinatorics: the canonical signature of the evaluated instance (holes grouped under
 //       their outer loops at that point) equals the explicit instance's signature;
 //   (b) irradiance: |E_face - E_explicit| / max(E_explicit, floor) with floor = 1e-3 of the
-//       emitter's unoccluded irradiance at the point (luminance: the channel mean), so points
-//       deep in the penumbra's dark end are judged on an absolute scale, not on cancellation.
-// A face is complete when every sample agrees in (a). Where the explicit instance is the same at
+//       emitter's unoccluded irradiance at the point on a surface parallel to the emitter
+//       (luminance: the channel mean), so points deep in the penumbra's dark end, and points
+//       whose receiver plane leaves only a sliver of the emitter above its horizon, are judged
+//       on an absolute scale, not on cancellation.
+// A face is complete when every sample agrees in (a); a complete face whose error in (b)
+// exceeds the tolerance is listed apart (`inaccurate`: the lists are right, their evaluation
+// is not). Where the explicit instance is the same at
 // every checked point of an incomplete face, nothing changes inside it, so no event is missing
 // there: the face's lists are wrong (kWrongListsLabel). Otherwise the report guesses
 // the missing event from the elements the two instances do not share: a crossing of two
@@ -30,6 +34,8 @@ class RayTracer;
 
 // The likely_missing of an incomplete face whose explicit instance is the same at all its points.
 extern const char* const kWrongListsLabel;
+// The likely_missing of a complete face whose irradiance error exceeds the tolerance.
+extern const char* const kInaccurateLabel;
 
 struct VerifyOptions {
   int points_per_face = 4;
@@ -44,7 +50,7 @@ struct IncompleteFace {
   int face = -1;
   FaceClass cls = FaceClass::Unknown;
   int points = 0, bad_points = 0;
-  Vec3 point;                    // the first disagreeing point
+  Vec3 point;                    // the first disagreeing point (inaccurate faces: the worst)
   std::string stored, expected;  // signatures there: the face's lists, the explicit instance
   std::string likely_missing;
   double worst_relative_error = 0;
@@ -58,6 +64,10 @@ struct VerifyReport {
   long locate_disagreements = 0;
   double worst_relative_error = 0;
   std::vector<IncompleteFace> incomplete;
+  // Complete faces (the same backprojection as the explicit instance at every point) whose
+  // irradiance error exceeds the tolerance, `point` where it is worst: an error of Eq. 1's
+  // evaluation, not of the mesh. pass() fails on them through worst_relative_error.
+  std::vector<IncompleteFace> inaccurate;
   double tolerance = 1e-6;
   bool pass() const { return faces_complete == faces_checked && worst_relative_error <= tolerance; }
   nlohmann::json to_json() const;

@@ -1,7 +1,8 @@
 // `penumbra verify`: the completeness verifier (backprojection/verifier.h) on a scene's
 // discontinuity mesh — faces checked, faces complete, worst relative irradiance error, the
-// incomplete faces. Exit 0 only when every face is complete and the worst error is within the
-// tolerance (always with --report-only); 1 otherwise; 2 for bad input.
+// incomplete faces and the complete ones over the tolerance. Exit 0 only when every face is
+// complete and the worst error is within the tolerance (always with --report-only); 1
+// otherwise; 2 for bad input.
 #include <cstdio>
 #include <memory>
 
@@ -77,6 +78,17 @@ void add_verify_command(CommandLine& cli) {
           f.polygon, scene.objects[scene.polygons[f.polygon].object].name.c_str(), f.emitter, f.face,
           face_class_name(f.cls), f.bad_points, f.points, f.likely_missing.c_str(), f.stored.c_str(),
           f.expected.c_str());
+    }
+    shown = 0;
+    for (const IncompleteFace& f : r.inaccurate) {
+      if (shown++ >= o->show) {
+        std::printf("  ... %zu complete faces over the tolerance in all\n", r.inaccurate.size());
+        break;
+      }
+      std::printf(
+          "  complete, relative error %.3g: receiver %d (%s) emitter %d face %d (%s) at (%.9g, %.9g, %.9g): %s\n",
+          f.worst_relative_error, f.polygon, scene.objects[scene.polygons[f.polygon].object].name.c_str(), f.emitter,
+          f.face, face_class_name(f.cls), f.point.x(), f.point.y(), f.point.z(), f.likely_missing.c_str());
     }
     if (!o->json.empty()) {
       nlohmann::json j = r.to_json();

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <boost/multiprecision/cpp_bin_float.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -135,6 +136,169 @@ TEST_P(RandomSolids, EveryFaceComplete) {
 // error).
 TEST(RandomSolidsRegressions, SixSolidsSeed21) {
   expect_every_face_complete(random_solids_scene(21, 6), "six solids, seed 21");
+}
+
+// Six solids, seeds 12 and 27 (of 200 checked): every face complete, but the face of a box whose
+// plane cuts the level light (seed 12; the tilted one, seed 27) leaves a sliver of the light
+// above its horizon, of irradiance 4e-15 (4e-10) where the light's full one is ~4. Eq. 1 in
+// double resolves that only to ~1e-17 absolute, so the explicit instance and the face's lists,
+// both of the same backprojection, differed by 1.3 % (5e-6) relative, rounding alone; the
+// verifier's floor was 1e-3 of the receiver's unoccluded irradiance, itself that small there
+// (see GrazingReceiverIrradianceIsRounding).
+TEST(RandomSolidsRegressions, SixSolidsSeed12) {
+  expect_every_face_complete(random_solids_scene(12, 6), "six solids, seed 12");
+}
+TEST(RandomSolidsRegressions, SixSolidsSeed27) {
+  expect_every_face_complete(random_solids_scene(27, 6), "six solids, seed 27");
+}
+
+// Eq. 1 in 50 significant digits (Boost.Multiprecision) over an instance's bp-elements: their
+// positions from the scene's doubles and P (the evaluator's planes, face_backprojection.h), the
+// horizon clip and the edge sums, all without double rounding; the oracle for which of two
+// double evaluations of one backprojection is right.
+namespace hp {
+using Real = boost::multiprecision::cpp_bin_float_50;
+struct V {
+  Real x, y, z;
+};
+V of(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+V operator-(const V& a, const V& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+V operator+(const V& a, const V& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+V operator*(const Real& s, const V& a) { return {s * a.x, s * a.y, s * a.z}; }
+Real dot(const V& a, const V& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+V cross(const V& a, const V& b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+
+// The plane n.x = d of a scene line seen from P: the plane through P and a scene edge, or a
+// plane trace's polygon plane.
+void line_plane(const Scene& sc, int line, const V& P, V& n, Real& d) {
+  if (line >= 0) {
+    const Edge& e = sc.edges[line];
+    n = cross(of(sc.vertices[e.v0]) - P, of(sc.vertices[e.v1]) - P);
+    d = dot(n, P);
+  } else {
+    const Polygon& p = sc.polygons[plane_trace_polygon(line)];
+    n = of(p.normal), d = p.offset;
+  }
+}
+
+V position(const Scene& sc, EmitterId k, const BpElement& el, const V& P) {
+  const Emitter& em = sc.emitters[k];
+  V n1, n2;
+  Real d1, d2;
+  switch (el.type) {
+    case BpElement::Type::EmitterVertex:
+      return of(em.vertices[el.a]);
+    case BpElement::Type::EmitterEdgeSceneEdge: {
+      line_plane(sc, el.b, P, n1, d1);
+      const V v0 = of(em.vertices[el.a]), dv = of(em.vertices[size_t(em.next(el.a))]) - v0;
+      return v0 + ((d1 - dot(n1, v0)) / dot(n1, dv)) * dv;
+    }
+    case BpElement::Type::SceneEdgeSceneEdge:
+      break;
+  }
+  line_plane(sc, el.a, P, n1, d1);
+  line_plane(sc, el.b, P, n2, d2);
+  const V n3 = of(em.normal), c23 = cross(n2, n3), c31 = cross(n3, n1), c12 = cross(n1, n2);
+  return (Real(1) / dot(n1, c23)) * (d1 * c23 + d2 * c31 + Real(em.offset) * c12);
+}
+
+// F (irradiance / radiance) of the instance at P, receiver normal n, each loop horizon-clipped.
+double factor(const Scene& sc, const BackprojectionInstance& inst, const Vec3& Pd, const Vec3& nd) {
+  const V P = of(Pd), n = of(nd);
+  const Real h = dot(n, P);
+  Real F = 0;
+  auto add = [&](const BpLoop& loop) {
+    std::vector<V> q, c;
+    for (const BpVertex& v : loop.vertices) q.push_back(position(sc, inst.emitter, v.element, P));
+    for (size_t i = 0; i < q.size(); ++i) {
+      const V &a = q[i], &b = q[(i + 1) % q.size()];
+      const Real da = dot(n, a) - h, db = dot(n, b) - h;
+      if (da >= 0) c.push_back(a);
+      if ((da >= 0) != (db >= 0)) c.push_back(a + (da / (da - db)) * (b - a));
+    }
+    for (size_t i = 0; c.size() >= 3 && i < c.size(); ++i) {
+      const V a = c[i] - P, b = c[(i + 1) % c.size()] - P, x = cross(b, a);
+      const Real len = sqrt(dot(x, x));
+      if (len > 0) F += atan2(len, dot(a, b)) * dot(x, n) / len / 2;
+    }
+  };
+  for (const BpPolygon& p : inst.polygons) {
+    add(p.outer);
+    for (const BpLoop& hole : p.holes) add(hole);
+  }
+  return double(F);
+}
+}  // namespace hp
+
+// Seed 12 of six solids: on the receivers whose plane cuts an emitter, the explicit instance's
+// Eq. 1 in double (the verifier's oracle) and the face's lists' (the evaluator) are both off
+// the 50-digit value by up to ~1 % at the worst points (the edge terms, ~1e-5 each, cancel to
+// F ~ 4e-16), and the face's lists are not the worse of the two. Measured against the
+// verifier's floor (1e-3 of the emitter's irradiance on a surface parallel to it), both are
+// within 1e-12: the floor is what double precision can resolve, not a loosened check.
+TEST(RandomSolidsRegressions, GrazingReceiverIrradianceIsRounding) {
+  auto m = mesh_all(random_solids_scene(12, 6));
+  const Scene& scene = m->scene;
+  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
+  const ExplicitBackprojector oracle(scene, *m->tracer);
+  const BackprojectionEvaluator eval(scene);
+  BpScratch scratch;
+  double worst_explicit = 0, worst_lists = 0, worst_on_floor = 0;
+  int points = 0;
+  for (const ReceiverRecord& rec : m->dm.receivers()) {
+    const Emitter& em = scene.emitters[rec.emitter];
+    const Polygon& poly = scene.polygons[rec.polygon];
+    int above = 0;
+    for (const Vec3& v : em.vertices) above += rec.normal.dot(v) > rec.normal.dot(scene.vertex(poly, 0));
+    if (above == 0 || above == int(em.vertices.size())) continue;  // its plane does not cut the emitter
+    const ReceiverMesh& rm = *rec.mesh;
+    for (int fi = 1; fi < rm.num_faces(); ++fi) {
+      const FaceBackprojection* bp = bps.of(rm, FaceHandle(fi));
+      ASSERT_NE(bp, nullptr);
+      const Vec3 P = rm.frame().to_3d(rm.interior_point(FaceHandle(fi)));
+      const BackprojectionInstance want = oracle.compute(rec.emitter, P);
+      const double L = em.radiance.mean(), exact = L * hp::factor(scene, want, P, rec.normal);
+      if (!(exact > 0)) continue;
+      ++points;
+      const double e_explicit = irradiance(want, em, P, rec.normal).mean();
+      const double e_lists = eval.irradiance(*bp, P, rec.normal, scratch).mean();
+      worst_explicit = std::max(worst_explicit, std::abs(e_explicit - exact) / exact);
+      worst_lists = std::max(worst_lists, std::abs(e_lists - exact) / exact);
+      const double floor = 1e-3 * irradiance_from_emitter(em, P, -em.normal).mean();
+      worst_on_floor = std::max(
+          worst_on_floor, std::max(std::abs(e_explicit - exact), std::abs(e_lists - exact)) / std::max(exact, floor));
+    }
+  }
+  std::printf(
+      "%d points on grazing receivers: double Eq. 1 off the 50-digit one by %.3g (explicit), %.3g (lists); "
+      "on the verifier's floor %.3g\n",
+      points, worst_explicit, worst_lists, worst_on_floor);
+  EXPECT_GT(points, 10);
+  EXPECT_GT(worst_explicit, 1e-3) << "the double Eq. 1 of the explicit instance is no longer ill-conditioned here";
+  EXPECT_LE(worst_lists, 2 * worst_explicit);
+  EXPECT_LE(worst_on_floor, 1e-12);
+}
+
+// A complete face whose irradiance error exceeds the tolerance is listed apart, not counted
+// incomplete (its backprojection is the explicit one at every point): at a tolerance of 1e-13,
+// below double Eq. 1's rounding, the faces of seed 12 are all complete and some inaccurate.
+TEST(RandomSolidsRegressions, CompleteFacesOverTheToleranceAreListed) {
+  auto m = mesh_all(random_solids_scene(12, 6));
+  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
+  VerifyOptions vo;
+  vo.points_per_face = 4, vo.threads = 1, vo.tolerance = 1e-13;
+  const VerifyReport r = verify_backprojections(m->dm, bps, *m->tracer, vo);
+  EXPECT_EQ(r.faces_complete, r.faces_checked);
+  EXPECT_FALSE(r.pass());
+  ASSERT_FALSE(r.inaccurate.empty());
+  double worst = 0;
+  for (const IncompleteFace& f : r.inaccurate) {
+    EXPECT_EQ(f.bad_points, 0);
+    EXPECT_GT(f.worst_relative_error, vo.tolerance);
+    EXPECT_EQ(f.likely_missing, kInaccurateLabel);
+    worst = std::max(worst, f.worst_relative_error);
+  }
+  EXPECT_EQ(worst, r.worst_relative_error);
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RandomSolids, ::testing::Range(1, 21));
