@@ -627,41 +627,51 @@ bool normalize_resting(const Ctx& c, Work& w) {
   return changed;
 }
 
-// A segment from q to target meets no polygon other than those of the lines' scene edges (the
-// ray to a new corner triangle passes between those edges, too close for single-precision
-// tracing to tell which side). Each hit is confirmed in double precision (the segment crosses
-// the polygon's plane at a point strictly inside it): near q, single-precision traversal also
-// reports the faces next to the receiver's.
-bool seen_past_lines(const Ctx& c, const Vec3& target, const std::vector<Line>& lines) {
-  const Vec3 d = target - c.qt;
+// The segment from `from` to `target` meets no polygon (but those `ignore` names) at a point
+// strictly inside it, each hit of the single-precision tracer confirmed in double precision (the
+// segment crosses the polygon's plane at a point strictly inside it): near a receiver or between
+// two edges a few ulps apart, single-precision traversal reports faces the segment passes by.
+// A polygon whose plane holds `from` (the receiver, or one coplanar with it) cannot be crossed,
+// but the tracer keeps reporting it while the segment, leaving the plane at a grazing angle, is
+// within the tracer's error of it (its t recomputed in double is 0): the walk goes on from where
+// the segment is clear of it. 1: clear, 0: blocked, -1: 16 hits left it undecided.
+template <class Ignore>
+int segment_clear(const Scene& scene, const RayTracer& tracer, const Vec3& from, const Vec3& target, double tol,
+                  Ignore&& ignore) {
+  const Vec3 d = target - from;
   double t0 = 1e-7;
   for (int steps = 0; steps < 16; ++steps) {
-    const Hit h = c.tracer->intersect(c.qt, d, t0, 1.0 - 1e-9);
-    if (!h.hit) return true;
+    const Hit h = tracer.intersect(from, d, t0, 1.0 - 1e-9);
+    if (!h.hit) return 1;
     t0 = std::max(t0, h.t) + 1e-6;
-    const Polygon& hp = c.scene.polygons[h.polygon];
-    const double s0 = hp.normal.dot(c.qt) - hp.offset, s1 = hp.normal.dot(target) - hp.offset;
-    // A polygon whose plane holds q (the receiver, or one coplanar with it): the segment cannot
-    // cross it, but single-precision tracing keeps reporting it while the segment, leaving the
-    // plane at a grazing angle towards a triangle near the horizon, is within the tracer's error
-    // of it (its t recomputed in double is 0). Go on from where the segment is clear of it.
-    if (std::abs(s0) <= c.tol) {
-      if (std::abs(s1) > c.tol) t0 = std::max(t0, 4 * c.tracer->point_error(c.qt).norm() / std::abs(s1));
+    const Polygon& hp = scene.polygons[h.polygon];
+    const double s0 = hp.normal.dot(from) - hp.offset, s1 = hp.normal.dot(target) - hp.offset;
+    if (std::abs(s0) <= tol) {
+      if (std::abs(s1) > tol) t0 = std::max(t0, 4 * tracer.point_error(from).norm() / std::abs(s1));
       continue;
     }
-    bool own = false;
-    for (const Line& L : lines)
-      if (!L.emitter && L.id >= 0)
-        for (PolygonId p : c.scene.edges[L.id].polygons) own = own || p == h.polygon;
-    if (own) continue;
-    if (!((s0 > c.tol && s1 < -c.tol) || (s0 < -c.tol && s1 > c.tol))) continue;
-    const Vec3 x = c.qt + (s0 / (s0 - s1)) * d;
+    if (ignore(h.polygon)) continue;
+    if (!((s0 > tol && s1 < -tol) || (s0 < -tol && s1 > tol))) continue;
+    const Vec3 x = from + (s0 / (s0 - s1)) * d;
     const DropAxisFrame fr(hp.normal);
     std::vector<Vec2> loop;
-    for (VertexId v : hp.vertices) loop.push_back(fr.to2(c.scene.vertices[v]));
-    if (point_in_polygon(loop, fr.to2(x)) == PolygonSide::Inside) return false;
+    for (VertexId v : hp.vertices) loop.push_back(fr.to2(scene.vertices[v]));
+    if (point_in_polygon(loop, fr.to2(x)) == PolygonSide::Inside) return 0;
   }
-  return false;
+  return -1;
+}
+
+// A segment from q to target meets no polygon other than those of the lines' scene edges (the
+// ray to a new corner triangle passes between those edges, too close for single-precision
+// tracing to tell which side).
+bool seen_past_lines(const Ctx& c, const Vec3& target, const std::vector<Line>& lines) {
+  return segment_clear(c.scene, *c.tracer, c.qt, target, c.tol, [&](PolygonId hit) {
+           for (const Line& L : lines)
+             if (!L.emitter && L.id >= 0)
+               for (PolygonId p : c.scene.edges[L.id].polygons)
+                 if (p == hit) return true;
+           return false;
+         }) == 1;
 }
 
 // `poly` clipped to the half-space m · (x − o) ≥ 0.
@@ -2202,6 +2212,14 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
     return point_in_loops(outline, fr.to2(p)) == PolygonSide::Inside &&
            !tracer_->occluded(origin, p - origin, 0.0, 1.0 - 1e-9);
   };
+  // A ray that disagrees with the lists is traced again with each hit confirmed in double
+  // precision (segment_clear): next to a short edge or between two nearly coincident edges'
+  // projections, single-precision tracing cannot tell which side of an edge it passes.
+  auto seen_exactly = [&](const Vec3& p) {
+    if (point_in_loops(outline, fr.to2(p)) != PolygonSide::Inside) return false;
+    const int r = segment_clear(scene_, *tracer_, origin, p, tol_, [](PolygonId) { return false; });
+    return r < 0 ? seen(p) : r == 1;  // undecided: the single-precision answer stands
+  };
   eval_.positions(bp, q, s);
   std::vector<std::vector<Vec2>> loops;
   for (int k = 0; k < bp.loops(); ++k) {
@@ -2232,7 +2250,9 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
       // Off the edge by less than the region's width there (2-D distances in the drop-axis frame
       // scale with the 3-D ones by a bounded factor; a quarter leaves room for it).
       const double off = std::min({1e-3 * size, 0.25 * len, 0.25 * boundary_distance(fr.to2(mid), k, i - b)});
-      if (!(off > 1e-6 * size)) continue;
+      // Nearer the edge than single-precision tracing resolves (the tracer's point error there:
+      // a short edge next to the emitter's, a thin sliver), the rays decide nothing.
+      if (!(off > std::max(1e-6 * size, tracer_->point_error(mid).norm()))) continue;
       const Vec3 inside = mid + off * left, outside = mid - off * left;
       // An edge along the receiver's own horizon (its plane cutting the light): the one of its two
       // points that lies behind the horizon decides nothing (as for the probes below); the other
@@ -2241,7 +2261,7 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
         if ((above(inside) && !seen(inside)) || (above(outside) && seen(outside))) return false;
         continue;
       }
-      if (!seen(inside) || seen(outside)) return false;
+      if ((!seen(inside) && !seen_exactly(inside)) || (seen(outside) && seen_exactly(outside))) return false;
     }
   }
   // Points spread over the emitter: seen exactly where the lists claim them (none for empty
@@ -2253,7 +2273,7 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
     if (boundary_distance(p2, -1, -1) < 1e-4 * size) continue;
     const PolygonSide side = loops.empty() ? PolygonSide::Outside : point_in_loops(loops, p2);
     if (side == PolygonSide::Boundary) continue;
-    if ((side == PolygonSide::Inside) != seen(p)) return false;
+    if ((side == PolygonSide::Inside) != seen(p) && (side == PolygonSide::Inside) != seen_exactly(p)) return false;
   }
   return true;
 }

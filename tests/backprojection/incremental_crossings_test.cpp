@@ -24,6 +24,18 @@ void add_rotated_box(SceneBuilder& b, const std::string& name, const Vec3& lo, c
   b.add_hexahedron(o, c, name);
 }
 
+// The traversal of a builtin scene against the explicit lists: no face lost (incremental lists
+// incomplete where the explicit ones are complete), at most `most_fallbacks` fallbacks.
+void expect_traversal(const char* name, long most_fallbacks) {
+  MeshingOptions o;
+  o.threads = 1;
+  const auto m = testing::mesh_it(make_builtin_scene(name), o);
+  long fallbacks = 0;
+  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0) << name;
+  EXPECT_LE(fallbacks, most_fallbacks) << name;
+  std::printf("[ report   ] %s: %ld fallbacks\n", name, fallbacks);
+}
+
 TEST(IncrementalCrossings, BuiltinScenesAgreeWithExplicitOnBothSides) {
   const char* env = std::getenv("PENUMBRA_CROSSING_SCENES");
   std::vector<std::string> scenes = {"table"};
@@ -184,15 +196,7 @@ TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
 // outer side lies behind it (61 before, 41 after); a non-emitter EV event at a vertex on the
 // receiver's horizon only renames the chord's end ("Hv": 2 faces lost on the chair seat's side
 // before, 0 after; 35 fallbacks).
-TEST(IncrementalRules, DeskChairTraversalLosesNoMoreFaces) {
-  MeshingOptions o;
-  o.threads = 1;
-  const auto m = testing::mesh_it(make_builtin_scene("desk-chair"), o);
-  long fallbacks = 0;
-  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
-  EXPECT_LE(fallbacks, 35);
-  std::printf("[ report   ] desk-chair: %ld fallbacks\n", fallbacks);
-}
+TEST(IncrementalRules, DeskChairTraversalLosesNoMoreFaces) { expect_traversal("desk-chair", 35); }
 
 // Two boxes of different objects with their faces flush in one vertical plane through the
 // light (a drawer front flush with a desk's side): crossing that plane flips both faces at
@@ -315,6 +319,15 @@ TEST(IncrementalRules, HorizonVerticesAndParallelLinesOfTheDeskScenes) {
   EXPECT_LE(fallbacks, 31);                                          // 38 before
   std::printf("[ report   ] 2desks: %ld fallbacks\n", fallbacks);
 }
+
+// The traversal of builtin:2desks-2chairs against the explicit lists: no face lost, and the
+// fallbacks may only fall. Crossings whose result equals the other side's explicit lists were
+// refused by boundary_seen's single-precision rays next to short edges (a chair's corner
+// triangles at the light's corners, 2e-5 of the light wide): a ray that disagrees with the lists
+// is traced again with each hit confirmed in double precision, and rays nearer an edge than the
+// tracer's point error decide nothing (59 fallbacks before, 51 after; 67 and 4 faces lost at
+// the start of the eighth session).
+TEST(IncrementalRules, TwoDesksTwoChairsTraversalLosesNoFace) { expect_traversal("2desks-2chairs", 51); }
 
 }  // namespace
 }  // namespace penumbra
