@@ -784,6 +784,35 @@ bool parallel_strips_agree(const Ctx& c, const FaceBackprojection& r) {
   return true;
 }
 
+// Some boundary piece of the lists `w` (at the new point) properly crosses an edge of the
+// triangle a, b, c, or a boundary vertex lies strictly inside it.
+bool boundary_crosses_triangle(const Ctx& c, const Work& w, const Vec3& a, const Vec3& b, const Vec3& cc) {
+  const Emitter& em = c.scene.emitters[c.k];
+  const DropAxisFrame fr(em.normal);
+  const std::array<Vec2, 3> tri{fr.to2(a), fr.to2(b), fr.to2(cc)};
+  double size = 0;
+  for (const Vec2& p : tri) size = std::max(size, (p - tri[0]).norm());
+  const double tol = 1e-9 * size * size;
+  auto orient = [](const Vec2& p, const Vec2& q, const Vec2& r) {
+    return (q.x() - p.x()) * (r.y() - p.y()) - (q.y() - p.y()) * (r.x() - p.x());
+  };
+  const double sgn = orient(tri[0], tri[1], tri[2]) > 0 ? 1 : -1;
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i] || w.nxt[i] < 0) continue;
+    const Vec2 p = fr.to2(pos_new(c, w.el[i])), q = fr.to2(pos_new(c, w.el[size_t(w.nxt[i])]));
+    bool inside = true;
+    for (int k = 0; k < 3 && inside; ++k) inside = sgn * orient(tri[k], tri[(k + 1) % 3], p) > tol;
+    if (inside) return true;
+    for (int k = 0; k < 3; ++k) {
+      const Vec2 &u = tri[k], &v = tri[(k + 1) % 3];
+      const double o1 = orient(u, v, p), o2 = orient(u, v, q), o3 = orient(p, q, u), o4 = orient(p, q, v);
+      if (((o1 > tol && o2 < -tol) || (o1 < -tol && o2 > tol)) && ((o3 > tol && o4 < -tol) || (o3 < -tol && o4 > tol)))
+        return true;
+    }
+  }
+  return false;
+}
+
 // Nothing near the triple point: P5' (a notch into a boundary piece of L3) or P2' (a new
 // visible corner triangle).
 bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
@@ -860,6 +889,10 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
         *c.rule += "P0| ";
         return true;
       }
+      // The lists stay only where the region's boundary keeps out of the triangle: a boundary
+      // piece crossing it (the triangle straddling a corner of the region, cut there by a line
+      // the event does not name) means part of it is in the region, so it is not all hidden.
+      if (boundary_crosses_triangle(c, w, p13, p12, p23)) return false;
       *c.rule += "P0 ";
       return true;
     }

@@ -164,12 +164,14 @@ TEST(IncrementalRules, ParallelSceneEdgeSwitchesTheBoundary) {
 // builtin:2desks-2chairs): where a parallel edge's projection covers one end of a boundary piece
 // up to the projection of its end vertex, the boundary steps onto it ("Sl+"); where it spans the
 // piece, it switches ("Sl"). Every such crossing between faces with complete explicit lists gives
-// the other side's explicit lists. The crossings still wrong there (3 on desk-chair: an EEE and
-// two non-emitter EV corner triangles judged hidden, "P0") name other rules; their count may only
-// fall.
+// the other side's explicit lists. A corner triangle straddling a corner of the region (cut there
+// by a line the event does not name) is not judged hidden ("P0"): 2 wrong non-emitter EV crossings
+// on desk-chair's floor before. The one still wrong there (an EEE triangle whose third line is
+// an edge parallel to the generator's, e546 ∥ e588 on the chair's seat and back) names no rule
+// that applies; the count may only fall.
 TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
   long steps = 0, switches = 0;
-  for (auto [name, most_wrong] : {std::pair{"desk-chair", 3L}, std::pair{"2desks-2chairs", 0L}}) {
+  for (auto [name, most_wrong] : {std::pair{"desk-chair", 1L}, std::pair{"2desks-2chairs", 0L}}) {
     MeshingOptions o;
     o.threads = 1;
     const auto m = testing::mesh_it(make_builtin_scene(name), o);
