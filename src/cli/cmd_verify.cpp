@@ -86,9 +86,10 @@ void add_verify_command(CommandLine& cli) {
         break;
       }
       std::printf(
-          "  complete, relative error %.3g: receiver %d (%s) emitter %d face %d (%s) at (%.9g, %.9g, %.9g): %s\n",
+          "  complete, relative error %.3g over the tolerance (its lists' Eq. 1, not a missing event): receiver %d "
+          "(%s) emitter %d face %d (%s) at (%.9g, %.9g, %.9g)\n",
           f.worst_relative_error, f.polygon, scene.objects[scene.polygons[f.polygon].object].name.c_str(), f.emitter,
-          f.face, face_class_name(f.cls), f.point.x(), f.point.y(), f.point.z(), f.likely_missing.c_str());
+          f.face, face_class_name(f.cls), f.point.x(), f.point.y(), f.point.z());
     }
     if (!o->json.empty()) {
       nlohmann::json j = r.to_json();

@@ -312,7 +312,8 @@ INSTANTIATE_TEST_SUITE_P(Regressions, RandomSolids, ::testing::Values(61));
 // A wider sweep, run on demand (the seeds beyond the test's, searched for regression cases):
 //   PENUMBRA_RANDOM_SOLIDS=1-200 build/penumbra_tests --gtest_filter='RandomSolidsSweep.*'
 //   PENUMBRA_RANDOM_SOLIDS=1-60x6 ...      (six solids per scene)
-// One line per seed (faces complete, worst relative error), then the failing seeds. Skipped when
+// One line per seed (faces complete, worst relative error; the scene's warnings, such as
+// interpenetrating solids where the placement gave up), then the failing seeds. Skipped when
 // the variable is unset, so the suite's time does not grow.
 TEST(RandomSolidsSweep, FromEnvironment) {
   const char* spec = std::getenv("PENUMBRA_RANDOM_SOLIDS");
@@ -327,6 +328,7 @@ TEST(RandomSolidsSweep, FromEnvironment) {
     const VerifyReport r = testing::verify_explicit(*m);
     std::printf("seed %d (%d solids): %ld / %ld complete, worst %.3g\n", seed, solids, r.faces_complete,
                 r.faces_checked, r.worst_relative_error);
+    for (const std::string& w : m->scene.warnings) std::printf("  warning: %s\n", w.c_str());
     if (!r.pass()) failing.push_back(seed);
   }
   std::string list;
