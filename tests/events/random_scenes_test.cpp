@@ -232,10 +232,11 @@ double factor(const Scene& sc, const BackprojectionInstance& inst, const Vec3& P
 
 // Seed 12 of six solids: on the receivers whose plane cuts an emitter, the explicit instance's
 // Eq. 1 in double (the verifier's oracle) and the face's lists' (the evaluator) are both off
-// the 50-digit value by up to ~1 % at the worst points (the edge terms, ~1e-5 each, cancel to
-// F ~ 4e-16), and the face's lists are not the worse of the two. Measured against the
-// verifier's floor (1e-3 of the emitter's irradiance on a surface parallel to it), both are
-// within 1e-12: the floor is what double precision can resolve, not a loosened check.
+// the 50-digit value by up to ~1 % at the worst points (0.77 % and 0.37 % when written: the edge
+// terms, ~1e-5 each, cancel to F ~ 4e-16; printed, not asserted, so a better-conditioned Eq. 1
+// does not fail here). Measured against the verifier's floor (1e-3 of the emitter's irradiance
+// on a surface parallel to it), both are within 1e-12: the floor is what double precision can
+// resolve, not a loosened check.
 TEST(RandomSolidsRegressions, GrazingReceiverIrradianceIsRounding) {
   auto m = mesh_all(random_solids_scene(12, 6));
   const Scene& scene = m->scene;
@@ -274,8 +275,6 @@ TEST(RandomSolidsRegressions, GrazingReceiverIrradianceIsRounding) {
       "on the verifier's floor %.3g\n",
       points, worst_explicit, worst_lists, worst_on_floor);
   EXPECT_GT(points, 10);
-  EXPECT_GT(worst_explicit, 1e-3) << "the double Eq. 1 of the explicit instance is no longer ill-conditioned here";
-  EXPECT_LE(worst_lists, 2 * worst_explicit);
   EXPECT_LE(worst_on_floor, 1e-12);
 }
 
