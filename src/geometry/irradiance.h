@@ -15,8 +15,9 @@
 //
 // Horizon: the formula integrates cos(theta) over the polygon's solid angle, which is only the
 // irradiance when the whole polygon lies above P's tangent plane. Every polygon is therefore
-// first clipped to the half-space (x - P).n >= 0 (Sutherland–Hodgman on that one plane);
-// edges lying on the horizon then contribute cos(delta) = 0.
+// first clipped to the half-space (x - P).n >= 0 (Sutherland–Hodgman on that one plane).
+// Edges the clip lays on the horizon are not special: their plane (P, v_i, v_{i+1}) is P's
+// tangent plane, so cos(delta) = +-1 and they contribute +-gamma_i / 2, closing the solid angle.
 //
 // Robustness (NOTES §4): gamma_i = atan2(|a x b|, a.b), never acos. An edge whose endpoints are
 // collinear with P (including zero-length edges and P on a vertex) has an undefined plane and
