@@ -772,8 +772,13 @@ bool parallel_strips_agree(const Ctx& c, const FaceBackprojection& r) {
   for (size_t k = 0; k < em.vertices.size(); ++k) outline[size_t(em.loop_of(int(k)))].push_back(fr.to2(em.vertices[k]));
   const Vec3 origin = c.qt + 1e-7 * c.scene.bounds().extent() * *c.receiver_normal;
   for (const Strip& st : *c.strips)
-    for (int k = -32; k <= 32; ++k) {
-      const Vec3 x = st.mid + (size * k / 16.0) * st.u;
+    for (int k = -56; k <= 56; ++k) {
+      // Steps of the emitter's size / 16 out to twice its size, and halving steps from the
+      // triple point down to 2^-24 of it (the part of the strip that changes may be short:
+      // a drawer handle's end between a light edge and the horizon).
+      const int a = std::abs(k);
+      const double along = a <= 32 ? size * a / 16.0 : size * std::ldexp(1.0, -(a - 32));
+      const Vec3 x = st.mid + (k < 0 ? -along : along) * st.u;
       if (point_in_loops(outline, fr.to2(x)) != PolygonSide::Inside) continue;
       if (!(c.receiver_normal->dot(x - origin) > 0)) continue;
       const PolygonSide claimed = loops.empty() ? PolygonSide::Outside : point_in_loops(loops, fr.to2(x));

@@ -24,12 +24,25 @@ void add_rotated_box(SceneBuilder& b, const std::string& name, const Vec3& lo, c
   b.add_hexahedron(o, c, name);
 }
 
+// A builtin scene meshed on one thread.
+std::unique_ptr<testing::MeshedScene> mesh_builtin(const char* name) {
+  MeshingOptions o;
+  o.threads = 1;
+  return testing::mesh_it(make_builtin_scene(name), o);
+}
+
+// Every crossing of `m` against the explicit lists on both sides (printed): none wrong.
+testing::CrossingTally crossings_agree(testing::MeshedScene& m, const char* name) {
+  testing::CrossingTally t = testing::cross_every_edge(m);
+  t.print(name);
+  EXPECT_EQ(t.wrong, 0) << name;
+  return t;
+}
+
 // The traversal of a builtin scene against the explicit lists: no face lost (incremental lists
 // incomplete where the explicit ones are complete), at most `most_fallbacks` fallbacks.
 void expect_traversal(const char* name, long most_fallbacks) {
-  MeshingOptions o;
-  o.threads = 1;
-  const auto m = testing::mesh_it(make_builtin_scene(name), o);
+  const auto m = mesh_builtin(name);
   long fallbacks = 0;
   EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0) << name;
   EXPECT_LE(fallbacks, most_fallbacks) << name;
@@ -308,12 +321,8 @@ namespace {
 //   (2desks-2chairs' chair seat front, checked by ParallelSceneEdgesOfTheDeskScenes).
 // 3 wrong crossings before, 0 after.
 TEST(IncrementalRules, HorizonVerticesAndParallelLinesOfTheDeskScenes) {
-  MeshingOptions o;
-  o.threads = 1;
-  const auto m = testing::mesh_it(make_builtin_scene("2desks"), o);
-  const testing::CrossingTally t = testing::cross_every_edge(*m);
-  t.print("2desks");
-  EXPECT_EQ(t.wrong, 0);
+  const auto m = mesh_builtin("2desks");
+  const testing::CrossingTally t = crossings_agree(*m, "2desks");
   EXPECT_GT(t.ok_using("Hv "), 0);
   EXPECT_GT(t.ok_using("P0| "), 0);
   long fallbacks = 0;
@@ -330,6 +339,16 @@ TEST(IncrementalRules, HorizonVerticesAndParallelLinesOfTheDeskScenes) {
 // tracer's point error decide nothing (59 fallbacks before, 51 after; 67 and 4 faces lost at
 // the start of the eighth session).
 TEST(IncrementalRules, TwoDesksTwoChairsTraversalLosesNoFace) { expect_traversal("2desks-2chairs", 51); }
+
+// builtin:desk-src2 (the larger light): a drawer handle's edge parallel to a light edge enters the
+// light between that edge and the drawer front's horizon, a part of the strip between the two
+// parallel lines shorter than a sixteenth of the light: the rays along the strip step by halves
+// from the triple point too (with steps of a sixteenth alone, "P0|" kept that piece hidden: 2
+// wrong crossings before, 0 after).
+TEST(IncrementalRules, ParallelStripsUnderTheLargerLight) {
+  const auto m = mesh_builtin("desk-src2");
+  EXPECT_GT(crossings_agree(*m, "desk-src2").ok_using("P0| "), 0);
+}
 
 }  // namespace
 }  // namespace penumbra
