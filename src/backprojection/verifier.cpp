@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "accel/ray_tracer.h"
@@ -236,7 +237,10 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
         // sum gamma_i: both evaluations there are rounding (docs/ARCHITECTURE.md, Verifier).
         const double floor = 1e-3 * irradiance_from_emitter(em, P, -em.normal).mean();
         const double denom = std::max({std::abs(e_want.mean()), floor, 1e-300});
-        const double rel = (e_got - e_want).abs().maxCoeff() / denom;
+        double rel = (e_got - e_want).abs().maxCoeff() / denom;
+        // A NaN (either evaluation, or the scale) compares false with everything: count it as
+        // the worst error, or max() and the tolerance test would silently pass it.
+        if (std::isnan(rel)) rel = std::numeric_limits<double>::infinity();
         R.worst_relative_error = std::max(R.worst_relative_error, rel);
         const std::string sg = got.signature(), sw = want.signature();
         if (rel > bad.worst_relative_error) {

@@ -2,6 +2,8 @@
 // fails a planted error (one face's lists corrupted) — the verifier must be able to fail.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "backprojection/classify.h"
 #include "backprojection/verifier.h"
 #include "face_bp_support.h"
@@ -58,6 +60,19 @@ TEST(Verifier, FindsAPlantedError) {
   EXPECT_GT(r.worst_relative_error, 1e-6);
   // The explicit instance is the same at both points: no event is missing, the lists are wrong.
   EXPECT_STREQ(r.incomplete[0].likely_missing.c_str(), kWrongListsLabel);
+}
+
+// Eq. 1 giving NaN (planted: a NaN radiance channel set after the builder's check) must fail
+// the verification: NaN compares false with the tolerance, so max() and `>` would drop it.
+TEST(Verifier, FailsOnNanIrradiance) {
+  const auto m = mesh_it(make_builtin_scene("simple"));
+  MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, nullptr);
+  ASSERT_TRUE(verify(*m, bps, 2).pass());
+  m->scene.emitters[0].radiance[1] = std::numeric_limits<double>::quiet_NaN();
+  const VerifyReport r = verify(*m, bps, 2);
+  EXPECT_FALSE(r.pass());
+  EXPECT_FALSE(r.worst_relative_error <= r.tolerance);
+  EXPECT_FALSE(r.inaccurate.empty()) << "complete faces whose Eq. 1 is NaN";
 }
 
 // A mesh without its non-emitter events (two plates at different heights, D0 and emitter EV only)
