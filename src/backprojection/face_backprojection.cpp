@@ -8,6 +8,14 @@
 
 namespace penumbra {
 
+namespace {
+// Two lines on the emitter plane are parallel (their crossing at infinity: position()'s `ok`
+// false) when the sine of their angle is at most this: rounding of a plane through P and an edge
+// parallel to a light edge leaves ~1e-17, a real crossing within the light needs far more
+// (docs/ARCHITECTURE.md, robustness tolerances).
+constexpr double kParallelSine = 1e-9;
+}  // namespace
+
 // ---- FaceBackprojection -------------------------------------------------------------------
 
 void FaceBackprojection::add_loop(const std::vector<BpElement>& loop) {
@@ -157,6 +165,12 @@ Vec3 BackprojectionEvaluator::position(EmitterId k, const BpElement& el, const V
         if (ok) *ok = false;
         return v0;
       }
+      // The two lines on the emitter plane (dv, and n x normal) parallel where the sine of their
+      // angle, |n.dv| / (|n x normal| |dv|), is below rounding: their crossing is at infinity,
+      // not ~1e16 light sizes away (docs/ARCHITECTURE.md, robustness tolerances). Likewise no
+      // line where the plane is parallel to the emitter's.
+      const double s = n.cross(em.normal).norm();
+      if (ok && !(std::abs(den) > kParallelSine * s * dv.norm() && s > kParallelSine * n.norm())) *ok = false;
       return v0 + ((d - n.dot(v0)) / den) * dv;
     }
     case BpElement::Type::SceneEdgeSceneEdge: {
@@ -189,6 +203,9 @@ Vec3 BackprojectionEvaluator::position(EmitterId k, const BpElement& el, const V
         if (ok) *ok = false;
         return em.vertices[0];
       }
+      // Parallel on the emitter plane (directions n1 x n3, n2 x n3; unit n3): the sine of their
+      // angle is |det| / (|n3 x n1| |n2 x n3|).
+      if (ok && !(std::abs(det) > kParallelSine * c31.norm() * c23.norm())) *ok = false;
       return (d1 * c23 + d2 * c31 + d3 * c12) / det;
     }
   }

@@ -331,6 +331,52 @@ TEST(IncrementalRules, HorizonVerticesAndParallelLinesOfTheDeskScenes) {
   std::printf("[ report   ] 2desks: %ld fallbacks\n", fallbacks);
 }
 
+// `s` rigidly rotated by `angle` about the vertical through (cx, cy): the same geometry, but
+// lines parallel in `s` (axis-aligned edges) are parallel only up to rounding.
+Scene rotated_copy(const Scene& s, double cx, double cy, double angle) {
+  SceneBuilder b(s.source + " rotated");
+  auto rot = [&](const Vec3& p) { return testing::rot_z(p, cx, cy, angle); };
+  for (const Object& ob : s.objects) {
+    const ObjectId o = b.add_object(ob.name, ob.reflectance, ob.two_sided);
+    for (PolygonId pi : ob.polygons) {
+      std::vector<Vec3> q;
+      for (VertexId v : s.polygons[size_t(pi)].vertices) q.push_back(rot(s.vertices[size_t(v)]));
+      b.add_polygon(o, q, ob.name);
+    }
+  }
+  for (const Emitter& em : s.emitters) {
+    std::vector<std::vector<Vec3>> holes;
+    for (int l = 1; l < em.loops(); ++l) {
+      holes.emplace_back();
+      for (const Vec3& v : em.loop(l)) holes.back().push_back(rot(v));
+    }
+    std::vector<Vec3> outer;
+    for (const Vec3& v : em.outer()) outer.push_back(rot(v));
+    b.add_emitter(em.name, outer, em.radiance, em.name, holes);
+  }
+  return b.build();
+}
+
+// builtin:2desks rotated by a generic angle about the light's vertical: the drawer handles'
+// edges stay parallel to light edges, but the plane through a point and such an edge meets the
+// light edge's line ~1e16 light sizes away instead of not at all. Taking that for a crossing put
+// the handle's strip back behind a corner triangle with a far-off vertex (P0, not P0|): "two
+// lines parallel" is a scale-free test, the sine of their angle on the emitter plane
+// (docs/ARCHITECTURE.md, robustness tolerances): no wrong corner triangle judged hidden (1
+// wrong P0 before, and only 1 crossing took P0| instead of 315). The one wrong crossing left is
+// two emitter EV events at once on one mesh edge (P1 P1'), its lines not parallel; it may only fall.
+TEST(IncrementalRules, ParallelLinesOfARotatedDeskScene) {
+  MeshingOptions o;
+  o.threads = 1;
+  const auto m = testing::mesh_it(rotated_copy(make_builtin_scene("2desks"), 0.3, -0.2, 0.7), o);
+  const testing::CrossingTally t = testing::cross_every_edge(*m);
+  t.print("2desks rotated");
+  for (auto& [kind, n] : t.by_kind)
+    EXPECT_TRUE(kind.find("WRONG") == std::string::npos || kind.find("P0") == std::string::npos) << kind;
+  EXPECT_LE(t.wrong, 1);
+  EXPECT_GT(t.ok_using("P0| "), 100);
+}
+
 // The traversal of builtin:2desks-2chairs against the explicit lists: no face lost, and the
 // fallbacks may only fall. Crossings whose result equals the other side's explicit lists were
 // refused by boundary_seen's single-precision rays next to short edges (a chair's corner
