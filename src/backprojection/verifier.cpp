@@ -156,17 +156,35 @@ nlohmann::json VerifyReport::to_json() const {
                      {"worst_relative_error", f.worst_relative_error}});
     return inc;
   };
-  return {{"faces_checked", faces_checked},
-          {"faces_complete", faces_complete},
-          {"points", points},
-          {"faces_without_backprojection", faces_without_backprojection},
-          {"locate_disagreements", locate_disagreements},
-          {"complete_fraction", faces_checked ? double(faces_complete) / double(faces_checked) : 1.0},
-          {"worst_relative_error", worst_relative_error},
-          {"tolerance", tolerance},
-          {"pass", pass()},
-          {"incomplete", faces(incomplete)},
-          {"inaccurate", faces(inaccurate)}};
+  nlohmann::json gw = nlohmann::json::array();
+  for (const GridWrongFace& g : grid_wrong)
+    gw.push_back({{"polygon", g.polygon},
+                  {"emitter", g.emitter},
+                  {"face", g.face},
+                  {"points", g.points},
+                  {"wrong_points", g.wrong_points},
+                  {"point", {g.point.x(), g.point.y(), g.point.z()}},
+                  {"stored", g.stored},
+                  {"expected", g.expected},
+                  {"worst_relative_error", g.worst_relative_error}});
+  nlohmann::json j = {{"faces_checked", faces_checked},
+                      {"faces_complete", faces_complete},
+                      {"points", points},
+                      {"faces_without_backprojection", faces_without_backprojection},
+                      {"locate_disagreements", locate_disagreements},
+                      {"complete_fraction", faces_checked ? double(faces_complete) / double(faces_checked) : 1.0},
+                      {"worst_relative_error", worst_relative_error},
+                      {"tolerance", tolerance},
+                      {"pass", pass()},
+                      {"incomplete", faces(incomplete)},
+                      {"inaccurate", faces(inaccurate)}};
+  if (grid > 0)
+    j["grid"] = {{"n", grid},
+                 {"points", grid_points},
+                 {"wrong_points", grid_wrong_points},
+                 {"worst_relative_error", grid_worst_relative_error},
+                 {"wrong_faces", gw}};
+  return j;
 }
 
 VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackprojections& bps,
@@ -176,15 +194,86 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
   const BackprojectionEvaluator eval(scene);
   const auto& recs = dm.receivers();
   std::vector<VerifyReport> per(recs.size());
-  auto run = [&](size_t ri) {
-    const ReceiverRecord& rec = recs[ri];
-    const ReceiverMesh& m = *rec.mesh;
+  // One point P of a face with lists bp against the explicit instance there.
+  struct PointCheck {
+    BackprojectionInstance got, want;
+    std::string got_signature, want_signature;
+    double rel = 0;
+    bool wrong = false;
+  };
+  auto check = [&](const ReceiverRecord& rec, const FaceBackprojection* bp, const Vec3& P, BpScratch& scratch) {
     const Emitter& em = scene.emitters[rec.emitter];
-    VerifyReport& R = per[ri];
-    BpScratch scratch;
     double size = 0;
     for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
     const double eps = 1e-9 * size;
+    PointCheck c;
+    c.want = oracle.compute(rec.emitter, P);
+    const RGB e_want = irradiance(c.want, em, P, rec.normal);
+    c.got.emitter = rec.emitter;
+    RGB e_got = RGB::Zero();
+    if (bp) {
+      c.got = eval.instance(*bp, P);
+      e_got = eval.irradiance(*bp, P, rec.normal, scratch);
+    }
+    // The floor's scale is the emitter's irradiance at P on a surface parallel to it, not on
+    // the receiver: where the receiver's plane cuts the emitter (a receiver nearly edge-on to
+    // it) the receiver's own unoccluded irradiance tends to 0 with the sliver of emitter left
+    // above its horizon, while Eq. 1's rounding does not. Its edge terms (each ~ gamma_i of
+    // the sliver) cancel to F, so double precision resolves F only to about 1e-16 of
+    // sum gamma_i: both evaluations there are rounding (docs/ARCHITECTURE.md, Verifier).
+    const double floor = 1e-3 * irradiance_from_emitter(em, P, -em.normal).mean();
+    const double denom = std::max({std::abs(e_want.mean()), floor, 1e-300});
+    c.rel = (e_got - e_want).abs().maxCoeff() / denom;
+    // A NaN (either evaluation, or the scale) compares false with everything: count it as the
+    // worst error, or max() and the tolerance test would silently pass it.
+    if (std::isnan(c.rel)) c.rel = std::numeric_limits<double>::infinity();
+    c.got_signature = c.got.signature(), c.want_signature = c.want.signature();
+    c.wrong = !bp || (c.got_signature != c.want_signature && !same_visible_region(c.got, c.want, eps));
+    return c;
+  };
+  // The N x N grid over the receiver's outline box: cell centres strictly inside a bounded face.
+  auto run_grid = [&](size_t ri) {
+    const ReceiverRecord& rec = recs[ri];
+    const ReceiverMesh& m = *rec.mesh;
+    VerifyReport& R = per[ri];
+    BpScratch scratch;
+    LocateScratch ls;
+    Box2 box;
+    for (const Vec2& q : m.outline()) box.extend(q);
+    std::vector<GridWrongFace> wrong(size_t(m.num_faces()));
+    FaceHandle hint;
+    for (int iy = 0; iy < opt.grid; ++iy)
+      for (int ix = 0; ix < opt.grid; ++ix) {
+        const Vec2 q(box.lo.x() + (ix + 0.5) / opt.grid * (box.hi.x() - box.lo.x()),
+                     box.lo.y() + (iy + 0.5) / opt.grid * (box.hi.y() - box.lo.y()));
+        const LocateResult r = m.locate(q, hint, ls);
+        if (r.kind != LocateResult::Kind::Face || r.face == m.unbounded_face()) continue;
+        hint = r.face;
+        const FaceBackprojection* bp = bps.of(m, r.face);
+        const Vec3 P = m.frame().to_3d(q);
+        const PointCheck c = check(rec, bp, P, scratch);
+        ++R.grid_points;
+        R.grid_worst_relative_error = std::max(R.grid_worst_relative_error, c.rel);
+        GridWrongFace& g = wrong[size_t(r.face.i)];
+        ++g.points;
+        g.worst_relative_error = std::max(g.worst_relative_error, c.rel);
+        if (!c.wrong) continue;
+        ++R.grid_wrong_points;
+        if (g.wrong_points++ == 0)
+          g.point = P, g.stored = bp ? c.got_signature : "(no backprojection)", g.expected = c.want_signature;
+      }
+    for (int fi = 1; fi < m.num_faces(); ++fi)
+      if (wrong[size_t(fi)].wrong_points > 0) {
+        GridWrongFace g = std::move(wrong[size_t(fi)]);
+        g.polygon = rec.polygon, g.emitter = rec.emitter, g.face = fi;
+        R.grid_wrong.push_back(std::move(g));
+      }
+  };
+  auto run = [&](size_t ri) {
+    const ReceiverRecord& rec = recs[ri];
+    const ReceiverMesh& m = *rec.mesh;
+    VerifyReport& R = per[ri];
+    BpScratch scratch;
     for (int fi = 1; fi < m.num_faces(); ++fi) {
       const FaceHandle f(fi);
       ++R.faces_checked;
@@ -220,42 +309,19 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
         const Vec3 P = m.frame().to_3d(q2);
         ++R.points;
         ++bad.points;
-        const BackprojectionInstance want = oracle.compute(rec.emitter, P);
-        const RGB e_want = irradiance(want, em, P, rec.normal);
-        BackprojectionInstance got;
-        got.emitter = rec.emitter;
-        RGB e_got = RGB::Zero();
-        if (bp) {
-          got = eval.instance(*bp, P);
-          e_got = eval.irradiance(*bp, P, rec.normal, scratch);
-        }
-        // The floor's scale is the emitter's irradiance at P on a surface parallel to it, not on
-        // the receiver: where the receiver's plane cuts the emitter (a receiver nearly edge-on to
-        // it) the receiver's own unoccluded irradiance tends to 0 with the sliver of emitter left
-        // above its horizon, while Eq. 1's rounding does not. Its edge terms (each ~ gamma_i of
-        // the sliver) cancel to F, so double precision resolves F only to about 1e-16 of
-        // sum gamma_i: both evaluations there are rounding (docs/ARCHITECTURE.md, Verifier).
-        const double floor = 1e-3 * irradiance_from_emitter(em, P, -em.normal).mean();
-        const double denom = std::max({std::abs(e_want.mean()), floor, 1e-300});
-        double rel = (e_got - e_want).abs().maxCoeff() / denom;
-        // A NaN (either evaluation, or the scale) compares false with everything: count it as
-        // the worst error, or max() and the tolerance test would silently pass it.
-        if (std::isnan(rel)) rel = std::numeric_limits<double>::infinity();
-        R.worst_relative_error = std::max(R.worst_relative_error, rel);
-        const std::string sg = got.signature(), sw = want.signature();
-        if (rel > bad.worst_relative_error) {
-          bad.worst_relative_error = rel;
-          worst = {P, sg, sw};
+        const PointCheck c = check(rec, bp, P, scratch);
+        R.worst_relative_error = std::max(R.worst_relative_error, c.rel);
+        if (c.rel > bad.worst_relative_error) {
+          bad.worst_relative_error = c.rel;
+          worst = {P, c.got_signature, c.want_signature};
         }
         if (first_want.empty())
-          first_want = sw;
+          first_want = c.want_signature;
         else
-          uniform = uniform && sw == first_want;
-        if (!bp || (sg != sw && !same_visible_region(got, want, eps))) {
-          if (bad.bad_points++ == 0) {
-            bad.point = P, bad.stored = bp ? sg : "(no backprojection)", bad.expected = sw;
-            bad.likely_missing = bp ? guess_missing(scene, got, want) : "no backprojection computed";
-          }
+          uniform = uniform && c.want_signature == first_want;
+        if (c.wrong && bad.bad_points++ == 0) {
+          bad.point = P, bad.stored = bp ? c.got_signature : "(no backprojection)", bad.expected = c.want_signature;
+          bad.likely_missing = bp ? guess_missing(scene, c.got, c.want) : "no backprojection computed";
         }
       }
       // The explicit instance the same at every checked point: nothing changes inside the face, so
@@ -279,11 +345,15 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
   tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, recs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t i = r.begin(); i < r.end(); ++i) run(i);
+      for (size_t i = r.begin(); i < r.end(); ++i) {
+        run(i);
+        if (opt.grid > 0) run_grid(i);
+      }
     });
   });
   VerifyReport out;
   out.tolerance = opt.tolerance;
+  out.grid = std::max(0, opt.grid);
   for (VerifyReport& r : per) {
     out.faces_checked += r.faces_checked, out.faces_complete += r.faces_complete, out.points += r.points;
     out.faces_without_backprojection += r.faces_without_backprojection;
@@ -291,6 +361,9 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
     out.worst_relative_error = std::max(out.worst_relative_error, r.worst_relative_error);
     for (auto& f : r.incomplete) out.incomplete.push_back(std::move(f));
     for (auto& f : r.inaccurate) out.inaccurate.push_back(std::move(f));
+    out.grid_points += r.grid_points, out.grid_wrong_points += r.grid_wrong_points;
+    out.grid_worst_relative_error = std::max(out.grid_worst_relative_error, r.grid_worst_relative_error);
+    for (auto& g : r.grid_wrong) out.grid_wrong.push_back(std::move(g));
   }
   return out;
 }

@@ -19,6 +19,10 @@
 // projected scene edges that share no vertex (an E_eEE or EEE event), one that does share a
 // vertex with an element on a scene line (a non-emitter EV event), a plane trace (a blocker
 // crossing the emitter plane), else an emitter EV event (a meshing or update-rule error).
+// With a grid (VerifyOptions::grid = N), every receiver is also sampled at the centres of an
+// N x N grid over its outline's box: each centre strictly inside a bounded face is checked the
+// same way against that face's lists. K points per face can miss a small wrong part of a large
+// face (a light island a missing event should have cut out); a dense grid does not.
 #pragma once
 #include <nlohmann/json.hpp>
 
@@ -42,6 +46,7 @@ struct VerifyOptions {
   uint64_t seed = 1;
   int threads = 0;
   double tolerance = 1e-6;  // worst relative irradiance error allowed
+  int grid = 0;             // N > 0: also check an N x N grid of points per receiver
 };
 
 struct IncompleteFace {
@@ -56,8 +61,25 @@ struct IncompleteFace {
   double worst_relative_error = 0;
 };
 
+// A face some grid points of which disagree with its lists (VerifyOptions::grid).
+struct GridWrongFace {
+  PolygonId polygon = -1;
+  EmitterId emitter = -1;
+  int face = -1;
+  int points = 0, wrong_points = 0;  // grid points in the face, and those that disagree
+  Vec3 point;                        // the first disagreeing point
+  std::string stored, expected;      // signatures there
+  double worst_relative_error = 0;
+};
+
 struct VerifyReport {
   long faces_checked = 0, faces_complete = 0, points = 0;
+  // The grid (VerifyOptions::grid): points located strictly inside a bounded face, those whose
+  // explicit instance differs from the face's lists, the faces holding them.
+  int grid = 0;
+  long grid_points = 0, grid_wrong_points = 0;
+  double grid_worst_relative_error = 0;
+  std::vector<GridWrongFace> grid_wrong;
   long faces_without_backprojection = 0;
   // Random candidate points where ReceiverMesh::locate and a crossing-number test on the face's
   // boundary polylines disagree (such points are not used; nonzero means a point-location bug).
@@ -69,7 +91,10 @@ struct VerifyReport {
   // evaluation, not of the mesh. pass() fails on them through worst_relative_error.
   std::vector<IncompleteFace> inaccurate;
   double tolerance = 1e-6;
-  bool pass() const { return faces_complete == faces_checked && worst_relative_error <= tolerance; }
+  bool pass() const {
+    return faces_complete == faces_checked && worst_relative_error <= tolerance && grid_wrong_points == 0 &&
+           grid_worst_relative_error <= tolerance;
+  }
   nlohmann::json to_json() const;
 };
 

@@ -2,7 +2,8 @@
 // discontinuity mesh — faces checked, faces complete, worst relative irradiance error, the
 // incomplete faces and the complete ones over the tolerance. Exit 0 only when every face is
 // complete and the worst error is within the tolerance (always with --report-only); 1
-// otherwise; 2 for bad input.
+// otherwise; 2 for bad input. `--grid N` also checks an N x N grid of points per receiver
+// (those inside its faces) and counts the wrong ones.
 #include <cstdio>
 #include <memory>
 
@@ -22,7 +23,7 @@ void add_verify_command(CommandLine& cli) {
       cli.app().add_subcommand("verify", "check every mesh face's backprojection against the explicit one at K points");
   struct Opts {
     std::string spec, json, bp = "incremental", events = "all";
-    int k = 4, threads = 0, show = 10;
+    int k = 4, threads = 0, show = 10, grid = 0;
     uint64_t seed = 1;
     bool report_only = false;
     double tol = 1e-6;
@@ -30,6 +31,9 @@ void add_verify_command(CommandLine& cli) {
   auto o = std::make_shared<Opts>();
   sub->add_option("SCENE", o->spec, "scene: FILE.json, FILE.obj or builtin:NAME")->required();
   sub->add_option("--points-per-face", o->k, "points checked per face (the interior point, then random ones)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--grid", o->grid,
+                  "also check the centres of an N x N grid over each receiver (each against its face's lists)")
       ->check(CLI::PositiveNumber);
   sub->add_option("--backprojection", o->bp, "how the faces' backprojections are computed: incremental or explicit")
       ->check(CLI::IsMember({"incremental", "explicit"}));
@@ -55,7 +59,7 @@ void add_verify_command(CommandLine& cli) {
     BackprojectionStats bst;
     const MeshBackprojections bps = compute_backprojections(dm, tracer, parse_bp_method(o->bp), o->threads, &bst);
     VerifyOptions vo;
-    vo.points_per_face = o->k, vo.seed = o->seed, vo.threads = o->threads, vo.tolerance = o->tol;
+    vo.points_per_face = o->k, vo.seed = o->seed, vo.threads = o->threads, vo.tolerance = o->tol, vo.grid = o->grid;
     const VerifyReport r = verify_backprojections(dm, bps, tracer, vo);
     std::printf(
         "%s: %ld faces checked (%ld points), %ld complete (%.2f%%), worst relative error %.3g (tolerance %.3g); "
@@ -63,6 +67,9 @@ void add_verify_command(CommandLine& cli) {
         scene.source.c_str(), r.faces_checked, r.points, r.faces_complete,
         r.faces_checked ? 100.0 * double(r.faces_complete) / double(r.faces_checked) : 100.0, r.worst_relative_error,
         r.tolerance, bst.method.c_str(), bst.fallbacks, seconds_since(t0));
+    if (r.grid > 0)
+      std::printf("  grid %dx%d per receiver: %ld points, %ld wrong in %zu faces, worst relative error %.3g\n", r.grid,
+                  r.grid, r.grid_points, r.grid_wrong_points, r.grid_wrong.size(), r.grid_worst_relative_error);
     if (r.locate_disagreements)
       std::printf("  warning: point location disagreed with the face boundaries at %ld random points (not used)\n",
                   r.locate_disagreements);
@@ -90,6 +97,19 @@ void add_verify_command(CommandLine& cli) {
           "(%s) emitter %d face %d (%s) at (%.9g, %.9g, %.9g)\n",
           f.worst_relative_error, f.polygon, scene.objects[scene.polygons[f.polygon].object].name.c_str(), f.emitter,
           f.face, face_class_name(f.cls), f.point.x(), f.point.y(), f.point.z());
+    }
+    shown = 0;
+    for (const GridWrongFace& g : r.grid_wrong) {
+      if (shown++ >= o->show) {
+        std::printf("  ... %zu faces with wrong grid points in all\n", r.grid_wrong.size());
+        break;
+      }
+      std::printf(
+          "  grid: receiver %d (%s) emitter %d face %d: %d/%d grid points differ (worst %.3g) at %.9g,%.9g,%.9g\n"
+          "    stored:   %s\n    explicit: %s\n",
+          g.polygon, scene.objects[scene.polygons[g.polygon].object].name.c_str(), g.emitter, g.face, g.wrong_points,
+          g.points, g.worst_relative_error, g.point.x(), g.point.y(), g.point.z(), g.stored.c_str(),
+          g.expected.c_str());
     }
     if (!o->json.empty()) {
       nlohmann::json j = r.to_json();

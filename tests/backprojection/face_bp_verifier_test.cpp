@@ -13,10 +13,11 @@ namespace {
 
 using testing::mesh_it;
 
-VerifyReport verify(const testing::MeshedScene& m, MeshBackprojections& bps, int k) {
+VerifyReport verify(const testing::MeshedScene& m, MeshBackprojections& bps, int k, int grid = 0) {
   VerifyOptions o;
   o.points_per_face = k;
   o.threads = 1;
+  o.grid = grid;
   return verify_backprojections(m.dm, bps, *m.tracer, o);
 }
 
@@ -96,6 +97,61 @@ TEST(Verifier, MissingEventsAreNotReportedAsWrongLists) {
   const VerifyReport r = verify(*m, bps, 4);
   ASSERT_FALSE(r.incomplete.empty());
   for (const IncompleteFace& f : r.incomplete) EXPECT_STRNE(f.likely_missing.c_str(), kWrongListsLabel) << f.face;
+}
+
+// The grid: every centre of a 40 x 40 grid per receiver inside a bounded face is checked against
+// that face's lists. On a complete mesh none is wrong; one face's corrupted lists make exactly the
+// grid points inside that face wrong (counted by locating each centre independently here).
+TEST(Verifier, GridCountsThePointsOfAWrongFace) {
+  const auto m = mesh_it(make_builtin_scene("simple"));
+  MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, nullptr);
+  const int n = 40;
+  const VerifyReport ok = verify(*m, bps, 1, n);
+  EXPECT_EQ(ok.grid, n);
+  EXPECT_GT(ok.grid_points, long(n) * n);
+  EXPECT_EQ(ok.grid_wrong_points, 0);
+  EXPECT_TRUE(ok.grid_wrong.empty());
+  EXPECT_LE(ok.grid_worst_relative_error, 1e-6);
+  EXPECT_TRUE(ok.pass());
+  // The penumbral face with the most grid centres inside it gets lists missing one vertex.
+  const ReceiverRecord* target = nullptr;
+  FaceHandle face;
+  long best = 0;
+  for (const ReceiverRecord& r : m->dm.receivers()) {
+    Box2 box;
+    for (const Vec2& q : r.mesh->outline()) box.extend(q);
+    std::vector<long> count(size_t(r.mesh->num_faces()), 0);
+    for (int iy = 0; iy < n; ++iy)
+      for (int ix = 0; ix < n; ++ix) {
+        const Vec2 q(box.lo.x() + (ix + 0.5) / n * (box.hi.x() - box.lo.x()),
+                     box.lo.y() + (iy + 0.5) / n * (box.hi.y() - box.lo.y()));
+        const LocateResult l = r.mesh->locate(q);
+        if (l.kind == LocateResult::Kind::Face) ++count[size_t(l.face.i)];
+      }
+    for (int f = 1; f < r.mesh->num_faces(); ++f) {
+      const FaceBackprojection* b = bps.of(*r.mesh, FaceHandle(f));
+      if (r.mesh->face_class(FaceHandle(f)) == FaceClass::Penumbra && b && b->loop_end[0] > 3 &&
+          count[size_t(f)] > best)
+        target = &r, face = FaceHandle(f), best = count[size_t(f)];
+    }
+  }
+  ASSERT_NE(target, nullptr);
+  ASSERT_GT(best, 1);
+  FaceBackprojection bad = *bps.of(*target->mesh, face);
+  bad.elements.erase(bad.elements.begin() + bad.loop_end[0] - 1);
+  for (int& e : bad.loop_end) --e;
+  target->mesh->set_backprojection(face, bps.store.intern(bad));
+  const VerifyReport r = verify(*m, bps, 1, n);
+  EXPECT_FALSE(r.pass());
+  EXPECT_EQ(r.grid_points, ok.grid_points);
+  EXPECT_EQ(r.grid_wrong_points, best);
+  ASSERT_EQ(r.grid_wrong.size(), 1u);
+  EXPECT_EQ(r.grid_wrong[0].face, face.i);
+  EXPECT_EQ(r.grid_wrong[0].polygon, target->polygon);
+  EXPECT_EQ(r.grid_wrong[0].points, best);
+  EXPECT_EQ(r.grid_wrong[0].wrong_points, best);
+  EXPECT_GT(r.grid_worst_relative_error, 1e-6);
+  EXPECT_EQ(r.to_json()["grid"]["wrong_points"], best);
 }
 
 // Regions compared by geometry: the lists of a face on a receiver's plane may name either of two
