@@ -20,7 +20,9 @@ class Horizon {
 
   void vertex_events(std::vector<HorizonSegment>& out) const {
     for (VertexId v : vertices_)
-      for (const auto& [edge, q] : ends_) {
+      for (const auto& [edge, vertex, q, touch] : ends_) {
+        // At an emitter vertex the region's corner is that vertex, whatever edge names the horizon.
+        if (edge < 0) continue;
         Generator g;
         g.type = SurfaceType::EmitterEdgeVertex;
         g.emitter = k_;
@@ -32,16 +34,25 @@ class Horizon {
   // An edge e piercing f's plane at r, off the patch: its projection e' crosses the horizon at
   // r', and r' passes the chord end q where P lies on the line from q through r, beyond r. The
   // three lines are E, the in-plane edge h naming the horizon at q and e' (E_eEE, NOTES §2).
+  // At a chord end that is an emitter vertex V (f's plane through V: a light's edge lying in it, a
+  // lamp base's side under the light's edge), e' crosses V itself: the emitter vertex x edge event
+  // (V, e), Fig. 7, whose wedge meets f's plane in that one ray.
   void piercing_events(std::vector<HorizonSegment>& out) const {
-    for (const auto& [edge, q] : ends_) {
+    for (const auto& [edge, vertex, q, touch] : ends_) {
       Bounds3 b = box_;
       b.extend(q);
       const Piercings x = piercings(b);
       for (const auto& [e, r] : x.points) {
         if (occluded(r, q, e, -1, x.cuts)) continue;
         Generator g;
-        g.type = SurfaceType::EeEE;
         g.emitter = k_;
+        if (edge < 0) {
+          g.type = SurfaceType::EmitterVertexEdge;
+          g.ids = {vertex, e, -1};
+          away_from(q, r, g, -1, out);
+          continue;
+        }
+        g.type = SurfaceType::EeEE;
         g.ids = {edge, -1, e};
         away_from(q, r, g, 1, out);
       }
@@ -57,7 +68,7 @@ class Horizon {
   // plane, the sliver between them flips. Neither passes a chord end, so neither is above.
   void crossing_events(std::vector<HorizonSegment>& out) const {
     Bounds3 b = box_;
-    for (const auto& end : ends_) b.extend(end.second);
+    for (const auto& end : ends_) b.extend(end.q);
     const Piercings x = piercings(b);
     std::vector<std::pair<EdgeId, Vec3>> front;  // piercing points in front of the emitter
     for (const auto& pr : x.points)
@@ -68,7 +79,10 @@ class Horizon {
       X = u + (w - u) * (hu / (hu - hw));
       return on_chord(X);
     };
-    for (VertexId v : vertices_) {
+    // With an emitter edge E in f's plane the horizon is E's line and E names it (the in-plane
+    // edges coincide with the light's own boundary): no name moves, and the sliver between e1',
+    // e2' and the horizon is bounded by E (E_eEE {E, e1, e2}, its quadric degenerate in f's plane).
+    for (VertexId v : edge_in_plane_ >= 0 ? std::vector<VertexId>() : vertices_) {
       const Vec3& pv = scene_.vertices[v];
       for (const auto& [e, r] : front) {
         if (scene_.edges[e].v0 == v || scene_.edges[e].v1 == v) continue;
@@ -93,8 +107,14 @@ class Horizon {
         const Vec3& far = (r1 - X).norm() > (r2 - X).norm() ? r1 : r2;
         if (occluded(far, X, e1, e2, x.cuts)) continue;
         Generator g;
-        g.type = SurfaceType::EEE;
         g.emitter = k_;
+        if (edge_in_plane_ >= 0) {
+          g.type = SurfaceType::EeEE;
+          g.ids = {edge_in_plane_, std::min(e1, e2), std::max(e1, e2)};
+          away_from(X, far, g, -1, out);
+          continue;
+        }
+        g.type = SurfaceType::EEE;
         g.ids = {-1, e1, e2};
         away_from(X, far, g, 0, out);
       }
@@ -157,8 +177,8 @@ class Horizon {
     const double t = dir.dot(X);
     int before = 0;
     for (const auto& end : ends_) {
-      if ((end.second - X).norm() <= tol_) return true;
-      before += dir.dot(end.second) < t;
+      if ((end.q - X).norm() <= tol_) return true;
+      before += !end.touch && dir.dot(end.q) < t;
     }
     return before % 2 == 1;
   }
@@ -215,8 +235,11 @@ class Horizon {
   }
 
   // Where the emitter's outline (each of its loops: the outer one and the holes') crosses f's
-  // plane strictly inside an edge (a crossing at an emitter vertex is the emitter-vertex case of
-  // measure zero, left out).
+  // plane strictly inside an edge, and the emitter vertices lying in the plane where the outline
+  // crosses or touches it: f's plane is fixed, so a vertex in it (a light's edge in the plane of
+  // a box's side) is no case of measure zero for f's points. A vertex where the outline crosses
+  // the plane, or that ends an edge lying in it, is an end; one where the outline only touches
+  // the plane is a chord of length zero (it does not change the parity of on_chord).
   void chord_ends() {
     const int m = int(em_.vertices.size());
     std::vector<double> ds(m);
@@ -225,9 +248,15 @@ class Horizon {
       if (std::abs(ds[i]) <= tol_) ds[i] = 0;
     }
     for (int i = 0; i < m; ++i) {
-      const int j = em_.next(i);
-      if (!((ds[i] > 0 && ds[j] < 0) || (ds[i] < 0 && ds[j] > 0))) continue;
-      ends_.push_back({i, em_.vertices[i] + (em_.vertices[j] - em_.vertices[i]) * (ds[i] / (ds[i] - ds[j]))});
+      const int j = em_.next(i), h = em_.prev(i);
+      if ((ds[i] > 0 && ds[j] < 0) || (ds[i] < 0 && ds[j] > 0))
+        ends_.push_back(
+            {i, -1, em_.vertices[i] + (em_.vertices[j] - em_.vertices[i]) * (ds[i] / (ds[i] - ds[j])), false});
+      if (ds[i] != 0) continue;
+      if (ds[j] == 0) edge_in_plane_ = i;
+      if (ds[h] == 0 && ds[j] == 0) continue;  // a straight vertex inside an edge in the plane
+      const bool touch = ds[h] != 0 && ds[j] != 0 && (ds[h] > 0) == (ds[j] > 0);
+      ends_.push_back({-1, i, em_.vertices[i], touch});
     }
   }
 
@@ -312,9 +341,17 @@ class Horizon {
   PolygonId f_;
   double tol_ = 0;
   Bounds3 box_;
-  std::vector<std::pair<int, Vec3>> ends_;  // (emitter edge, point)
-  std::vector<EdgeId> horizon_edges_;       // sorted
-  std::vector<VertexId> vertices_;          // sorted
+  // A chord end: where emitter edge `edge` crosses f's plane, or an emitter vertex `vertex` lying
+  // in it (edge -1).
+  struct End {
+    int edge = -1, vertex = -1;
+    Vec3 q;
+    bool touch = false;  // the outline only touches f's plane at the vertex: a chord of length zero
+  };
+  std::vector<End> ends_;
+  int edge_in_plane_ = -1;             // an emitter edge lying in f's plane: the horizon is its line
+  std::vector<EdgeId> horizon_edges_;  // sorted
+  std::vector<VertexId> vertices_;     // sorted
 };
 
 }  // namespace

@@ -216,5 +216,61 @@ TEST(ReceiverHorizon, LightWithAHoleCutByTheReceiverPlane) {
   EXPECT_EQ(bad, 0);
 }
 
+// A box whose side face (y = 1, facing the light) lies in the plane of the light's edge V1 V2
+// (y = 1) and a plate above it whose edges pierce that plane between the box and the light (as
+// builtin:desk-src2's lamp base under its head). Seen from the face, the horizon is the light's
+// edge itself: its chord ends are the light's vertices, and an edge e piercing the plane at r
+// crosses a vertex V where the point lies on the line from V through r, beyond r (the emitter
+// vertex x edge event (V, e), whose wedge meets the face's plane in that one ray only).
+Scene box_under_light_edge_scene() {
+  SceneBuilder b = testing::floor_and_square_light("test:box-under-light-edge");
+  const ObjectId box = b.add_object("box", RGB::Constant(0.5), false);
+  Vec3 c[8];
+  for (int i = 0; i < 8; ++i) c[i] = Vec3(i & 1 ? 0.75 : 0.35, i & 2 ? 1.2 : 1.0, i & 4 ? 0.6 : 0.5);
+  b.add_hexahedron(box, c, "box");
+  const ObjectId plate = b.add_object("plate", RGB::Constant(0.5), false);
+  b.add_polygon(plate, {{0.4, 0.9, 1.2}, {0.7, 0.95, 1.25}, {0.6, 1.1, 1.15}}, "plate");
+  return b.build();
+}
+
+TEST(ReceiverHorizon, LightEdgeInTheReceiverPlane) {
+  const auto m = mesh_all(box_under_light_edge_scene());
+  const Scene& s = m->scene;
+  // The face of the box at y = 1 holds the light's edge V1 V2 in its plane.
+  PolygonId f = -1;
+  for (PolygonId p = 0; p < PolygonId(s.polygons.size()); ++p)
+    if (s.polygons[p].normal.y() < -0.999 && std::abs(s.polygons[p].offset + 1.0) < 1e-12) f = p;
+  ASSERT_GE(f, 0);
+  const Emitter& em = s.emitters[0];
+  int in_plane = 0;
+  for (const Vec3& q : em.vertices) in_plane += std::abs(s.polygons[f].normal.dot(q) - s.polygons[f].offset) < 1e-12;
+  ASSERT_EQ(in_plane, 2);
+  // Edges on the face along the lines from a light vertex through a plate edge's piercing point.
+  int found = 0;
+  for (const auto& [g, x] : edges_of(*m, f, SurfaceType::EmitterVertexEdge)) {
+    const Polygon& F = s.polygons[f];
+    const Vec3 a = s.vertices[s.edges[g.ids[1]].v0], b = s.vertices[s.edges[g.ids[1]].v1];
+    const double ha = F.normal.dot(a) - F.offset, hb = F.normal.dot(b) - F.offset;
+    if (!(ha * hb < 0)) continue;
+    found += collinear(em.vertices[g.ids[0]], a + (b - a) * (ha / (ha - hb)), x, 1e-9);
+  }
+  EXPECT_GT(found, 0) << "no light vertex x piercing edge event on the face";
+  // Every face's explicit lists hold at the centres of a dense grid (a missing event leaves a
+  // region of the face whose lists differ from the explicit backprojection there).
+  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
+  VerifyOptions vo;
+  vo.points_per_face = 4;
+  vo.threads = 1;
+  vo.grid = 30;
+  const VerifyReport r = verify_backprojections(m->dm, bps, *m->tracer, vo);
+  std::string wrong;
+  for (const GridWrongFace& g : r.grid_wrong)
+    wrong += "\n  receiver " + std::to_string(g.polygon) + " face " + std::to_string(g.face) + ": " +
+             std::to_string(g.wrong_points) + " / " + std::to_string(g.points) + "\n    stored:   " + g.stored +
+             "\n    explicit: " + g.expected;
+  EXPECT_EQ(r.grid_wrong_points, 0) << wrong;
+  EXPECT_TRUE(r.pass()) << incomplete(r) << wrong;
+}
+
 }  // namespace
 }  // namespace penumbra
