@@ -346,6 +346,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, recs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t i = r.begin(); i < r.end(); ++i) {
+        if (opt.polygon >= 0 && recs[i].polygon != opt.polygon) continue;
         run(i);
         if (opt.grid > 0) run_grid(i);
       }

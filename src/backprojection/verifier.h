@@ -47,6 +47,7 @@ struct VerifyOptions {
   int threads = 0;
   double tolerance = 1e-6;  // worst relative irradiance error allowed
   int grid = 0;             // N > 0: also check an N x N grid of points per receiver
+  PolygonId polygon = -1;   // >= 0: check only the receivers of this polygon
 };
 
 struct IncompleteFace {

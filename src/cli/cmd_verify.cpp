@@ -14,6 +14,7 @@
 #include "cli/commands.h"
 #include "io/mesh_json.h"
 #include "io/output_file.h"
+#include "scene/error.h"
 #include "util/progress.h"
 
 namespace penumbra::cli {
@@ -23,7 +24,7 @@ void add_verify_command(CommandLine& cli) {
       cli.app().add_subcommand("verify", "check every mesh face's backprojection against the explicit one at K points");
   struct Opts {
     std::string spec, json, bp = "incremental", events = "all";
-    int k = 4, threads = 0, show = 10, grid = 0;
+    int k = 4, threads = 0, show = 10, grid = 0, polygon = -1;
     uint64_t seed = 1;
     bool report_only = false;
     double tol = 1e-6;
@@ -35,6 +36,8 @@ void add_verify_command(CommandLine& cli) {
   sub->add_option("--grid", o->grid,
                   "also check the centres of an N x N grid over each receiver (each against its face's lists)")
       ->check(CLI::PositiveNumber);
+  sub->add_option("--polygon", o->polygon, "check only the receivers of this polygon id")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--backprojection", o->bp, "how the faces' backprojections are computed: incremental or explicit")
       ->check(CLI::IsMember({"incremental", "explicit"}));
   sub->add_option("--events", o->events, kEventsHelp);
@@ -48,6 +51,9 @@ void add_verify_command(CommandLine& cli) {
   cli.add(sub, [o] {
     const auto t0 = Clock::now();
     const Scene scene = load_and_warn(o->spec);
+    if (o->polygon >= int(scene.polygons.size()))
+      throw InputError("--polygon: " + std::to_string(o->polygon) + " (the scene has " +
+                       std::to_string(scene.polygons.size()) + " polygons)");
     const RayTracer tracer(scene);
     if (!o->json.empty()) check_output_path(o->json);  // fail before meshing, not after
     MeshingOptions mo;
@@ -59,7 +65,8 @@ void add_verify_command(CommandLine& cli) {
     BackprojectionStats bst;
     const MeshBackprojections bps = compute_backprojections(dm, tracer, parse_bp_method(o->bp), o->threads, &bst);
     VerifyOptions vo;
-    vo.points_per_face = o->k, vo.seed = o->seed, vo.threads = o->threads, vo.tolerance = o->tol, vo.grid = o->grid;
+    vo.points_per_face = o->k, vo.seed = o->seed, vo.threads = o->threads, vo.tolerance = o->tol, vo.grid = o->grid,
+    vo.polygon = o->polygon;
     const VerifyReport r = verify_backprojections(dm, bps, tracer, vo);
     std::printf(
         "%s: %ld faces checked (%ld points), %ld complete (%.2f%%), worst relative error %.3g (tolerance %.3g); "

@@ -82,6 +82,8 @@ std::vector<BadCase> cases() {
        "crop"},
       {"bad_crop", "", "", "render builtin:simple --crop 1,2 -o {D}/x.png", "crop"},
       {"zero_spp", "", "", "render builtin:simple --spp 0 -o {D}/x.png", "spp"},
+      {"zero_grid", "", "", "verify builtin:simple --grid 0", "grid"},
+      {"polygon_out_of_range", "", "", "verify builtin:simple --polygon 99", "--polygon"},
   };
 }
 
