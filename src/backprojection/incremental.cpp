@@ -1940,6 +1940,31 @@ bool repeats_an_ev_generator(const Ctx& c, const Generator& x, const std::vector
   return false;
 }
 
+// An EEE surface {e1, e2, x} of two coplanar scene edges is the plane of e1 and e2 (the lines
+// through the point where x pierces it, eee_surfaces.h / nonemitter_ev.h), and the non-emitter EV
+// surface (v, e1) of an end v of e2 (or (v, e2), v an end of e1) is that plane too: seen from a
+// point of it, e1' and e2' coincide, and crossing it is one event whatever lines reach it (the
+// line switch and notch of parallel edges, parallel_switch / parallel_notch). Where both
+// generate one mesh edge, the EEE generator repeats the plane crossing and is left out.
+bool coplanar_pair_plane(const Ctx& c, const Generator& x) {
+  if (x.type != SurfaceType::EEE || x.ids[0] < 0 || x.ids[1] < 0) return false;
+  const Edge &p = c.scene.edges[x.ids[0]], &q = c.scene.edges[x.ids[1]];
+  const Vec3 &a = c.scene.vertices[p.v0], d1 = c.scene.vertices[p.v1] - a, d2 = c.scene.vertices[q.v0] - a,
+             d3 = c.scene.vertices[q.v1] - a;
+  return std::abs(d1.cross(d2).dot(d3)) <= 1e-9 * d1.norm() * d2.norm() * d3.norm();
+}
+
+bool repeats_a_coplanar_ev_plane(const Ctx& c, const Generator& x, const std::vector<Generator>& g) {
+  if (!coplanar_pair_plane(c, x)) return false;
+  auto end_of = [&](int e, int v) { return int(c.scene.edges[e].v0) == v || int(c.scene.edges[e].v1) == v; };
+  for (const Generator& y : g) {
+    if (y.type != SurfaceType::NonEmitterEV || y.ids[2] >= 0 || y.ids[0] < 0) continue;
+    for (int r = 0; r < 2; ++r)
+      if (x.ids[r] == y.ids[1] && end_of(x.ids[1 - r], y.ids[0])) return true;
+  }
+  return false;
+}
+
 bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
   const Emitter& m = *w.em;
   switch (g.type) {
@@ -1972,6 +1997,9 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
     case SurfaceType::EeEE:  // Fig. 9(b)
       return flip(c, w, Line{false, g.ids[1]}, Line{false, g.ids[2]}, Line{true, g.ids[0]});
     case SurfaceType::EEE: {  // Fig. 9(c): no line is distinguished; try each as the sweeper
+      // Two coplanar lines (the plane of a parallel pair): no triangle collapses, the strip between
+      // them opens or closes at once; no splice here (the lists come from the explicit computation).
+      if (coplanar_pair_plane(c, g)) return false;
       for (int r = 0; r < 3; ++r) {
         Work t = w;
         if (flip(c, t, Line{false, g.ids[(r + 1) % 3]}, Line{false, g.ids[(r + 2) % 3]}, Line{false, g.ids[r]})) {
@@ -2104,7 +2132,9 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
       &names, tracer_, &absent, &strips,      &resting_};
   {
     const std::vector<Generator> all = g;
-    std::erase_if(g, [&](const Generator& x) { return repeats_an_ev_generator(c, x, all); });
+    std::erase_if(g, [&](const Generator& x) {
+      return repeats_an_ev_generator(c, x, all) || repeats_a_coplanar_ev_plane(c, x, all);
+    });
   }
   FaceBackprojection base = from;
   std::string prefix;

@@ -11,6 +11,8 @@
 #include <optional>
 #include <set>
 
+#include "events/nonemitter_ev.h"
+
 namespace penumbra {
 namespace {
 
@@ -409,6 +411,7 @@ std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency
   // of the pairs, as one sequential pass would.
   std::vector<std::vector<Wedge>> found(keys.size());
   std::vector<char> paired(keys.size(), 0);  // the plane of the pair cuts the emitter
+  const CoplanarPairFans pierced(scene, adj, grid, k);
   auto examine = [&](const std::array<int, 3>& key, std::vector<Wedge>& here) {
     const EdgeId e1 = key[1], e2 = key[2];
     Segment3 s1 = segment_of(scene, e1), s2 = segment_of(scene, e2);
@@ -506,6 +509,8 @@ std::vector<Wedge> eeee_coplanar_wedges(const Scene& scene, const SceneAdjacency
         here.push_back(w);
       }
     }
+    // The strip between e1' and e2' ends where an edge piercing the plane crosses it.
+    pierced.fans(e1, e2, n, d, here);
     return true;
   };
   tbb::parallel_for(tbb::blocked_range<size_t>(0, keys.size(), 8), [&](const tbb::blocked_range<size_t>& r) {

@@ -71,24 +71,7 @@ class Finder {
     bool in_front = false;
     for (VertexId q : p.vertices) in_front |= height(scene_.vertices[q]) > front_eps_;
     if (!in_front) return;
-    const int m = int(em_.vertices.size());
-    std::vector<double> ds(m);
-    bool pos = false, neg = false;
-    for (int i = 0; i < m; ++i) {
-      ds[i] = p.normal.dot(em_.vertices[i]) - p.offset;
-      if (std::abs(ds[i]) <= kTol * scale_) ds[i] = 0;
-      pos |= ds[i] >= 0, neg |= ds[i] < 0;
-    }
-    if (!pos || !neg) return;  // the plane misses the emitter
-    const Vec3 dl = p.normal.cross(em_.normal);
-    std::vector<std::pair<double, Vec3>> xs;
-    for (int i = 0; i < m; ++i) {
-      const int j = em_.next(i);
-      if ((ds[i] >= 0) == (ds[j] >= 0)) continue;
-      const Vec3 &a = em_.vertices[i], &b = em_.vertices[j];
-      xs.push_back({dl.dot(a), ds[i] == 0 ? a : (ds[j] == 0 ? b : Vec3(a + (b - a) * (ds[i] / (ds[i] - ds[j]))))});
-    }
-    std::sort(xs.begin(), xs.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    const auto xs = chord(p.normal, p.offset);
     for (size_t c = 0; c + 1 < xs.size(); c += 2) {
       if (!(xs[c + 1].first > xs[c].first)) continue;
       for (const Vec3& q : {xs[c].second, xs[c + 1].second})
@@ -115,6 +98,116 @@ class Finder {
     }
   }
 
+  // The chord of the emitter cut by plane n.x = offset: the crossings of the emitter's outline
+  // along the plane's line in the emitter plane, sorted (pairs of them bound the chord's
+  // intervals); none when the plane misses the emitter.
+  std::vector<std::pair<double, Vec3>> chord(const Vec3& n, double offset) const {
+    const int m = int(em_.vertices.size());
+    std::vector<double> ds(m);
+    bool pos = false, neg = false;
+    for (int i = 0; i < m; ++i) {
+      ds[i] = n.dot(em_.vertices[i]) - offset;
+      if (std::abs(ds[i]) <= kTol * scale_) ds[i] = 0;
+      pos |= ds[i] >= 0, neg |= ds[i] < 0;
+    }
+    std::vector<std::pair<double, Vec3>> xs;
+    if (!pos || !neg) return xs;
+    const Vec3 dl = n.cross(em_.normal);
+    for (int i = 0; i < m; ++i) {
+      const int j = em_.next(i);
+      if ((ds[i] >= 0) == (ds[j] >= 0)) continue;
+      const Vec3 &a = em_.vertices[i], &b = em_.vertices[j];
+      xs.push_back({dl.dot(a), ds[i] == 0 ? a : (ds[j] == 0 ? b : Vec3(a + (b - a) * (ds[i] / (ds[i] - ds[j]))))});
+    }
+    std::sort(xs.begin(), xs.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    return xs;
+  }
+
+  // The plane of two coplanar scene edges e1, e2 of different polygons (parallel, or with
+  // crossing lines: a monitor's base edge and its screen's bottom edge) cutting the emitter: seen
+  // from a point P of the plane both project onto one line, so a strip between e1' and e2' opens
+  // or closes as P crosses it (the fans of eeee_coplanar_wedges from the chord's ends). Where an
+  // edge x pierces the plane at o (the monitor's neck, a lamp's head), that strip ends at x': the
+  // lines e1', e2' and x' are concurrent for every P of the plane on a ray from the chord through
+  // o that meets both edges — the EEE surface {e1, e2, x}, whose quadric degenerates into the
+  // plane — and those rays bound the event on the receivers beyond, as the window fans of a face
+  // seen edge-on (occluder_fans). Each fan takes the chord points whose line through o meets both
+  // edges and supports x's object (split where it passes an end of either edge, their lines'
+  // crossing, or the plane of a polygon at x), in the emitter-edge x vertex form (origins on the
+  // chord, through o), seen beyond the farther edge.
+  void pair_fans(EdgeId e1, EdgeId e2, const Vec3& n, double d, Scratch& s, std::vector<Wedge>& out) const {
+    // e1' and e2' bound the strip only as silhouettes: the plane supports both objects there.
+    if (!plane_supports_edge(scene_, e1, n, d, kTol) || !plane_supports_edge(scene_, e2, n, d, kTol)) return;
+    const auto xs = chord(n, d);
+    if (xs.size() < 2) return;
+    const Vec3 &a1 = scene_.vertices[scene_.edges[e1].v0], &b1 = scene_.vertices[scene_.edges[e1].v1],
+               &a2 = scene_.vertices[scene_.edges[e2].v0], &b2 = scene_.vertices[scene_.edges[e2].v1];
+    const Vec3 d1 = b1 - a1, d2 = b2 - a2;
+    std::vector<Vec3> ends{a1, b1, a2, b2};
+    const Vec3 c12 = d1.cross(d2);
+    if (c12.norm() > 1e-9 * d1.norm() * d2.norm())
+      ends.push_back(a1 + d1 * ((a2 - a1).cross(d2).dot(c12) / c12.squaredNorm()));
+    Bounds3 seed;
+    for (const Vec3& q : ends) seed.extend(q);
+    const double tol = kTol * scale_;
+    // Where the line from q through o meets segment a..b strictly inside: lambda (0 at q, 1 at o),
+    // else NaN.
+    auto meet = [&](const Vec3& q, const Vec3& o, const Vec3& a, const Vec3& b) {
+      const Vec3 r = o - q;
+      const double sa = r.cross(a - q).dot(n), sb = r.cross(b - q).dot(n);
+      const double lim = kTol * r.norm() * (b - a).norm();
+      if (!((sa > lim && sb < -lim) || (sa < -lim && sb > lim))) return std::numeric_limits<double>::quiet_NaN();
+      const Vec3 y = a + (b - a) * (sa / (sa - sb));
+      return (y - q).dot(r) / r.squaredNorm();
+    };
+    auto off_segment = [&](const Vec3& o, const Vec3& a, const Vec3& b) {
+      const Vec3 dd = b - a;
+      const double u = std::clamp((o - a).dot(dd) / dd.squaredNorm(), 0.0, 1.0);
+      return (a + u * dd - o).norm() > tol;
+    };
+    for (size_t c = 0; c + 1 < xs.size(); c += 2) {
+      const Vec3 qa = xs[c].second, qb = xs[c + 1].second, dq = qb - qa;
+      if (!(xs[c + 1].first > xs[c].first) || !(dq.norm() > 1e-12 * scale_)) continue;
+      for (const auto& [x, o] : piercing_points(n, d, seed, qa, qb, s)) {
+        if (x == e1 || x == e2 || share_vertex(x, e1) || share_vertex(x, e2)) continue;
+        // o on e1 or e2 (an edge of a touching object through an end of the pair, books side by
+        // side): the rays through it are the non-emitter EV wedges of that end, or graze the edge.
+        if (!off_segment(o, a1, b1) || !off_segment(o, a2, b2)) continue;
+        std::vector<double> us = chord_params_through(o, qa, dq, n, ends);
+        // ... and where it lies in the plane of a polygon at x: between those, the plane of x and
+        // the line supports x's object or not (x' bounds the strip only as a silhouette).
+        for (PolygonId f : scene_.edges[x].polygons) {
+          const Polygon& pf = scene_.polygons[f];
+          const double fa = pf.normal.dot(qa) - pf.offset, fb = pf.normal.dot(qb) - pf.offset;
+          if ((fa > 0) != (fb > 0) && fa != fb) us.push_back(fa / (fa - fb));
+        }
+        std::sort(us.begin(), us.end());
+        const Vec3 &xa = scene_.vertices[scene_.edges[x].v0], &xb = scene_.vertices[scene_.edges[x].v1];
+        for (size_t i = 0; i + 1 < us.size(); ++i) {
+          const Vec3 g0 = qa + dq * us[i], g1 = qa + dq * us[i + 1];
+          if ((g1 - g0).norm() <= 1e-12 * scale_) continue;
+          const Vec3 qm = 0.5 * (g0 + g1);
+          const double l1 = meet(qm, o, a1, b1), l2 = meet(qm, o, a2, b2);
+          if (!(l1 > 0) || !(l2 > 0)) continue;
+          const Vec3 nx = (o - qm).cross(xb - xa);
+          if (!(nx.norm() > 0) || !plane_supports_edge(scene_, x, nx.normalized(), nx.normalized().dot(o), kTol))
+            continue;
+          Wedge w;
+          w.generator.type = SurfaceType::EEE;
+          w.generator.emitter = k_;
+          w.generator.ids = {e1, e2, x};
+          w.gen_a = g0, w.gen_b = g1;
+          w.blk_a = w.blk_b = o;
+          w.far_edge = true;
+          w.far_a = l1 >= l2 ? a1 : a2, w.far_b = l1 >= l2 ? b1 : b2;
+          w.normal = n, w.offset = d;
+          w.emitter_side = 0;
+          out.push_back(w);
+        }
+      }
+    }
+  }
+
   // Rays of f's plane from the chord qa..qb that touch f and pass through the point o where an
   // edge of another polygon pierces the plane (an end of that polygon's cut). Where polygons
   // crossing the plane leave only a window between their cuts (a chair's back post between the
@@ -127,49 +220,13 @@ class Finder {
   void occluder_fans(PolygonId f, const Vec3& qa, const Vec3& qb, Scratch& s, std::vector<Wedge>& out) const {
     const Polygon& p = scene_.polygons[f];
     const double tol = kTol * scale_;
-    auto side = [&](const Vec3& x) { return p.normal.dot(x) - p.offset; };
-    Bounds3 box;
-    for (VertexId v : p.vertices) box.extend(scene_.vertices[v]);
-    const double pad = box.extent();
-    box.extend(qa), box.extend(qb);
-    box.lo -= Vec3::Constant(pad), box.hi += Vec3::Constant(pad);
-    // The rays from the chord through f go on beyond f to the scene's bounds, and an edge
-    // piercing the plane anywhere along them (a box's edge far below the face) can end the
-    // window. That fan, cut by the scene's box, lies in the section of f's plane by that box,
-    // whose corners are where the plane meets the box's 12 edges (the points where the rays
-    // through f's corners leave the scene are not enough: the fan's far side runs along the
-    // box's faces, round its corners), so the box holds that section.
-    const Bounds3 sb = scene_.bounds();
-    for (int a = 0; a < 3; ++a)
-      for (int c = 0; c < 4; ++c) {  // the 4 edges of the scene box along axis a
-        Vec3 lo = sb.lo, hi;
-        lo[(a + 1) % 3] = c & 1 ? sb.hi[(a + 1) % 3] : sb.lo[(a + 1) % 3];
-        lo[(a + 2) % 3] = c & 2 ? sb.hi[(a + 2) % 3] : sb.lo[(a + 2) % 3];
-        hi = lo, hi[a] = sb.hi[a];
-        const double hl = side(lo), hh = side(hi);
-        if (hl == 0) box.extend(lo);
-        if (hh == 0) box.extend(hi);
-        if ((hl < 0 && hh > 0) || (hl > 0 && hh < 0)) box.extend(Vec3(lo + (hi - lo) * (hl / (hl - hh))));
-      }
-    edges_of_polygons_in_box(scene_, grid_, box, s.stamp, s.query, s.polygons, s.edges);
+    Bounds3 seed;
+    std::vector<Vec3> corners;
+    for (VertexId v : p.vertices) seed.extend(scene_.vertices[v]), corners.push_back(scene_.vertices[v]);
     const Vec3 dq = qb - qa;
-    for (EdgeId e : s.edges) {
-      const Vec3 &a = scene_.vertices[scene_.edges[e].v0], &b = scene_.vertices[scene_.edges[e].v1];
-      const double ha = side(a), hb = side(b);
-      if (std::abs(ha) <= tol || std::abs(hb) <= tol || (ha > 0) == (hb > 0)) continue;
-      const Vec3 o = a + (b - a) * (ha / (ha - hb));
-      // In the box, with the grid or without (the same fans either way).
-      if (height(o) <= front_eps_ || !(o.array() >= box.lo.array()).all() || !(o.array() <= box.hi.array()).all())
-        continue;
+    for (const auto& [e, o] : piercing_points(p.normal, p.offset, seed, qa, qb, s)) {
       // u of the chord point whose line through o passes f's corner c (lines in the plane).
-      std::vector<double> us{0.0, 1.0};
-      for (VertexId c : p.vertices) {
-        const Vec3 oc = scene_.vertices[c] - o;
-        const double den = dq.cross(oc).dot(p.normal);
-        if (std::abs(den) <= 1e-15 * dq.norm() * oc.norm()) continue;
-        const double u = (o - qa).cross(oc).dot(p.normal) / den;
-        if (u > 0 && u < 1) us.push_back(u);
-      }
+      std::vector<double> us = chord_params_through(o, qa, dq, p.normal, corners);
       std::sort(us.begin(), us.end());
       auto meets_f = [&](const Vec3& q) {  // does the line q..o pass through f (not just touch it)?
         const Vec3 n = (o - q).cross(p.normal);
@@ -198,6 +255,67 @@ class Finder {
 
  private:
   double height(const Vec3& x) const { return em_.normal.dot(x) - em_.offset; }
+  bool share_vertex(EdgeId a, EdgeId b) const {
+    const Edge &x = scene_.edges[a], &y = scene_.edges[b];
+    return x.v0 == y.v0 || x.v0 == y.v1 || x.v1 == y.v0 || x.v1 == y.v1;
+  }
+
+  // The edges piercing plane n.x = offset strictly between their ends in front of the emitter,
+  // with the points o where they do, among the polygons near the rays from the chord qa..qb
+  // through the plane's content (its box `seed`). Those rays go on beyond it to the scene's
+  // bounds, and an edge piercing the plane anywhere along them (a box's edge far below a face)
+  // can end a window; such a fan, cut by the scene's box, lies in the section of the plane by
+  // that box, whose corners are where the plane meets the box's 12 edges (the points where the
+  // rays through the seed's corners leave the scene are not enough: the fan's far side runs along
+  // the box's faces, round its corners), so the search box holds that section.
+  std::vector<std::pair<EdgeId, Vec3>> piercing_points(const Vec3& n, double offset, Bounds3 box, const Vec3& qa,
+                                                       const Vec3& qb, Scratch& s) const {
+    const double tol = kTol * scale_;
+    auto side = [&](const Vec3& x) { return n.dot(x) - offset; };
+    const double pad = box.extent();
+    box.extend(qa), box.extend(qb);
+    box.lo -= Vec3::Constant(pad), box.hi += Vec3::Constant(pad);
+    const Bounds3 sb = scene_.bounds();
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < 4; ++c) {  // the 4 edges of the scene box along axis a
+        Vec3 lo = sb.lo, hi;
+        lo[(a + 1) % 3] = c & 1 ? sb.hi[(a + 1) % 3] : sb.lo[(a + 1) % 3];
+        lo[(a + 2) % 3] = c & 2 ? sb.hi[(a + 2) % 3] : sb.lo[(a + 2) % 3];
+        hi = lo, hi[a] = sb.hi[a];
+        const double hl = side(lo), hh = side(hi);
+        if (hl == 0) box.extend(lo);
+        if (hh == 0) box.extend(hi);
+        if ((hl < 0 && hh > 0) || (hl > 0 && hh < 0)) box.extend(Vec3(lo + (hi - lo) * (hl / (hl - hh))));
+      }
+    edges_of_polygons_in_box(scene_, grid_, box, s.stamp, s.query, s.polygons, s.edges);
+    std::vector<std::pair<EdgeId, Vec3>> out;
+    for (EdgeId e : s.edges) {
+      const Vec3 &a = scene_.vertices[scene_.edges[e].v0], &b = scene_.vertices[scene_.edges[e].v1];
+      const double ha = side(a), hb = side(b);
+      if (std::abs(ha) <= tol || std::abs(hb) <= tol || (ha > 0) == (hb > 0)) continue;
+      const Vec3 o = a + (b - a) * (ha / (ha - hb));
+      // In the box, with the grid or without (the same fans either way).
+      if (height(o) <= front_eps_ || !(o.array() >= box.lo.array()).all() || !(o.array() <= box.hi.array()).all())
+        continue;
+      out.push_back({e, o});
+    }
+    return out;
+  }
+
+  // 0, 1 and the u in (0, 1) of the chord points qa + u dq whose line through o passes each of
+  // `points` (lines in the plane of normal n).
+  static std::vector<double> chord_params_through(const Vec3& o, const Vec3& qa, const Vec3& dq, const Vec3& n,
+                                                  const std::vector<Vec3>& points) {
+    std::vector<double> us{0.0, 1.0};
+    for (const Vec3& c : points) {
+      const Vec3 oc = c - o;
+      const double den = dq.cross(oc).dot(n);
+      if (std::abs(den) <= 1e-15 * dq.norm() * oc.norm()) continue;
+      const double u = (o - qa).cross(oc).dot(n) / den;
+      if (u > 0 && u < 1) us.push_back(u);
+    }
+    return us;
+  }
 
   // Polygons in the voxels of the pyramid (v, emitter) and of its extension beyond v to the
   // scene bounds: the grid's candidates of the two pyramids' bounding boxes.
@@ -505,6 +623,19 @@ class Finder {
 };
 
 }  // namespace
+
+struct CoplanarPairFans::Impl {
+  Finder finder;
+  tbb::enumerable_thread_specific<Scratch> scratch;
+};
+
+CoplanarPairFans::CoplanarPairFans(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid, EmitterId k)
+    : impl_(std::make_unique<Impl>(Impl{Finder(scene, adj, grid, k, nullptr), {}})) {}
+CoplanarPairFans::~CoplanarPairFans() = default;
+
+void CoplanarPairFans::fans(EdgeId e1, EdgeId e2, const Vec3& n, double d, std::vector<Wedge>& out) const {
+  impl_->finder.pair_fans(e1, e2, n, d, impl_->scratch.local(), out);
+}
 
 std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
                                         EmitterId k, int first_surface_id, NonEmitterEvCounts* counts,

@@ -17,6 +17,7 @@
 // emitter, and the plane supports the object at e and at v (or v is on its object's outline seen
 // along the surface, as for emitter-edge x vertex wedges).
 #pragma once
+#include <memory>
 #include <vector>
 
 #include "events/voxel_grid.h"
@@ -38,5 +39,22 @@ struct NonEmitterEvCounts {
 std::vector<Wedge> nonemitter_ev_wedges(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid,
                                         EmitterId k, int first_surface_id, NonEmitterEvCounts* counts,
                                         const std::vector<char>* resting = nullptr);
+
+// The EEE surfaces {e1, e2, x} of two coplanar scene edges e1, e2 and an edge x piercing their
+// plane at o (their quadric degenerates into that plane): the fans from the emitter's chord of
+// the plane through o whose rays meet both edges, cast beyond the farther one (the window fans of
+// a face seen edge-on, for a pair of edges of different objects; eeee_coplanar_wedges gives the
+// pairs). Thread-safe: each thread gets its own scratch.
+class CoplanarPairFans {
+ public:
+  CoplanarPairFans(const Scene& scene, const SceneAdjacency& adj, const VoxelGrid* grid, EmitterId k);
+  ~CoplanarPairFans();
+  // Appends the fans of the pair (e1, e2) in plane n.x = d (unit n) to `out`, surface ids unset.
+  void fans(EdgeId e1, EdgeId e2, const Vec3& n, double d, std::vector<Wedge>& out) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace penumbra

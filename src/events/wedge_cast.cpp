@@ -117,6 +117,12 @@ bool WedgeCaster::incident(const Wedge& w, PolygonId p) const {
     const auto& q = scene_.edges[w.generator.ids[1]].polygons;
     return std::find(l.begin(), l.end(), p) != l.end() || std::find(q.begin(), q.end(), p) != q.end();
   }
+  if (w.generator.type == SurfaceType::EEE) {  // a coplanar pair's fan: over e1, e2, through x's piercing point
+    for (int i = 0; i <= 2; ++i)
+      for (PolygonId q : scene_.edges[w.generator.ids[i]].polygons)
+        if (q == p) return true;
+    return false;
+  }
   if (w.generator.type == SurfaceType::EeEE) {  // the rays touch the crossing of e1 and e2
     for (int i = 1; i <= 2; ++i)
       for (PolygonId q : scene_.edges[w.generator.ids[i]].polygons)
@@ -293,7 +299,9 @@ bool WedgeCaster::collect_pieces(const Wedge& w, int on_side, CastScratch& s) co
         // A cut ending at the blocker vertex (v resting on another object's edge: a chair leg
         // on its hub's side) runs along one ray, the ray of its other end; ray_of at the
         // centre is 0 / 0, and its rounding spread the cut as a contact over rays that pass
-        // v freely. The object's other cuts still decide the rays it hides.
+        // v freely. The object's other cuts still decide the rays it hides. (For an emitter
+        // vertex x edge wedge the centre is the rays' origin: such a cut, spread or not, meets
+        // the other rays at lambda ~ 0, which the visibility step does not count as a hit.)
         if (!rf.vgen) {
           if (a.norm() <= tol) ta = tb;
           if (b.norm() <= tol) tb = ta;

@@ -391,6 +391,73 @@ TEST(NonEmitterEv, CutEndingAtTheRestingVertexRunsAlongOneRay) {
   expect_every_face_complete(testing::verify_explicit(*m));
 }
 
+// The first desk's top under the larger light of builtin:2desks-src2, with its monitor (base,
+// neck, screen) and the lamp's head. The base's front top edge and the screen's bottom edge are
+// parallel: seen from a point of their plane both project onto one line, and the light island
+// between them on the desk top ends where the projections of the neck's and the lamp head's edges
+// piercing that plane cross it (EEE {base edge, screen edge, x}, the fans from the light's chord
+// through the piercing points). Without those fans a desk-top face held a wrong part its four
+// checked points missed (1242 of 40000 points of a 200 x 200 grid over it, 0.094 error). Oracle:
+// the explicit backprojection at the centres of a 120 x 120 grid over the desk top.
+TEST(NonEmitterEv, CoplanarPairFansThroughPiercingEdges) {
+  const auto m = mesh_with(
+      part_of_builtin("2desks-src2", {22},
+                      {"desk0/monitor-base", "desk0/monitor-neck", "desk0/monitor-screen", "desk0/lamp-head"}),
+      true);
+  int fans = 0;
+  for (const ReceiverRecord& rec : m->dm.receivers())
+    for (int ei = 0; ei < rec.mesh->num_edges(); ++ei)
+      for (const Generator& g : rec.mesh->generators(EdgeHandle(ei))) fans += g.type == SurfaceType::EEE;
+  EXPECT_GT(fans, 0);
+  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
+  VerifyOptions vo;
+  vo.points_per_face = 4;
+  vo.threads = 1;
+  vo.grid = 120;
+  vo.polygon = 0;  // the desk top
+  const VerifyReport r = verify_backprojections(m->dm, bps, *m->tracer, vo);
+  std::string bad;
+  for (const GridWrongFace& g : r.grid_wrong)
+    bad += "\n  receiver " + std::to_string(g.polygon) + " face " + std::to_string(g.face) + ": " +
+           std::to_string(g.wrong_points) + " / " + std::to_string(g.points) + " stored " + g.stored + ", explicit " +
+           g.expected;
+  EXPECT_GT(r.grid_points, 5000);
+  EXPECT_EQ(r.grid_wrong_points, 0) << bad;
+  expect_every_face_complete(r);
+}
+
+// The light vertex V0 = (0, 0, 2) on a wall (the plane x + y = 0, reaching above the light)
+// and a plate below the wall whose edges cross the wall's plane, so the rays of an
+// emitter-vertex x edge wedge (V0, e) include the one along the wall: the wall's cut, clipped to
+// the wedge's cone, ends at V0, the centre of its rays, where the ray parameter is 0 / 0 (the
+// emitter-edge x vertex case of CutEndingAtTheRestingVertexRunsAlongOneRay at the light's
+// vertex). Oracle: the explicit backprojection at the centres of a dense grid per receiver.
+Scene light_corner_on_a_wall_scene() {
+  SceneBuilder b = testing::floor_and_square_light("test:light-corner-on-a-wall");
+  const ObjectId wall = b.add_object("wall", RGB::Constant(0.5), true);
+  b.add_polygon(wall, {{-0.8, 0.8, 0.6}, {0.8, -0.8, 0.6}, {0.8, -0.8, 2.5}, {-0.8, 0.8, 2.5}}, "wall");
+  const ObjectId plate = b.add_object("plate", RGB::Constant(0.5), false);
+  b.add_polygon(plate, {{-0.25, -0.05, 0.4}, {0.3, -0.15, 0.4}, {0.35, 0.3, 0.4}, {-0.1, 0.35, 0.4}}, "plate");
+  return b.build();
+}
+
+TEST(NonEmitterEv, CutEndingAtTheLightVertexRunsAlongOneRay) {
+  const auto m = mesh_with(light_corner_on_a_wall_scene(), true);
+  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
+  VerifyOptions vo;
+  vo.points_per_face = 4;
+  vo.threads = 1;
+  vo.grid = 40;
+  const VerifyReport r = verify_backprojections(m->dm, bps, *m->tracer, vo);
+  std::string bad;
+  for (const GridWrongFace& g : r.grid_wrong)
+    bad += "\n  receiver " + std::to_string(g.polygon) + " face " + std::to_string(g.face) + ": " +
+           std::to_string(g.wrong_points) + " / " + std::to_string(g.points) + " stored " + g.stored + ", explicit " +
+           g.expected;
+  EXPECT_EQ(r.grid_wrong_points, 0) << bad;
+  expect_every_face_complete(r);
+}
+
 // On builtin scenes with the explicit lists per face, non-emitter EV events make fewer faces
 // incomplete (the faces themselves, not the incremental propagation).
 TEST(NonEmitterEv, BuiltinScenesBecomeMoreComplete) {
