@@ -818,6 +818,42 @@ bool boundary_crosses_triangle(const Ctx& c, const Work& w, const Vec3& a, const
   return false;
 }
 
+// A scene line the event does not name, parallel on the emitter plane (from the new point) to
+// one of the triangle's three lines, crosses the triangle a, b, c: it cuts off a part similar
+// to the whole (a seat edge's projection parallel to the back's), and a witness point decides
+// only one of the two parts (desk-chair's EEE triangle whose near part is seen, bounded by the
+// parallel line, while its witness is hidden).
+bool parallel_line_splits_triangle(const Ctx& c, const Triple& t, const Vec3& a, const Vec3& b, const Vec3& cc) {
+  const Vec3& en = c.scene.emitters[c.k].normal;
+  const std::array<Line, 3> ls{t.L1, t.L2, t.L3};
+  if (std::any_of(ls.begin(), ls.end(), [](const Line& L) { return L.emitter || L.id < 0; })) return false;
+  std::array<Vec3, 3> dir;
+  for (size_t i = 0; i < 3; ++i) dir[i] = line_direction(c, ls[i], c.qt);
+  const double size = std::max({(b - a).norm(), (cc - b).norm(), (a - cc).norm()});
+  for (int e = 0; e < int(c.scene.edges.size()); ++e) {
+    if (std::any_of(ls.begin(), ls.end(), [&](const Line& L) { return !L.emitter && L.id == e; })) continue;
+    const Edge& ed = c.scene.edges[size_t(e)];
+    const Vec3 n = (c.scene.vertices[ed.v0] - c.qt).cross(c.scene.vertices[ed.v1] - c.qt);
+    const Vec3 u = n.cross(en);
+    if (!(u.norm() > 0)) continue;
+    bool parallel = false;
+    for (const Vec3& d : dir)
+      parallel = parallel || (d.norm() > 0 && std::abs(u.cross(d).dot(en)) <= 1e-9 * u.norm() * d.norm());
+    if (!parallel) continue;
+    // Its line on the emitter plane is where that plane through the new point meets it.
+    const double tol = 1e-9 * n.norm() * size;
+    int above = 0, below = 0;
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const Vec3* x : {&a, &b, &cc}) {
+      const double s = n.dot(*x - c.qt);
+      above += s > tol, below += s < -tol;
+      nearest = std::min(nearest, std::abs(s));
+    }
+    if ((above && below) || nearest <= n.norm() * size) return true;
+  }
+  return false;
+}
+
 // Nothing near the triple point: P5' (a notch into a boundary piece of L3) or P2' (a new
 // visible corner triangle).
 bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
@@ -898,6 +934,7 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
       // piece crossing it (the triangle straddling a corner of the region, cut there by a line
       // the event does not name) means part of it is in the region, so it is not all hidden.
       if (boundary_crosses_triangle(c, w, p13, p12, p23)) return false;
+      if (parallel_line_splits_triangle(c, t, p13, p12, p23)) return false;
       *c.rule += "P0 ";
       return true;
     }

@@ -179,12 +179,13 @@ TEST(IncrementalRules, ParallelSceneEdgeSwitchesTheBoundary) {
 // piece, it switches ("Sl"). Every such crossing between faces with complete explicit lists gives
 // the other side's explicit lists. A corner triangle straddling a corner of the region (cut there
 // by a line the event does not name) is not judged hidden ("P0"): 2 wrong non-emitter EV crossings
-// on desk-chair's floor before. The one still wrong there (an EEE triangle whose third line is
-// an edge parallel to the generator's, e546 ∥ e588 on the chair's seat and back) names no rule
-// that applies; the count may only fall.
+// on desk-chair's floor before. Nor is one that a scene line parallel to one of its lines crosses
+// (an EEE triangle whose near part, bounded by e588 ∥ e546 on the chair's seat and back, is seen
+// while its witness is hidden: 1 wrong crossing there before, kept off a face only by the
+// traversal's order); that crossing has no rule (a fallback).
 TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
   long steps = 0, switches = 0;
-  for (auto [name, most_wrong] : {std::pair{"desk-chair", 1L}, std::pair{"2desks-2chairs", 0L}}) {
+  for (auto [name, most_wrong] : {std::pair{"desk-chair", 0L}, std::pair{"2desks-2chairs", 0L}}) {
     MeshingOptions o;
     o.threads = 1;
     const auto m = testing::mesh_it(make_builtin_scene(name), o);
@@ -210,8 +211,10 @@ TEST(IncrementalRules, ParallelSceneEdgesOfTheDeskScenes) {
 // before, 61 after); the shadow rays leave out the edges along the receiver's own horizon, whose
 // outer side lies behind it (61 before, 41 after); a non-emitter EV event at a vertex on the
 // receiver's horizon only renames the chord's end ("Hv": 2 faces lost on the chair seat's side
-// before, 0 after; 35 fallbacks).
-TEST(IncrementalRules, DeskChairTraversalLosesNoMoreFaces) { expect_traversal("desk-chair", 35); }
+// before, 0 after; 35 fallbacks); an EEE corner triangle near a scene line parallel to one of its
+// lines is not judged hidden (P0) from one witness (35 fallbacks before, 42 after: no wrong
+// crossing left, ParallelSceneEdgesOfTheDeskScenes).
+TEST(IncrementalRules, DeskChairTraversalLosesNoMoreFaces) { expect_traversal("desk-chair", 42); }
 
 // Two boxes of different objects with their faces flush in one vertical plane through the
 // light (a drawer front flush with a desk's side): crossing that plane flips both faces at
@@ -383,8 +386,9 @@ TEST(IncrementalRules, ParallelLinesOfARotatedDeskScene) {
 // triangles at the light's corners, 2e-5 of the light wide): a ray that disagrees with the lists
 // is traced again with each hit confirmed in double precision, and rays nearer an edge than the
 // tracer's point error decide nothing (59 fallbacks before, 51 after; 67 and 4 faces lost at
-// the start of the eighth session).
-TEST(IncrementalRules, TwoDesksTwoChairsTraversalLosesNoFace) { expect_traversal("2desks-2chairs", 51); }
+// the start of the eighth session); an EEE corner triangle near a scene line parallel to one of
+// its lines is not judged hidden from one witness (51 before, 52 after).
+TEST(IncrementalRules, TwoDesksTwoChairsTraversalLosesNoFace) { expect_traversal("2desks-2chairs", 52); }
 
 // builtin:desk-src2 (the larger light): a drawer handle's edge parallel to a light edge enters the
 // light between that edge and the drawer front's horizon, a part of the strip between the two
