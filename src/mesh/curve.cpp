@@ -568,6 +568,15 @@ void seg_seg(const Curve& a, const Curve& b, std::vector<CurveHit>& out) {
   out.push_back({ua, ub, X});
 }
 
+// Whether X lies on q's branch `branch` (the sign of dF/dy = 2c y + b x + e, see on_arc), to tol.
+bool on_branch(const Conic& q, int branch, const Vec2& X, double slack) {
+  if (q.c == 0) return true;
+  const double dfdy = 2 * q.c * X.y() + q.b * X.x() + q.e;
+  const double tol =
+      2 * std::abs(q.c) * slack + 1e-12 * (std::abs(2 * q.c * X.y()) + std::abs(q.b * X.x()) + std::abs(q.e));
+  return branch * dfdy >= -tol;
+}
+
 // Whether X, a point of c's conic, lies on the arc c: within its x-range (or within `slack` of
 // an end) and on its branch. A point's branch is the sign of dF/dy = 2c y + b x + e (y_at's root y has
 // 2c y + b x + e = branch * sqrt(disc)), well defined everywhere off a vertical tangent and zero
@@ -581,19 +590,15 @@ bool on_arc(const Curve& c, const Vec2& X, double slack) {
     const Vec2& end = (X.x() < c.xmin()) == fwd ? c.source() : c.target();
     if (!((X - end).norm() <= slack)) return false;
   }
-  const Conic& q = c.conic();
-  if (q.c == 0) return true;
-  const double dfdy = 2 * q.c * X.y() + q.b * X.x() + q.e;
-  const double tol =
-      2 * std::abs(q.c) * slack + 1e-12 * (std::abs(2 * q.c * X.y()) + std::abs(q.b * X.x()) + std::abs(q.e));
-  return c.branch() * dfdy >= -tol;
+  return on_branch(c.conic(), c.branch(), X, slack);
 }
 
-// The rounding of c.y_at_x(x) for an arc: that of the discriminant's terms, which near a vertical
+// The rounding of the y of q's branch at x: that of the discriminant's terms, which near a vertical
 // tangent (D -> 0) the square root raises to ~sqrt(ulp) of the coordinates.
-double y_rounding(const Curve& c, double x) {
-  const Conic& q = c.conic();
-  const double y = c.y_at_x(x), u = 4 * std::numeric_limits<double>::epsilon();
+double y_rounding(const Conic& q, int branch, double x) {
+  double y = 0;
+  q.y_at(x, branch, &y);
+  const double u = 4 * std::numeric_limits<double>::epsilon();
   if (q.c == 0) return u * std::abs(y);
   const double B = q.b * x + q.e, C = (q.a * x + q.d) * x + q.f, D = B * B - 4 * q.c * C;
   const double err = u * (B * B + 2 * std::abs(B) * (std::abs(q.b * x) + std::abs(q.e)) +
@@ -688,13 +693,88 @@ void seg_arc(const Curve& s, const Curve& c, bool swapped, std::vector<CurveHit>
   }
 }
 
-void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
+// The maximal x-interval on which c's branch is defined, around c's x-range: bounded by the
+// conic's vertical tangents (roots of the discriminant in x) or its vertical asymptote, infinite
+// where the branch is. A function of the conic and the branch's component only, so every piece
+// of an arc has the same one.
+std::pair<double, double> branch_domain(const Curve& c) {
+  const Conic& q = c.conic();
+  const double inf = std::numeric_limits<double>::infinity(), xm = 0.5 * (c.xmin() + c.xmax());
+  std::array<double, 2> r{};
+  int n = 0;
+  if (q.c == 0) {
+    if (q.b != 0) r[n++] = -q.e / q.b;
+  } else {
+    const double A = q.b * q.b - 4 * q.c * q.a, B = 2 * q.b * q.e - 4 * q.c * q.d, C = q.e * q.e - 4 * q.c * q.f;
+    const double disc = B * B - 4 * A * C;
+    if (A == 0) {
+      if (B != 0) r[n++] = -C / B;
+    } else if (disc >= 0) {
+      const double qq = -0.5 * (B + (B >= 0 ? 1.0 : -1.0) * std::sqrt(disc));
+      r[n++] = qq / A;
+      if (qq != 0) r[n++] = C / qq;
+    }
+  }
+  std::sort(r.begin(), r.begin() + n);
+  // The root intervals partition the line; the branch is defined on alternate ones. Take the
+  // interval containing the arc's middle or, when rounding puts that just outside (a piece a
+  // few ulps wide at a vertical tangent), the one nearest to it where the branch is defined.
+  std::vector<std::pair<double, double>> iv;
+  double prev = -inf;
+  for (int i = 0; i <= n; ++i) {
+    const double nx = i < n ? r[i] : inf;
+    const double mid = std::isinf(prev) ? (std::isinf(nx) ? 0.0 : nx - 1 - std::abs(nx))
+                                        : (std::isinf(nx) ? prev + 1 + std::abs(prev) : 0.5 * (prev + nx));
+    if (q.c == 0 || q.discriminant_at(mid) >= 0) iv.push_back({prev, nx});
+    prev = nx;
+  }
+  if (iv.empty()) return {c.xmin(), c.xmax()};
+  std::pair<double, double> best = iv[0];
+  double bd = inf;
+  for (const auto& [a, b] : iv) {
+    const double d = xm < a ? a - xm : (xm > b ? xm - b : 0.0);
+    if (d < bd) bd = d, best = {a, b};
+  }
+  return best;
+}
+
+// The points where two arcs cross or touch are those of their supporting branches, computed over
+// the branches' common domain within the frame — never over the arcs' own x-ranges — and then
+// restricted to the arcs. So the pieces an arc is split into meet another curve at exactly the
+// points the whole arc did: insertion (which intersects a new arc with existing pieces) and
+// validate() (which intersects the pieces) see the same crossings, touching points and
+// tangencies, however ill-conditioned they are. Where every decision depended on the arcs'
+// extent (root search range, samples halfway to the range's ends, tolerances relative to the
+// arcs' lengths), nearly coincident conics near a vertical tangent were split at one point on
+// insertion and found crossing or touching elsewhere by validate() (found by fuzz_mesh: "edges
+// cross", "edge ends lie in different faces"). Tolerances are relative to the frame's size.
+void arc_arc(const Curve& c1, const Curve& c2, const CurveFrame& frame, std::vector<CurveHit>& out);
+
+// The same hits whichever arc comes first: the pair is taken in a fixed order of its conics and
+// branches (polishing and bisection are not symmetric in rounding), so inserting a onto b's
+// pieces and validating b's pieces against a's find the same points.
+void arc_arc_ordered(const Curve& c1, const Curve& c2, const CurveFrame& frame, std::vector<CurveHit>& out) {
+  const Conic &p = c1.conic(), &q = c2.conic();
+  const std::array<double, 7> k1{p.a, p.b, p.c, p.d, p.e, p.f, double(c1.branch())},
+      k2{q.a, q.b, q.c, q.d, q.e, q.f, double(c2.branch())};
+  if (!(k2 < k1)) return arc_arc(c1, c2, frame, out);
+  const size_t first = out.size();
+  arc_arc(c2, c1, frame, out);
+  for (size_t i = first; i < out.size(); ++i) std::swap(out[i].ua, out[i].ub);
+}
+
+void arc_arc(const Curve& c1, const Curve& c2, const CurveFrame& frame, std::vector<CurveHit>& out) {
   const Conic &q1 = c1.conic(), &q2 = c2.conic();
-  if (q1.same_curve(q2, 1e-9, coordinate_extent(c1, c2))) return;
+  if (q1.same_curve(q2, 1e-9, frame.extent)) return;
+  const double size = frame.size, slack = 1e-9 * size;
   const double lo = std::max(c1.xmin(), c2.xmin()), hi = std::min(c1.xmax(), c2.xmax());
-  const double L = std::max(c1.length_estimate(), c2.length_estimate());
-  const double slack = 1e-9 * L;
   if (lo > hi + slack) return;
+  const auto [d1lo, d1hi] = branch_domain(c1);
+  const auto [d2lo, d2hi] = branch_domain(c2);
+  // The branches' common domain (a margin of the snap size: arc ends rounded a hair beyond a
+  // vertical tangent stay inside), clipped to the frame.
+  const double X0 = std::max({d1lo, d2lo, frame.xlo}) - slack, X1 = std::min({d1hi, d2hi, frame.xhi}) + slack;
+  if (!(X0 < X1)) return;
   // Resultant in y of F1 = c1 y^2 + b1(x) y + a1(x) and F2 likewise: a quartic in x.
   const Poly a1{q1.f, q1.d, q1.a, 0, 0}, b1{q1.e, q1.b, 0, 0, 0}, a2{q2.f, q2.d, q2.a, 0, 0}, b2{q2.e, q2.b, 0, 0, 0};
   Poly u{}, v{}, w{};
@@ -711,110 +791,120 @@ void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
   int deg = 4;
   if (q1.c == 0 && q2.c == 0) R = w, deg = 3;
   std::vector<double> xs0, xs;
-  proots(R, deg, lo - slack, hi + slack, xs0);
+  proots(R, deg, X0, X1, xs0);
   std::sort(xs0.begin(), xs0.end());
-  auto gap = [&](double x) { return c1.y_at_x(x) - c2.y_at_x(x); };
+  // The branches' y (y_at_x of an arc returns its stored end point at the end's x exactly: the
+  // branch itself is what every piece shares).
+  auto y1 = [&](double x) {
+    double y;
+    return q1.y_at(x, c1.branch(), &y) ? y : std::numeric_limits<double>::quiet_NaN();
+  };
+  auto y2 = [&](double x) {
+    double y;
+    return q2.y_at(x, c2.branch(), &y) ? y : std::numeric_limits<double>::quiet_NaN();
+  };
+  auto gap = [&](double x) { return y1(x) - y2(x); };
+  // The near-tangent radius: touching points are kept where the branches meet to it.
+  const double touch = 1e-7 * size;
   // A touching point is a double root of R, which proots finds as an extremum of R within 1e-11
   // of R's terms. Where the conics nearly coincide R's coefficients cancel, the extremum's value
   // is mostly rounding, and the touching point was missed: the arcs were left touching unsplit
   // (fuzz_mesh: two circles 1e-5 apart touching near their vertical tangents, under the clang
   // build). So an extremum of R with no root of R up to its neighbouring extrema (R is monotone
-  // there) where the arcs meet to the near-tangent radius, 1e-7 of their length
-  // (docs/ARCHITECTURE.md, mesh/ robustness policy), is that touching point, judged on the arcs'
-  // own distance rather than on R's value.
+  // there) where the branches meet to the near-tangent radius (docs/ARCHITECTURE.md, mesh/
+  // robustness policy) is that touching point, judged on the branches' own distance rather than
+  // on R's value.
   {
     std::vector<double> crit;
-    proots(pderiv(R, deg), deg - 1, lo, hi, crit);
+    proots(pderiv(R, deg), deg - 1, X0, X1, crit);
     std::sort(crit.begin(), crit.end());
     const size_t roots = xs0.size();
     for (size_t k = 0; k < crit.size(); ++k) {
-      const double x = crit[k], xl = k ? crit[k - 1] : lo - slack, xr = k + 1 < crit.size() ? crit[k + 1] : hi + slack;
+      const double x = crit[k], xl = k ? crit[k - 1] : X0, xr = k + 1 < crit.size() ? crit[k + 1] : X1;
       bool root_near = false;
       for (size_t i = 0; i < roots; ++i) root_near = root_near || (xs0[i] >= xl && xs0[i] <= xr);
-      if (!root_near && x > lo && x < hi && std::abs(gap(x)) <= 1e-7 * L) xs0.push_back(x);
+      if (!root_near && x > X0 && x < X1 && std::abs(gap(x)) <= touch) xs0.push_back(x);
     }
     std::sort(xs0.begin(), xs0.end());
   }
   // Roots closer than the tangency tolerance are one double root (a tangency), as in seg_arc.
-  const double tol_x = 3e-7 * (L + (hi - lo));
+  const double tol_x = 3e-7 * size;
   for (size_t i = 0; i < xs0.size();) {
     size_t j = i + 1;
     while (j < xs0.size() && xs0[j] - xs0[j - 1] <= tol_x) ++j;
     xs.push_back(0.5 * (xs0[i] + xs0[j - 1]));
     i = j;
   }
-  // Whether the arcs cross at a root is decided by the sign of y1 - y2 on either side of it:
-  // the arcs are graphs over [lo, hi] and every zero of y1 - y2 is a root of R, so the sign is
-  // constant between consecutive roots, and a change of sign is a crossing however inexact the
-  // root. (The roots are only known to the rounding of R's O(1) coefficients, which cancel to
-  // ~1e-12 near short arcs, and near a vertical tangent y(x) multiplies an error in x by the
-  // slope: testing |y1 - y2| at the root against the arcs' length dropped real crossings, and
-  // the unsplit pieces ran across the edge — "edge ends lie in different faces" on office-1.)
-  // A root without a change of sign is a touching point, kept when the arcs meet there to 1e-6
-  // of their length, or a root of other branches.
+  // Whether the branches cross at a root is decided by the sign of y1 - y2 on either side of it:
+  // every zero of y1 - y2 is a root of R, so the sign is constant between consecutive roots, and
+  // a change of sign is a crossing however inexact the root. (The roots are only known to the
+  // rounding of R's O(1) coefficients, which cancel to ~1e-12 near short arcs, and near a
+  // vertical tangent y(x) multiplies an error in x by the slope: testing |y1 - y2| at the root
+  // dropped real crossings, and the unsplit pieces ran across the edge — "edge ends lie in
+  // different faces" on office-1.) A root without a change of sign is a touching point, kept
+  // when the branches meet there to the near-tangent radius, or a root of other branches.
   auto sgn = [](double v) { return (v > 0) - (v < 0); };
   // A sample is a witness only where y1 - y2 exceeds the rounding of the two y: a sample 1e-18
   // from two arcs' shared vertical tangent (conics 8 sizes from the origin) saw rounding's sign
   // and made their touching there a crossing 4e-12 away (found by fuzz_mesh).
   auto witness = [&](double x) {
     const double g = gap(x);
-    return std::abs(g) > y_rounding(c1, x) + y_rounding(c2, x) ? sgn(g) : 0;
+    return std::abs(g) > y_rounding(q1, c1.branch(), x) + y_rounding(q2, c2.branch(), x) ? sgn(g) : 0;
   };
+  // The vertical-tangent point of a branch at a finite end xe of its domain.
+  auto vt_point = [](const Conic& q, double xe) { return Vec2(xe, q.c != 0 ? -(q.b * xe + q.e) / (2 * q.c) : 0.0); };
   const int n = int(xs.size());
   for (int k = 0; k < n; ++k) {
-    const double x = xs[k], xc = std::clamp(x, lo, hi);
-    // Samples strictly between neighbouring roots (the range's ends are no witnesses: arcs that
-    // share an end point have y1 - y2 of rounding's sign there).
-    const double left = 0.5 * ((k == 0 ? lo : std::clamp(xs[k - 1], lo, hi)) + xc);
-    const double right = 0.5 * (xc + (k + 1 == n ? hi : std::clamp(xs[k + 1], lo, hi)));
-    const bool inside = lo < left && left < xc && xc < right && right < hi;
+    const double x = xs[k], xc = std::clamp(x, X0, X1);
+    // Samples strictly between neighbouring roots (the domain's ends are no witnesses: branches
+    // meeting at a shared vertical tangent have y1 - y2 of rounding's sign there).
+    const double left = 0.5 * ((k == 0 ? X0 : std::clamp(xs[k - 1], X0, X1)) + xc);
+    const double right = 0.5 * (xc + (k + 1 == n ? X1 : std::clamp(xs[k + 1], X0, X1)));
+    const bool inside = X0 < left && left < xc && xc < right && right < X1;
     const int sl = inside ? witness(left) : 0, sr = inside ? witness(right) : 0;
     const bool crossing = sl != 0 && sr != 0 && sl != sr;
-    // A touching root at an end of the common x-range where both arcs end at one point (to the
-    // near-tangent radius) is that end point: there both arcs may have vertical tangents, and
-    // an error of 1e-10 in the root's x puts y ~1e-5 away along both (a circle and an ellipse
-    // sharing their left vertical tangent "crossed" 1.6e-5 below it, found by fuzz_mesh).
-    if (!crossing) {
-      const Vec2* shared_end = nullptr;
-      for (const double xe : {lo, hi}) {
-        if (!(std::abs(xc - xe) <= tol_x)) continue;
-        auto end_near = [&](const Curve& c) -> const Vec2* {
-          for (const Vec2* p : {&c.source(), &c.target()})
-            if (std::abs(p->x() - xe) <= tol_x) return p;
-          return nullptr;
+    // Only roots near the arcs' common x-range concern them (a root's point moves by less than
+    // the tangency tolerance under polishing).
+    if (xc < lo - tol_x - slack || xc > hi + tol_x + slack) continue;
+    Vec2 X(xc, 0.5 * (y1(xc) + y2(xc)));
+    bool at_vt = false;
+    // A touching root at an end of the common domain where both branches have their vertical
+    // tangent at one point (to the near-tangent radius) is that point: an error of 1e-10 in the
+    // root's x puts y ~1e-5 away along both (a circle and an ellipse sharing their left vertical
+    // tangent "crossed" 1.6e-5 below it, found by fuzz_mesh).
+    if (!crossing)
+      for (const auto& [e1, e2] : {std::pair{d1lo, d2lo}, std::pair{d1hi, d2hi}}) {
+        if (!std::isfinite(e1) || !std::isfinite(e2) || q1.c == 0 || q2.c == 0) continue;
+        if (!(std::abs(xc - e1) <= tol_x && std::abs(xc - e2) <= tol_x)) continue;
+        const Vec2 P1 = vt_point(q1, e1), P2 = vt_point(q2, e2);
+        if ((P1 - P2).norm() <= touch) X = P1, at_vt = true;
+      }
+    if (!at_vt) {
+      if (!crossing && !(std::abs(gap(xc)) <= touch)) continue;
+      X = polish(q1, &q2, X, X, X);
+      if (crossing && !(X.x() >= left && X.x() <= right && on_branch(q1, c1.branch(), X, 0.0) &&
+                        on_branch(q2, c2.branch(), X, 0.0))) {
+        // Newton left the bracket (or the branch): bisect the sign change, y from the flatter arc.
+        double a = left, b = right;
+        for (int it = 0; it < 200; ++it) {
+          const double m = 0.5 * (a + b);
+          if (m <= a || m >= b) break;
+          (sgn(gap(m)) == sl ? a : b) = m;
+        }
+        const double xm = 0.5 * (a + b);
+        auto slope = [&](const Conic& q, double y) {
+          const Vec2 g = q.grad(Vec2(xm, y));
+          return std::abs(g.x()) / (std::abs(g.y()) + 1e-300);
         };
-        const Vec2 *e1 = end_near(c1), *e2 = end_near(c2);
-        if (e1 && e2 && (*e1 - *e2).norm() <= 1e-7 * L) shared_end = e1->x() == xe ? e1 : e2;
+        const double ya = y1(xm), yb = y2(xm);
+        X = Vec2(xm, slope(q1, ya) <= slope(q2, yb) ? ya : yb);
       }
-      if (shared_end) {
-        const Vec2 E = *shared_end;
-        bool dup = false;
-        for (const auto& h : out) dup = dup || (h.p - E).norm() <= 3e-7 * L;
-        if (!dup) out.push_back({arc_param(c1, E), arc_param(c2, E), E});
-        continue;
-      }
+      if (!crossing && (!on_branch(q1, c1.branch(), X, slack) || !on_branch(q2, c2.branch(), X, slack))) continue;
     }
-    Vec2 X(xc, 0.5 * (c1.y_at_x(xc) + c2.y_at_x(xc)));
-    if (!crossing && std::abs(c1.y_at_x(xc) - c2.y_at_x(xc)) > 1e-6 * (L + 1e-300)) continue;
-    X = polish(q1, &q2, X, X, X);
-    if (crossing && !(X.x() >= left && X.x() <= right && on_arc(c1, X, 0.0) && on_arc(c2, X, 0.0))) {
-      // Newton left the bracket (or the branch): bisect the sign change, y from the flatter arc.
-      double a = left, b = right;
-      for (int it = 0; it < 200; ++it) {
-        const double m = 0.5 * (a + b);
-        if (m <= a || m >= b) break;
-        (sgn(gap(m)) == sl ? a : b) = m;
-      }
-      const double xm = 0.5 * (a + b);
-      auto slope = [&](const Curve& c) {
-        const Vec2 g = c.conic().grad(Vec2(xm, c.y_at_x(xm)));
-        return std::abs(g.x()) / (std::abs(g.y()) + 1e-300);
-      };
-      X = Vec2(xm, (slope(c1) <= slope(c2) ? c1 : c2).y_at_x(xm));
-    }
-    if (!crossing && (!on_arc(c1, X, slack) || !on_arc(c2, X, slack))) continue;
+    // Restricted to the arcs (beyond an arc's x-range only within the slack of its end point).
+    if (!on_arc(c1, X, slack) || !on_arc(c2, X, slack)) continue;
     bool dup = false;
-    for (const auto& h : out) dup = dup || (h.p - X).norm() <= 3e-7 * L;
+    for (const auto& h : out) dup = dup || (h.p - X).norm() <= tol_x;
     if (dup) continue;
     out.push_back({arc_param(c1, X), arc_param(c2, X), X});
   }
@@ -822,7 +912,23 @@ void arc_arc(const Curve& c1, const Curve& c2, std::vector<CurveHit>& out) {
 
 }  // namespace
 
+CurveFrame CurveFrame::of(const Box2& box) {
+  CurveFrame f;
+  f.xlo = box.lo.x();
+  f.xhi = box.hi.x();
+  f.size = box.diagonal();
+  f.extent = std::max(box.lo.cwiseAbs().maxCoeff(), box.hi.cwiseAbs().maxCoeff());
+  return f;
+}
+
 void intersect(const Curve& a, const Curve& b, std::vector<CurveHit>& out) {
+  Box2 box = a.bbox();
+  box.extend(b.bbox().lo);
+  box.extend(b.bbox().hi);
+  intersect(a, b, CurveFrame::of(box), out);
+}
+
+void intersect(const Curve& a, const Curve& b, const CurveFrame& frame, std::vector<CurveHit>& out) {
   const size_t first = out.size();
   if (a.is_segment() && b.is_segment())
     seg_seg(a, b, out);
@@ -831,7 +937,7 @@ void intersect(const Curve& a, const Curve& b, std::vector<CurveHit>& out) {
   else if (b.is_segment())
     seg_arc(b, a, true, out);
   else
-    arc_arc(a, b, out);
+    arc_arc_ordered(a, b, frame, out);
   auto dir = [](const Curve& c, const Vec2& X) -> Vec2 {
     if (c.is_segment()) return (c.target() - c.source()).normalized();
     const Vec2 g = c.conic().grad(X);

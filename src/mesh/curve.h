@@ -92,6 +92,16 @@ struct CurveHit {
 // snapping, which sees them as distance-zero); segment-arc by the quadratic along the segment;
 // arc-arc by the real roots of the quartic resultant in x, refined by 2D Newton on both conics.
 // Curves on the same conic (overlaps) report nothing.
+// The frame of the curves intersected: the x-range they all lie in and the sizes tolerances are
+// relative to (the receiver's bounding box: its diagonal, its coordinates' magnitude).
+// Arc-arc hits are those of the arcs' supporting branches over that range, restricted to the
+// arcs, so an arc's pieces meet another curve at exactly the points the whole arc does.
+struct CurveFrame {
+  double xlo = 0, xhi = 0, size = 1, extent = 1;
+  static CurveFrame of(const Box2& box);
+};
+void intersect(const Curve& a, const Curve& b, const CurveFrame& frame, std::vector<CurveHit>& out);
+// The same in the frame of the two curves' bounding box.
 void intersect(const Curve& a, const Curve& b, std::vector<CurveHit>& out);
 
 }  // namespace penumbra

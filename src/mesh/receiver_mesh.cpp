@@ -300,19 +300,24 @@ int ReceiverMesh::compare_dirs(const Vec2& v, const DirKey& a, const DirKey& b, 
     const int o = orient2d(v, a.other, b.other);
     return o > 0 ? -1 : (o < 0 ? 1 : 0);
   }
-  // Near-tangent directions (|sin| < 1e-3, where the mesh merges crossings into touching
-  // points) are ordered by where the curves run, not by their tangents at v: edges leaving v do
-  // not cross, so the sign of y_a - y_b at an x both reach decides (CGAL's compare_y_at_x_right).
-  // The tangents there agree to the error of the vertex's position on each conic (up to the
-  // near-tangent snap radius times the curvature): two crossings 2.7e-8 apart merged into one
-  // touching vertex left a circle's piece ordered on the wrong side of an ellipse ("edge ends lie
-  // in different faces", found by fuzz_mesh).
+  // Curves leaving v in the same x-direction are ordered by where they run, not by their
+  // tangents at v: edges leaving v do not cross, so the sign of y_a - y_b at an x both reach
+  // decides (CGAL's compare_y_at_x_right); the tangents only where that sign is rounding. Beyond
+  // the near-tangent range this holds for two arcs; a segment keeps its tangent order there, as
+  // a walk's query direction (a segment, walk_face) may cross the edges at its start vertex. The
+  // tangents at v agree with where the curves run only to the error of the vertex's position on
+  // each conic (up to the near-tangent snap radius times the curvature): two crossings 2.7e-8
+  // apart merged into one touching vertex left a circle's piece ordered on the wrong side of an
+  // ellipse, and a circle touching a sharp hyperbola (curvature radius 2e-10) 7e-13 below its
+  // vertical tangent, snapped to that vertex, left it at 3e-3 from the hyperbola's vertical
+  // tangent there but below the hyperbola everywhere to its right ("edge ends lie in different
+  // faces", "CCB is outer but clockwise", found by fuzz_mesh).
   const double cr = cross2(a.t, b.t);
   // Opposite tangents in one half lie at its two ends (e.g. an arc tangent to the half boundary
   // on its side, see half()): the one at the half's start (+x for half 0, -x for half 1, after
   // rot) is first.
   if (std::abs(cr) < 1e-3 && a.t.dot(b.t) < 0) return (rot(a.t).x() > rot(b.t).x()) == (ha == 0) ? -1 : 1;
-  if (std::abs(cr) < 1e-3)
+  if (std::abs(cr) < 1e-3 || (!a.seg && !b.seg))
     if (const int s = side_of_near_tangent(v, a.c, b.c)) return s > 0 ? -1 : 1;
   if (std::abs(cr) > 1e-12) return cr > 0 ? -1 : 1;
   if (a.curv < b.curv) return -1;
@@ -813,7 +818,7 @@ int ReceiverMesh::walk_face(const Vec2& q, int start, int* steps) const {
         const bool again = e == crossed;
         if (!again || edges_[e].curve.is_arc()) {
           hits.clear();
-          intersect(s, edges_[e].curve, hits);
+          intersect(s, edges_[e].curve, CurveFrame::of(box_), hits);
           for (const auto& hit : hits)
             if (hit.ua > std::max(u_start, u_from + (again ? u_again : 0.0)) && hit.ua < bu) {
               bu = hit.ua;
@@ -1029,7 +1034,7 @@ std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c)
           continue;
       }
       hits.clear();
-      intersect(pc.curve, ec, hits);
+      intersect(pc.curve, ec, CurveFrame::of(box_), hits);
       for (const CurveHit& hit : hits) {
         const Vec2 X = hit.p;
         const double u = pc.u0 + hit.ua * (pc.u1 - pc.u0);
@@ -1605,7 +1610,7 @@ std::string ReceiverMesh::validate_in(const ValidationScope& scope) const {
     for (int e2 : near) {
       if (e2 == e || ((scope.all || listed[e2]) && e2 < e)) continue;
       hits.clear();
-      intersect(c, edges_[e2].curve, hits);
+      intersect(c, edges_[e2].curve, CurveFrame::of(box_), hits);
       for (const auto& hit : hits) {
         bool at_shared = false;
         const double r = hit.tangent ? tan_eps_ : eps_;

@@ -220,4 +220,88 @@ TEST(ArcCrossing, OfficeTenInsertionSequence) {
       });
 }
 
+// fuzz_mesh: an ellipse arc starting on a hyperbola's arc, nearly tangent to it there. The
+// touching point was computed on the whole arcs at insertion and again on their pieces by
+// validate(): the root search range, the samples halfway to the range's ends and the
+// tolerances all followed the arcs' extent, so the pieces "crossed" 4e-7 from the vertex made
+// for the whole arcs. Arc-arc hits are now those of the supporting branches over the
+// receiver's x-range, restricted to the arcs (curve.h, CurveFrame).
+TEST(ArcCrossing, BranchHitsDoNotDependOnTheArcsExtent) {
+  expect_valid_mesh(
+      {{0, 0}, {1, 0}, {1, 1}, {0, 1}},
+      {
+          Curve::arc(Conic{0.33180293018468926, 0.95105314977013933, 0.68184547350590663, -0.69780209409379845, -1,
+                           0.36678170189011139},
+                     {0.39910398094751354, 0.45496445011502373}, {1.5, -0.30167339023562068}, 1),
+          Curve::arc(Conic{0.054958613801858222, 0.95066691750450849, -0.054958613801858222, -1, -0.31676137855682301,
+                           0.37322083466162648},
+                     {0.35572733528496103, -0.49999999999999917}, {0.40089201231101035, 0.58547141737487562}, 1),
+      });
+}
+
+// fuzz_mesh: two nearly coincident ellipses (coefficients equal to 1e-3) in a heptagon of size
+// 1e5 far from the origin, and a segment across both: the same defect as above ("edges cross"
+// on the pieces at a point the whole arcs were not split at).
+TEST(ArcCrossing, NearlyCoincidentEllipsesAtScale1e4) {
+  expect_valid_mesh(
+      {{99003.328892062083, 59933.46653975307},
+       {72786.778950508437, 94505.760358190324},
+       {29411.319693640449, 95564.308874847688},
+       {1539.5566400017103, 62312.003466227485},
+       {10159.49584933613, 19788.508328436761},
+       {48780.14728229936, 14.882621453027323},
+       {88319.372692151839, 17881.06981109166}},
+      {
+          Curve::arc(Conic{1.9884967298722138e-12, 0, 1.3442632349526752e-09, -1.0846345799302984e-07,
+                           -7.3323449179236831e-05, 1},
+                     {1272.3457971798694, 27272.727272727272}, {53273.108748274681, 27272.727272727272}, -1),
+          Curve::arc(Conic{1.9864008892944147e-12, 0, 1.3442653336147876e-09, -1.08349139416059e-07,
+                           -7.332356365171569e-05, 1},
+                     {1258.612677472724, 27272.727272727276}, {53286.841867981828, 27272.727272727276}, -1),
+          Curve::segment({18181.818181818184, -18181.818181818184}, {36363.636363636368, 36363.636363636368}),
+      });
+}
+
+// fuzz_mesh: a circle touches a hyperbola (curvature radius 2e-10 at its vertex) 7e-13 below
+// its vertical tangent, in a 1e-6 receiver; the touching point snaps to the tangent vertex,
+// where the circle's tangent is 3e-3 from the hyperbola's vertical one but the circle runs
+// below the hyperbola everywhere to the right. Ordered by tangents, the circle's piece was
+// linked above it ("CCB is outer but clockwise"); curves leaving a vertex in the same
+// x-direction are now ordered by where they run (ReceiverMesh::compare_dirs).
+TEST(ArcCrossing, CircleTouchingSharpHyperbolaNearItsVerticalTangent) {
+  expect_valid_mesh(
+      {{0, 0},
+       {9.9999999999999995e-07, 0},
+       {9.9999999999999995e-07, 9.9999999999999995e-07},
+       {0, 9.9999999999999995e-07}},
+      {
+          Curve::arc(Conic{0.00038996225844404258, -0.0062477394210495741, 1, 2.6279333491389549e-09,
+                           -1.0846613514880412e-06, 2.9438227912178309e-13},
+                     {4.3706157130224566e-07, 5.4369599914824609e-07}, {1.5e-06, 5.4197311798495877e-07}, -1),
+          Curve::arc(Conic{1, 0, 1, -1.9999999999999999e-06, -1.0909090909090906e-06, 9.8061789299093467e-13},
+                     {4.3705882352941173e-07, 5.4545454545454528e-07}, {1.5e-06, 2.8679885120814026e-07}, -1),
+      });
+}
+
+// The walk to a lonely arc's end leaves an ellipse's right vertical-tangent vertex along a
+// segment that enters the ellipse and leaves it across the lower arc: a query direction may
+// cross the edges at the vertex, so it is ordered by tangents (a first version of the rule
+// above ordered it by where it runs and put the arc inside the ellipse: "hole lies outside its
+// outer boundary").
+TEST(ArcCrossing, WalkDirectionCrossingAnArcNearItsVerticalTangent) {
+  expect_valid_mesh(
+      {{-10, 30}, {0, 30}, {0, 40}, {-10, 40}},
+      {
+          Curve::arc(Conic{2.5266047347948834e-06, -7.7573875444197452e-05, 0.00066357961903579362,
+                           0.0030170375293557912, -0.05151961318576094, 1},
+                     {-15, 38.055730216413018}, {-3.8799165561803814, 38.592680932938045}, 1),
+          Curve::arc(Conic{2.5266047347948834e-06, -7.7573875444197452e-05, 0.00066357961903579362,
+                           0.0030170375293557912, -0.05151961318576094, 1},
+                     {-15, 37.829670132782702}, {-3.8799165561803814, 38.592680932938045}, -1),
+          Curve::arc(Conic{0.00099695940243011458, -6.0669195378609382e-09, 0.0010006137701381013, 0.019939370056188427,
+                           -0.06003688687748146, 1},
+                     {-9.4992252267560655, 30.011854383258349}, {-9.4990844593163963, 30.000001518575086}, 1),
+      });
+}
+
 }  // namespace
