@@ -503,7 +503,11 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
   // for a piece of scene edge (v0, v1) and a projected scene vertex x (W > 0), the sign of the
   // frame orientation is sign(det M) delta orient3d(P, v0, v1, x), H(x) = M (x - P) being the
   // homogeneous projection (explicit.h step 2), det M = -d_P^2 n_drop eps(i, j, drop); a clip
-  // point inside scene edge (w0, w1) is a positive combination of w0 and w1.
+  // point inside scene edge (w0, w1) is a positive combination of w0 and w1. An emitter vertex
+  // lies on the emitter plane (W = d_P > 0) and is its own projection, so the same holds with an
+  // emitter edge as (v0, v1) or an emitter vertex as x: a face's interior point beside an
+  // emitter-vertex x scene-edge wedge puts the vertex within the filter's bound of the edge's
+  // projected line, and those points went the exact CGAL way before.
   const int perm = (fr.axes.i + 1) % 3 == fr.axes.j ? 1 : -1;  // eps(i, j, drop)
   const int det_m = -(nv[fr.axes.drop] > 0 ? 1 : -1) * perm;
   auto side = [&](size_t si, int c) {
@@ -511,22 +515,36 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
     if (c == s.a || c == s.b) return 0;
     const int f = sign(orient(ov.pts[s.a], ov.pts[s.b], ov.pts[c]));
     if (f != 0) return f;
-    if (s.edge < 0) throw Undecided{};
-    const Edge& e = scene.edges[s.edge];
-    const Vec3 &v0 = scene.vertices[e.v0], &v1 = scene.vertices[e.v1];
+    // Two points of s's line, its segment running from v0 to v1 when delta = 1.
+    const Vec3 *v0, *v1;
+    int delta = s.delta;
+    if (s.edge >= 0) {
+      const Edge& e = scene.edges[s.edge];
+      v0 = &scene.vertices[e.v0], v1 = &scene.vertices[e.v1];
+    } else if (ov.pts[s.a].id >> 60 == 2 && ov.pts[s.b].id >> 60 == 2) {
+      // An emitter edge.
+      v0 = &fr.emitter.vertices[size_t(ov.pts[s.a].id & 0xffffffffu)];
+      v1 = &fr.emitter.vertices[size_t(ov.pts[s.b].id & 0xffffffffu)];
+      delta = 1;
+    } else {
+      throw Undecided{};
+    }
     const uint64_t id = ov.pts[c].id, kind = id >> 60, low = id & ((uint64_t(1) << 56) - 1);
     int o;
     if (kind == 1) {
-      o = orient3d(fr.P, v0, v1, scene.vertices[VertexId(low)]);
+      o = orient3d(fr.P, *v0, *v1, scene.vertices[VertexId(low)]);
+    } else if (kind == 2) {
+      o = orient3d(fr.P, *v0, *v1, fr.emitter.vertices[size_t(low)]);
     } else if (kind == 3 + ExplicitLabel::SceneEdge) {
       const Edge& w = scene.edges[EdgeId(low)];
-      const int o0 = orient3d(fr.P, v0, v1, scene.vertices[w.v0]), o1 = orient3d(fr.P, v0, v1, scene.vertices[w.v1]);
+      const int o0 = orient3d(fr.P, *v0, *v1, scene.vertices[w.v0]),
+                o1 = orient3d(fr.P, *v0, *v1, scene.vertices[w.v1]);
       if (o0 * o1 < 0) throw Undecided{};
       o = o0 != 0 ? o0 : o1;
     } else {
       throw Undecided{};
     }
-    return det_m * s.delta * o;
+    return det_m * delta * o;
   };
   // Position of point c along segment s (0 at a, 1 at b), along its dominant axis.
   auto param = [&](const Segment& s, int c) {

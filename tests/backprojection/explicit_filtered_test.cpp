@@ -144,7 +144,7 @@ TEST(ExplicitFiltered, DegenerateScenesMatchTheExactPath) {
          b.add_polygon(a, rect_z(0.5, 1, 0.5, 1.5, 2, false), "a");
          b.add_polygon(c, rect_z(1, 1.5, 0.5, 1.5, 2, false), "c");
        },
-       0.5},
+       0.85},
       {"stacked boxes",
        [](SceneBuilder& b) {
          const ObjectId a = b.add_object("a", RGB::Constant(0.5), false),
@@ -152,7 +152,7 @@ TEST(ExplicitFiltered, DegenerateScenesMatchTheExactPath) {
          b.add_box(a, Vec3(0.5, 0.5, 0), Vec3(1.5, 1.5, 1), "a");
          b.add_box(c, Vec3(0.5, 0.5, 1), Vec3(1, 1.5, 2), "c");
        },
-       0.5},
+       0.85},
       {"edge through emitter vertices",
        [](SceneBuilder& b) {  // at z = 2 a quad's edges project (from grid points) onto emitter lines
          const ObjectId a = b.add_object("a", RGB::Constant(0.5), false);
@@ -160,7 +160,7 @@ TEST(ExplicitFiltered, DegenerateScenesMatchTheExactPath) {
          const ObjectId c = b.add_object("c", RGB::Constant(0.5), false);
          b.add_polygon(c, rect_z(1, 1.5, 1, 1.5, 2, false), "c");  // touches a at a corner
        },
-       0.5},
+       0.85},
       {"hinged on the light",
        [](SceneBuilder& b) {  // a wall hanging from the emitter's edge x = 2
          const ObjectId a = b.add_object("a", RGB::Constant(0.5), false);
@@ -180,7 +180,7 @@ TEST(ExplicitFiltered, DegenerateScenesMatchTheExactPath) {
            b.add_polygon(a, {c[q[0]], c[q[2]], c[q[3]]}, "t1");
          }
        },
-       0.5},
+       0.85},
   };
   for (const Case& c : cases) {
     SceneBuilder b(std::string("test:filtered-") + c.name);
@@ -195,7 +195,9 @@ TEST(ExplicitFiltered, DegenerateScenesMatchTheExactPath) {
         answered += p.compare(Vec3(0.25 * ix, 0.25 * iy, 0), c.name);
         ++points;
       }
-    // Most grid points are not on an event surface of these scenes.
+    // Most grid points are not on an event surface of these scenes; of those beside one, the
+    // filters decide the side of an emitter vertex on a projected edge's line, and of a
+    // projected vertex on an emitter edge's line, by the exact orientation through P.
     EXPECT_GE(answered, c.min_answered * points) << c.name << ": " << answered << " of " << points;
     std::printf("%s: the filtered path answered %d of %d grid points\n", c.name, answered, points);
   }
