@@ -23,24 +23,42 @@ void FaceBackprojection::add_loop(const std::vector<BpElement>& loop) {
   loop_end.push_back(int(elements.size()));
 }
 
+namespace {
+
+// The first smallest rotation of loop [b, e) (loops are short: the quadratic scan is fine).
+size_t smallest_rotation(const BpElement* l, size_t n) {
+  size_t best = 0;
+  for (size_t s = 1; s < n; ++s)
+    for (size_t i = 0; i < n; ++i) {
+      const BpElement& x = l[(s + i) % n];
+      const BpElement& y = l[(best + i) % n];
+      if (x < y) {
+        best = s;
+        break;
+      }
+      if (y < x) break;
+    }
+  return best;
+}
+
+}  // namespace
+
 void FaceBackprojection::canonicalize() {
+  // Already canonical (lists from the incremental update and the explicit path mostly are, and
+  // the store interns every face's): nothing to move, no copies.
+  bool canonical = true;
+  for (int k = 0; k < loops() && canonical; ++k) {
+    const BpElement* l = elements.data() + loop_begin(k);
+    canonical = smallest_rotation(l, size_t(loop_end[k] - loop_begin(k))) == 0 &&
+                (k == 0 ||
+                 !std::lexicographical_compare(l, l + (loop_end[k] - loop_begin(k)),
+                                               elements.data() + loop_begin(k - 1), elements.data() + loop_end[k - 1]));
+  }
+  if (canonical) return;
   std::vector<std::vector<BpElement>> ls;
   for (int k = 0; k < loops(); ++k) {
     std::vector<BpElement> l(elements.begin() + loop_begin(k), elements.begin() + loop_end[k]);
-    // Smallest rotation (loops are short: the quadratic scan is fine).
-    size_t best = 0;
-    const size_t n = l.size();
-    for (size_t s = 1; s < n; ++s)
-      for (size_t i = 0; i < n; ++i) {
-        const BpElement& x = l[(s + i) % n];
-        const BpElement& y = l[(best + i) % n];
-        if (x < y) {
-          best = s;
-          break;
-        }
-        if (y < x) break;
-      }
-    std::rotate(l.begin(), l.begin() + long(best), l.end());
+    std::rotate(l.begin(), l.begin() + long(smallest_rotation(l.data(), l.size())), l.end());
     ls.push_back(std::move(l));
   }
   std::sort(ls.begin(), ls.end());

@@ -18,8 +18,8 @@
 //    the emitter vertex. Then Eq. 1 with horizon clipping (geometry/irradiance.h), written here
 //    over a caller-owned scratch so the per-pixel path allocates nothing once warm.
 #pragma once
-#include <map>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "backprojection/bp_element.h"
@@ -64,8 +64,17 @@ class BackprojectionStore {
   long stored_elements() const;
 
  private:
+  // FNV-1a over the key's ints (the index holds ~1 key per face: a tree of vector keys made
+  // interning, which runs serially after the parallel backprojections, a few % of their time).
+  struct KeyHash {
+    size_t operator()(const std::vector<int>& key) const {
+      uint64_t h = 0xcbf29ce484222325ULL;
+      for (int x : key) h = (h ^ uint32_t(x)) * 0x100000001b3ULL;
+      return size_t(h);
+    }
+  };
   std::vector<FaceBackprojection> table_;
-  std::map<std::vector<int>, int> index_;
+  std::unordered_map<std::vector<int>, int, KeyHash> index_;
 };
 
 // Per-thread scratch of the evaluator (reused: no allocation once its buffers have grown).
