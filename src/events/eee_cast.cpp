@@ -240,6 +240,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     if (s.stamp.size() != grid_->polygon_count()) s.stamp.assign(grid_->polygon_count(), 0), s.query = 0;
     s.regions.clear();
     s.region_planes.clear();
+    s.found_in.clear();
     auto chunk = [&](const Vec3& pa, const Vec3& pb, const Vec3& a, const Vec3& b) {
       const double pad = std::max((a - pa).norm(), (b - pb).norm()) + eps;
       Bounds3 bx;
@@ -289,10 +290,11 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
             planes.push_back({w, w.dot(centre) + out.dot(hull[size_t(i)]) + pad});
           }
       }
-      // One stamp pass over all chunks: each polygon listed once.
+      // One stamp pass over all chunks: each polygon listed once, each voxel read once.
       if (!s.regions.empty()) --s.query;
-      grid_->polygons_in_region(bx, planes, eps, s.stamp, s.query, s.more);
+      grid_->polygons_in_region(bx, planes, eps, s.stamp, s.query, s.more, &s.cell_stamp);
       s.candidates.insert(s.candidates.end(), s.more.begin(), s.more.end());
+      s.found_in.resize(s.candidates.size(), s.regions.size());
       s.regions.push_back({bx, s.region_planes.size(), planes.size()});
       s.region_planes.insert(s.region_planes.end(), planes.begin(), planes.end());
     };
@@ -328,31 +330,36 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
       }
     }
     // The grid lists whole voxels: keep the polygons that meet a chunk's region, their box and
-    // then their vertices not wholly outside one of its face planes.
-    auto meets_a_chunk = [&](PolygonId pid) {
+    // then their vertices not wholly outside one of its face planes — first the chunk whose
+    // voxels listed the polygon (it usually holds it), then the others.
+    auto meets_chunk = [&](PolygonId pid, const EeeScratch::Region& r) {
       const Bounds3& pbx = polygon_box_[size_t(pid)];
+      for (int a = 0; a < 3; ++a)
+        if (pbx.lo[a] > r.box.hi[a] || r.box.lo[a] > pbx.hi[a]) return false;
       const Vec3 pc = pbx.center(), ph = 0.5 * pbx.diagonal();
-      for (const EeeScratch::Region& r : s.regions) {
-        if (!((pbx.lo.array() <= r.box.hi.array()).all() && (r.box.lo.array() <= pbx.hi.array()).all())) continue;
-        const VoxelGrid::HalfSpace *h0 = s.region_planes.data() + r.first, *h1 = h0 + r.count;
-        bool outside = false;
-        for (const VoxelGrid::HalfSpace* h = h0; h != h1 && !outside; ++h)
-          outside = h->n.dot(pc) - h->n.cwiseAbs().dot(ph) > h->d + eps;
-        for (const VoxelGrid::HalfSpace* h = h0; h != h1 && !outside; ++h) {
-          outside = true;
-          for (VertexId vid : scene_.polygons[pid].vertices)
-            if (h->n.dot(scene_.vertices[vid]) <= h->d + eps) {
-              outside = false;
-              break;
-            }
-        }
-        if (!outside) return true;
+      const VoxelGrid::HalfSpace *h0 = s.region_planes.data() + r.first, *h1 = h0 + r.count;
+      for (const VoxelGrid::HalfSpace* h = h0; h != h1; ++h)
+        if (h->n.dot(pc) - h->n.cwiseAbs().dot(ph) > h->d + eps) return false;
+      for (const VoxelGrid::HalfSpace* h = h0; h != h1; ++h) {
+        bool outside = true;
+        for (VertexId vid : scene_.polygons[pid].vertices)
+          if (h->n.dot(scene_.vertices[vid]) <= h->d + eps) {
+            outside = false;
+            break;
+          }
+        if (outside) return false;
       }
-      return false;
+      return true;
     };
-    s.candidates.erase(
-        std::remove_if(s.candidates.begin(), s.candidates.end(), [&](PolygonId pid) { return !meets_a_chunk(pid); }),
-        s.candidates.end());
+    size_t kept = 0;
+    for (size_t c = 0; c < s.candidates.size(); ++c) {
+      const PolygonId pid = s.candidates[c];
+      const size_t first = s.found_in[c];
+      bool met = meets_chunk(pid, s.regions[first]);
+      for (size_t r = 0; r < s.regions.size() && !met; ++r) met = r != first && meets_chunk(pid, s.regions[r]);
+      if (met) s.candidates[kept++] = pid;
+    }
+    s.candidates.resize(kept);
     std::sort(s.candidates.begin(), s.candidates.end());
   } else {
     for (PolygonId p = 0; p < PolygonId(scene_.polygons.size()); ++p) s.candidates.push_back(p);

@@ -60,7 +60,7 @@ struct EeeCastCounters {
 };
 
 struct EeeScratch {
-  std::vector<uint32_t> stamp;
+  std::vector<uint32_t> stamp, cell_stamp;  // per polygon, per voxel (VoxelGrid::polygons_in_region)
   uint32_t query = 0;
   std::vector<PolygonId> candidates, more;
   struct Piece {
@@ -77,6 +77,7 @@ struct EeeScratch {
     size_t first, count;
   };
   std::vector<Region> regions;
+  std::vector<size_t> found_in;  // per candidate, the region whose voxels listed it
   std::vector<VoxelGrid::HalfSpace> region_planes, planes;
 };
 

@@ -30,7 +30,7 @@ class VoxelGrid {
   void polygons_near_convex_polygon(const std::vector<Vec3>& poly, const Vec3& normal, std::vector<uint32_t>& stamp,
                                     uint32_t& query, std::vector<PolygonId>& out) const;
 
-  // Every polygon listed in a voxel that the box overlaps, each once (same scratch rules).
+  // Every polygon listed in a voxel that the box overlaps, each once, increasing (same scratch rules).
   void polygons_in_box(const Bounds3& box, std::vector<uint32_t>& stamp, uint32_t& query,
                        std::vector<PolygonId>& out) const;
 
@@ -43,9 +43,13 @@ class VoxelGrid {
   // the half-spaces, each once, unsorted (same scratch rules). The voxels are visited by columns
   // along the dominant axis of the first half-space's normal, each column cut to the voxels the
   // half-spaces leave, so a thin slab costs its area in voxels, not the box's volume. Voxels
-  // within `tol` of a half-space count as meeting it.
+  // within `tol` of a half-space count as meeting it. `cell_stamp` (optional caller scratch,
+  // sized to cell_count() here) skips the voxels already read with this query value and stamps
+  // those it reads: queries that share one value (the caller steps `query` back between them, as
+  // the chunks of one EEE cast do) then read each voxel once. Use it with every query of a stamp.
   void polygons_in_region(const Bounds3& box, const std::vector<HalfSpace>& planes, double tol,
-                          std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& out) const;
+                          std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& out,
+                          std::vector<uint32_t>* cell_stamp = nullptr) const;
 
   const Bounds3& bounds() const { return bounds_; }
   Eigen::Vector3i resolution() const { return res_; }
@@ -57,7 +61,7 @@ class VoxelGrid {
   // A box query's start: a new stamp, `out` cleared, the box's voxel range (false: it misses the
   // grid); and the polygons of voxel c not yet stamped, appended.
   bool start_box_query(const Bounds3& box, std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& out,
-                       Eigen::Vector3i& lo, Eigen::Vector3i& hi) const;
+                       Eigen::Vector3i& lo, Eigen::Vector3i& hi, std::vector<uint32_t>* cell_stamp = nullptr) const;
   void append_cell(int c, std::vector<uint32_t>& stamp, uint32_t query, std::vector<PolygonId>& out) const;
   Bounds3 bounds_;
   Eigen::Vector3i res_;
@@ -65,10 +69,14 @@ class VoxelGrid {
   size_t n_polygons_ = 0;
   std::vector<uint32_t> cell_start_;  // CSR: polygons of cell c are ids_[cell_start_[c] .. cell_start_[c+1])
   std::vector<PolygonId> ids_;
+  // Per polygon: the voxel range of its box and (CSR) the voxels it is listed in.
+  std::vector<Eigen::Vector3i> polygon_lo_, polygon_hi_;
+  std::vector<uint32_t> polygon_start_;
+  std::vector<int> cells_;
 };
 
 // The edges of every polygon `polygons_in_box` lists for `box` (all of the scene's polygons
-// without a grid), sorted and each once; `polygons` receives those polygons. Same scratch rules:
+// without a grid), sorted and each once; `polygons` receives those polygons (sorted). Same scratch rules:
 // `stamp` is resized to the grid's polygon count when it does not match.
 void edges_of_polygons_in_box(const Scene& scene, const VoxelGrid* grid, const Bounds3& box,
                               std::vector<uint32_t>& stamp, uint32_t& query, std::vector<PolygonId>& polygons,

@@ -42,6 +42,18 @@ std::vector<std::pair<Vec3, double>> convex_query(const std::vector<Vec3>& q, co
   return h;
 }
 
+// Uniform random points in a box, from a seeded stream.
+struct RandomPoints {
+  Bounds3 box;
+  std::mt19937_64 rng;
+  std::uniform_real_distribution<double> u{0, 1};
+  RandomPoints(const Bounds3& b, uint64_t seed) : box(b), rng(seed) {}
+  Vec3 operator()() {
+    const double x = u(rng), y = u(rng), z = u(rng);
+    return box.lo + Vec3(x, y, z).cwiseProduct(box.diagonal());
+  }
+};
+
 class VoxelGridOracle : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(VoxelGridOracle, CandidatesContainEveryPolygonMet) {
@@ -165,6 +177,69 @@ TEST_P(VoxelGridOracle, RegionCandidatesContainEveryPolygonMet) {
   }
   EXPECT_GT(met_total, 0);
   EXPECT_LT(region_total, box_total);  // the half-spaces prune voxels
+}
+
+// Region queries that share one query value (the chunks of one EEE cast) with voxel stamps read
+// each voxel once: together they list the union of what the queries list on their own, each
+// polygon once.
+TEST_P(VoxelGridOracle, RegionQueriesSharingAStampListTheirUnion) {
+  const Scene scene = make_builtin_scene(GetParam());
+  const VoxelGrid grid(scene);
+  const Bounds3 box = scene.bounds();
+  const double size = box.extent(), tol = 1e-9 * size;
+  RandomPoints random_in_box(box, 29);
+  std::vector<uint32_t> stamp(grid.polygon_count(), 0), shared(grid.polygon_count(), 0), cells;
+  uint32_t query = 0, shared_query = 0;
+  long listed = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    std::set<PolygonId> alone;
+    std::vector<PolygonId> together, got;
+    for (int r = 0; r < 4; ++r) {
+      Bounds3 q;
+      for (int k = 0; k < 2; ++k) q.extend(random_in_box());
+      const Vec3 c = random_in_box(), n = (random_in_box() - box.center()).normalized();
+      const double half = 0.05 * size;
+      const std::vector<VoxelGrid::HalfSpace> planes{{n, n.dot(c) + half}, {-n, -n.dot(c) + half}};
+      grid.polygons_in_region(q, planes, tol, stamp, query, got);
+      alone.insert(got.begin(), got.end());
+      if (r > 0) --shared_query;
+      grid.polygons_in_region(q, planes, tol, shared, shared_query, got, &cells);
+      together.insert(together.end(), got.begin(), got.end());
+    }
+    EXPECT_EQ(std::set<PolygonId>(together.begin(), together.end()).size(), together.size()) << "listed twice";
+    EXPECT_EQ(std::set<PolygonId>(together.begin(), together.end()), alone) << GetParam() << " trial " << trial;
+    listed += long(together.size());
+  }
+  EXPECT_GT(listed, 0);
+}
+
+// The edges of the polygons in a box, sorted and each once, small boxes and large (the two ways
+// edges_of_polygons_in_box collects them), against the polygons' own edge lists.
+TEST_P(VoxelGridOracle, EdgesOfPolygonsInBoxAreTheirPolygonsEdges) {
+  const Scene scene = make_builtin_scene(GetParam());
+  const VoxelGrid grid(scene);
+  const Bounds3 box = scene.bounds();
+  RandomPoints random_in_box(box, 31);
+  std::vector<uint32_t> stamp;
+  uint32_t query = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Vec3 c = random_in_box();
+    const Vec3 half = (random_in_box() - box.lo) * (trial % 2 ? 0.05 : 0.6);
+    const Bounds3 q{c - half, c + half};
+    std::vector<PolygonId> polygons, listed;
+    std::vector<EdgeId> edges;
+    edges_of_polygons_in_box(scene, &grid, q, stamp, query, polygons, edges);
+    std::vector<uint32_t> own(grid.polygon_count(), 0);
+    uint32_t own_query = 0;
+    grid.polygons_in_box(q, own, own_query, listed);
+    EXPECT_EQ(polygons, listed);
+    std::vector<EdgeId> expected;
+    for (PolygonId p : listed)
+      for (EdgeId e : scene.polygons[p].edges) expected.push_back(e);
+    std::sort(expected.begin(), expected.end());
+    expected.erase(std::unique(expected.begin(), expected.end()), expected.end());
+    EXPECT_EQ(edges, expected) << GetParam() << " trial " << trial;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Builtins, VoxelGridOracle, ::testing::Values("simple", "table", "desk", "cornell"));
