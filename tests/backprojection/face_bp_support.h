@@ -102,13 +102,26 @@ inline std::unique_ptr<MeshedScene> mesh_it(Scene scene) {
 }
 
 // The verifier run on per-face explicit backprojections: the mesh's completeness alone, without
-// the incremental update rules.
-inline VerifyReport verify_explicit(MeshedScene& m) {
+// the incremental update rules. `grid` > 0 also checks an N x N grid per receiver (of `polygon`
+// only, when >= 0).
+inline VerifyReport verify_explicit(MeshedScene& m, int grid = 0, PolygonId polygon = -1) {
   const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Explicit, 1, nullptr);
   VerifyOptions vo;
   vo.points_per_face = 4;
   vo.threads = 1;
+  vo.grid = grid;
+  vo.polygon = polygon;
   return verify_backprojections(m.dm, bps, *m.tracer, vo);
+}
+
+// One line per face with wrong grid points, with its stored and explicit lists.
+inline std::string describe_grid_wrong(const VerifyReport& r) {
+  std::string s;
+  for (const GridWrongFace& g : r.grid_wrong)
+    s += "\n  receiver " + std::to_string(g.polygon) + " face " + std::to_string(g.face) + ": " +
+         std::to_string(g.wrong_points) + " / " + std::to_string(g.points) + "\n    stored:   " + g.stored +
+         "\n    explicit: " + g.expected;
+  return s;
 }
 
 // Faces whose incremental lists are incomplete where their explicit ones are complete (the update

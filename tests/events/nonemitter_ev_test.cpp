@@ -409,20 +409,9 @@ TEST(NonEmitterEv, CoplanarPairFansThroughPiercingEdges) {
     for (int ei = 0; ei < rec.mesh->num_edges(); ++ei)
       for (const Generator& g : rec.mesh->generators(EdgeHandle(ei))) fans += g.type == SurfaceType::EEE;
   EXPECT_GT(fans, 0);
-  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
-  VerifyOptions vo;
-  vo.points_per_face = 4;
-  vo.threads = 1;
-  vo.grid = 120;
-  vo.polygon = 0;  // the desk top
-  const VerifyReport r = verify_backprojections(m->dm, bps, *m->tracer, vo);
-  std::string bad;
-  for (const GridWrongFace& g : r.grid_wrong)
-    bad += "\n  receiver " + std::to_string(g.polygon) + " face " + std::to_string(g.face) + ": " +
-           std::to_string(g.wrong_points) + " / " + std::to_string(g.points) + " stored " + g.stored + ", explicit " +
-           g.expected;
+  const VerifyReport r = testing::verify_explicit(*m, 120, 0);  // polygon 0: the desk top
   EXPECT_GT(r.grid_points, 5000);
-  EXPECT_EQ(r.grid_wrong_points, 0) << bad;
+  EXPECT_EQ(r.grid_wrong_points, 0) << testing::describe_grid_wrong(r);
   expect_every_face_complete(r);
 }
 
@@ -443,18 +432,8 @@ Scene light_corner_on_a_wall_scene() {
 
 TEST(NonEmitterEv, CutEndingAtTheLightVertexRunsAlongOneRay) {
   const auto m = mesh_with(light_corner_on_a_wall_scene(), true);
-  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
-  VerifyOptions vo;
-  vo.points_per_face = 4;
-  vo.threads = 1;
-  vo.grid = 40;
-  const VerifyReport r = verify_backprojections(m->dm, bps, *m->tracer, vo);
-  std::string bad;
-  for (const GridWrongFace& g : r.grid_wrong)
-    bad += "\n  receiver " + std::to_string(g.polygon) + " face " + std::to_string(g.face) + ": " +
-           std::to_string(g.wrong_points) + " / " + std::to_string(g.points) + " stored " + g.stored + ", explicit " +
-           g.expected;
-  EXPECT_EQ(r.grid_wrong_points, 0) << bad;
+  const VerifyReport r = testing::verify_explicit(*m, 40);
+  EXPECT_EQ(r.grid_wrong_points, 0) << testing::describe_grid_wrong(r);
   expect_every_face_complete(r);
 }
 

@@ -257,17 +257,8 @@ TEST(ReceiverHorizon, LightEdgeInTheReceiverPlane) {
   EXPECT_GT(found, 0) << "no light vertex x piercing edge event on the face";
   // Every face's explicit lists hold at the centres of a dense grid (a missing event leaves a
   // region of the face whose lists differ from the explicit backprojection there).
-  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
-  VerifyOptions vo;
-  vo.points_per_face = 4;
-  vo.threads = 1;
-  vo.grid = 30;
-  const VerifyReport r = verify_backprojections(m->dm, bps, *m->tracer, vo);
-  std::string wrong;
-  for (const GridWrongFace& g : r.grid_wrong)
-    wrong += "\n  receiver " + std::to_string(g.polygon) + " face " + std::to_string(g.face) + ": " +
-             std::to_string(g.wrong_points) + " / " + std::to_string(g.points) + "\n    stored:   " + g.stored +
-             "\n    explicit: " + g.expected;
+  const VerifyReport r = testing::verify_explicit(*m, 30);
+  const std::string wrong = testing::describe_grid_wrong(r);
   EXPECT_EQ(r.grid_wrong_points, 0) << wrong;
   EXPECT_TRUE(r.pass()) << incomplete(r) << wrong;
 }
