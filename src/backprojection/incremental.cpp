@@ -1822,6 +1822,85 @@ bool normalize_horizon(const Ctx& c, Work& w) {
   return changed;
 }
 
+// A boundary piece along the horizon keeps a name that holds it. Seen from the plane every
+// in-plane edge gives the same line, but a name carried over from another face may be an edge
+// whose projection no longer holds the piece, and its line may run across the face: on it the
+// plane through the point and the edge is undefined and Eq. 1 gets no position (a drawer
+// handle's bottom edge, whose line crosses the drawer front). Such a piece is renamed after an
+// in-plane edge whose projection covers it whole (both ends, so consecutive elements keep one
+// line in common), as the explicit computation names it (explicit.cpp, label_loop: the smallest
+// source holding the end; its sources are the polygons the point sees from behind, and every
+// polygon of an open surface): the smallest such edge, else the smallest edge of any polygon
+// not seen edge-on. Where none covers the piece, the name stays.
+bool name_horizon_pieces(const Ctx& c, Work& w) {
+  if (!c.receiver_normal) return false;
+  const Emitter& em = c.scene.emitters[c.k];
+  const Emitter& m = *w.em;
+  const Vec3& n = *c.receiver_normal;
+  // In-plane edges of polygons seen from the plane, with their rank: 0 a polygon seen from
+  // behind or an open surface's boundary, 1 otherwise.
+  std::optional<std::vector<std::pair<int, int>>> sources;
+  auto in_plane_sources = [&]() -> const std::vector<std::pair<int, int>>& {
+    if (!sources) {
+      sources.emplace();
+      for (int e = 0; e < int(c.scene.edges.size()); ++e) {
+        if (!horizon_line(c, Line{false, e})) continue;
+        const auto& ps = c.scene.edges[e].polygons;
+        int rank = 2;
+        for (PolygonId p : ps) {
+          const Polygon& poly = c.scene.polygons[p];
+          if (std::abs(poly.normal.dot(n)) > 1 - 1e-12) continue;  // seen edge-on
+          rank = std::min(rank, ps.size() == 1 || poly.normal.dot(c.qt) - poly.offset < -c.tol ? 0 : 1);
+        }
+        if (rank < 2) sources->push_back({rank, e});
+      }
+      std::sort(sources->begin(), sources->end());
+    }
+    return *sources;
+  };
+  auto project = [&](VertexId v, Vec3& out) {
+    const Vec3 d = c.scene.vertices[v] - c.qt;
+    const double dn = em.normal.dot(d);
+    if (!(dn != 0)) return false;
+    const double s = (em.offset - em.normal.dot(c.qt)) / dn;
+    if (!(s > 0) || !std::isfinite(s)) return false;
+    out = c.qt + s * d;
+    return true;
+  };
+  // The projection of in-plane edge e covers the piece from p (parameter 0) to p + d (1).
+  auto covers = [&](int e, const Vec3& p, const Vec3& d) {
+    Vec3 a, b;
+    const Edge& ed = c.scene.edges[e];
+    if (!project(ed.v0, a) || !project(ed.v1, b)) return false;
+    const double ta = d.dot(a - p) / d.squaredNorm(), tb = d.dot(b - p) / d.squaredNorm();
+    return std::min(ta, tb) <= 1e-9 && std::max(ta, tb) >= 1 - 1e-9;
+  };
+  bool renamed = false;
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i]) continue;
+    const auto L = w.out_line(int(i));
+    if (!L || !horizon_line(c, *L)) continue;
+    const int j = w.nxt[i];
+    const auto A = w.in_line(int(i)), B = w.out_line(j);
+    if (!A || !B || horizon_line(c, *A) || horizon_line(c, *B)) continue;
+    const Vec3 pi = pos_new(c, w.el[i]), d = pos_new(c, w.el[size_t(j)]) - pi;
+    if (!(d.squaredNorm() > 0) || covers(L->id, pi, d)) continue;
+    int best = -1;
+    for (const auto& [rank, e] : in_plane_sources())
+      if (covers(e, pi, d)) {
+        best = e;
+        break;
+      }
+    if (best < 0) continue;
+    const auto ni = element_of(*A, Line{false, best}, m), nj = element_of(Line{false, best}, *B, m);
+    if (!ni || !nj || w.find(*ni) >= 0 || w.find(*nj) >= 0) continue;
+    w.el[i] = *ni, w.el[size_t(j)] = *nj;
+    renamed = true;
+  }
+  if (renamed) *c.rule += "Hr ";
+  return renamed;
+}
+
 bool horizon_vertex_event(const Ctx& c, Work& w, int v, const Line& L3) {
   const Vec3& n = *c.receiver_normal;
   auto in_plane = [&](int e) { return horizon_line(c, Line{false, e}); };
@@ -2187,6 +2266,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   // (Where its splices do not apply, the triple points are tried one at a time below.)
   // The lists of `w` become the answer when they check at q_to (the splice rules below).
   auto accept = [&](Work& w) {
+    name_horizon_pieces(c, w);
     FaceBackprojection r;
     r.emitter = from.emitter;
     if (!w.extract(r) || !check(r, q_to).empty()) return false;
@@ -2267,6 +2347,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     if (!ok) continue;
     any_rule = true;
     merge_opposite_pieces(c, w);
+    name_horizon_pieces(c, w);
     FaceBackprojection r;
     r.emitter = from.emitter;
     if (!w.extract(r)) continue;

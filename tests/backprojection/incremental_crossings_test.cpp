@@ -402,3 +402,70 @@ TEST(IncrementalRules, ParallelStripsUnderTheLargerLight) {
 
 }  // namespace
 }  // namespace penumbra
+
+namespace penumbra {
+namespace {
+
+// The verifier on the incremental lists (the traversal's), with an N x N grid per receiver of
+// `polygon`: each grid point's stored lists against the explicit ones there (the oracle).
+VerifyReport verify_incremental(testing::MeshedScene& m, int grid, PolygonId polygon) {
+  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Incremental, 1, nullptr);
+  VerifyOptions vo;
+  vo.points_per_face = 4;
+  vo.threads = 1;
+  vo.grid = grid;
+  vo.polygon = polygon;
+  return verify_backprojections(m.dm, bps, *m.tracer, vo);
+}
+
+// builtin:desk's right drawer front (receiver 93): its plane cuts the light, so from it every
+// edge in that plane (the desk top's front edge, the handle's back edges) projects onto the
+// horizon, and a chord along the horizon may be named by any of them whose projection holds it.
+// The handle's bottom edge's line runs across the front: a chord named by it gives Eq. 1 no
+// position along that line (the plane through the point and the edge is undefined there). A flip
+// at the handle's corner (Fig. 7 and Fig. 8 on one mesh edge) named the chord by the handle's
+// edge, which no longer holds it, and the traversal carried the name into the faces the handle's
+// line crosses: 18 wrong grid points at 50 x 50 (worst relative error 0.18), while every crossing
+// gave the same region. Each crossing now gives the explicit lists of the other side, names and
+// all (a piece whose name does not hold it is renamed, "Hr"), and the grid finds no wrong point.
+TEST(IncrementalRules, DeskDrawerFrontHorizonNames) {
+  const auto m = mesh_builtin("desk");
+  const PolygonId front = 93;
+  ASSERT_EQ(m->scene.objects[size_t(m->scene.polygons[front].object)].name, "drawer-right-1");
+  const SceneAdjacency adj(m->scene);
+  const IncrementalUpdater up(m->scene, adj, m->tracer.get());
+  const ExplicitBackprojector ex(m->scene, *m->tracer);
+  long crossings = 0, renamed = 0, other_names = 0;
+  for (const ReceiverRecord& rec : m->dm.receivers()) {
+    if (rec.polygon != front) continue;
+    const ReceiverMesh& mesh = *rec.mesh;
+    auto at = [&](FaceHandle f) { return mesh.frame().to_3d(mesh.interior_point(f)); };
+    testing::for_each_interior_edge(mesh, [&](EdgeHandle e, HalfedgeHandle, FaceHandle fa, FaceHandle fb) {
+      for (int dir = 0; dir < 2; ++dir) {
+        const FaceHandle f = dir ? fb : fa, g = dir ? fa : fb;
+        const FaceBackprojection from = lists_of(ex.compute(rec.emitter, at(f))),
+                                 want = lists_of(ex.compute(rec.emitter, at(g)));
+        FaceBackprojection out;
+        std::string rule;
+        if (up.cross(from, mesh.generators(e), at(f), at(g), out, &rule, &rec.normal) != IncrementalUpdater::Result::Ok)
+          continue;
+        ++crossings;
+        renamed += rule.find("Hr ") != std::string::npos;
+        if (!(out == want)) {
+          ++other_names;
+          ADD_FAILURE() << "faces " << f.i << " -> " << g.i << " [" << rule << "]: " << out.text() << ", explicit "
+                        << want.text();
+        }
+      }
+    });
+  }
+  EXPECT_GT(crossings, 50);
+  EXPECT_GT(renamed, 0);
+  EXPECT_EQ(other_names, 0);
+  const VerifyReport r = verify_incremental(*m, 50, front);
+  EXPECT_GT(r.grid_points, 0);
+  EXPECT_EQ(r.grid_wrong_points, 0) << testing::describe_grid_wrong(r);
+}
+
+}  // namespace
+}  // namespace penumbra
