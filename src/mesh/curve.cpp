@@ -593,18 +593,27 @@ bool on_arc(const Curve& c, const Vec2& X, double slack) {
   return on_branch(c.conic(), c.branch(), X, slack);
 }
 
-// The rounding of the y of q's branch at x: that of the discriminant's terms, which near a vertical
-// tangent (D -> 0) the square root raises to ~sqrt(ulp) of the coordinates.
+// The rounding of the y of q's branch at x, as y_at computes it: the large root qq / c or the
+// small one C / qq, qq = -(B + sgn(B) sqrt(D)) / 2. The error of qq is that of B and of sqrt(D),
+// whose discriminant's rounding the square root raises to ~sqrt(ulp) near a vertical tangent
+// (D -> 0). The small root divides by qq, not by c: bounding it by the large root's error over
+// |c| made a conic with c ~ 1e-17 (an EEE trace that is nearly a hyperbola with a horizontal
+// asymptote) "all rounding", and its transversal crossing with another arc, with y1 - y2 ~ 3e-3
+// on both sides, was dropped (builtin:office-3: "edge ends lie in different faces").
 double y_rounding(const Conic& q, int branch, double x) {
   double y = 0;
   q.y_at(x, branch, &y);
   const double u = 4 * std::numeric_limits<double>::epsilon();
-  if (q.c == 0) return u * std::abs(y);
-  const double B = q.b * x + q.e, C = (q.a * x + q.d) * x + q.f, D = B * B - 4 * q.c * C;
-  const double err = u * (B * B + 2 * std::abs(B) * (std::abs(q.b * x) + std::abs(q.e)) +
-                          4 * std::abs(q.c) * (std::abs(q.a * x * x) + std::abs(q.d * x) + std::abs(q.f)));
-  return (std::sqrt(std::max(D, 0.0) + err) - std::sqrt(std::max(D - err, 0.0))) / (2 * std::abs(q.c)) +
-         u * std::abs(y);
+  const double B = q.b * x + q.e, C = (q.a * x + q.d) * x + q.f;
+  const double dB = u * (std::abs(q.b * x) + std::abs(q.e)),
+               dC = u * (std::abs(q.a * x * x) + std::abs(q.d * x) + std::abs(q.f));
+  if (q.c == 0) return B != 0 ? (dC + std::abs(y) * dB) / std::abs(B) + u * std::abs(y) : 0.0;
+  const double D = B * B - 4 * q.c * C;
+  const double err = u * (B * B + 2 * std::abs(B) * (std::abs(q.b * x) + std::abs(q.e)) + 4 * std::abs(q.c) * dC / u);
+  const double dq = 0.5 * (dB + std::sqrt(std::max(D, 0.0) + err) - std::sqrt(std::max(D - err, 0.0)));
+  const double qq = 0.5 * (std::abs(B) + std::sqrt(std::max(D, 0.0)));
+  const bool large = branch * (B >= 0 ? 1 : -1) < 0 || qq == 0;
+  return (large ? dq / std::abs(q.c) : (dC + std::abs(y) * dq) / qq) + u * std::abs(y);
 }
 
 double arc_param(const Curve& c, const Vec2& X) {

@@ -109,6 +109,50 @@ TEST(ArcCrossing, Src2InsertionSequence) {
       });
 }
 
+// builtin:office-3 (a 0.7 x 0.35 receiver): an E_eEE arc, steep (x spans 7.7e-5 over a rise of
+// 3.2e-2) on a conic whose y^2 coefficient is -9.7e-18, crosses a flat E_eEE arc transversally;
+// y1 - y2 is 3e-3 on both sides of the root. The small root's rounding was bounded by the large
+// root's over |c| (~1e12 here), so neither side witnessed a sign and the crossing was dropped.
+const Conic kOffice3Steep{0.79431743033356472,   -0.010360735866382899, -9.6628302836982999e-18, -1,
+                          0.0062082754225951057, 0.31282171993288344};
+const Conic kOffice3Flat{-8.3999732934787445e-19, 0.013043571084714479, 1,
+                         -0.0018507058875876293,  -0.26580102250118187, 0.017700291379707991};
+
+TEST(ArcCrossing, SteepArcOnAConicWithATinySquareTerm) {
+  const Curve steep = Curve::arc(kOffice3Steep, {0.58062268132438677, 0.0961912029727746},
+                                 {0.58069977961981922, 0.12776154750546351}, 1);
+  const Curve flat = Curve::arc(kOffice3Flat, {0.53021787694645039, 0.12341277155279312},
+                                {0.58813164495860659, 0.12228981784044647}, -1);
+  const Vec2 exact(0.58068679764949348128, 0.12243071375805150529);
+  expect_one_crossing(steep, flat, exact);
+}
+
+// The receiver's insertion sequence (258 curves), shrunk to the 8 with which the flat arc, not
+// split at the steep one, joined two faces ("edge ends lie in different faces").
+TEST(ArcCrossing, Office3InsertionSequence) {
+  expect_valid_mesh(
+      {{0, 0}, {0.69999999999999996, 0}, {0.69999999999999984, 0.34999999999999998}, {0, 0.34999999999999998}},
+      {
+          Curve::segment({0.58947368421052604, 0.11368421052631571}, {0.58947368421052637, 0.12208703591540357}),
+          Curve::segment({0.48737484678593973, 0.088159501170169977}, {0.58947368421052582, 0.11368421052631615}),
+          Curve::arc(kOffice3Steep, {0.58062268132438677, 0.0961912029727746},
+                     {0.58069977961981922, 0.12776154750546351}, 1),
+          Curve::arc(Conic{6.3064414880271242e-17, -1, 0.013043571084714541, 0.14188644164759734, 0.46216427868001314,
+                           -0.067030707558695196},
+                     {0.48737484678594239, 0.088159501170170837}, {0.53021787694645439, 0.12341277155279329}, -1),
+          Curve::arc(Conic{-0.01304357108471454, -1, -9.3317475193639189e-16, 0.15116509215358503, 0.5992118226600982,
+                           -0.085748211220636972},
+                     {0.580699779619819, 0.12776154750546351}, {0.58315789473684299, 0.12650252200244111}, 1),
+          Curve::arc(Conic{0.01304357108471454, 1, 9.3317475193639189e-16, -0.15116509215358501, -0.59921182266009831,
+                           0.085748211220637041},
+                     {0.58315789473684321, 0.12650252200244089}, {0.58813164495860726, 0.12228981784044647}, -1),
+          Curve::arc(Conic{0, 0, 0, -0.15109984656015876, -1, 0.21115641915086328},
+                     {0.5881316449586057, 0.12228981784044649}, {0.58947368421052615, 0.12208703591540357}, 1),
+          Curve::arc(kOffice3Flat, {0.53021787694645039, 0.12341277155279312},
+                     {0.58813164495860659, 0.12228981784044647}, -1),
+      });
+}
+
 // builtin:desk-chair-src2: two arcs leaving one vertex P (their copies of it 4.4e-16 apart) on
 // either side of a segment P-Q, never crossing (60-digit sampling: one lies 3e-5..6.9e-4 below the
 // chord, the other up to 6e-4 above it, away from P and Q). At P the arcs' y differ by rounding
