@@ -188,6 +188,23 @@ struct Work {
   }
   std::optional<Line> in_line(int i) const { return shared(prv[i], i); }
   std::optional<Line> out_line(int i) const { return shared(i, nxt[i]); }
+  // X -> c -> c -> Y at i (a piece shrunk to a point): X -> Y where X and Y share c's line on
+  // both sides, else X -> c -> Y. 1: joined, 0: no repeat at i, -1: the loop is too short.
+  int join_repeat(int i) {
+    const int j = nxt[i];
+    if (j == i || !(el[j] == el[i])) return 0;
+    const int X = prv[i], Y = nxt[j];
+    if (X == j || Y == i) return -1;
+    const auto a = shared(X, i), b = shared(j, Y);
+    if (a && b && *a == *b) {
+      kill(i), kill(j);
+      link(X, Y);
+    } else {
+      kill(j);
+      link(i, Y);
+    }
+    return 1;
+  }
   int loop_size(int i) const {
     int n = 1;
     for (int j = nxt[i]; j != i; j = nxt[j]) {
@@ -272,6 +289,10 @@ struct Ctx {
   // (parallel_strips_agree).
   std::vector<Strip>* strips;
   const std::vector<std::vector<EdgeId>>* resting;  // per vertex, the edges of other objects it rests on
+  // The receiver polygon holding qt when it is a face of a closed solid whose plane cuts the
+  // emitter (-1 otherwise): then the crossing of two lines parallel on the emitter plane is the
+  // pair of their crossings with the horizon (expand_horizon_strips).
+  PolygonId closed_receiver = -1;
 };
 
 // The edges of other objects whose interior holds scene vertex v (a T-contact: a chair leg's end
@@ -870,7 +891,29 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
     return true;
   }
   const Vec3 p12 = pos_new(c, t.e12);
-  const double area = (p12 - p13).cross(p23 - p12).dot(en);  // loop e13 -> e12 -> e23
+  double area = (p12 - p13).cross(p23 - p12).dot(en);  // loop e13 -> e12 -> e23
+  if (c.closed_receiver >= 0) {
+    // L3 parallel to L1 or L2 from the new point, on a closed receiver's plane: the triangle is
+    // the strip between the two parallel lines up to the horizon, oriented by the crossing of
+    // the other line with the horizon; the shadow rays along the strip decide whether it
+    // appears (expand_horizon_strips notes it).
+    bool ok13 = true, ok23 = true;
+    c.eval.position(c.k, t.e13, c.qt, &ok13);
+    c.eval.position(c.k, t.e23, c.qt, &ok23);
+    if (!ok13 && !ok23) return false;
+    if (!ok13 || !ok23) {
+      const Line H{false, c.scene.polygons[size_t(c.closed_receiver)].edges[0]};
+      bool ok = true;
+      const Vec3 far = c.eval.position(c.k, *element_of(ok13 ? t.L2 : t.L1, H, *w.em), c.qt, &ok);
+      if (!ok) return false;
+      area = ok13 ? (p12 - p13).cross(far - p12).dot(en) : (p12 - far).cross(p23 - p12).dot(en);
+      if (!(area != 0)) return false;
+      const int a = w.add(area > 0 ? t.e13 : t.e23), b = w.add(t.e12), cc = w.add(area > 0 ? t.e23 : t.e13);
+      w.link(a, b), w.link(b, cc), w.link(cc, a);
+      *c.rule += "P2' ";
+      return true;
+    }
+  }
   if (area == 0) return false;
   // The new triangle is the only part near the triple point that may be seen (the old lists show
   // none of it): it appears when it lies inside the emitter and nothing else hides it, else the
@@ -1457,19 +1500,9 @@ bool cross_parallel(const Ctx& c, Work& w, const ParallelGroup& p) {
       changed = false;
       for (size_t i = 0; i < w.el.size() && !changed; ++i) {
         if (!w.alive[i]) continue;
-        const int j = w.nxt[i];
-        if (j == int(i) || !(w.el[j] == w.el[i])) continue;
-        const int X = w.prv[i], Y = w.nxt[j];
-        if (X == j || Y == int(i)) return false;
-        const auto a = w.shared(X, int(i)), b = w.shared(j, Y);
-        if (a && b && *a == *b) {
-          w.kill(int(i)), w.kill(j);
-          w.link(X, Y);
-        } else {
-          w.kill(j);
-          w.link(int(i), Y);
-        }
-        changed = true;
+        const int r = w.join_repeat(int(i));
+        if (r < 0) return false;
+        changed = r > 0;
       }
     }
     *c.rule += "S ";
@@ -1831,8 +1864,10 @@ bool normalize_horizon(const Ctx& c, Work& w) {
 // line in common), as the explicit computation names it (explicit.cpp, label_loop: the smallest
 // source holding the end; its sources are the polygons the point sees from behind, and every
 // polygon of an open surface): the smallest such edge, else the smallest edge of any polygon
-// not seen edge-on. Where none covers the piece, the name stays.
-bool name_horizon_pieces(const Ctx& c, Work& w) {
+// not seen edge-on. Where none covers the piece, the name stays. Pieces starting at an element
+// of index >= `fresh` (made by expand_horizon_strips, named by any in-plane edge) take that name
+// even where theirs holds them.
+bool name_horizon_pieces(const Ctx& c, Work& w, int fresh = -1) {
   if (!c.receiver_normal) return false;
   const Emitter& em = c.scene.emitters[c.k];
   const Emitter& m = *w.em;
@@ -1884,7 +1919,7 @@ bool name_horizon_pieces(const Ctx& c, Work& w) {
     const auto A = w.in_line(int(i)), B = w.out_line(j);
     if (!A || !B || horizon_line(c, *A) || horizon_line(c, *B)) continue;
     const Vec3 pi = pos_new(c, w.el[i]), d = pos_new(c, w.el[size_t(j)]) - pi;
-    if (!(d.squaredNorm() > 0) || covers(L->id, pi, d)) continue;
+    if (!(d.squaredNorm() > 0) || (covers(L->id, pi, d) && !(fresh >= 0 && int(i) >= fresh))) continue;
     int best = -1;
     for (const auto& [rank, e] : in_plane_sources())
       if (covers(e, pi, d)) {
@@ -1953,6 +1988,154 @@ bool horizon_vertex_event(const Ctx& c, Work& w, int v, const Line& L3) {
       if (ls[s] == L3 && on_horizon(ls[1 - s])) h = ls[1 - s].id;
   }
   return flip(c, w, Line{false, h}, Line{false, outs[0]}, L3);
+}
+
+// ---- Two lines parallel on the emitter plane, their strip closed by the horizon ----
+// On a face of a closed solid whose plane cuts the emitter (a drawer front under a desk top),
+// every ray from the face into the half-space behind its plane enters the solid: everything past
+// the horizon H (the plane's trace on the emitter, events/receiver_horizon.h) is hidden, and the
+// explicit lists bound the region there by H, named by an in-plane edge. Two lines parallel from
+// the new point (a handle's edge perpendicular to the front, beside a light edge or another
+// handle's edge: axis-aligned desks) meet at infinity, so a splice that needs their crossing
+// (P1, P2', P4, P4' with L3 parallel to a corner line) names an element with no position. The
+// strip between the two lines runs to H, so that element is the pair P|H -> H|Q, the walk up one
+// line, along H and down the other; and the old lists' pair P|H -> H|Q of two parallel lines is
+// that one crossing, for the splices to find (collapse_horizon_strips). Strips crossed by a
+// third line before H are other triple points of the same event (the caller refuses crossings
+// whose generators name both parallel lines again); shadow rays along each strip's middle
+// check the result (parallel_strips_agree).
+
+// The receiver polygon holding q in its plane, with normal n, when it is a face of a closed
+// object (every edge of the object in two of its polygons) and its plane cuts the emitter: -1
+// otherwise.
+PolygonId closed_receiver_at(const Scene& scene, EmitterId k, const Vec3& q, const Vec3& n, double tol) {
+  const Emitter& em = scene.emitters[k];
+  bool above = false, below = false;
+  for (const Vec3& v : em.vertices) {
+    const double d = n.dot(v - q);
+    above |= d > tol, below |= d < -tol;
+  }
+  if (!above || !below) return -1;
+  for (size_t p = 0; p < scene.polygons.size(); ++p) {
+    const Polygon& P = scene.polygons[p];
+    if (!(std::abs(P.normal.dot(n)) > 1 - 1e-12) || !(std::abs(P.normal.dot(q) - P.offset) <= tol)) continue;
+    const DropAxisFrame fr(P.normal);
+    std::vector<Vec2> loop;
+    for (VertexId v : P.vertices) loop.push_back(fr.to2(scene.vertices[v]));
+    if (point_in_polygon(loop, fr.to2(q)) != PolygonSide::Inside) continue;
+    for (PolygonId o : scene.objects[P.object].polygons)
+      for (EdgeId e : scene.polygons[o].edges)
+        if (scene.edges[e].polygons.size() != 2) return -1;
+    return PolygonId(p);
+  }
+  return -1;
+}
+
+// The name of H at the crossing of line P with it: a horizon line the lists already name, else
+// the receiver's edge whose projection from the new point holds that crossing (the explicit
+// computation's choice), else its first edge.
+int horizon_name(const Ctx& c, const Work& w, const Line& P) {
+  for (size_t i = 0; i < w.el.size(); ++i)
+    if (w.alive[i])
+      for (const Line& l : lines_of(w.el[i], *w.em))
+        if (horizon_line(c, l)) return l.id;
+  const Polygon& R = c.scene.polygons[size_t(c.closed_receiver)];
+  bool ok = true;
+  const Vec3 x = c.eval.position(c.k, *element_of(P, Line{false, R.edges[0]}, *w.em), c.qt, &ok);
+  if (ok) {
+    const Vec3 d = x - c.qt, &n = *c.receiver_normal;
+    for (EdgeId e : R.edges) {
+      const Vec3 &a = c.scene.vertices[c.scene.edges[e].v0], &b = c.scene.vertices[c.scene.edges[e].v1];
+      const double sa = n.dot((a - c.qt).cross(d)), sb = n.dot((b - c.qt).cross(d));
+      if (!((sa <= 0 && sb >= 0) || (sa >= 0 && sb <= 0)) || sa == sb) continue;
+      if ((a + (sa / (sa - sb)) * (b - a) - c.qt).dot(d) > 0) return e;
+    }
+  }
+  return R.edges[0];
+}
+
+// Two lines whose crossing has no position from the new point (parallel on the emitter plane).
+bool parallel_at_new_point(const Ctx& c, const Line& p, const Line& q, const Emitter& m) {
+  const auto e = element_of(p, q, m);
+  if (!e) return false;
+  bool ok = true;
+  c.eval.position(c.k, *e, c.qt, &ok);
+  return !ok;
+}
+
+// X -> P|H -> H|Q -> Y with P, Q parallel becomes X -> P|Q -> Y; the names of H are kept.
+void collapse_horizon_strips(const Ctx& c, Work& w, std::vector<std::pair<BpElement, int>>& names) {
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (size_t i = 0; i < w.el.size() && !changed; ++i) {
+      if (!w.alive[i]) continue;
+      const int j = w.nxt[i];
+      const auto h = w.shared(int(i), j), P = w.in_line(int(i)), Q = w.out_line(j);
+      if (!h || !P || !Q || !horizon_line(c, *h) || horizon_line(c, *P) || horizon_line(c, *Q)) continue;
+      if (w.prv[i] == j || !parallel_at_new_point(c, *P, *Q, *w.em)) continue;
+      const BpElement pq = *element_of(*P, *Q, *w.em);
+      const int X = w.prv[i], Y = w.nxt[j], a = w.add(pq);
+      w.kill(int(i)), w.kill(j);
+      w.link(X, a), w.link(a, Y);
+      names.push_back({pq, h->id});
+      changed = true;
+    }
+  }
+}
+
+// Every element with no position from the new point, entered along P and left along Q,
+// becomes P|H -> H|Q (its strip noted for the shadow rays); then a crossing repeated at once is
+// one, and a vertex between two pieces of H goes. False when an element has no position and is
+// not such a corner.
+bool expand_horizon_strips(const Ctx& c, Work& w, const std::vector<std::pair<BpElement, int>>& names) {
+  bool any = false;
+  const int first_new = int(w.el.size());
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i]) continue;
+    bool ok = true;
+    c.eval.position(c.k, w.el[i], c.qt, &ok);
+    if (ok) continue;
+    const auto P = w.in_line(int(i)), Q = w.out_line(int(i));
+    if (!P || !Q || *P == *Q || horizon_line(c, *P) || horizon_line(c, *Q)) return false;
+    int h = -1;
+    for (const auto& [e, id] : names)
+      if (e == w.el[i]) h = id;
+    if (h < 0) h = horizon_name(c, w, *P);
+    const Line H{false, h};
+    const auto ph = element_of(*P, H, *w.em), hq = element_of(H, *Q, *w.em);
+    if (!ph || !hq) return false;
+    bool ok1 = true, ok2 = true;
+    const Vec3 x1 = c.eval.position(c.k, *ph, c.qt, &ok1), x2 = c.eval.position(c.k, *hq, c.qt, &ok2);
+    if (!ok1 || !ok2) return false;
+    const int X = w.prv[i], Y = w.nxt[i], a = w.add(*ph), b = w.add(*hq);
+    w.kill(int(i));
+    w.link(X, a), w.link(a, b), w.link(b, Y);
+    const Vec3 u = line_direction(c, *P, c.qt);
+    if (u.norm() > 0) c.strips->push_back({0.5 * (x1 + x2), u.normalized()});
+    any = true;
+  }
+  if (!any) return true;
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (size_t i = 0; i < w.el.size() && !changed; ++i) {
+      if (!w.alive[i]) continue;
+      const int j = w.nxt[i], X = w.prv[i];
+      if (j == int(i) || X == j) continue;
+      if (w.join_repeat(int(i)) > 0) {
+        changed = true;
+        continue;
+      }
+      const auto a = w.in_line(int(i)), b = w.out_line(int(i));
+      if (a && b && *a == *b && horizon_line(c, *a)) {
+        w.kill(int(i));
+        w.link(X, j);
+        changed = true;
+      }
+    }
+  }
+  *c.rule += "|H ";
+  name_horizon_pieces(c, w, first_new);
+  return true;
 }
 
 // Loops of `r` made wholly by this crossing (none of their elements in the old lists: a corner
@@ -2337,37 +2520,65 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     for (size_t at = n.find("P0 "); at != std::string::npos; at = n.find("P0 ", at + 1)) ++k;
     return k;
   };
-  do {
-    Work w = Work::of(base, m);
-    names.clear();
-    absent.clear();
-    strips.clear();
-    bool ok = true;
-    for (const Generator& x : g) ok = ok && apply_generator(c, w, x);
-    if (!ok) continue;
-    any_rule = true;
-    merge_opposite_pieces(c, w);
-    name_horizon_pieces(c, w);
-    FaceBackprojection r;
-    r.emitter = from.emitter;
-    if (!w.extract(r)) continue;
-    if (const std::string why = check(r, q_to); !why.empty()) {
-      if (rule) *rule = prefix + names + "(check: " + why + ")";
-      continue;
-    }
-    if (std::any_of(absent.begin(), absent.end(), [&](PolygonId f) { return projection_overlaps(c, f, r); })) continue;
-    if (!parallel_strips_agree(c, r)) {
-      if (rule) *rule = prefix + names + "(strip seen)";
-      continue;
-    }
-    if (!new_loops_seen(c, base, r)) {
-      if (rule) *rule = prefix + names + "(new loop not seen)";
-      continue;
-    }
-    const int p0 = count_p0(names);
-    if (p0 < best_p0) best = std::move(r), best_names = names, best_p0 = p0;
-    if (p0 == 0) break;
-  } while (std::next_permutation(g.begin(), g.end()));
+  // `horizon`: the crossings of parallel lines as pairs on the horizon of a closed receiver
+  // (expand_horizon_strips), tried only where the splices fail without them.
+  auto try_orders = [&](const Ctx& cx, bool horizon) {
+    do {
+      Work w = Work::of(base, m);
+      names.clear();
+      absent.clear();
+      strips.clear();
+      std::vector<std::pair<BpElement, int>> horizon_names;
+      if (horizon) collapse_horizon_strips(cx, w, horizon_names);
+      bool ok = true;
+      for (const Generator& x : g) ok = ok && apply_generator(cx, w, x);
+      if (!ok) continue;
+      any_rule = true;
+      if (horizon && !expand_horizon_strips(cx, w, horizon_names)) continue;
+      merge_opposite_pieces(cx, w);
+      name_horizon_pieces(cx, w);
+      FaceBackprojection r;
+      r.emitter = from.emitter;
+      if (!w.extract(r)) continue;
+      if (const std::string why = check(r, q_to); !why.empty()) {
+        if (rule) *rule = prefix + names + "(check: " + why + ")";
+        continue;
+      }
+      if (std::any_of(absent.begin(), absent.end(), [&](PolygonId f) { return projection_overlaps(cx, f, r); }))
+        continue;
+      if (!parallel_strips_agree(cx, r)) {
+        if (rule) *rule = prefix + names + "(strip seen)";
+        continue;
+      }
+      if (!new_loops_seen(cx, base, r)) {
+        if (rule) *rule = prefix + names + "(new loop not seen)";
+        continue;
+      }
+      const int p0 = count_p0(names);
+      if (p0 < best_p0) best = std::move(r), best_names = names, best_p0 = p0;
+      if (p0 == 0) break;
+    } while (std::next_permutation(g.begin(), g.end()));
+  };
+  try_orders(c, false);
+  // Where two lines of a generator are parallel from the new point, every triple point along
+  // their strip is one event, which the strip rule does not derive.
+  auto names_a_parallel_pair = [&](const Generator& x) {
+    if (x.type == SurfaceType::EEE)
+      return parallel_at_new_point(c, Line{false, x.ids[0]}, Line{false, x.ids[1]}, m) ||
+             parallel_at_new_point(c, Line{false, x.ids[0]}, Line{false, x.ids[2]}, m) ||
+             parallel_at_new_point(c, Line{false, x.ids[1]}, Line{false, x.ids[2]}, m);
+    if (x.type == SurfaceType::EeEE)
+      return parallel_at_new_point(c, Line{true, x.ids[0]}, Line{false, x.ids[1]}, m) ||
+             parallel_at_new_point(c, Line{true, x.ids[0]}, Line{false, x.ids[2]}, m) ||
+             parallel_at_new_point(c, Line{false, x.ids[1]}, Line{false, x.ids[2]}, m);
+    // (A face seen edge-on is no triple point: its walk is not a splice of crossings.)
+    return x.type == SurfaceType::NonEmitterEV && x.ids[2] >= 0;
+  };
+  if (!best && receiver_normal && c.tracer && std::none_of(gens.begin(), gens.end(), names_a_parallel_pair)) {
+    Ctx ch = c;
+    ch.closed_receiver = closed_receiver_at(scene_, from.emitter, q_to, *receiver_normal, tol_);
+    if (ch.closed_receiver >= 0) try_orders(ch, true);
+  }
   if (best) {
     out = std::move(*best);
     if (rule) *rule = prefix + best_names;

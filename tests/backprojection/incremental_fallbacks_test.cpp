@@ -1,0 +1,46 @@
+// Incremental update rules (paper §4.1, Fig. 9) for crossings that used to fall back to the
+// explicit computation, each checked against the explicit backprojection (the oracle) on both
+// sides of every crossing of a shrunk builtin scene.
+#include <gtest/gtest.h>
+
+#include "face_bp_support.h"
+#include "scene/builtin_parts.h"
+
+namespace penumbra {
+namespace {
+
+// builtin:2desks-2chairs' second desk alone (drawers, handles, monitor, lamp; no books) on a
+// floor, under that scene's light (x 2.9 - 4.1, y 2.3 - 2.9, at 2.79): the drawer fronts' plane
+// y = 2.6 cuts the light, and the handles' edges along y are parallel to two light edges.
+Scene one_desk_under_the_light() {
+  SceneBuilder b("test:one-desk");
+  const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
+  b.add_polygon(floor, {{0, 0, 0}, {7, 0, 0}, {7, 5, 0}, {0, 5, 0}}, "floor");
+  builtin::Parts p{b};
+  p.xf = Eigen::Translation3d(4.4, 2.6, 0) * Eigen::Affine3d::Identity();
+  builtin::add_desk(p, 3, false);
+  builtin::add_ceiling_light(b, "light", 2.9, 4.1, 2.3, 2.9, 2.79, RGB::Constant(15.0));
+  return b.build();
+}
+
+// The drawer fronts are faces of closed solids whose plane cuts the light: past their horizon
+// everything is hidden, and the handles' edges along y are parallel on the light's plane to two
+// light edges and to each other. A splice that needs the crossing of two such lines (at
+// infinity) takes the pair of their crossings with the horizon instead ("|H": P1, P2', P4, P4'
+// at a handle's corner, a light corner or a handle edge sweeping over another's end). Every
+// crossing agrees with the explicit lists on both sides, the traversal loses no face, and the
+// fallbacks fall from 15 to 2.
+TEST(IncrementalFallbacks, DrawerFrontsOfOneDesk) {
+  const auto m = testing::mesh_it(one_desk_under_the_light());
+  const testing::CrossingTally t = testing::cross_every_edge(*m);
+  t.print("one desk");
+  EXPECT_EQ(t.wrong, 0);
+  for (const char* r : {"P1 |H ", "P2' |H ", "P4 |H ", "P4' |H "}) EXPECT_GT(t.ok_using(r), 0) << r;
+  long fallbacks = 0;
+  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
+  EXPECT_LE(fallbacks, 2);  // 15 without the horizon pairs
+  std::printf("[ report   ] one desk: %ld fallbacks\n", fallbacks);
+}
+
+}  // namespace
+}  // namespace penumbra
