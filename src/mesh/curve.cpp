@@ -468,6 +468,22 @@ double Curve::distance(const Vec2& p, double* u) const {
       }
     }
   }
+  // The projection r itself, when it lies on the arc: near a vertical tangent y(x) multiplies
+  // the rounding of r.x by the slope (an arc 1.1e-16 wide in x and 8e-9 high, its points only
+  // at the 3 doubles of its x-range, was 4e-9 from its own chord: two edges between the same two
+  // vertices within the snap distance of each other were not merged, found by fuzz_mesh).
+  if (r.x() >= xmin() && r.x() <= xmax() && std::isfinite(r.y())) {
+    const double dfdy = 2 * q_.c * r.y() + q_.b * r.x() + q_.e;
+    const double tol = 1e-12 * (std::abs(2 * q_.c * r.y()) + std::abs(q_.b * r.x()) + std::abs(q_.e));
+    const double dd = (p - r).norm(), gn = q_.grad(r).norm();
+    // r is on the conic (Newton converged) to far below dd or to the rounding of its coordinates.
+    const double off = gn > 0 ? std::abs(q_.eval(r)) / gn : std::numeric_limits<double>::infinity();
+    const bool on = off <= std::max(1e-9 * dd, 64 * std::numeric_limits<double>::epsilon() * r.cwiseAbs().maxCoeff());
+    if (on && (q_.c == 0 || branch_ * dfdy >= -tol) && dd < best) {
+      best = dd;
+      bu = dx != 0 ? (r.x() - s_.x()) / dx : 0.0;
+    }
+  }
   if (u) *u = bu;
   return best;
 }

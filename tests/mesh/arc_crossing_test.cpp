@@ -153,6 +153,35 @@ TEST(ArcCrossing, Office3InsertionSequence) {
       });
 }
 
+// fuzz_mesh: two nearly coincident circles (radius 0.46, centres 1e-9 apart) whose arcs end at
+// their right vertical tangents, 7.5e-9 apart. The second arc's end is a T-junction on the first,
+// which is split there: its piece up to the tangent vertex is 1.1e-16 wide and 8.1e-9 high, and
+// the second arc's piece between the same two vertices (its chord) lies on it. The arc's distance
+// took only points (x, y(x)) at the three doubles of its x-range, 4e-9 from the chord, so the two
+// were not merged and were linked on inconsistent sides ("edge ends lie in different faces").
+const Conic kCircleA{0.91666666666666674, 0, 0.91666666666666674, 0.16666666666666669, -1, 0.036346311733249474};
+const Conic kCircleB{0.91661243803393799, -2.6478153304547963e-08, 0.91666666446015377, 0.16665682135789053, -1,
+                     0.036360296335666779};
+
+TEST(ArcCrossing, DistanceToAnArcAtItsVerticalTangent) {
+  const Curve a =
+      Curve::arc(kCircleA, {0.42497326203208541, 0.54545455358245154}, {0.42497326203208552, 0.54545454545454541}, 1);
+  const Curve chord = Curve::segment(a.source(), a.target());
+  for (int i = 1; i < 8; ++i) {
+    EXPECT_LT(a.distance(chord.point_at(i / 8.0), nullptr), 1e-12) << i;
+    EXPECT_LT(chord.distance(a.point_at(i / 8.0), nullptr), 1e-12) << i;
+  }
+}
+
+TEST(ArcCrossing, NearlyCoincidentCirclesEndingAtTheirVerticalTangents) {
+  expect_valid_mesh(
+      {{0, 0}, {1, 0}, {0.29999999999999999, 0.90000000000000002}},
+      {
+          Curve::arc(kCircleA, {-0.5, 0.85974617782056628}, {0.42497326203208552, 0.54545454545454541}, 1),
+          Curve::arc(kCircleB, {-0.5, 0.85973687563939316}, {0.42497326203117602, 0.54545455290524303}, 1),
+      });
+}
+
 // builtin:desk-chair-src2: two arcs leaving one vertex P (their copies of it 4.4e-16 apart) on
 // either side of a segment P-Q, never crossing (60-digit sampling: one lies 3e-5..6.9e-4 below the
 // chord, the other up to 6e-4 above it, away from P and Q). At P the arcs' y differ by rounding
