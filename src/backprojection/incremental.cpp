@@ -2264,11 +2264,22 @@ bool repeats_a_coplanar_ev_plane(const Ctx& c, const Generator& x, const std::ve
   return false;
 }
 
+// The event's triple point lies behind a closed receiver's plane (collapse_horizon_strips): its
+// scene vertex v, or its emitter vertex, strictly behind it, so the ray from the point through it
+// stays behind the plane, where everything is hidden. No boundary of the lists is there, and
+// the lists stay ("Hb").
+bool behind_closed_receiver(const Ctx& c, const Vec3& x) {
+  if (c.closed_receiver < 0 || !(c.receiver_normal->dot(x - c.qt) < -c.tol)) return false;
+  *c.rule += "Hb ";
+  return true;
+}
+
 bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
   const Emitter& m = *w.em;
   switch (g.type) {
     case SurfaceType::EmitterVertexEdge: {  // Fig. 7
       const int s = g.ids[0];
+      if (behind_closed_receiver(c, m.vertices[size_t(s)])) return true;
       return flip(c, w, Line{true, m.prev(s)}, Line{true, s}, Line{false, g.ids[1]});
     }
     case SurfaceType::EmitterEdgeVertex: {  // Fig. 8
@@ -2277,6 +2288,7 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
       // those lines all coincide with the horizon from every point of the plane, so the region,
       // and its elements' positions, are the same on both sides: the lists stay.
       if (vertex_on_receiver_horizon(c, g.ids[1])) return horizon_vertex_event(c, w, g.ids[1], Line{true, g.ids[0]});
+      if (behind_closed_receiver(c, c.scene.vertices[size_t(g.ids[1])])) return true;
       const Line L3{true, g.ids[0]};
       Line L1, L2;
       return vertex_corner(c, w, g.ids[1], L3, L1, L2) && flip(c, w, L1, L2, L3);
@@ -2290,6 +2302,7 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
         *c.rule += "Hv ";
         return horizon_vertex_event(c, w, g.ids[0], L3);
       }
+      if (behind_closed_receiver(c, c.scene.vertices[size_t(g.ids[0])])) return true;
       Line L1, L2;
       return vertex_corner(c, w, g.ids[0], L3, L1, L2) && flip(c, w, L1, L2, L3);
     }

@@ -9,19 +9,26 @@
 namespace penumbra {
 namespace {
 
-// builtin:2desks-2chairs' second desk alone (drawers, handles, monitor, lamp; no books) on a
-// floor, under that scene's light (x 2.9 - 4.1, y 2.3 - 2.9, at 2.79): the drawer fronts' plane
-// y = 2.6 cuts the light, and the handles' edges along y are parallel to two light edges.
-Scene one_desk_under_the_light() {
-  SceneBuilder b("test:one-desk");
+// A desk of the builtin scenes (drawers, handles, monitor, lamp; no books), its front-left
+// corner at (x, 2.6), alone on a floor under the light [x0, x1] x [y0, y1] at 2.79.
+Scene desk_alone(const std::string& name, double x, double x0, double x1, double y0, double y1) {
+  SceneBuilder b("test:" + name);
   const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
   b.add_polygon(floor, {{0, 0, 0}, {7, 0, 0}, {7, 5, 0}, {0, 5, 0}}, "floor");
   builtin::Parts p{b};
-  p.xf = Eigen::Translation3d(4.4, 2.6, 0) * Eigen::Affine3d::Identity();
+  p.xf = Eigen::Translation3d(x, 2.6, 0) * Eigen::Affine3d::Identity();
   builtin::add_desk(p, 3, false);
-  builtin::add_ceiling_light(b, "light", 2.9, 4.1, 2.3, 2.9, 2.79, RGB::Constant(15.0));
+  builtin::add_ceiling_light(b, "light", x0, x1, y0, y1, 2.79, RGB::Constant(15.0));
   return b.build();
 }
+
+// builtin:2desks-2chairs' second desk under that scene's light: the drawer fronts' plane y = 2.6
+// cuts the light, and the handles' edges along y are parallel to two light edges.
+Scene one_desk_under_the_light() { return desk_alone("one-desk", 4.4, 2.9, 4.1, 2.3, 2.9); }
+
+// builtin:desk's desk under that scene's light, which reaches over the drawers: the back faces of
+// the drawer fronts (y = 2.62, flush against the pedestals' fronts) lie in a plane that cuts it.
+Scene desk_over_its_drawers() { return desk_alone("desk-drawers", 1.8, 1.9, 2.9, 2.3, 2.8); }
 
 // The drawer fronts are faces of closed solids whose plane cuts the light: past their horizon
 // everything is hidden, and the handles' edges along y are parallel on the light's plane to two
@@ -40,6 +47,23 @@ TEST(IncrementalFallbacks, DrawerFrontsOfOneDesk) {
   EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
   EXPECT_LE(fallbacks, 2);  // 15 without the horizon pairs
   std::printf("[ report   ] one desk: %ld fallbacks\n", fallbacks);
+}
+
+// The back face of a drawer front is a face of a closed solid whose plane cuts the light, so its
+// points see nothing behind that plane; a Fig. 8 event at a vertex of the drawer's front face
+// (strictly behind the plane) has its triple point there and changes nothing ("Hb": the lists,
+// empty, stay). Every crossing agrees with the explicit lists on both sides, the traversal loses
+// no face, and the fallbacks fall from 10 to 4.
+TEST(IncrementalFallbacks, EventsBehindADrawerBack) {
+  const auto m = testing::mesh_it(desk_over_its_drawers());
+  const testing::CrossingTally t = testing::cross_every_edge(*m);
+  t.print("desk over its drawers");
+  EXPECT_EQ(t.wrong, 0);
+  EXPECT_GT(t.ok_using("Hb "), 0);
+  long fallbacks = 0;
+  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
+  EXPECT_LE(fallbacks, 4);  // 10 without "Hb"
+  std::printf("[ report   ] desk over its drawers: %ld fallbacks\n", fallbacks);
 }
 
 }  // namespace
