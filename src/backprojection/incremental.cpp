@@ -2005,6 +2005,46 @@ bool horizon_vertex_event(const Ctx& c, Work& w, int v, const Line& L3) {
 // whose generators name both parallel lines again); shadow rays along each strip's middle
 // check the result (parallel_strips_agree).
 
+// q lies strictly inside the footprint of an object open at its bottom (cornell's blocks: five
+// faces), of which e is a bottom edge: the cycle of the object's boundary edges (each in one
+// polygon) from e lying in the plane of e and q. Nothing closes that footprint in the receiver's
+// plane, but the object around it covers the emitter as a closed one would (the probes check it).
+bool in_open_footprint(const Scene& scene, const SceneAdjacency& adj, EdgeId e, const Vec3& q, double tol) {
+  const Edge& E = scene.edges[size_t(e)];
+  if (E.polygons.size() != 1) return false;
+  const Vec3 &a = scene.vertices[E.v0], &b = scene.vertices[E.v1];
+  Vec3 n = (b - a).cross(q - a);
+  if (!(n.norm() > 0)) return false;
+  n.normalize();
+  std::vector<VertexId> loop = {E.v0, E.v1};
+  EdgeId prev = e;
+  for (size_t steps = 0; steps < scene.edges.size(); ++steps) {
+    const VertexId at = loop.back();
+    EdgeId next = -1;
+    for (EdgeId f : adj.vertex_edges[size_t(at)]) {
+      const Edge& F = scene.edges[size_t(f)];
+      if (f == prev || F.object != E.object || F.polygons.size() != 1) continue;
+      const VertexId o = F.v0 == at ? F.v1 : F.v0;
+      if (!(std::abs(n.dot(scene.vertices[o] - q)) <= tol)) continue;
+      if (next >= 0) return false;  // not one simple cycle
+      next = f;
+    }
+    if (next < 0) return false;
+    const Edge& F = scene.edges[size_t(next)];
+    const VertexId o = F.v0 == at ? F.v1 : F.v0;
+    if (o == loop.front()) {
+      const DropAxisFrame fr(n);
+      std::vector<Vec2> poly;
+      for (VertexId v : loop) poly.push_back(fr.to2(scene.vertices[v]));
+      return point_in_polygon(poly, fr.to2(q)) == PolygonSide::Inside;
+    }
+    if (std::find(loop.begin(), loop.end(), o) != loop.end()) return false;
+    loop.push_back(o);
+    prev = next;
+  }
+  return false;
+}
+
 // The receiver polygon holding q in its plane, with normal n, when it is a face of a closed
 // object (every edge of the object in two of its polygons) and its plane cuts the emitter: -1
 // otherwise.
@@ -2414,13 +2454,15 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
       // covers the whole emitter, so nothing is seen (the probes check it: an open object lets
       // light in). Out of it, or along a touching edge, the lists are not derived from the
       // other side.
-      if (x.ids[0] >= 0)
-        for (PolygonId p : scene_.edges[x.ids[0]].polygons)
-          if (in_resting_polygon(p, q_to)) {
-            out = empty_lists(from.emitter);
-            if (rule) *rule = "D0 ";
-            return Result::Ok;
-          }
+      if (x.ids[0] >= 0) {
+        bool inside = in_open_footprint(scene_, adj_, x.ids[0], q_to, tol_);
+        for (PolygonId p : scene_.edges[x.ids[0]].polygons) inside = inside || in_resting_polygon(p, q_to);
+        if (inside) {
+          out = empty_lists(from.emitter);
+          if (rule) *rule = "D0 ";
+          return Result::Ok;
+        }
+      }
       continue;
     }
     // The generators of one face seen edge-on (one per extreme vertex) are one crossing.

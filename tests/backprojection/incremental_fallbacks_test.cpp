@@ -30,6 +30,21 @@ Scene one_desk_under_the_light() { return desk_alone("one-desk", 4.4, 2.9, 4.1, 
 // the drawer fronts (y = 2.62, flush against the pedestals' fronts) lie in a plane that cuts it.
 Scene desk_over_its_drawers() { return desk_alone("desk-drawers", 1.8, 1.9, 2.9, 2.3, 2.8); }
 
+// Every crossing of `m` against the explicit lists on both sides: none wrong, each rule of
+// `rules` among the splices of the crossings that give them; the traversal loses no face and
+// falls back at most `most_fallbacks` times.
+void expect_rules_agree(testing::MeshedScene& m, const char* name, std::initializer_list<const char*> rules,
+                        long most_fallbacks) {
+  const testing::CrossingTally t = testing::cross_every_edge(m);
+  t.print(name);
+  EXPECT_EQ(t.wrong, 0) << name;
+  for (const char* r : rules) EXPECT_GT(t.ok_using(r), 0) << name << ": " << r;
+  long fallbacks = 0;
+  EXPECT_EQ(testing::faces_lost_by_incremental(m, &fallbacks), 0) << name;
+  EXPECT_LE(fallbacks, most_fallbacks) << name;
+  std::printf("[ report   ] %s: %ld fallbacks\n", name, fallbacks);
+}
+
 // The drawer fronts are faces of closed solids whose plane cuts the light: past their horizon
 // everything is hidden, and the handles' edges along y are parallel on the light's plane to two
 // light edges and to each other. A splice that needs the crossing of two such lines (at
@@ -39,14 +54,7 @@ Scene desk_over_its_drawers() { return desk_alone("desk-drawers", 1.8, 1.9, 2.9,
 // fallbacks fall from 15 to 2.
 TEST(IncrementalFallbacks, DrawerFrontsOfOneDesk) {
   const auto m = testing::mesh_it(one_desk_under_the_light());
-  const testing::CrossingTally t = testing::cross_every_edge(*m);
-  t.print("one desk");
-  EXPECT_EQ(t.wrong, 0);
-  for (const char* r : {"P1 |H ", "P2' |H ", "P4 |H ", "P4' |H "}) EXPECT_GT(t.ok_using(r), 0) << r;
-  long fallbacks = 0;
-  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
-  EXPECT_LE(fallbacks, 2);  // 15 without the horizon pairs
-  std::printf("[ report   ] one desk: %ld fallbacks\n", fallbacks);
+  expect_rules_agree(*m, "one desk", {"P1 |H ", "P2' |H ", "P4 |H ", "P4' |H "}, 2);  // 15 without the horizon pairs
 }
 
 // The back face of a drawer front is a face of a closed solid whose plane cuts the light, so its
@@ -56,14 +64,19 @@ TEST(IncrementalFallbacks, DrawerFrontsOfOneDesk) {
 // no face, and the fallbacks fall from 10 to 4.
 TEST(IncrementalFallbacks, EventsBehindADrawerBack) {
   const auto m = testing::mesh_it(desk_over_its_drawers());
-  const testing::CrossingTally t = testing::cross_every_edge(*m);
-  t.print("desk over its drawers");
-  EXPECT_EQ(t.wrong, 0);
-  EXPECT_GT(t.ok_using("Hb "), 0);
-  long fallbacks = 0;
-  EXPECT_EQ(testing::faces_lost_by_incremental(*m, &fallbacks), 0);
-  EXPECT_LE(fallbacks, 4);  // 10 without "Hb"
-  std::printf("[ report   ] desk over its drawers: %ld fallbacks\n", fallbacks);
+  expect_rules_agree(*m, "desk over its drawers", {"Hb "}, 4);  // 10 without "Hb"
+}
+
+// builtin:cornell's blocks are as published, five faces open at the bottom: no polygon closes
+// their footprints on the floor, so a D0 line into one was not derived. The footprint is the
+// cycle of the block's bottom edges (boundary edges in the floor's plane); inside it the lists
+// are empty ("D0"). Every crossing agrees with the explicit lists on both sides, and the
+// fallbacks fall from 6 to 3.
+TEST(IncrementalFallbacks, FootprintsOfOpenBlocks) {
+  MeshingOptions o;
+  o.threads = 1;
+  const auto m = testing::mesh_it(make_builtin_scene("cornell"), o);
+  expect_rules_agree(*m, "cornell", {"D0 "}, 3);  // 6 without the open footprints
 }
 
 }  // namespace
