@@ -209,7 +209,7 @@ std::string validate(const BackprojectionInstance& inst, const Scene& scene, con
   return "";
 }
 
-RGB irradiance(const BackprojectionInstance& inst, const Emitter& e, const Vec3& P, const Vec3& n) {
+RGB irradiance(const BackprojectionInstance& inst, const Emitter& e, const Vec3& P, const Vec3& n, double* rounding) {
   if (!(e.normal.dot(P) - e.offset > 0)) return RGB::Zero();
   double f = 0;
   for (const BpPolygon& p : inst.polygons) {
@@ -219,7 +219,7 @@ RGB irradiance(const BackprojectionInstance& inst, const Emitter& e, const Vec3&
       pw.holes.emplace_back();
       for (const BpVertex& v : h.vertices) pw.holes.back().push_back(v.position);
     }
-    f += polygon_irradiance_factor(pw, P, n);
+    f += polygon_irradiance_factor(pw, P, n, rounding);
   }
   return e.radiance * f;
 }

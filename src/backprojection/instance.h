@@ -62,8 +62,10 @@ BackprojectionInstance full_instance(EmitterId id, const Emitter& emitter);
 std::string validate(const BackprojectionInstance& instance, const Scene& scene, const Vec3& P, double tol = 1e-7);
 
 // Eq. 1 over the instance's polygons (each loop horizon-clipped) times the radiance; 0 when P is
-// behind or on the emitter plane.
-RGB irradiance(const BackprojectionInstance& instance, const Emitter& emitter, const Vec3& P, const Vec3& n);
+// behind or on the emitter plane. `rounding`, when given, gets F's rounding scale added
+// (geometry/irradiance.h; F, not times the radiance).
+RGB irradiance(const BackprojectionInstance& instance, const Emitter& emitter, const Vec3& P, const Vec3& n,
+               double* rounding = nullptr);
 
 // {"emitter": 0, "signature": "...", "polygons": [{"outer": [{"position": [x,y,z],
 //   "element": {"type": 2, "a": 1, "b": 17, "text": "E1|e17"}}, ...], "holes": [[...], ...]}]}

@@ -187,6 +187,14 @@ nlohmann::json VerifyReport::to_json() const {
   return j;
 }
 
+double irradiance_error(const RGB& got, const RGB& want, double floor) {
+  const double denom = std::max({std::abs(want.mean()), floor, 1e-300});
+  const double rel = (got - want).abs().maxCoeff() / denom;
+  // NaN compares false with everything: count it as the worst error, or max() and the tolerance
+  // test would silently pass it (a NaN floor too, which max() above would drop).
+  return std::isnan(rel) || std::isnan(floor) ? std::numeric_limits<double>::infinity() : rel;
+}
+
 VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackprojections& bps,
                                     const RayTracer& tracer, const VerifyOptions& opt) {
   const Scene& scene = dm.scene();
@@ -208,25 +216,23 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
     const double eps = 1e-9 * size;
     PointCheck c;
     c.want = oracle.compute(rec.emitter, P);
-    const RGB e_want = irradiance(c.want, em, P, rec.normal);
+    double rounding = 0;  // F's rounding scale (geometry/irradiance.h)
+    const RGB e_want = irradiance(c.want, em, P, rec.normal, &rounding);
     c.got.emitter = rec.emitter;
     RGB e_got = RGB::Zero();
+    double got_rounding = 0;  // the same scale over the lists' instance at P
     if (bp) {
       c.got = eval.instance(*bp, P);
       e_got = eval.irradiance(*bp, P, rec.normal, scratch);
+      (void)irradiance(c.got, em, P, rec.normal, &got_rounding);
     }
-    // The floor's scale is the emitter's irradiance at P on a surface parallel to it, not on
-    // the receiver: where the receiver's plane cuts the emitter (a receiver nearly edge-on to
-    // it) the receiver's own unoccluded irradiance tends to 0 with the sliver of emitter left
-    // above its horizon, while Eq. 1's rounding does not. Its edge terms (each ~ gamma_i of
-    // the sliver) cancel to F, so double precision resolves F only to about 1e-16 of
-    // sum gamma_i: both evaluations there are rounding (docs/ARCHITECTURE.md, Verifier).
-    const double floor = 1e-3 * irradiance_from_emitter(em, P, -em.normal).mean();
-    const double denom = std::max({std::abs(e_want.mean()), floor, 1e-300});
-    c.rel = (e_got - e_want).abs().maxCoeff() / denom;
-    // A NaN (either evaluation, or the scale) compares false with everything: count it as the
-    // worst error, or max() and the tolerance test would silently pass it.
-    if (std::isnan(c.rel)) c.rel = std::numeric_limits<double>::infinity();
+    // Where the receiver's plane cuts the emitter, the edge terms of Eq. 1 cancel to F (a sliver
+    // of the emitter above the horizon): both evaluations there are rounding, judged on its
+    // absolute scale; elsewhere it is far below the tolerance (docs/ARCHITECTURE.md, Verifier).
+    // The larger of the two instances' scales: lists whose region is degenerate at P (the same
+    // region as an empty explicit instance) still evaluate to a rounding residue.
+    c.rel =
+        irradiance_error(e_got, e_want, kEq1RoundingFloor * em.radiance.maxCoeff() * std::max(rounding, got_rounding));
     c.got_signature = c.got.signature(), c.want_signature = c.want.signature();
     c.wrong = !bp || (c.got_signature != c.want_signature && !same_visible_region(c.got, c.want, eps));
     return c;

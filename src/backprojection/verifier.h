@@ -5,11 +5,11 @@
 // backprojection (explicit.h, the oracle) is compared with the face's lists evaluated there:
 //   (a) combinatorics: the canonical signature of the evaluated instance (holes grouped under
 //       their outer loops at that point) equals the explicit instance's signature;
-//   (b) irradiance: |E_face - E_explicit| / max(E_explicit, floor) with floor = 1e-3 of the
-//       emitter's unoccluded irradiance at the point on a surface parallel to the emitter
-//       (luminance: the channel mean), so points deep in the penumbra's dark end, and points
-//       whose receiver plane leaves only a sliver of the emitter above its horizon, are judged
-//       on an absolute scale, not on cancellation.
+//   (b) irradiance: |E_face - E_explicit| within the tolerance of E_explicit (luminance: the
+//       channel mean), or within the rounding double precision leaves in Eq. 1 there
+//       (irradiance_error): where the edge terms cancel (a receiver whose plane leaves a sliver
+//       of the emitter above its horizon) both evaluations are rounding, and such points are
+//       judged on that absolute scale; everywhere else the check is relative.
 // A face is complete when every sample agrees in (a); a complete face whose error in (b)
 // exceeds the tolerance is listed apart (`inaccurate`: the lists are right, their evaluation
 // is not). Where the explicit instance is the same at
@@ -104,6 +104,22 @@ struct VerifyReport {
 // objects): zero-length edges and straight vertices dropped, loops split where they touch
 // themselves, then every loop of one equal to a loop of the other point by point within eps.
 bool same_visible_region(const BackprojectionInstance& a, const BackprojectionInstance& b, double eps);
+
+// The floor of the relative irradiance error, in units of the rounding scale of Eq. 1
+// (geometry/irradiance.h; the larger of the explicit instance's and the lists' instance's at P)
+// times the radiance: below it, errors are judged on it (absolute). At the default tolerance
+// 1e-6 a difference of 16 times the scale passes there, which covers both double evaluations
+// (the explicit instance's and the face lists', whose vertices are computed differently):
+// measured, their difference stays below 1 of the scale on every builtin scene up to
+// 2desks-2chairs, the peer models and random solids, but for 5.5 at one 2desks-2chairs point
+// (F = 0.07, where the check is relative anyway: the explicit instance's vertices, lifted from
+// the exact arrangement, are that far off the 50-digit ones; docs/BENCHMARKS.md, "The
+// verifier's floor from Eq. 1's rounding").
+constexpr double kEq1RoundingFloor = 16 / 1e-6;
+
+// The irradiance error at one point as the verifier judges it: |got - want| (worst channel)
+// relative to max(|want| (channel mean), floor). NaN anywhere gives +inf, so it cannot pass.
+double irradiance_error(const RGB& got, const RGB& want, double floor);
 
 VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackprojections& bps,
                                     const RayTracer& tracer, const VerifyOptions& options);

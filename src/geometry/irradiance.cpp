@@ -33,10 +33,14 @@ bool on_polygon_plane(const std::vector<Vec3>& poly, const Vec3& P) {
 
 }  // namespace
 
-double polygon_irradiance_factor_unclipped(const std::vector<Vec3>& poly, const Vec3& P, const Vec3& n) {
+// Half the unit roundoff of double, 2^-53: the rounding scale's unit (irradiance.h).
+constexpr double kHalfUlp = 0x1p-53;
+
+double polygon_irradiance_factor_unclipped(const std::vector<Vec3>& poly, const Vec3& P, const Vec3& n,
+                                           double* rounding) {
   const size_t m = poly.size();
   if (m < 3) return 0.0;
-  double sum = 0.0;
+  double sum = 0.0, magnitude = 0.0;
   for (size_t k = 0; k < m; ++k) {
     const Vec3 a = poly[k] - P;
     const Vec3 b = poly[(k + 1) % m] - P;
@@ -47,23 +51,26 @@ double polygon_irradiance_factor_unclipped(const std::vector<Vec3>& poly, const 
     if (!(cn > 0)) continue;  // P collinear with the edge: no plane, no contribution
     const double gamma = std::atan2(cn, a.dot(b));
     sum += gamma * (c.dot(n) / cn);
+    magnitude += 1.0 + gamma;
   }
+  if (rounding) *rounding += 0.5 * kHalfUlp * magnitude;
   return 0.5 * sum;
 }
 
-double polygon_irradiance_factor(const std::vector<Vec3>& poly, const Vec3& P, const Vec3& n) {
+double polygon_irradiance_factor(const std::vector<Vec3>& poly, const Vec3& P, const Vec3& n, double* rounding) {
   if (poly.size() < 3) return 0.0;
+  if (rounding) *rounding += 0.5 * kHalfUlp * double(poly.size());
   if (on_polygon_plane(poly, P)) return 0.0;
   const std::vector<Vec3> clipped = clip_polygon_to_halfspace(poly, n, n.dot(P));
   if (clipped.size() < 3) return 0.0;
-  return polygon_irradiance_factor_unclipped(clipped, P, n);
+  return polygon_irradiance_factor_unclipped(clipped, P, n, rounding);
 }
 
-double polygon_irradiance_factor(const PolygonWithHoles& poly, const Vec3& P, const Vec3& n) {
-  double f = polygon_irradiance_factor(poly.outer, P, n);
+double polygon_irradiance_factor(const PolygonWithHoles& poly, const Vec3& P, const Vec3& n, double* rounding) {
+  double f = polygon_irradiance_factor(poly.outer, P, n, rounding);
   const Vec3 outer_dir = newell_vector(poly.outer);
   for (const std::vector<Vec3>& h : poly.holes) {
-    const double fh = polygon_irradiance_factor(h, P, n);
+    const double fh = polygon_irradiance_factor(h, P, n, rounding);
     f += newell_vector(h).dot(outer_dir) < 0 ? fh : -fh;
   }
   return f;

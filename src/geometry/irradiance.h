@@ -24,6 +24,18 @@
 // contributes 0; the contribution of every other edge is bounded, so no NaN arises. A point P on
 // the polygon's own plane (within 1e-12 of the polygon's size) gets F = 0: the polygon subtends
 // no solid angle from there (and an emitter emits nothing along its own plane).
+//
+// Rounding (`rounding`, optional: the verifier's absolute scale, docs/ARCHITECTURE.md,
+// Verifier): each function adds to *rounding an estimate of F's absolute rounding error in
+// double, (u/2) sum_i (1 + gamma_i) over the edges it sums plus (u/2) per vertex of the polygon
+// as given (u = 2^-53). An edge's term has an absolute error of a few u whatever its size: its
+// cross product b x a cancels when the edge is short or far (|x| ~ gamma |a||b| while its
+// rounding is ~u |a||b|), so gamma_i and the plane's direction are known to ~u, not to ~u
+// gamma_i; larger edges add ~u gamma_i. The vertex term covers the input's own rounding and the
+// horizon clip (a loop that just touches the horizon clipped away here, kept as a rounding
+// sliver in another evaluation). It is the scale, not a proven bound: where the edge terms
+// cancel (a receiver whose plane cuts the polygon, F ~ 1e-16 of sum gamma_i) double Eq. 1 is
+// within ~0.3 of it of a 50-digit evaluation (random solids, tests/events).
 #pragma once
 #include <vector>
 
@@ -32,11 +44,13 @@
 namespace penumbra {
 
 // F for one polygon (convex or not, any orientation, any size >= 3), horizon-clipped.
-double polygon_irradiance_factor(const std::vector<Vec3>& poly, const Vec3& P, const Vec3& n);
+double polygon_irradiance_factor(const std::vector<Vec3>& poly, const Vec3& P, const Vec3& n,
+                                 double* rounding = nullptr);
 
 // The same without horizon clipping: the raw signed sum (1/2) sum gamma_i cos(delta_i).
 // Only correct when the polygon lies entirely in (x - P).n >= 0; exposed for tests.
-double polygon_irradiance_factor_unclipped(const std::vector<Vec3>& poly, const Vec3& P, const Vec3& n);
+double polygon_irradiance_factor_unclipped(const std::vector<Vec3>& poly, const Vec3& P, const Vec3& n,
+                                           double* rounding = nullptr);
 
 // A planar polygon with holes: outer boundary plus hole boundaries (all in one plane).
 struct PolygonWithHoles {
@@ -48,7 +62,8 @@ struct PolygonWithHoles {
 // region, so this is F of the clipped region). Holes may be given in either orientation: a hole
 // oriented like the outer loop is subtracted, one oriented opposite (the usual
 // clockwise-hole convention) is added, which subtracts its area as well.
-double polygon_irradiance_factor(const PolygonWithHoles& poly, const Vec3& P, const Vec3& n);
+double polygon_irradiance_factor(const PolygonWithHoles& poly, const Vec3& P, const Vec3& n,
+                                 double* rounding = nullptr);
 
 // F of a one-sided emitting polygon (plane normal . x = offset, emitting towards `normal`):
 // F(vertices), and 0 when P is behind or on that plane (it emits on its front side only).

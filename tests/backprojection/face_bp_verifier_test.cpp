@@ -2,11 +2,13 @@
 // fails a planted error (one face's lists corrupted) — the verifier must be able to fail.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 
 #include "backprojection/classify.h"
 #include "backprojection/verifier.h"
 #include "face_bp_support.h"
+#include "geometry/irradiance.h"
 
 namespace penumbra {
 namespace {
@@ -74,6 +76,78 @@ TEST(Verifier, FailsOnNanIrradiance) {
   EXPECT_FALSE(r.pass());
   EXPECT_FALSE(r.worst_relative_error <= r.tolerance);
   EXPECT_FALSE(r.inaccurate.empty()) << "complete faces whose Eq. 1 is NaN";
+}
+
+// The irradiance check is relative wherever Eq. 1 does not cancel. A plate under the light whose
+// plane leaves a strip 1e-3 wide of it above its horizon gets ~3.4e-7 of the light's irradiance
+// on a surface parallel to it (E_par): there a planted error of 1e-3 of the lists' irradiance
+// must fail, though it is only ~3e-10 of E_par — within the earlier floor (1e-3 of E_par, so an
+// absolute 1e-9 E_par at the tolerance 1e-6), which let it pass. The unplanted evaluations at the
+// same points agree within the rounding allowance, and the whole scene verifies.
+TEST(Verifier, RelativeErrorFailsAtALowIrradianceReceiver) {
+  SceneBuilder b = testing::floor_and_square_light("test:strip-above-the-horizon");
+  // The plane through P with normal n meets the light's plane (z = 2) along x = w: only the
+  // light's strip 0 <= x <= w is above the plate's horizon.
+  const double w = 1e-3, theta = std::atan2(1.0, w - 0.5);
+  const Vec3 P0(0.5, 0.5, 1.0), n(-std::sin(theta), 0, std::cos(theta));
+  const Vec3 e1(0, 1, 0), e2 = n.cross(e1);  // e1 x e2 = n: the loop below is CCW about n
+  const double h = 0.05;
+  const ObjectId o = b.add_object("plate", RGB::Constant(0.5), false);
+  b.add_polygon(o, {P0 - h * e1 - h * e2, P0 + h * e1 - h * e2, P0 + h * e1 + h * e2, P0 - h * e1 + h * e2}, "plate");
+  const auto m = mesh_it(b.build());
+  MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, nullptr);
+  const VerifyReport all = verify(*m, bps, 4);
+  EXPECT_TRUE(all.pass()) << all.to_json().dump();
+
+  const Scene& scene = m->scene;
+  const Emitter& em = scene.emitters[0];
+  const ExplicitBackprojector oracle(scene, *m->tracer);
+  const BackprojectionEvaluator eval(scene);
+  BpScratch scratch;
+  int points = 0;
+  for (const ReceiverRecord& rec : m->dm.receivers()) {
+    if (scene.objects[scene.polygons[rec.polygon].object].name != "plate") continue;
+    ASSERT_NEAR(rec.normal.dot(n), 1.0, 1e-12);
+    for (int fi = 1; fi < rec.mesh->num_faces(); ++fi) {
+      const FaceBackprojection* bp = bps.of(*rec.mesh, FaceHandle(fi));
+      ASSERT_NE(bp, nullptr);
+      const Vec3 P = rec.mesh->frame().to_3d(rec.mesh->interior_point(FaceHandle(fi)));
+      const BackprojectionInstance want = oracle.compute(0, P);
+      double want_scale = 0, got_scale = 0;
+      const RGB e_want = irradiance(want, em, P, rec.normal, &want_scale);
+      (void)irradiance(eval.instance(*bp, P), em, P, rec.normal, &got_scale);
+      const RGB e_got = eval.irradiance(*bp, P, rec.normal, scratch);
+      const double floor = kEq1RoundingFloor * em.radiance.maxCoeff() * std::max(want_scale, got_scale);
+      const double e_par = irradiance_from_emitter(em, P, -em.normal).mean();
+      const double fraction = e_want.mean() / e_par;
+      EXPECT_GT(fraction, 1e-7);
+      EXPECT_LT(fraction, 1e-6);
+      ++points;
+      EXPECT_LE(irradiance_error(e_got, e_want, floor), 1e-6);
+      const RGB planted = e_got * (1 + 1e-3);
+      EXPECT_GT(irradiance_error(planted, e_want, floor), 1e-6) << "fraction of E_par " << fraction;
+      // The earlier floor: relative to max(E, 1e-3 E_par).
+      const double earlier = (planted - e_want).abs().maxCoeff() / std::max(e_want.mean(), 1e-3 * e_par);
+      EXPECT_LE(earlier, 1e-6);
+      std::printf("plate face %d: E / E_par %.3g, lists' error %.3g, planted %.3g (earlier floor %.3g)\n", fi, fraction,
+                  irradiance_error(e_got, e_want, floor), irradiance_error(planted, e_want, floor), earlier);
+    }
+  }
+  EXPECT_GT(points, 0);
+}
+
+// The floor: above it the error is relative to the explicit value, below it relative to the
+// floor (an absolute scale); NaN never passes.
+TEST(Verifier, IrradianceErrorIsRelativeAboveTheFloor) {
+  const RGB want = RGB::Constant(2.0);
+  EXPECT_NEAR(irradiance_error(RGB::Constant(2.0 + 2e-6), want, 1e-9), 1e-6, 1e-15);
+  EXPECT_NEAR(irradiance_error(RGB(2.0, 2.0 + 3e-6, 2.0), want, 1e-9), 1.5e-6, 1e-15);  // worst channel
+  // Tiny E (a sliver above the horizon): the floor decides.
+  const RGB tiny = RGB::Constant(1e-16);
+  EXPECT_NEAR(irradiance_error(RGB::Constant(1e-16 + 0.5e-15), tiny, 1e-9), 5e-7, 1e-18);
+  EXPECT_NEAR(irradiance_error(RGB::Constant(1e-16 + 2e-15), tiny, 1e-9), 2e-6, 1e-18);
+  EXPECT_FALSE(irradiance_error(RGB::Constant(std::numeric_limits<double>::quiet_NaN()), want, 1e-9) <= 1.0);
+  EXPECT_FALSE(irradiance_error(RGB::Constant(3.0), want, std::numeric_limits<double>::quiet_NaN()) <= 1.0);
 }
 
 // A mesh without its non-emitter events (two plates at different heights, D0 and emitter EV only)

@@ -12,7 +12,10 @@
 
 #include "accel/ray_tracer.h"
 #include "backprojection/classify.h"
+#include "backprojection/explicit.h"
+#include "backprojection/verifier.h"
 #include "events/discontinuity_mesh.h"
+#include "geometry/irradiance.h"
 #include "geometry/polygon.h"
 #include "io/scene_loader.h"
 #include "render/estimator.h"
@@ -67,7 +70,7 @@ Comparison compare_at_random_points(const Scene& scene, int n, uint64_t seed) {
   if (tris.empty()) return c;
   Pcg32 rng(seed, 17);
   EstimatorCounters counters;
-  // The unoccluded irradiance scale: the floor of the relative error, as the verifier's.
+  const ExplicitBackprojector oracle(scene, tracer);
   for (int i = 0; i < n; ++i) {
     double pick = rng.uniform() * total;
     size_t j = 0;
@@ -76,17 +79,28 @@ Comparison compare_at_random_points(const Scene& scene, int n, uint64_t seed) {
     double r1 = rng.uniform(), r2 = rng.uniform();
     if (r1 + r2 > 1) r1 = 1 - r1, r2 = 1 - r2;
     const ShadingPoint x{t.a + r1 * (t.b - t.a) + r2 * (t.c - t.a), t.n, t.polygon};
-    const double em = mesh->estimate(x, rng, counters).value.mean();
-    const double ee = exp->estimate(x, rng, counters).value.mean();
-    double unoccluded = 0;
-    for (const Emitter& e : scene.emitters) unoccluded += irradiance_from_emitter(e, x.p, x.n).mean();
-    const double err = std::abs(em - ee) / std::max({ee, 1e-3 * unoccluded, 1e-300});
+    const RGB em = mesh->estimate(x, rng, counters).value;
+    const RGB ee = exp->estimate(x, rng, counters).value;
+    // The floor of the relative error, as the verifier's: Eq. 1's rounding scale at x, of the
+    // explicit instance or (standing in for the face's lists, whose region lies in the light) of
+    // the whole light, whichever is larger, summed over the lights.
+    double floor = 0;
+    for (EmitterId k = 0; k < EmitterId(scene.emitters.size()); ++k) {
+      const Emitter& e = scene.emitters[k];
+      double want_scale = 0, light_scale = 0;
+      (void)irradiance(oracle.compute(k, x.p), e, x.p, x.n, &want_scale);
+      PolygonWithHoles light{e.outer(), {}};
+      for (int l = 1; l < e.loops(); ++l) light.holes.push_back(e.loop(l));
+      (void)polygon_irradiance_factor(light, x.p, x.n, &light_scale);
+      floor += kEq1RoundingFloor * e.radiance.maxCoeff() * std::max(want_scale, light_scale);
+    }
+    const double err = irradiance_error(em, ee, floor);
     ++c.points;
     c.worst = std::max(c.worst, err);
     if (err > 1e-6 && c.bad++ == 0) {
       std::ostringstream s;
-      s << "polygon " << t.polygon << " at (" << x.p.x() << ", " << x.p.y() << ", " << x.p.z() << "): mesh " << em
-        << ", explicit " << ee;
+      s << "polygon " << t.polygon << " at (" << x.p.x() << ", " << x.p.y() << ", " << x.p.z() << "): mesh "
+        << em.mean() << ", explicit " << ee.mean();
       c.first_bad = s.str();
     }
   }

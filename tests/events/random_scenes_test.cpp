@@ -15,6 +15,9 @@
 #include <sstream>
 
 #include "../backprojection/face_bp_support.h"
+#include "geometry/irradiance.h"
+#include "geometry/predicates.h"
+#include "io/scene_loader.h"
 #include "util/random.h"
 
 namespace penumbra {
@@ -151,6 +154,12 @@ TEST(RandomSolidsRegressions, SixSolidsSeed12) {
 TEST(RandomSolidsRegressions, SixSolidsSeed27) {
   expect_every_face_complete(random_solids_scene(27, 6), "six solids, seed 27");
 }
+// Seed 194: the same at a point deep in the penumbra of a receiver whose plane cuts the tilted
+// light (E 2e-13 where the receiver's unoccluded E is 2e-7): the explicit instance's double Eq. 1
+// is 9.5e-4 off the 50-digit one there (worst error 1.5e-6 on the receiver's own floor).
+TEST(RandomSolidsRegressions, SixSolidsSeed194) {
+  expect_every_face_complete(random_solids_scene(194, 6), "six solids, seed 194");
+}
 
 // Eq. 1 in 50 significant digits (Boost.Multiprecision) over an instance's bp-elements: their
 // positions from the scene's doubles and P (the evaluator's planes, face_backprojection.h), the
@@ -230,52 +239,63 @@ double factor(const Scene& sc, const BackprojectionInstance& inst, const Vec3& P
 }
 }  // namespace hp
 
-// Seed 12 of six solids: on the receivers whose plane cuts an emitter, the explicit instance's
-// Eq. 1 in double (the verifier's oracle) and the face's lists' (the evaluator) are both off
-// the 50-digit value by up to ~1 % at the worst points (0.77 % and 0.37 % when written: the edge
-// terms, ~1e-5 each, cancel to F ~ 4e-16; printed, not asserted, so a better-conditioned Eq. 1
-// does not fail here). Measured against the verifier's floor (1e-3 of the emitter's irradiance
-// on a surface parallel to it), both are within 1e-12: the floor is what double precision can
-// resolve, not a loosened check.
+// Seeds 12, 27 and 194 of six solids: on the receivers whose plane cuts an emitter, the explicit
+// instance's Eq. 1 in double (the verifier's oracle) and the face's lists' (the evaluator) are
+// both off the 50-digit value by up to ~1 % at the worst points (seed 12: 0.77 % and 0.37 % when
+// written; the edge terms cancel to F ~ 4e-16; printed, not asserted, so a better-conditioned
+// Eq. 1 does not fail here). In units of the rounding scale (geometry/irradiance.h; the larger of
+// the two instances') both are within half of what the verifier's floor allows at the tolerance
+// 1e-6, so their difference passes: the floor covers double precision's rounding there. And it is
+// no looser than that needs: at the same points a difference of 1e-3 of the explicit value fails
+// wherever 1e-3 E exceeds 1e-6 of the floor (all but the slivers themselves).
 TEST(RandomSolidsRegressions, GrazingReceiverIrradianceIsRounding) {
-  auto m = mesh_all(random_solids_scene(12, 6));
-  const Scene& scene = m->scene;
-  const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
-  const ExplicitBackprojector oracle(scene, *m->tracer);
-  const BackprojectionEvaluator eval(scene);
-  BpScratch scratch;
-  double worst_explicit = 0, worst_lists = 0, worst_on_floor = 0;
-  int points = 0;
-  for (const ReceiverRecord& rec : m->dm.receivers()) {
-    const Emitter& em = scene.emitters[rec.emitter];
-    const Polygon& poly = scene.polygons[rec.polygon];
-    int above = 0;
-    for (const Vec3& v : em.vertices) above += rec.normal.dot(v) > rec.normal.dot(scene.vertex(poly, 0));
-    if (above == 0 || above == int(em.vertices.size())) continue;  // its plane does not cut the emitter
-    const ReceiverMesh& rm = *rec.mesh;
-    for (int fi = 1; fi < rm.num_faces(); ++fi) {
-      const FaceBackprojection* bp = bps.of(rm, FaceHandle(fi));
-      ASSERT_NE(bp, nullptr);
-      const Vec3 P = rm.frame().to_3d(rm.interior_point(FaceHandle(fi)));
-      const BackprojectionInstance want = oracle.compute(rec.emitter, P);
-      const double L = em.radiance.mean(), exact = L * hp::factor(scene, want, P, rec.normal);
-      if (!(exact > 0)) continue;
-      ++points;
-      const double e_explicit = irradiance(want, em, P, rec.normal).mean();
-      const double e_lists = eval.irradiance(*bp, P, rec.normal, scratch).mean();
-      worst_explicit = std::max(worst_explicit, std::abs(e_explicit - exact) / exact);
-      worst_lists = std::max(worst_lists, std::abs(e_lists - exact) / exact);
-      const double floor = 1e-3 * irradiance_from_emitter(em, P, -em.normal).mean();
-      worst_on_floor = std::max(
-          worst_on_floor, std::max(std::abs(e_explicit - exact), std::abs(e_lists - exact)) / std::max(exact, floor));
+  for (const uint64_t seed : {12, 27, 194}) {
+    auto m = mesh_all(random_solids_scene(seed, 6));
+    const Scene& scene = m->scene;
+    const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
+    const ExplicitBackprojector oracle(scene, *m->tracer);
+    const BackprojectionEvaluator eval(scene);
+    BpScratch scratch;
+    double worst_explicit = 0, worst_lists = 0, worst_scaled = 0;
+    int points = 0, planted_checked = 0;
+    for (const ReceiverRecord& rec : m->dm.receivers()) {
+      const Emitter& em = scene.emitters[rec.emitter];
+      const Polygon& poly = scene.polygons[rec.polygon];
+      int above = 0;
+      for (const Vec3& v : em.vertices) above += rec.normal.dot(v) > rec.normal.dot(scene.vertex(poly, 0));
+      if (above == 0 || above == int(em.vertices.size())) continue;  // its plane does not cut the emitter
+      const ReceiverMesh& rm = *rec.mesh;
+      for (int fi = 1; fi < rm.num_faces(); ++fi) {
+        const FaceBackprojection* bp = bps.of(rm, FaceHandle(fi));
+        ASSERT_NE(bp, nullptr);
+        const Vec3 P = rm.frame().to_3d(rm.interior_point(FaceHandle(fi)));
+        const BackprojectionInstance want = oracle.compute(rec.emitter, P);
+        const double L = em.radiance.mean(), exact = L * hp::factor(scene, want, P, rec.normal);
+        if (!(exact > 0)) continue;
+        ++points;
+        double want_scale = 0, got_scale = 0;
+        const double e_explicit = irradiance(want, em, P, rec.normal, &want_scale).mean();
+        (void)irradiance(eval.instance(*bp, P), em, P, rec.normal, &got_scale);
+        const double e_lists = eval.irradiance(*bp, P, rec.normal, scratch).mean();
+        const double scale = L * std::max(want_scale, got_scale);
+        worst_explicit = std::max(worst_explicit, std::abs(e_explicit - exact) / exact);
+        worst_lists = std::max(worst_lists, std::abs(e_lists - exact) / exact);
+        worst_scaled =
+            std::max(worst_scaled, std::max(std::abs(e_explicit - exact), std::abs(e_lists - exact)) / scale);
+        const double floor = kEq1RoundingFloor * scale;
+        if (1e-3 * exact > 2e-6 * floor) {
+          ++planted_checked;
+          EXPECT_GT(irradiance_error(RGB::Constant(exact * (1 + 1e-3)), RGB::Constant(e_explicit), floor), 1e-6);
+        }
+      }
     }
+    std::printf(
+        "seed %d: %d points on grazing receivers: double Eq. 1 off the 50-digit one by %.3g (explicit), %.3g "
+        "(lists); worst %.3g of the rounding scale (allowed %g); %d points where 1e-3 must fail\n",
+        int(seed), points, worst_explicit, worst_lists, worst_scaled, 1e-6 * kEq1RoundingFloor, planted_checked);
+    EXPECT_GT(points, 10) << "seed " << seed;
+    EXPECT_LE(worst_scaled, 1e-6 * kEq1RoundingFloor / 2) << "seed " << seed;
   }
-  std::printf(
-      "%d points on grazing receivers: double Eq. 1 off the 50-digit one by %.3g (explicit), %.3g (lists); "
-      "on the verifier's floor %.3g\n",
-      points, worst_explicit, worst_lists, worst_on_floor);
-  EXPECT_GT(points, 10);
-  EXPECT_LE(worst_on_floor, 1e-12);
 }
 
 // A complete face whose irradiance error exceeds the tolerance is listed apart, not counted
@@ -333,6 +353,86 @@ TEST(RandomSolidsSweep, FromEnvironment) {
   std::string list;
   for (int seed : failing) list += " " + std::to_string(seed);
   EXPECT_TRUE(failing.empty()) << failing.size() << " seeds incomplete:" << list;
+}
+
+// Eq. 1's rounding against the verifier's floor, run on demand (how the floor was calibrated):
+//   PENUMBRA_EQ1_SURVEY=table,2desks-2chairs,seed12,../shared/scenes/peer-models/cube.obj \
+//     build/penumbra_tests --gtest_filter='RandomSolidsSweep.Eq1Rounding*'
+// (seedN: random solids, six solids, seed N; else a builtin name or a scene file). At the
+// verifier's points (4 per face, incremental lists, all events) it prints the worst of
+// |explicit - lists|, |explicit - 50 digits| and |lists - 50 digits| in units of the rounding
+// scale (geometry/irradiance.h; the verifier allows 16), each with its point, and the worst
+// verifier error. Skipped when the variable is unset.
+TEST(RandomSolidsSweep, Eq1RoundingSurvey) {
+  const char* spec = std::getenv("PENUMBRA_EQ1_SURVEY");
+  if (!spec) GTEST_SKIP() << "set PENUMBRA_EQ1_SURVEY=SCENE[,SCENE...] to run the survey";
+  std::stringstream list(spec);
+  for (std::string item; std::getline(list, item, ',');) {
+    Scene sc = item.rfind("seed", 0) == 0            ? random_solids_scene(uint64_t(std::atoi(item.c_str() + 4)), 6)
+               : item.find('.') != std::string::npos ? load_scene(item)
+                                                     : make_builtin_scene(item);
+    auto m = mesh_all(std::move(sc));
+    const Scene& scene = m->scene;
+    const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, nullptr);
+    const ExplicitBackprojector oracle(scene, *m->tracer);
+    const BackprojectionEvaluator eval(scene);
+    BpScratch scratch;
+    struct Worst {
+      double v = 0;
+      std::string at;
+    } w[4];
+    const char* what[4] = {"|explicit - lists| / scale", "|explicit - 50 digits| / scale",
+                           "|lists - 50 digits| / scale", "verifier error"};
+    long points = 0;
+    for (size_t ri = 0; ri < m->dm.receivers().size(); ++ri) {
+      const ReceiverRecord& rec = m->dm.receivers()[ri];
+      const Emitter& em = scene.emitters[rec.emitter];
+      const ReceiverMesh& rm = *rec.mesh;
+      for (int fi = 1; fi < rm.num_faces(); ++fi) {
+        const FaceBackprojection* bp = bps.of(rm, FaceHandle(fi));
+        if (!bp) continue;
+        // The verifier's points: the interior point, then its random ones (verifier.cpp).
+        std::vector<Vec2> qs{rm.interior_point(FaceHandle(fi))};
+        Box2 box;
+        const auto loops = rm.boundary_polylines(FaceHandle(fi), 16);
+        for (const auto& pl : loops)
+          for (const Vec2& q : pl) box.extend(q);
+        Pcg32 rng(1, uint64_t(ri) * 1000003u + uint64_t(fi));
+        for (int t = 0; t < 64 * 4 && qs.size() < 4; ++t) {
+          const Vec2 q(box.lo.x() + rng.uniform() * (box.hi.x() - box.lo.x()),
+                       box.lo.y() + rng.uniform() * (box.hi.y() - box.lo.y()));
+          const LocateResult l = rm.locate(q, FaceHandle(fi));
+          if (l.kind == LocateResult::Kind::Face && l.face == FaceHandle(fi) &&
+              point_in_loops(loops, q) == PolygonSide::Inside)
+            qs.push_back(q);
+        }
+        for (const Vec2& q : qs) {
+          const Vec3 P = rm.frame().to_3d(q);
+          if (!(em.normal.dot(P) - em.offset > 0)) continue;
+          ++points;
+          const BackprojectionInstance want = oracle.compute(rec.emitter, P);
+          double want_scale = 0, got_scale = 0;
+          const double L = em.radiance.mean();
+          const double Fx = irradiance(want, em, P, rec.normal, &want_scale).mean() / L;
+          (void)irradiance(eval.instance(*bp, P), em, P, rec.normal, &got_scale);
+          const double Fl = eval.factor(*bp, P, rec.normal, scratch), Fh = hp::factor(scene, want, P, rec.normal);
+          const double scale = std::max(want_scale, got_scale);
+          auto ratio = [&](double d) { return scale > 0 ? d / scale : d > 0 ? HUGE_VAL : 0.0; };
+          const double v[4] = {
+              ratio(std::abs(Fx - Fl)), ratio(std::abs(Fx - Fh)), ratio(std::abs(Fl - Fh)),
+              irradiance_error(em.radiance * Fl, em.radiance * Fx, kEq1RoundingFloor * em.radiance.maxCoeff() * scale)};
+          char at[300];
+          std::snprintf(at, sizeof at, "receiver %d face %d at (%.9g, %.9g, %.9g): F %.6g, 50 digits %.6g, scale %.3g",
+                        rec.polygon, fi, P.x(), P.y(), P.z(), Fx, Fh, scale);
+          for (int k = 0; k < 4; ++k)
+            if (!(v[k] <= w[k].v)) w[k] = {v[k], at};
+        }
+      }
+    }
+    std::printf("%s: %ld points\n", item.c_str(), points);
+    for (int k = 0; k < 4; ++k) std::printf("  %-31s %.3g  %s\n", what[k], w[k].v, w[k].at.c_str());
+    EXPECT_LE(w[3].v, 1e-6) << item;
+  }
 }
 
 }  // namespace
