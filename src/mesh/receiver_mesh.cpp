@@ -25,17 +25,37 @@ bool within_each_other(const Curve& a, const Curve& b, double r) {
   return true;
 }
 // Whether curve `on` (an edge ending at v) stays within r of `other` from the touching point X to
-// v, judged at 8 points of `on` between their x (or parameters, for segments). Where two conics
+// v, judged at 8 points of `on` between them: a segment's points between their parameters, an
+// arc's the projections onto its conic of the points of the chord X-v. Where two conics
 // nearly coincide (two circles 1e-5 apart) they stay within 1e-13 of each other over a stretch
 // ~1e-6 long around their tangency, and the touching point computed from different arcs of the
 // same two conics moves along it by more than the near-tangent radius (found by fuzz_mesh): a
 // touching point whose stretch to a vertex is one curve at the snap distance is that vertex.
+// (Points at x between the ends' x were no points of the arc where the stretch turns at a
+// vertical tangent: an arc snapped to a vertex 2.9e-13 left of its vertical tangent, the stretch
+// rising 6e-6 to it within 5e-12 in x, had every sample at the tangent's y, so insertion took
+// the touching point for the vertex and validate(), checking both ways, found the edges
+// crossing there: found by fuzz_mesh.)
 bool coincide_towards(const Curve& on, const Curve& other, const Vec2& X, const Vec2& v, double r) {
   double u0 = 0, u1 = 0;
-  on.distance(X, &u0);
-  on.distance(v, &u1);
-  for (int i = 1; i <= 8; ++i)
-    if (!(other.distance(on.point_at(u0 + (u1 - u0) * i / 8.0), nullptr) <= r)) return false;
+  if (on.is_segment()) {
+    on.distance(X, &u0);
+    on.distance(v, &u1);
+  }
+  const Conic& q = on.conic();
+  for (int i = 1; i <= 8; ++i) {
+    Vec2 p = on.is_segment() ? on.point_at(u0 + (u1 - u0) * i / 8.0) : X + (v - X) * (i / 8.0);
+    if (on.is_arc()) {
+      for (int it = 0; it < 8; ++it) {
+        const Vec2 g = q.grad(p);
+        const double gg = g.squaredNorm();
+        if (!(gg > 0)) return false;
+        p -= q.eval(p) / gg * g;
+      }
+      if (!(on.distance(p, nullptr) <= r)) return false;  // the projection is a point of the arc
+    }
+    if (!(other.distance(p, nullptr) <= r)) return false;
+  }
   return true;
 }
 // For curves a and b leaving v in the same x-direction: +1 if b lies counter-clockwise of a

@@ -182,6 +182,30 @@ TEST(ArcCrossing, NearlyCoincidentCirclesEndingAtTheirVerticalTangents) {
       });
 }
 
+// fuzz_mesh: two nearly coincident ellipses at their left vertical tangents (4e-9 apart in x,
+// 1.7e-4 in y). The second ellipse's arcs start at a T-junction on the first's lower arc, 2.9e-13
+// left of the second's vertical tangent, and its lower arc touches the first 6.3e-6 below it.
+// Insertion took the touching point for that vertex (the first arc's stretch to it lies on the
+// second); validate() also checks the second's stretch, whose samples between the two x were all
+// at its vertical tangent's y, and found the edges crossing ("edges cross").
+TEST(ArcCrossing, TouchingStretchTurningAtAVerticalTangent) {
+  const Conic first{1,
+                    9.0848086009088925e-05,
+                    0.069729797237707822,
+                    -0.54547932220527517,
+                    -0.038059211607661292,
+                    0.011971452591696347};
+  const Conic second{1, 0, 0.069729794865042105, -0.54545454545454541, -0.038034433562750242, 0.011964695269505016};
+  expect_valid_mesh(
+      {{0, 0}, {1, 0}, {1, 1}, {0, 1}},
+      {
+          Curve::arc(first, {0.012723453836624501, 0.27289664687030046}, {0.11162328882936506, -0.50000000000000011},
+                     -1),
+          Curve::arc(second, {0.012723457971798531, 0.27272727272727276}, {0.11158818832465012, 1.0454545454545454}, 1),
+          Curve::arc(second, {0.012723457971798531, 0.27272727272727276}, {0.11158818832465012, -0.5}, -1),
+      });
+}
+
 // builtin:desk-chair-src2: two arcs leaving one vertex P (their copies of it 4.4e-16 apart) on
 // either side of a segment P-Q, never crossing (60-digit sampling: one lies 3e-5..6.9e-4 below the
 // chord, the other up to 6e-4 above it, away from P and Q). At P the arcs' y differ by rounding
