@@ -903,6 +903,37 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
     if (!ok13 && !ok23) return false;
     if (!ok13 || !ok23) {
       const Line H{false, c.scene.polygons[size_t(c.closed_receiver)].edges[0]};
+      // P5' into a piece of L3 one end of which is a collapsed strip's crossing (at infinity,
+      // towards the horizon): the piece runs from L3's crossing with the horizon, and the other
+      // crossing lies on it; the crossing at infinity goes next to that end.
+      {
+        bool okh = true;
+        const double th = t.d3.dot(c.eval.position(c.k, *element_of(t.L3, H, *w.em), c.qt, &okh));
+        const double td = t.d3.dot(ok13 ? p13 : p23);
+        const BpElement& inf = ok13 ? t.e23 : t.e13;
+        const BpElement& fin = ok13 ? t.e13 : t.e23;
+        int X = -1, found = 0;
+        bool inf_first = false;
+        for (size_t x = 0; x < w.el.size() && okh; ++x) {
+          if (!w.alive[x]) continue;
+          const auto ol = w.out_line(int(x));
+          if (!ol || !(*ol == t.L3)) continue;
+          bool okx = true, okw = true;
+          const Vec3 px = c.eval.position(c.k, w.el[x], c.qt, &okx);
+          const Vec3 pw = c.eval.position(c.k, w.el[size_t(w.nxt[x])], c.qt, &okw);
+          if (okx == okw) continue;
+          const double tf = t.d3.dot(okx ? px : pw);
+          if (!(std::min(th, tf) < td && td < std::max(th, tf))) continue;
+          X = int(x), inf_first = !okx, ++found;
+        }
+        if (found == 1) {
+          const int W = w.nxt[X];
+          const int a = w.add(inf_first ? inf : fin), b = w.add(t.e12), cc = w.add(inf_first ? fin : inf);
+          w.link(X, a), w.link(a, b), w.link(b, cc), w.link(cc, W);
+          *c.rule += "P5' ";
+          return true;
+        }
+      }
       bool ok = true;
       const Vec3 far = c.eval.position(c.k, *element_of(ok13 ? t.L2 : t.L1, H, *w.em), c.qt, &ok);
       if (!ok) return false;

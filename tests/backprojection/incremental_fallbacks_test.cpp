@@ -49,12 +49,14 @@ void expect_rules_agree(testing::MeshedScene& m, const char* name, std::initiali
 // everything is hidden, and the handles' edges along y are parallel on the light's plane to two
 // light edges and to each other. A splice that needs the crossing of two such lines (at
 // infinity) takes the pair of their crossings with the horizon instead ("|H": P1, P2', P4, P4'
-// at a handle's corner, a light corner or a handle edge sweeping over another's end). Every
-// crossing agrees with the explicit lists on both sides, the traversal loses no face, and the
-// fallbacks fall from 15 to 2.
+// at a handle's corner, a light corner or a handle edge sweeping over another's end; P5', a
+// handle's corner entering a light edge's piece that runs to the horizon). Every crossing agrees
+// with the explicit lists on both sides, the traversal loses no face, and the fallbacks fall from
+// 15 to 1.
 TEST(IncrementalFallbacks, DrawerFrontsOfOneDesk) {
   const auto m = testing::mesh_it(one_desk_under_the_light());
-  expect_rules_agree(*m, "one desk", {"P1 |H ", "P2' |H ", "P4 |H ", "P4' |H "}, 2);  // 15 without the horizon pairs
+  // 15 fallbacks without the horizon pairs
+  expect_rules_agree(*m, "one desk", {"P1 |H ", "P2' |H ", "P4 |H ", "P4' |H ", "P5' |H "}, 1);
 }
 
 // The back face of a drawer front is a face of a closed solid whose plane cuts the light, so its
