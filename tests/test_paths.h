@@ -2,11 +2,14 @@
 // tests/test_paths.cpp alone, so the other test files do not depend on the checkout's path.
 #pragma once
 #include <string>
+#include <vector>
 
 namespace penumbra::testing {
 
 std::string penumbra_binary();  // the penumbra binary of this build
 std::string source_dir();       // the checkout
 std::string shared_dir();       // ../shared beside the checkout (may be absent)
+// The .obj files of ../shared/scenes/peer-models, sorted; empty when the directory is absent.
+std::vector<std::string> peer_model_files();
 
 }  // namespace penumbra::testing

@@ -2,13 +2,17 @@
 // fails a planted error (one face's lists corrupted) — the verifier must be able to fail.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 #include "backprojection/classify.h"
 #include "backprojection/verifier.h"
 #include "face_bp_support.h"
 #include "geometry/irradiance.h"
+#include "io/scene_loader.h"
+#include "test_paths.h"
 
 namespace penumbra {
 namespace {
@@ -226,6 +230,48 @@ TEST(Verifier, GridCountsThePointsOfAWrongFace) {
   EXPECT_EQ(r.grid_wrong[0].wrong_points, best);
   EXPECT_GT(r.grid_worst_relative_error, 1e-6);
   EXPECT_EQ(r.to_json()["grid"]["wrong_points"], best);
+}
+
+// `penumbra verify`'s check on the scenes the complete mesh is claimed for (paper §3, §4.1): the
+// builtin scenes up to 2desks-2chairs, the Cornell box and every model of
+// ../shared/scenes/peer-models (skipped where absent), all events, incremental lists, 4 points per
+// face: every face complete and the worst irradiance error within 1e-6 (on the rounding floor).
+void expect_verify_passes(Scene scene, const std::string& name) {
+  MeshingOptions o;  // the CLI's --events all
+  o.threads = 1;
+  o.nonemitter_ev = o.eeee = o.eee = true;
+  const auto m = mesh_it(std::move(scene), o);
+  MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, nullptr);
+  const VerifyReport r = verify(*m, bps, 4);
+  std::string bad;
+  for (size_t i = 0; i < r.incomplete.size() && i < 4; ++i)
+    bad += "\n  receiver " + std::to_string(r.incomplete[i].polygon) + " face " + std::to_string(r.incomplete[i].face) +
+           ": " + r.incomplete[i].likely_missing;
+  EXPECT_EQ(r.faces_complete, r.faces_checked) << name << bad;
+  EXPECT_LE(r.worst_relative_error, 1e-6) << name;
+  EXPECT_TRUE(r.pass()) << name;
+  std::printf("[ report   ] %s: %ld / %ld faces complete, worst relative error %.3g\n", name.c_str(), r.faces_complete,
+              r.faces_checked, r.worst_relative_error);
+}
+
+class VerifyBuiltin : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(VerifyBuiltin, EveryFaceCompleteAndExact) { expect_verify_passes(make_builtin_scene(GetParam()), GetParam()); }
+
+INSTANTIATE_TEST_SUITE_P(Scenes, VerifyBuiltin,
+                         ::testing::Values("simple", "table", "cornell", "desk", "desk-chair", "2desks",
+                                           "2desks-2chairs"),
+                         [](const auto& info) {
+                           std::string s = info.param;
+                           for (char& ch : s)
+                             if (ch == '-') ch = '_';
+                           return s;
+                         });
+
+TEST(Verifier, EveryPeerModelCompleteAndExact) {
+  const std::vector<std::string> files = testing::peer_model_files();
+  if (files.empty()) GTEST_SKIP() << testing::shared_dir() << "/scenes/peer-models absent";
+  for (const std::string& f : files) expect_verify_passes(load_scene(f), std::filesystem::path(f).filename().string());
 }
 
 // Regions compared by geometry: the lists of a face on a receiver's plane may name either of two

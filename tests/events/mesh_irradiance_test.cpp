@@ -131,14 +131,9 @@ INSTANTIATE_TEST_SUITE_P(Builtins, MeshIrradianceBuiltin,
                          });
 
 TEST(MeshIrradiance, PeerModelsEqualExplicitAtRandomReceiverPoints) {
-  const fs::path dir = fs::path(testing::shared_dir()) / "scenes" / "peer-models";
-  if (!fs::exists(dir)) GTEST_SKIP() << dir << " absent";
-  std::vector<fs::path> files;
-  for (const auto& f : fs::directory_iterator(dir))
-    if (f.path().extension() == ".obj") files.push_back(f.path());
-  std::sort(files.begin(), files.end());
-  ASSERT_FALSE(files.empty());
-  for (const fs::path& f : files) expect_equal(load_scene(f.string()), f.filename().string());
+  const std::vector<std::string> files = testing::peer_model_files();
+  if (files.empty()) GTEST_SKIP() << testing::shared_dir() << "/scenes/peer-models absent";
+  for (const std::string& f : files) expect_equal(load_scene(f), fs::path(f).filename().string());
 }
 
 }  // namespace
