@@ -2064,6 +2064,12 @@ bool in_open_footprint(const Scene& scene, const SceneAdjacency& adj, EdgeId e, 
     const Edge& F = scene.edges[size_t(next)];
     const VertexId o = F.v0 == at ? F.v1 : F.v0;
     if (o == loop.front()) {
+      // The cycle must be the object's whole boundary: a chimney (open at its top too) or a
+      // wall with a window lets light in through its other boundary.
+      size_t boundary = 0;
+      for (PolygonId p : scene.objects[E.object].polygons)
+        for (EdgeId f : scene.polygons[p].edges) boundary += scene.edges[size_t(f)].polygons.size() == 1;
+      if (boundary != loop.size()) return false;
       const DropAxisFrame fr(n);
       std::vector<Vec2> poly;
       for (VertexId v : loop) poly.push_back(fr.to2(scene.vertices[v]));

@@ -81,5 +81,41 @@ TEST(IncrementalFallbacks, FootprintsOfOpenBlocks) {
   expect_rules_agree(*m, "cornell", {"D0 "}, 3);  // 6 without the open footprints
 }
 
+// A chimney on the floor, open at its top as well as its bottom: its bottom edges form a cycle in
+// the floor's plane, but light comes down the shaft, so that cycle is no closed footprint; the
+// D0 rule must not give empty lists inside it.
+Scene chimney(double x0, double x1, double h) {
+  SceneBuilder b = testing::floor_and_square_light("test:chimney");
+  const ObjectId o = b.add_object("chimney", RGB::Constant(0.5), false);
+  b.add_polygon(o, {{x0, x0, 0}, {x1, x0, 0}, {x1, x0, h}, {x0, x0, h}}, "front");
+  b.add_polygon(o, {{x1, x0, 0}, {x1, x1, 0}, {x1, x1, h}, {x1, x0, h}}, "right");
+  b.add_polygon(o, {{x1, x1, 0}, {x0, x1, 0}, {x0, x1, h}, {x1, x1, h}}, "back");
+  b.add_polygon(o, {{x0, x1, 0}, {x0, x0, 0}, {x0, x0, h}, {x0, x1, h}}, "left");
+  return b.build();
+}
+
+// Every crossing against the explicit lists on both sides, no face lost, and the incremental
+// lists right on a 50 x 50 grid over every receiver.
+void expect_no_wrong_lists(testing::MeshedScene& m, const char* name) {
+  const testing::CrossingTally t = testing::cross_every_edge(m);
+  t.print(name);
+  EXPECT_EQ(t.wrong, 0) << name;
+  EXPECT_EQ(testing::faces_lost_by_incremental(m), 0) << name;
+  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Incremental, 1, nullptr);
+  VerifyOptions vo;
+  vo.threads = 1;
+  vo.grid = 50;
+  const VerifyReport r = verify_backprojections(m.dm, bps, *m.tracer, vo);
+  EXPECT_EQ(r.faces_complete, r.faces_checked) << name;
+  EXPECT_EQ(r.grid_wrong_points, 0) << name << testing::describe_grid_wrong(r);
+}
+
+TEST(IncrementalFallbacks, NoFootprintInsideAnOpenChimney) {
+  const auto narrow = testing::mesh_it(chimney(0.45, 0.55, 1.5));
+  expect_no_wrong_lists(*narrow, "narrow chimney");
+  const auto wide = testing::mesh_it(chimney(0.3, 0.7, 1.0));
+  expect_no_wrong_lists(*wide, "wide chimney");
+}
+
 }  // namespace
 }  // namespace penumbra
