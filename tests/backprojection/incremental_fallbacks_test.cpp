@@ -30,9 +30,22 @@ Scene one_desk_under_the_light() { return desk_alone("one-desk", 4.4, 2.9, 4.1, 
 // the drawer fronts (y = 2.62, flush against the pedestals' fronts) lie in a plane that cuts it.
 Scene desk_over_its_drawers() { return desk_alone("desk-drawers", 1.8, 1.9, 2.9, 2.3, 2.8); }
 
+// The incremental lists right on a 50 x 50 grid over every receiver: a crossing can give the
+// explicit region at its own point and still name a piece by an edge whose line crosses the face
+// (Eq. 1 is then wrong elsewhere in it), which cross_every_edge does not see.
+void expect_grid_right(testing::MeshedScene& m, const char* name) {
+  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Incremental, 1, nullptr);
+  VerifyOptions vo;
+  vo.threads = 1;
+  vo.grid = 50;
+  const VerifyReport r = verify_backprojections(m.dm, bps, *m.tracer, vo);
+  EXPECT_EQ(r.faces_complete, r.faces_checked) << name;
+  EXPECT_EQ(r.grid_wrong_points, 0) << name << testing::describe_grid_wrong(r);
+}
+
 // Every crossing of `m` against the explicit lists on both sides: none wrong, each rule of
 // `rules` among the splices of the crossings that give them; the traversal loses no face and
-// falls back at most `most_fallbacks` times.
+// falls back at most `most_fallbacks` times, and the lists are right on a grid.
 void expect_rules_agree(testing::MeshedScene& m, const char* name, std::initializer_list<const char*> rules,
                         long most_fallbacks) {
   const testing::CrossingTally t = testing::cross_every_edge(m);
@@ -43,6 +56,7 @@ void expect_rules_agree(testing::MeshedScene& m, const char* name, std::initiali
   EXPECT_EQ(testing::faces_lost_by_incremental(m, &fallbacks), 0) << name;
   EXPECT_LE(fallbacks, most_fallbacks) << name;
   std::printf("[ report   ] %s: %ld fallbacks\n", name, fallbacks);
+  expect_grid_right(m, name);
 }
 
 // The drawer fronts are faces of closed solids whose plane cuts the light: past their horizon
@@ -94,27 +108,11 @@ Scene chimney(double x0, double x1, double h) {
   return b.build();
 }
 
-// Every crossing against the explicit lists on both sides, no face lost, and the incremental
-// lists right on a 50 x 50 grid over every receiver.
-void expect_no_wrong_lists(testing::MeshedScene& m, const char* name) {
-  const testing::CrossingTally t = testing::cross_every_edge(m);
-  t.print(name);
-  EXPECT_EQ(t.wrong, 0) << name;
-  EXPECT_EQ(testing::faces_lost_by_incremental(m), 0) << name;
-  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Incremental, 1, nullptr);
-  VerifyOptions vo;
-  vo.threads = 1;
-  vo.grid = 50;
-  const VerifyReport r = verify_backprojections(m.dm, bps, *m.tracer, vo);
-  EXPECT_EQ(r.faces_complete, r.faces_checked) << name;
-  EXPECT_EQ(r.grid_wrong_points, 0) << name << testing::describe_grid_wrong(r);
-}
-
 TEST(IncrementalFallbacks, NoFootprintInsideAnOpenChimney) {
   const auto narrow = testing::mesh_it(chimney(0.45, 0.55, 1.5));
-  expect_no_wrong_lists(*narrow, "narrow chimney");
+  expect_rules_agree(*narrow, "narrow chimney", {}, 33);  // no rule derives the shaft yet
   const auto wide = testing::mesh_it(chimney(0.3, 0.7, 1.0));
-  expect_no_wrong_lists(*wide, "wide chimney");
+  expect_rules_agree(*wide, "wide chimney", {}, 19);
 }
 
 }  // namespace
