@@ -79,12 +79,6 @@
 
 namespace penumbra {
 
-namespace {
-// The meshing's T-contact tolerance, relative to the scene size (events/discontinuity_mesh.cpp
-// finds the vertices resting on other objects' edges with it).
-constexpr double kContactTolerance = 1e-7;
-}  // namespace
-
 BpMethod parse_bp_method(const std::string& s) {
   if (s == "incremental") return BpMethod::Incremental;
   if (s == "explicit") return BpMethod::Explicit;
@@ -238,7 +232,12 @@ struct Work {
 }  // namespace
 
 IncrementalUpdater::IncrementalUpdater(const Scene& scene, const SceneAdjacency& adj, const RayTracer* tracer)
-    : scene_(scene), adj_(adj), tracer_(tracer), eval_(scene), tol_(1e-9 * std::max(scene.bounds().extent(), 1e-300)) {
+    : scene_(scene),
+      adj_(adj),
+      tracer_(tracer),
+      eval_(scene),
+      tol_(1e-9 * std::max(scene.bounds().extent(), 1e-300)),
+      contact_tol_(kContactTolerance * std::max(scene.bounds().extent(), 1e-300)) {
   // Probe points strictly inside each emitter: per triangle, its centroid, and points from each
   // corner a thousandth and half of the way to it.
   probes_.resize(scene.emitters.size());
@@ -252,8 +251,7 @@ IncrementalUpdater::IncrementalUpdater(const Scene& scene, const SceneAdjacency&
     }
   }
   // The meshing's T-contacts, with its tolerance (events/discontinuity_mesh.cpp).
-  resting_ =
-      edges_under_vertices(scene, adj, VoxelGrid(scene), kContactTolerance * std::max(scene.bounds().extent(), 1e-300));
+  resting_ = edges_under_vertices(scene, adj, VoxelGrid(scene), contact_tol_);
 }
 
 bool IncrementalUpdater::in_resting_polygon(PolygonId p, const Vec3& q) const {
@@ -279,7 +277,7 @@ struct Ctx {
   Vec3 qf, qt;
   const Vec3* receiver_normal;  // the plane of qf and qt (may be null: unknown)
   double tol;                   // 1e-9 of the scene size
-  double contact_tol;           // the meshing's T-contact tolerance (kContactTolerance of the scene size)
+  double contact_tol;           // the meshing's contact tolerance (events/contacts.h) of the scene size
   std::string* rule;            // names of the splices applied, for the tests
   const RayTracer* tracer;      // shadow rays deciding whether a new corner triangle is seen (may be null)
   // Faces seen edge-on that the old lists do not show (F0): checked against the result.
@@ -2518,9 +2516,8 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   std::string names;
   std::vector<PolygonId> absent;
   std::vector<Strip> strips;
-  const Ctx c{
-      scene_, adj_,    eval_,   from.emitter, q_from,   q_to, receiver_normal, tol_, kContactTolerance / 1e-9 * tol_,
-      &names, tracer_, &absent, &strips,      &resting_};
+  const Ctx c{scene_, adj_,         eval_,  from.emitter, q_from,  q_to,    receiver_normal,
+              tol_,   contact_tol_, &names, tracer_,      &absent, &strips, &resting_};
   {
     const std::vector<Generator> all = g;
     std::erase_if(g, [&](const Generator& x) {

@@ -115,6 +115,7 @@ class IncrementalUpdater {
   const RayTracer* tracer_;
   BackprojectionEvaluator eval_;
   double tol_;                             // 1e-9 of the scene size
+  double contact_tol_;                     // the meshing's contact tolerance (events/contacts.h) of the scene size
   std::vector<std::vector<Vec3>> probes_;  // per emitter, points strictly inside it
   // Per scene vertex, the edges of other objects whose interior holds it (T-contacts,
   // events/contacts.h): seen from any point, v' lies on their projections.

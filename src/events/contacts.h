@@ -11,6 +11,11 @@
 
 namespace penumbra {
 
+// Distance, relative to the scene size, within which an edge counts as lying on a polygon's
+// plane (D0) and a vertex on another object's edge (a T-contact): the meshing's and the
+// incremental backprojection's one contact tolerance.
+constexpr double kContactTolerance = 1e-7;
+
 struct ContactSegment {
   PolygonId receiver = -1;
   EdgeId edge = -1;  // the touching edge (of another object)

@@ -105,7 +105,7 @@ Receivers make_receivers(const Scene& scene, double scale, const std::vector<Emi
 // The D0 lines, the same for every emitter (§3.2): where a blocker's edge touches a receiver,
 // and where two objects interpenetrate (beyond the paper; the scene validation warns).
 std::vector<ContactSegment> find_contacts(const Scene& scene, const VoxelGrid& grid, double scale) {
-  std::vector<ContactSegment> contacts = d0_contacts(scene, grid, 1e-7 * scale);
+  std::vector<ContactSegment> contacts = d0_contacts(scene, grid, kContactTolerance * scale);
   const auto crossing = interpenetration_contacts(scene, interpenetrating_objects(scene, 1e-6 * scale), 1e-9 * scale);
   contacts.insert(contacts.end(), crossing.begin(), crossing.end());
   return contacts;
@@ -407,7 +407,7 @@ MeshingSceneIndex::MeshingSceneIndex(const Scene& scene, bool with_d0)
     : grid(scene), adjacency(scene), d0(with_d0), scale(std::max(1e-300, scene.bounds().extent())) {
   const auto t0 = Clock::now();
   if (d0) contacts = find_contacts(scene, grid, scale);
-  resting = vertices_resting_on_edges(scene, adjacency, grid, 1e-7 * scale);
+  resting = vertices_resting_on_edges(scene, adjacency, grid, kContactTolerance * scale);
   time_s = since(t0);
 }
 
@@ -457,8 +457,9 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingScen
                        std::to_string(grid.resolution().z());
   const WedgeCaster caster(scene, adj, opt.use_grid ? &grid : nullptr);
   const EeeCaster eee_caster(scene, adj, opt.use_grid ? &grid : nullptr);
-  const std::vector<char> resting_here =
-      index.scale == scale ? std::vector<char>{} : vertices_resting_on_edges(scene, adj, grid, 1e-7 * scale);
+  const std::vector<char> resting_here = index.scale == scale
+                                             ? std::vector<char>{}
+                                             : vertices_resting_on_edges(scene, adj, grid, kContactTolerance * scale);
   const std::vector<char>& resting = index.scale == scale ? index.resting : resting_here;
   const MeshingInputs in{scene, opt, scale, grid, adj, contacts, resting, caster, eee_caster};
 

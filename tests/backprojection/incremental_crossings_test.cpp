@@ -469,3 +469,87 @@ TEST(IncrementalRules, DeskDrawerFrontHorizonNames) {
 
 }  // namespace
 }  // namespace penumbra
+
+namespace penumbra {
+namespace {
+
+// Whether two consecutive elements of `bp` share no line: the explicit computation names each
+// end of a chord along a receiver's horizon by the in-plane edge whose projection holds that end,
+// which may be two different edges (one line from the plane), a form the update rules do not
+// make (IncrementalUpdater::check: consecutive elements share exactly one line).
+bool names_chord_ends_apart(const FaceBackprojection& bp, const Emitter& em) {
+  auto lines = [&](const BpElement& e) -> std::array<std::pair<bool, int>, 2> {
+    switch (e.type) {
+      case BpElement::Type::EmitterVertex:
+        return {{{true, em.prev(e.a)}, {true, e.a}}};
+      case BpElement::Type::EmitterEdgeSceneEdge:
+        return {{{true, e.a}, {false, e.b}}};
+      default:
+        return {{{false, e.a}, {false, e.b}}};
+    }
+  };
+  for (int k = 0; k < bp.loops(); ++k)
+    for (int i = bp.loop_begin(k); i < bp.loop_end[k]; ++i) {
+      const int j = i + 1 < bp.loop_end[k] ? i + 1 : bp.loop_begin(k);
+      int shared = 0;
+      for (const auto& x : lines(bp.elements[size_t(i)]))
+        for (const auto& y : lines(bp.elements[size_t(j)])) shared += x == y;
+      if (shared != 1) return true;
+    }
+  return false;
+}
+
+// builtin:desk-chair, the non-emitter EV events at vertices on a receiver's own horizon ("Hv":
+// the chair seat's sides): the chord's end passing v' takes the name of an in-plane edge whose
+// projection holds it. The lists stayed with the old name, an edge whose projection no longer
+// holds the piece (3 crossings gave (e650, e560) where the explicit lists name (e650, e562)).
+// Every Hv crossing from the explicit lists gives the other side's explicit lists exactly, except
+// where those name the chord's two ends by two different edges (same region, not expressible in
+// the update's lists).
+TEST(IncrementalRules, HorizonVertexEventsNameTheChordsEnd) {
+  const auto m = mesh_builtin("desk-chair");
+  const SceneAdjacency adj(m->scene);
+  const IncrementalUpdater up(m->scene, adj, m->tracer.get());
+  const ExplicitBackprojector ex(m->scene, *m->tracer);
+  long hv = 0, exact = 0, apart = 0;
+  for (const ReceiverRecord& rec : m->dm.receivers()) {
+    const ReceiverMesh& mesh = *rec.mesh;
+    const Emitter& em = m->scene.emitters[rec.emitter];
+    std::vector<std::optional<FaceBackprojection>> lists(size_t(mesh.num_faces()));
+    auto at = [&](FaceHandle f) { return mesh.frame().to_3d(mesh.interior_point(f)); };
+    auto lists_at = [&](FaceHandle f) -> const FaceBackprojection& {
+      if (!lists[size_t(f.i)]) lists[size_t(f.i)] = lists_of(ex.compute(rec.emitter, at(f)));
+      return *lists[size_t(f.i)];
+    };
+    testing::for_each_interior_edge(mesh, [&](EdgeHandle e, HalfedgeHandle, FaceHandle fa, FaceHandle fb) {
+      const GeneratorList& gens = mesh.generators(e);
+      if (std::none_of(gens.begin(), gens.end(),
+                       [](const Generator& g) { return g.type == SurfaceType::NonEmitterEV; }))
+        return;
+      for (int dir = 0; dir < 2; ++dir) {
+        const FaceHandle f = dir ? fb : fa, g = dir ? fa : fb;
+        FaceBackprojection out;
+        std::string rule;
+        if (up.cross(lists_at(f), gens, at(f), at(g), out, &rule, &rec.normal) != IncrementalUpdater::Result::Ok ||
+            rule.find("Hv ") == std::string::npos)
+          continue;
+        ++hv;
+        const FaceBackprojection& want = lists_at(g);
+        if (out == want)
+          ++exact;
+        else if (names_chord_ends_apart(want, em))
+          ++apart;
+        else
+          ADD_FAILURE() << "receiver " << rec.polygon << " faces " << f.i << " -> " << g.i << " [" << rule
+                        << "]: " << out.text() << ", explicit " << want.text();
+      }
+    });
+  }
+  std::printf(
+      "[ report   ] desk-chair: %ld Hv crossings, %ld exact, %ld where the explicit lists name a chord's ends apart\n",
+      hv, exact, apart);
+  EXPECT_GT(exact, 20);
+}
+
+}  // namespace
+}  // namespace penumbra
