@@ -266,7 +266,8 @@ bool IncrementalUpdater::in_resting_polygon(PolygonId p, const Vec3& q) const {
 namespace {
 
 struct Strip {
-  Vec3 mid, u;
+  Vec3 mid, u;  // a point on its middle, the unit direction along it
+  Vec3 across;  // from one of its lines to the other
 };
 
 struct Ctx {
@@ -647,37 +648,36 @@ bool normalize_resting(const Ctx& c, Work& w) {
 }
 
 // The segment from `from` to `target` meets no polygon (but those `ignore` names) at a point
-// strictly inside it, each hit of the single-precision tracer confirmed in double precision (the
-// segment crosses the polygon's plane at a point strictly inside it): near a receiver or between
-// two edges a few ulps apart, single-precision traversal reports faces the segment passes by.
-// A polygon whose plane holds `from` (the receiver, or one coplanar with it) cannot be crossed,
-// but the tracer keeps reporting it while the segment, leaving the plane at a grazing angle, is
-// within the tracer's error of it (its t recomputed in double is 0): the walk goes on from where
-// the segment is clear of it. 1: clear, 0: blocked, -1: 16 hits left it undecided.
+// strictly inside it, decided in double precision for every polygon that may meet it (the
+// tracer's BVH over a thin pyramid from `from` around `target`: conservative): near a receiver
+// or between two edges a few ulps apart, single-precision traversal reports faces the segment
+// passes by, and walking on past a hit it rejects (from its t, or past the stretch where a
+// grazing segment stays within its error of the receiver) skipped every other polygon there too
+// (a face right behind a neighbour's edge). A polygon whose plane holds `from` (the receiver, or
+// one coplanar with it) or `target` is not crossed strictly.
 template <class Ignore>
-int segment_clear(const Scene& scene, const RayTracer& tracer, const Vec3& from, const Vec3& target, double tol,
-                  Ignore&& ignore) {
+bool segment_clear(const Scene& scene, const RayTracer& tracer, const Vec3& from, const Vec3& target, double tol,
+                   Ignore&& ignore) {
   const Vec3 d = target - from;
-  double t0 = 1e-7;
-  for (int steps = 0; steps < 16; ++steps) {
-    const Hit h = tracer.intersect(from, d, t0, 1.0 - 1e-9);
-    if (!h.hit) return 1;
-    t0 = std::max(t0, h.t) + 1e-6;
-    const Polygon& hp = scene.polygons[h.polygon];
+  if (!(d.norm() > 0)) return true;
+  const Vec3 u = d.unitOrthogonal(), v = d.normalized().cross(u);
+  const std::vector<Vec3> base = {target + tol * u, target + tol * (-0.5 * u + 0.8660254037844386 * v),
+                                  target + tol * (-0.5 * u - 0.8660254037844386 * v)};
+  std::vector<PolygonId> near;
+  tracer.polygons_in_pyramid(from, base, near);
+  std::vector<Vec2> loop;
+  for (PolygonId p : near) {
+    const Polygon& hp = scene.polygons[p];
     const double s0 = hp.normal.dot(from) - hp.offset, s1 = hp.normal.dot(target) - hp.offset;
-    if (std::abs(s0) <= tol) {
-      if (std::abs(s1) > tol) t0 = std::max(t0, 4 * tracer.point_error(from).norm() / std::abs(s1));
-      continue;
-    }
-    if (ignore(h.polygon)) continue;
     if (!((s0 > tol && s1 < -tol) || (s0 < -tol && s1 > tol))) continue;
+    if (ignore(p)) continue;
     const Vec3 x = from + (s0 / (s0 - s1)) * d;
     const DropAxisFrame fr(hp.normal);
-    std::vector<Vec2> loop;
-    for (VertexId v : hp.vertices) loop.push_back(fr.to2(scene.vertices[v]));
-    if (point_in_polygon(loop, fr.to2(x)) == PolygonSide::Inside) return 0;
+    loop.clear();
+    for (VertexId w : hp.vertices) loop.push_back(fr.to2(scene.vertices[w]));
+    if (point_in_polygon(loop, fr.to2(x)) == PolygonSide::Inside) return false;
   }
-  return -1;
+  return true;
 }
 
 // A segment from q to target meets no polygon other than those of the lines' scene edges (the
@@ -685,13 +685,21 @@ int segment_clear(const Scene& scene, const RayTracer& tracer, const Vec3& from,
 // tracing to tell which side).
 bool seen_past_lines(const Ctx& c, const Vec3& target, const std::vector<Line>& lines) {
   return segment_clear(c.scene, *c.tracer, c.qt, target, c.tol, [&](PolygonId hit) {
-           for (const Line& L : lines)
-             if (!L.emitter && L.id >= 0)
-               for (PolygonId p : c.scene.edges[L.id].polygons)
-                 if (p == hit) return true;
-           return false;
-         }) == 1;
+    for (const Line& L : lines)
+      if (!L.emitter && L.id >= 0)
+        for (PolygonId p : c.scene.edges[L.id].polygons)
+          if (p == hit) return true;
+    return false;
+  });
 }
+
+}  // namespace
+
+bool segment_clear(const Scene& scene, const RayTracer& tracer, const Vec3& from, const Vec3& target, double tol) {
+  return segment_clear(scene, tracer, from, target, tol, [](PolygonId) { return false; });
+}
+
+namespace {
 
 // `poly` clipped to the half-space m · (x − o) ≥ 0.
 void clip_to_halfspace(std::vector<Vec3>& poly, const Vec3& m, const Vec3& o) {
@@ -765,16 +773,22 @@ bool note_parallel_strip(const Ctx& c, const Work& w, const Triple& t, const Lin
   double size = 0;
   for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
   const Vec3 across = po - p12;
-  if (!(across.norm() > 1e-6 * size)) return false;  // thinner than the rays resolve
+  // Thinner than the rays resolve (single-precision tracing's error there: a ray agreeing with
+  // the lists by its rounding alone is not confirmed).
+  if (!(across.norm() > std::max(1e-6 * size, 4 * c.tracer->point_error(p12).norm()))) return false;
   const Vec3 u = line_direction(c, t.L3, c.qt);
   if (!(u.norm() > 0)) return false;
-  c.strips->push_back({p12 + 0.5 * across, u.normalized()});
+  c.strips->push_back({p12 + 0.5 * across, u.normalized(), across});
   return true;
 }
 
 // Shadow rays to points along the middle of each strip left as it was agree with the result `r`
 // at the new point (behind the receiver's horizon nothing is decided: the lists are not clipped
-// by it).
+// by it). A ray that disagrees is decided again in double precision (segment_clear). A strip
+// off the emitter's hull is not seen and agrees; one over it needs a sample that decides (inside
+// the emitter, above the horizon, off the claimed boundary), along its middle or, where that
+// runs off the emitter, along lines nearer its sides: a strip no ray reaches is not known to
+// agree.
 bool parallel_strips_agree(const Ctx& c, const FaceBackprojection& r) {
   if (c.strips->empty()) return true;
   const Emitter& em = c.scene.emitters[c.k];
@@ -790,21 +804,40 @@ bool parallel_strips_agree(const Ctx& c, const FaceBackprojection& r) {
   }
   for (size_t k = 0; k < em.vertices.size(); ++k) outline[size_t(em.loop_of(int(k)))].push_back(fr.to2(em.vertices[k]));
   const Vec3 origin = c.qt + 1e-7 * c.scene.bounds().extent() * *c.receiver_normal;
-  for (const Strip& st : *c.strips)
-    for (int k = -56; k <= 56; ++k) {
-      // Steps of the emitter's size / 16 out to twice its size, and halving steps from the
-      // triple point down to 2^-24 of it (the part of the strip that changes may be short:
-      // a drawer handle's end between a light edge and the horizon).
-      const int a = std::abs(k);
-      const double along = a <= 32 ? size * a / 16.0 : size * std::ldexp(1.0, -(a - 32));
-      const Vec3 x = st.mid + (k < 0 ? -along : along) * st.u;
-      if (point_in_loops(outline, fr.to2(x)) != PolygonSide::Inside) continue;
-      if (!(c.receiver_normal->dot(x - origin) > 0)) continue;
-      const PolygonSide claimed = loops.empty() ? PolygonSide::Outside : point_in_loops(loops, fr.to2(x));
-      if (claimed == PolygonSide::Boundary) continue;
-      const bool seen = !c.tracer->occluded(origin, x - origin, 0.0, 1.0 - 1e-9);
-      if (seen != (claimed == PolygonSide::Inside)) return false;
+  for (const Strip& st : *c.strips) {
+    const Vec3 side = st.across - st.across.dot(st.u) * st.u;  // across, perpendicular to the strip
+    const double width = side.norm();
+    if (!(width > 0)) return false;
+    const Vec3 n = side / width;
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Vec3& v : em.vertices) lo = std::min(lo, n.dot(v - st.mid)), hi = std::max(hi, n.dot(v - st.mid));
+    // Off the emitter (up to rounding: one of its lines may be an emitter edge's).
+    if (hi <= -0.5 * width + 1e-9 * size || lo >= 0.5 * width - 1e-9 * size) continue;
+    int decided = 0;
+    for (const double f : {0.0, -0.25, 0.25, -0.4375, 0.4375}) {
+      const Vec3 mid = st.mid + f * width * n;
+      for (int k = -56; k <= 56; ++k) {
+        // Steps of the emitter's size / 16 out to twice its size, and halving steps from the
+        // triple point down to 2^-24 of it (the part of the strip that changes may be short:
+        // a drawer handle's end between a light edge and the horizon).
+        const int a = std::abs(k);
+        const double along = a <= 32 ? size * a / 16.0 : size * std::ldexp(1.0, -(a - 32));
+        const Vec3 x = mid + (k < 0 ? -along : along) * st.u;
+        if (point_in_loops(outline, fr.to2(x)) != PolygonSide::Inside) continue;
+        if (!(c.receiver_normal->dot(x - origin) > 0)) continue;
+        const PolygonSide claimed = loops.empty() ? PolygonSide::Outside : point_in_loops(loops, fr.to2(x));
+        if (claimed == PolygonSide::Boundary) continue;
+        const bool seen = !c.tracer->occluded(origin, x - origin, 0.0, 1.0 - 1e-9);
+        if (seen != (claimed == PolygonSide::Inside) &&
+            segment_clear(c.scene, *c.tracer, origin, x, c.tol, [](PolygonId) { return false; }) !=
+                (claimed == PolygonSide::Inside))
+          return false;
+        ++decided;
+      }
+      if (decided > 0) break;
     }
+    if (decided == 0) return false;
+  }
   return true;
 }
 
@@ -2186,7 +2219,7 @@ bool expand_horizon_strips(const Ctx& c, Work& w, const std::vector<std::pair<Bp
     w.kill(int(i));
     w.link(X, a), w.link(a, b), w.link(b, Y);
     const Vec3 u = line_direction(c, *P, c.qt);
-    if (u.norm() > 0) c.strips->push_back({0.5 * (x1 + x2), u.normalized()});
+    if (u.norm() > 0) c.strips->push_back({0.5 * (x1 + x2), u.normalized(), x2 - x1});
     any = true;
   }
   if (!any) return true;
@@ -2681,9 +2714,18 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
 // the edge's midpoint must see the emitter there, a point just outside must not (hidden, or off
 // the emitter). Where a crossing's lists lost or invented a piece (an event that the edge's
 // generators do not name), some edge is off its true place and one of its two rays disagrees.
-bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3& q, const Vec3& origin,
-                                       BpScratch& s) const {
+bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3& q, const Vec3& origin, BpScratch& s,
+                                       const FaceBackprojection* old) const {
   if (!tracer_) return true;
+  // An edge x -> y of `bp` that the old lists do not have (made by the crossing).
+  auto is_new_edge = [&](const BpElement& x, const BpElement& y) {
+    for (int k = 0; k < old->loops(); ++k)
+      for (int i = old->loop_begin(k); i < old->loop_end[k]; ++i) {
+        const int j = i + 1 < old->loop_end[k] ? i + 1 : old->loop_begin(k);
+        if (old->elements[size_t(i)] == x && old->elements[size_t(j)] == y) return false;
+      }
+    return true;
+  };
   const Emitter& em = scene_.emitters[bp.emitter];
   double size = 0;
   for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
@@ -2698,13 +2740,14 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
     return point_in_loops(outline, fr.to2(p)) == PolygonSide::Inside &&
            !tracer_->occluded(origin, p - origin, 0.0, 1.0 - 1e-9);
   };
-  // A ray that disagrees with the lists is traced again with each hit confirmed in double
-  // precision (segment_clear): next to a short edge or between two nearly coincident edges'
-  // projections, single-precision tracing cannot tell which side of an edge it passes.
+  // A ray that disagrees with the lists is decided again in double precision against every
+  // polygon near it (segment_clear): next to a short edge or between two nearly coincident edges'
+  // projections, single-precision tracing cannot tell which side of an edge it passes. From q
+  // itself, whose lists these are (the receiver's plane holds it: not crossed), not from the
+  // lifted origin, which sees the region shifted by more than a short edge's probes are off it.
   auto seen_exactly = [&](const Vec3& p) {
     if (point_in_loops(outline, fr.to2(p)) != PolygonSide::Inside) return false;
-    const int r = segment_clear(scene_, *tracer_, origin, p, tol_, [](PolygonId) { return false; });
-    return r < 0 ? seen(p) : r == 1;  // undecided: the single-precision answer stands
+    return segment_clear(scene_, *tracer_, q, p, tol_, [](PolygonId) { return false; });
   };
   eval_.positions(bp, q, s);
   std::vector<std::vector<Vec2>> loops;
@@ -2737,17 +2780,26 @@ bool IncrementalUpdater::boundary_seen(const FaceBackprojection& bp, const Vec3&
       // scale with the 3-D ones by a bounded factor; a quarter leaves room for it).
       const double off = std::min({1e-3 * size, 0.25 * len, 0.25 * boundary_distance(fr.to2(mid), k, i - b)});
       // Nearer the edge than single-precision tracing resolves (the tracer's point error there:
-      // a short edge next to the emitter's, a thin sliver), the rays decide nothing.
-      if (!(off > std::max(1e-6 * size, tracer_->point_error(mid).norm()))) continue;
+      // a short edge next to the emitter's, a thin sliver, a corner triangle 2e-5 of the light
+      // wide), the rays are decided in double precision alone; nearer than that resolves, an
+      // edge of the old lists is taken as it was, and an edge this crossing made is not known.
+      const bool exact_only = !(off > std::max(1e-6 * size, tracer_->point_error(mid).norm()));
+      if (exact_only && !(off > 1e-8 * size)) {
+        if (old && is_new_edge(bp.elements[size_t(i)], bp.elements[size_t(i + 1 < e ? i + 1 : b)])) return false;
+        continue;
+      }
+      auto lit = [&](const Vec3& p) { return exact_only ? seen_exactly(p) : seen(p); };
       const Vec3 inside = mid + off * left, outside = mid - off * left;
       // An edge along the receiver's own horizon (its plane cutting the light): the one of its two
       // points that lies behind the horizon decides nothing (as for the probes below); the other
       // still must agree with the lists. On the plane: relative to the distance from q.
       if (std::abs(un.dot(a - q)) <= 1e-9 * (a - q).norm() && std::abs(un.dot(c - q)) <= 1e-9 * (c - q).norm()) {
-        if ((above(inside) && !seen(inside)) || (above(outside) && seen(outside))) return false;
+        if ((above(inside) && !lit(inside)) || (above(outside) && lit(outside))) return false;
         continue;
       }
-      if ((!seen(inside) && !seen_exactly(inside)) || (seen(outside) && seen_exactly(outside))) return false;
+      if (exact_only ? !seen_exactly(inside) || seen_exactly(outside)
+                     : (!seen(inside) && !seen_exactly(inside)) || (seen(outside) && seen_exactly(outside)))
+        return false;
     }
   }
   // Points spread over the emitter: seen exactly where the lists claim them (none for empty
@@ -2860,7 +2912,7 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
           const GeneratorList& gens = m.generators(m.edge(h));
           auto r = updater.cross(L[g], gens, q[g], q[f], L[f], nullptr, &rec.normal);
           if (r == IncrementalUpdater::Result::Ok &&
-              !updater.boundary_seen(L[f], q[f], q[f] + 1e-7 * scale * rec.normal, scratch)) {
+              !updater.boundary_seen(L[f], q[f], q[f] + 1e-7 * scale * rec.normal, scratch, &L[g])) {
             r = IncrementalUpdater::Result::Check;
             ++s.probe_rejections;
           }

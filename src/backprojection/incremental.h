@@ -82,6 +82,11 @@ struct MeshBackprojections {
 MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tracer, BpMethod method, int threads,
                                       BackprojectionStats* stats);
 
+// The segment from `from` to `target` meets no polygon of `scene` at a point strictly inside both,
+// decided in double precision for every polygon that may meet it (`tol`: absolute, how near a
+// plane an end may lie and not cross it). Exposed for the tests.
+bool segment_clear(const Scene& scene, const RayTracer& tracer, const Vec3& from, const Vec3& target, double tol);
+
 // One crossing (exposed for the tests): the lists of the face on the other side of an edge with
 // generators `gens`, from the lists `from` of a face with interior point q_from; q_to a point of
 // the target face. Returns false (with a reason) when no rule applies or the result fails the
@@ -104,8 +109,11 @@ class IncrementalUpdater {
   // lists at q (a point just inside the region beside the edge's midpoint must see the emitter,
   // a point just outside must not) and to probe points spread over the emitter (seen exactly
   // where the lists claim). A crossing whose edge's generators miss an event leaves some edge
-  // off its place or a piece unclaimed, which these rays see. True without a tracer.
-  bool boundary_seen(const FaceBackprojection& bp, const Vec3& q, const Vec3& origin, BpScratch& scratch) const;
+  // off its place or a piece unclaimed, which these rays see. With `old` (the lists the crossing
+  // started from), an edge too short for any ray to probe fails unless `old` has it too. True
+  // without a tracer.
+  bool boundary_seen(const FaceBackprojection& bp, const Vec3& q, const Vec3& origin, BpScratch& scratch,
+                     const FaceBackprojection* old = nullptr) const;
 
  private:
   // q lies in polygon p's plane and strictly inside it (an object resting on the receiver).

@@ -253,5 +253,36 @@ TEST(IncrementalRules, IntoTheFootprintOfARestingBoxIsEmpty) {
   EXPECT_GT(rules.count("D0 ") ? rules.at("D0 ") : 0, 0);
 }
 
+// The shadow rays' exact test (segment_clear) near an edge shared by two faces: a V of two
+// one-sided quads meeting along a ridge, segments from the floor to the light through one face
+// at delta from the ridge, crossing the other face's plane just before it, outside that face.
+// Single-precision tracing reports the other face; a walk that went on past the rejected hit
+// (its t plus 1e-6 of the segment) skipped the face right behind it: 165 of 188 segments at
+// delta 1e-10 (168 at 1e-8) were called clear. Each polygon near the segment is decided in
+// double precision: every one is blocked, and a segment passing above the V is clear.
+TEST(ShadowRays, SegmentPastARejectedHitStillMeetsTheFaceBehindIt) {
+  SceneBuilder b = testing::floor_and_square_light("test:valley");
+  const ObjectId o = b.add_object("valley", RGB::Constant(0.5), false);
+  b.add_polygon(o, {{-0.5, 0.5, 1}, {1.5, 0.5, 1}, {1.5, 0.1, 1.3}, {-0.5, 0.1, 1.3}}, "a");
+  b.add_polygon(o, {{-0.5, 0.5, 1}, {-0.5, 0.9, 1.3}, {1.5, 0.9, 1.3}, {1.5, 0.5, 1}}, "b");
+  const Scene scene = b.build();
+  const RayTracer tracer(scene);
+  const double tol = 1e-9 * scene.bounds().extent();
+  for (double delta : {1e-8, 1e-10}) {
+    int n = 0, clear = 0;
+    for (int k = 0; k < 200; ++k) {
+      const double x = 0.05 + 0.0045 * k;
+      const Vec3 from(x + 0.1, 0.3 + 0.0007 * k, 0), on_b(x, 0.5 + delta, 1 + 0.75 * delta);
+      const Vec3 target = from + ((2 - from.z()) / (on_b - from).z()) * (on_b - from);
+      if (!(target.x() > 0 && target.x() < 1 && target.y() > 0 && target.y() < 1)) continue;
+      ++n;
+      clear += segment_clear(scene, tracer, from, target, tol);
+    }
+    EXPECT_GT(n, 150);
+    EXPECT_EQ(clear, 0) << "delta " << delta << ": " << clear << " of " << n << " segments through b called clear";
+  }
+  EXPECT_TRUE(segment_clear(scene, tracer, {0.5, -3, 0}, {0.05, 0.05, 2}, tol));
+}
+
 }  // namespace
 }  // namespace penumbra

@@ -258,8 +258,9 @@ inline CrossingTally cross_every_edge(MeshedScene& m) {
               ++t.ok_rules[rule];
             } else {
               BpScratch s;
-              outcome =
-                  up.boundary_seen(out, qt, qt + 1e-7 * m.scene.bounds().extent() * rec.normal, s) ? "WRONG" : "caught";
+              outcome = up.boundary_seen(out, qt, qt + 1e-7 * m.scene.bounds().extent() * rec.normal, s, &from)
+                            ? "WRONG"
+                            : "caught";
             }
             break;
           case IncrementalUpdater::Result::D0:
