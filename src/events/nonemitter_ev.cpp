@@ -99,8 +99,11 @@ class Finder {
   }
 
   // The chord of the emitter cut by plane n.x = offset: the crossings of the emitter's outline
-  // along the plane's line in the emitter plane, sorted (pairs of them bound the chord's
-  // intervals); none when the plane misses the emitter.
+  // (vertices on the plane count as on its positive side: each crossing once, as in the casting's
+  // plane cut) with their positions u along the plane's line in the emitter plane, sorted by u
+  // (pairs of them bound the chord's intervals); none when the plane misses the emitter. Sorted
+  // by the crossings' own positions: a crossing edge's start vertex may lie anywhere along the
+  // line (two of a sheared light's tie, and the chord was dropped).
   std::vector<std::pair<double, Vec3>> chord(const Vec3& n, double offset) const {
     const int m = int(em_.vertices.size());
     std::vector<double> ds(m);
@@ -117,7 +120,8 @@ class Finder {
       const int j = em_.next(i);
       if ((ds[i] >= 0) == (ds[j] >= 0)) continue;
       const Vec3 &a = em_.vertices[i], &b = em_.vertices[j];
-      xs.push_back({dl.dot(a), ds[i] == 0 ? a : (ds[j] == 0 ? b : Vec3(a + (b - a) * (ds[i] / (ds[i] - ds[j]))))});
+      const Vec3 x = ds[i] == 0 ? a : (ds[j] == 0 ? b : Vec3(a + (b - a) * (ds[i] / (ds[i] - ds[j]))));
+      xs.push_back({dl.dot(x), x});
     }
     std::sort(xs.begin(), xs.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     return xs;
@@ -446,27 +450,10 @@ class Finder {
       n = scene_.polygons[face].normal.dot(n) >= 0 ? scene_.polygons[face].normal : Vec3(-scene_.polygons[face].normal);
       d = n.dot(pv);
     }
-    // The chord of the emitter cut by the plane (v, e): vertices on the plane count as on its
-    // positive side (each crossing once, as in the casting's plane cut).
-    const int m = int(em_.vertices.size());
-    std::vector<double> ds(m);
-    bool pos = false, neg = false;
-    for (int i = 0; i < m; ++i) {
-      ds[i] = n.dot(em_.vertices[i]) - d;
-      if (std::abs(ds[i]) <= kTol * scale_) ds[i] = 0;
-      pos |= ds[i] >= 0, neg |= ds[i] < 0;
-    }
-    if (!pos || !neg) return;  // the plane misses the emitter
+    // The chord of the emitter cut by the plane (v, e).
+    const std::vector<std::pair<double, Vec3>> xs = chord(n, d);
+    if (xs.empty()) return;  // the plane misses the emitter
     const Vec3 dl = n.cross(em_.normal);
-    std::vector<std::pair<double, Vec3>> xs;
-    for (int i = 0; i < m; ++i) {
-      const int j = em_.next(i);
-      if ((ds[i] >= 0) == (ds[j] >= 0)) continue;
-      const Vec3 &p = em_.vertices[i], &q = em_.vertices[j];
-      const Vec3 x = ds[i] == 0 ? p : (ds[j] == 0 ? q : Vec3(p + (q - p) * (ds[i] / (ds[i] - ds[j]))));
-      xs.push_back({dl.dot(x), x});
-    }
-    std::sort(xs.begin(), xs.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     if (face >= 0) {
       if (std::find(scratch.faces_done.begin(), scratch.faces_done.end(), face) != scratch.faces_done.end()) return;
       scratch.faces_done.push_back(face);

@@ -323,6 +323,34 @@ TEST(NonEmitterEv, FacePlaneSeenThroughAWindowBetweenOccluders) {
   expect_every_face_complete(testing::verify_explicit(*m));
 }
 
+// The same slab under a sheared light, the parallelogram (0,0) (1,1) (1,0) (0,-1) at z = 2,
+// with its front face in the plane x = 0.5, which cuts the light's edges (0,0)-(1,1) and
+// (1,0)-(0,-1) at their midpoints, the chord from (0.5,-0.5) to (0.5,0.5). Ordered along the
+// plane's line by the crossing edges' start vertices instead of by the crossings themselves,
+// the two ends tie (both start vertices have y = 0) and the chord was dropped: no fans, and the
+// floor under the slab's middle lacked the face-plane event. The oracle: the explicit
+// backprojection at points of every face and on a grid over the floor.
+TEST(NonEmitterEv, FaceSeenEdgeOnUnderAShearedLight) {
+  SceneBuilder b("test:slab-sheared-light");
+  const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
+  b.add_polygon(floor, {{-6, -6, 0}, {7, -6, 0}, {7, 7, 0}, {-6, 7, 0}}, "floor");
+  b.add_emitter("light", {{0, 0, 2}, {1, 1, 2}, {1, 0, 2}, {0, -1, 2}}, RGB::Constant(10), "light");
+  b.add_box(b.add_object("slab", RGB::Constant(0.5), false), Vec3(0.5, -1.6, 0.71), Vec3(1.2, 1.6, 0.74), "slab");
+  const auto m = mesh_with(b.build(), true);
+  ASSERT_LT(m->scene.emitters[0].normal.z(), 0);
+  const ReceiverRecord* fl = m->dm.find(0, 0);
+  ASSERT_NE(fl, nullptr);
+  bool found = false;  // a floor edge on the plane x = 0.5 under the slab's middle
+  for (int ei = 0; ei < fl->mesh->num_edges(); ++ei) {
+    const Vec3 x = fl->mesh->frame().to_3d(fl->mesh->curve(fl->mesh->halfedge(EdgeHandle(ei))).point_at(0.5));
+    if (std::abs(x.x() - 0.5) < 1e-9 && std::abs(x.y()) < 0.3) found = true;
+  }
+  EXPECT_TRUE(found) << "no floor edge on the face's plane under the slab's middle";
+  const VerifyReport r = testing::verify_explicit(*m, 60, 0);
+  EXPECT_EQ(r.grid_wrong_points, 0) << testing::describe_grid_wrong(r);
+  expect_every_face_complete(r);
+}
+
 // A small vertical plate high under the light, in the plane y = 0.5 that cuts the light, and far
 // below it two horizontal plates crossing that plane with a narrow slot between them, over a
 // floor just wider than the light. Seen from the floor under the slot the high plate shows only
