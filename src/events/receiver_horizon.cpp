@@ -1,5 +1,8 @@
 #include "events/receiver_horizon.h"
 
+#include "events/discontinuity_mesh.h"
+#include "events/wedge.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -12,6 +15,9 @@ class Horizon {
           const std::vector<ContactSegment>& contacts)
       : scene_(scene), grid_(grid), F_(scene.polygons[f]), em_(scene.emitters[k]), k_(k), f_(f) {
     tol_ = 1e-9 * std::max(1e-300, scene.bounds().extent());
+    Vec3 receiving = F_.normal;
+    receives_from(scene, f, k, tol_, &receiving);
+    side_ = receiving.dot(F_.normal) >= 0 ? 1 : -1;
     chord_ends();
     if (ends_.empty()) return;
     for (VertexId v : F_.vertices) box_.extend(scene_.vertices[v]);
@@ -43,7 +49,11 @@ class Horizon {
       b.extend(q);
       const Piercings x = piercings(b);
       for (const auto& [e, r] : x.points) {
-        if (occluded(r, q, e, -1, x.cuts)) continue;
+        if (!silhouette_along(e, q) || occluded(r, q, e, -1, x.cuts)) continue;
+        // An edge ending on the plane parallel to E: the plane (E, r) holds e, and the emitter
+        // EV wedge through e's other end, cast onto f along this line, is the event (a handle's
+        // depth edge along a light edge, the desk scenes' drawer fronts).
+        if (edge >= 0 && ends_on_plane(e) && parallel(e, em_.vertices[em_.next(edge)] - em_.vertices[edge])) continue;
         Generator g;
         g.emitter = k_;
         if (edge < 0) {
@@ -137,13 +147,15 @@ class Horizon {
     PolygonId polygon;
     Vec3 a, b;
   };
-  // The edges of the polygons near box b piercing f's plane strictly between their ends, with
-  // the point r where they do (in b), and those polygons' cuts.
+  // The edges of the polygons near box b piercing f's plane strictly between their ends, or
+  // ending on it and leaving it on f's receiving side, with the point r where they do (in b), and
+  // those polygons' cuts.
   struct Piercings {
     std::vector<std::pair<EdgeId, Vec3>> points;  // by edge id
     std::vector<Cut> cuts;
   };
-  Piercings piercings(const Bounds3& b) const {
+  // The polygons near box b (every polygon without the grid).
+  std::vector<PolygonId> polygons_in(const Bounds3& b) const {
     std::vector<PolygonId> polygons;
     if (grid_) {
       std::vector<uint32_t> stamp(grid_->polygon_count(), 0);
@@ -152,9 +164,12 @@ class Horizon {
     } else {
       for (PolygonId p = 0; p < PolygonId(scene_.polygons.size()); ++p) polygons.push_back(p);
     }
+    return polygons;
+  }
+  Piercings piercings(const Bounds3& b) const {
     Piercings x;
     std::vector<EdgeId> edges;
-    for (PolygonId p : polygons) {
+    for (PolygonId p : polygons_in(b)) {
       for (EdgeId e : scene_.polygons[p].edges) edges.push_back(e);
       cut(p, x.cuts);
     }
@@ -163,8 +178,20 @@ class Horizon {
     for (EdgeId e : edges) {
       const Vec3 &a = scene_.vertices[scene_.edges[e].v0], &c = scene_.vertices[scene_.edges[e].v1];
       const double ha = dist(a), hc = dist(c);
-      if (std::abs(ha) <= tol_ || std::abs(hc) <= tol_ || (ha > 0) == (hc > 0)) continue;
-      const Vec3 r = on_plane(a + (c - a) * (ha / (ha - hc)));
+      const bool a_on = std::abs(ha) <= tol_, c_on = std::abs(hc) <= tol_;
+      Vec3 r;
+      if (a_on != c_on) {
+        // An edge ending on f's plane at a vertex of no horizon edge (a corner touching the
+        // plane): e' ends on the horizon at r', which passes the chord end as an edge piercing the
+        // plane there does, where e leaves the plane on f's receiving side (behind it, e' lies
+        // beyond the horizon). At a vertex of the horizon edges the vertex event holds that line.
+        const VertexId w = a_on ? scene_.edges[e].v0 : scene_.edges[e].v1;
+        if ((a_on ? hc : ha) * side_ <= 0 || std::binary_search(vertices_.begin(), vertices_.end(), w)) continue;
+        r = on_plane(a_on ? a : c);
+      } else {
+        if (a_on || (ha > 0) == (hc > 0)) continue;
+        r = on_plane(a + (c - a) * (ha / (ha - hc)));
+      }
       if (!(r.array() >= b.lo.array() - tol_).all() || !(r.array() <= b.hi.array() + tol_).all()) continue;
       x.points.push_back({e, r});
     }
@@ -181,6 +208,24 @@ class Horizon {
       before += !end.touch && dir.dot(end.q) < t;
     }
     return before % 2 == 1;
+  }
+  // Is e on its object's outline seen from the points P of the event line through x (a point of
+  // the line off e's line)? The plane through x and e holds that line (it passes through e's
+  // point on f's plane), so it is the plane (P, e) for each of them: e' bounds the object's
+  // projection only where that plane supports the object at e (NOTES §1).
+  bool silhouette_along(EdgeId e, const Vec3& x) const {
+    const Vec3 &a = scene_.vertices[scene_.edges[e].v0], &b = scene_.vertices[scene_.edges[e].v1];
+    Vec3 n = (b - a).cross(x - a);
+    if (n.norm() <= 1e-12 * (b - a).norm() * (x - a).norm()) return true;
+    n.normalize();
+    return plane_supports_edge(scene_, e, n, n.dot(a), 1e-9);
+  }
+  bool ends_on_plane(EdgeId e) const {
+    return in_plane(scene_.vertices[scene_.edges[e].v0]) || in_plane(scene_.vertices[scene_.edges[e].v1]);
+  }
+  bool parallel(EdgeId e, const Vec3& d) const {
+    const Vec3 de = scene_.vertices[scene_.edges[e].v1] - scene_.vertices[scene_.edges[e].v0];
+    return de.cross(d).norm() <= 1e-9 * de.norm() * d.norm();
   }
   bool share_polygon(EdgeId a, EdgeId b) const {
     for (PolygonId p : scene_.edges[a].polygons) {
@@ -340,6 +385,7 @@ class Horizon {
   EmitterId k_;
   PolygonId f_;
   double tol_ = 0;
+  double side_ = 1;  // +1 when f receives on the side its normal points to, -1 on the other
   Bounds3 box_;
   // A chord end: where emitter edge `edge` crosses f's plane, or an emitter vertex `vertex` lying
   // in it (edge -1).

@@ -263,5 +263,52 @@ TEST(ReceiverHorizon, LightEdgeInTheReceiverPlane) {
   EXPECT_TRUE(r.pass()) << incomplete(r) << wrong;
 }
 
+// Two drawer boxes with their fronts in one plane y = 0.5, which cuts the light, and a handle
+// resting on the upper front (its back face on the plane): the handle's depth edges end on the
+// plane at its back corners r. Seen from the lower front, such an edge e projects to a segment
+// ending on the horizon at r', which passes the chord end q where the point lies on the line
+// from q through r, beyond r (E, the horizon's name and e' concurrent: a sliver of light between
+// the horizon, the light's edge and e' appears), as for an edge piercing the plane at r. The
+// office scenes' drawer fronts under the handles of the drawers above (builtin:office-1: 8e-3 of
+// the irradiance missing). On the upper front, where the handle rests, r is a vertex of the
+// contact's edges, whose vertex event (E, r) holds that line.
+Scene handle_above_drawer_scene() {
+  SceneBuilder b = testing::floor_and_square_light("test:handle-above-drawer");
+  b.add_box(b.add_object("lower", RGB::Constant(0.5), false), Vec3(0.2, 0.5, 0.3), Vec3(0.6, 0.6, 0.5), "lower");
+  b.add_box(b.add_object("upper", RGB::Constant(0.5), false), Vec3(0.2, 0.5, 0.55), Vec3(0.6, 0.6, 0.75), "upper");
+  // The handle slanted (its front face shifted along x and z) so that its depth edges are skew
+  // to the light's edges: its back face stays in the plane, where the fronts are exact.
+  Vec3 c[8];
+  for (int i = 0; i < 8; ++i)
+    c[i] = Vec3(i & 1 ? 0.45 : 0.35, i & 2 ? 0.5 : 0.48, i & 4 ? 0.62 : 0.6) +
+           (i & 2 ? Vec3::Zero() : Vec3(0.01, 0, 0.005));
+  b.add_hexahedron(b.add_object("handle", RGB::Constant(0.5), false), c, "handle");
+  return b.build();
+}
+
+TEST(ReceiverHorizon, EdgeEndingOnTheReceiverPlane) {
+  const auto m = mesh_all(handle_above_drawer_scene());
+  const Scene& s = m->scene;
+  PolygonId f = -1;  // the lower drawer's front
+  for (PolygonId p = 0; p < PolygonId(s.polygons.size()); ++p)
+    if (s.polygons[p].normal.y() < -0.999 && s.objects[s.polygons[p].object].name == "lower") f = p;
+  ASSERT_GE(f, 0);
+  // Edges on the front along the lines from a chord end through a handle corner on the plane.
+  int found = 0;
+  for (const auto& [g, x] : edges_of(*m, f, SurfaceType::EeEE))
+    for (int i = 1; i <= 2; ++i) {
+      const Edge& e = s.edges[g.ids[i]];
+      if (s.objects[e.object].name != "handle") continue;
+      for (VertexId v : {e.v0, e.v1})
+        if (std::abs(s.vertices[v].y() - 0.5) < 1e-12)
+          found += collinear(chord_end(s, 0, g.ids[0], f), s.vertices[v], x, 1e-9);
+    }
+  EXPECT_GT(found, 0) << "no event of a handle edge ending on the plane";
+  const VerifyReport r = testing::verify_explicit(*m, 40, f);
+  const std::string wrong = testing::describe_grid_wrong(r);
+  EXPECT_EQ(r.grid_wrong_points, 0) << wrong;
+  EXPECT_TRUE(r.pass()) << incomplete(r) << wrong;
+}
+
 }  // namespace
 }  // namespace penumbra
