@@ -66,11 +66,12 @@ void expect_rules_agree(testing::MeshedScene& m, const char* name, std::initiali
 // at a handle's corner, a light corner or a handle edge sweeping over another's end; P5', a
 // handle's corner entering a light edge's piece that runs to the horizon). Every crossing agrees
 // with the explicit lists on both sides, the traversal loses no face, and the fallbacks fall from
-// 15 to 1.
+// 15 to 4 (1 before the handles' depth edges ending on the drawer fronts' plane were horizon
+// events, events/receiver_horizon.cpp: no rule derives their 3 crossings yet).
 TEST(IncrementalFallbacks, DrawerFrontsOfOneDesk) {
   const auto m = testing::mesh_it(one_desk_under_the_light());
   // 15 fallbacks without the horizon pairs
-  expect_rules_agree(*m, "one desk", {"P1 |H ", "P2' |H ", "P4 |H ", "P4' |H ", "P5' |H "}, 1);
+  expect_rules_agree(*m, "one desk", {"P1 |H ", "P2' |H ", "P4 |H ", "P4' |H ", "P5' |H "}, 4);
 }
 
 // The back face of a drawer front is a face of a closed solid whose plane cuts the light, so its
