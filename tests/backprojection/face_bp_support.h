@@ -101,17 +101,28 @@ inline std::unique_ptr<MeshedScene> mesh_it(Scene scene) {
   return mesh_it(std::move(scene), o);
 }
 
-// The verifier run on per-face explicit backprojections: the mesh's completeness alone, without
-// the incremental update rules. `grid` > 0 also checks an N x N grid per receiver (of `polygon`
-// only, when >= 0).
-inline VerifyReport verify_explicit(MeshedScene& m, int grid = 0, PolygonId polygon = -1) {
-  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Explicit, 1, nullptr);
+// The verifier on the lists `method` computes, one thread. `grid` > 0 also checks an N x N grid
+// per receiver (of `polygon` only, when >= 0): each grid point's lists against the explicit ones
+// there (the oracle).
+inline VerifyReport verify_lists(MeshedScene& m, BpMethod method, int grid, PolygonId polygon) {
+  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, method, 1, nullptr);
   VerifyOptions vo;
   vo.points_per_face = 4;
   vo.threads = 1;
   vo.grid = grid;
   vo.polygon = polygon;
   return verify_backprojections(m.dm, bps, *m.tracer, vo);
+}
+
+// Per-face explicit backprojections: the mesh's completeness alone, without the incremental
+// update rules.
+inline VerifyReport verify_explicit(MeshedScene& m, int grid = 0, PolygonId polygon = -1) {
+  return verify_lists(m, BpMethod::Explicit, grid, polygon);
+}
+
+// The incremental lists (the traversal's).
+inline VerifyReport verify_incremental(MeshedScene& m, int grid = 0, PolygonId polygon = -1) {
+  return verify_lists(m, BpMethod::Incremental, grid, polygon);
 }
 
 // One line per face with wrong grid points, with its stored and explicit lists.

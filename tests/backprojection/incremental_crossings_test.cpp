@@ -406,18 +406,6 @@ TEST(IncrementalRules, ParallelStripsUnderTheLargerLight) {
 namespace penumbra {
 namespace {
 
-// The verifier on the incremental lists (the traversal's), with an N x N grid per receiver of
-// `polygon`: each grid point's stored lists against the explicit ones there (the oracle).
-VerifyReport verify_incremental(testing::MeshedScene& m, int grid, PolygonId polygon) {
-  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Incremental, 1, nullptr);
-  VerifyOptions vo;
-  vo.points_per_face = 4;
-  vo.threads = 1;
-  vo.grid = grid;
-  vo.polygon = polygon;
-  return verify_backprojections(m.dm, bps, *m.tracer, vo);
-}
-
 // builtin:desk's right drawer front (receiver 93): its plane cuts the light, so from it every
 // edge in that plane (the desk top's front edge, the handle's back edges) projects onto the
 // horizon, and a chord along the horizon may be named by any of them whose projection holds it.
@@ -462,7 +450,7 @@ TEST(IncrementalRules, DeskDrawerFrontHorizonNames) {
   EXPECT_GT(crossings, 50);
   EXPECT_GT(renamed, 0);
   EXPECT_EQ(other_names, 0);
-  const VerifyReport r = verify_incremental(*m, 50, front);
+  const VerifyReport r = testing::verify_incremental(*m, 50, front);
   EXPECT_GT(r.grid_points, 0);
   EXPECT_EQ(r.grid_wrong_points, 0) << testing::describe_grid_wrong(r);
 }

@@ -34,11 +34,7 @@ Scene desk_over_its_drawers() { return desk_alone("desk-drawers", 1.8, 1.9, 2.9,
 // explicit region at its own point and still name a piece by an edge whose line crosses the face
 // (Eq. 1 is then wrong elsewhere in it), which cross_every_edge does not see.
 void expect_grid_right(testing::MeshedScene& m, const char* name) {
-  const MeshBackprojections bps = compute_backprojections(m.dm, *m.tracer, BpMethod::Incremental, 1, nullptr);
-  VerifyOptions vo;
-  vo.threads = 1;
-  vo.grid = 50;
-  const VerifyReport r = verify_backprojections(m.dm, bps, *m.tracer, vo);
+  const VerifyReport r = testing::verify_incremental(m, 50);
   EXPECT_EQ(r.faces_complete, r.faces_checked) << name;
   EXPECT_EQ(r.grid_wrong_points, 0) << name << testing::describe_grid_wrong(r);
 }
