@@ -465,7 +465,10 @@ DiscontinuityMesh build_discontinuity_mesh(const Scene& scene, const MeshingScen
 
   // Emitters are independent (each has its own receiver meshes) and run in parallel.
   std::deque<EmitterContext> ctx;
-  for (EmitterId k : meshed) ctx.push_back(EmitterContext{k, {}, {}, {}, {}});
+  for (EmitterId k : meshed) {
+    ctx.emplace_back();  // every counter and list value-initialized
+    ctx.back().k = k;
+  }
   Progress progress("mesh", long(meshed.size()) * 2, opt.progress);
   arena.execute([&] {
     tbb::parallel_for(size_t(0), ctx.size(), [&](size_t i) {
