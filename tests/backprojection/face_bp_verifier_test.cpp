@@ -261,12 +261,7 @@ TEST_P(VerifyBuiltin, EveryFaceCompleteAndExact) { expect_verify_passes(make_bui
 INSTANTIATE_TEST_SUITE_P(Scenes, VerifyBuiltin,
                          ::testing::Values("simple", "table", "cornell", "desk", "desk-chair", "2desks",
                                            "2desks-2chairs"),
-                         [](const auto& info) {
-                           std::string s = info.param;
-                           for (char& ch : s)
-                             if (ch == '-') ch = '_';
-                           return s;
-                         });
+                         testing::SceneParamName());
 
 TEST(Verifier, EveryPeerModelCompleteAndExact) {
   const std::vector<std::string> files = testing::peer_model_files();

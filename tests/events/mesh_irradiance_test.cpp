@@ -123,12 +123,7 @@ TEST_P(MeshIrradianceBuiltin, EqualsExplicitAtRandomReceiverPoints) {
 INSTANTIATE_TEST_SUITE_P(Builtins, MeshIrradianceBuiltin,
                          ::testing::Values("simple", "table", "desk", "2desks", "cornell", "desk-chair",
                                            "2desks-2chairs"),
-                         [](const auto& info) {
-                           std::string s = info.param;
-                           for (char& ch : s)
-                             if (ch == '-') ch = '_';
-                           return s;
-                         });
+                         testing::SceneParamName());
 
 TEST(MeshIrradiance, PeerModelsEqualExplicitAtRandomReceiverPoints) {
   const std::vector<std::string> files = testing::peer_model_files();

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "scene/builtin.h"
+#include "test_paths.h"
 
 namespace penumbra {
 namespace {
@@ -48,12 +49,7 @@ TEST_P(OfficeCamera, FramesDesksAndChairs) {
 }
 INSTANTIATE_TEST_SUITE_P(Builtin, OfficeCamera,
                          ::testing::Values("desk", "desk-chair", "2desks", "2desks-2chairs", "office-4"),
-                         [](const auto& i) {
-                           std::string s = i.param;
-                           for (char& ch : s)
-                             if (ch == '-') ch = '_';
-                           return s;
-                         });
+                         testing::SceneParamName());
 
 }  // namespace
 }  // namespace penumbra
