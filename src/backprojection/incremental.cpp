@@ -254,13 +254,22 @@ IncrementalUpdater::IncrementalUpdater(const Scene& scene, const SceneAdjacency&
   resting_ = edges_under_vertices(scene, adj, VoxelGrid(scene), contact_tol_);
 }
 
-bool IncrementalUpdater::in_resting_polygon(PolygonId p, const Vec3& q) const {
-  const Polygon& poly = scene_.polygons[p];
-  if (!(std::abs(poly.normal.dot(q) - poly.offset) <= tol_)) return false;
+namespace {
+
+// q lies in polygon p's plane (within tol) and strictly inside it.
+bool strictly_in_polygon(const Scene& scene, PolygonId p, const Vec3& q, double tol) {
+  const Polygon& poly = scene.polygons[p];
+  if (!(std::abs(poly.normal.dot(q) - poly.offset) <= tol)) return false;
   const DropAxisFrame fr(poly.normal);
   std::vector<Vec2> loop;
-  for (VertexId v : poly.vertices) loop.push_back(fr.to2(scene_.vertices[v]));
+  for (VertexId v : poly.vertices) loop.push_back(fr.to2(scene.vertices[v]));
   return point_in_polygon(loop, fr.to2(q)) == PolygonSide::Inside;
+}
+
+}  // namespace
+
+bool IncrementalUpdater::in_resting_polygon(PolygonId p, const Vec3& q) const {
+  return strictly_in_polygon(scene_, p, q, tol_);
 }
 
 namespace {
@@ -2126,11 +2135,7 @@ PolygonId closed_receiver_at(const Scene& scene, EmitterId k, const Vec3& q, con
   if (!above || !below) return -1;
   for (size_t p = 0; p < scene.polygons.size(); ++p) {
     const Polygon& P = scene.polygons[p];
-    if (!(std::abs(P.normal.dot(n)) > 1 - 1e-12) || !(std::abs(P.normal.dot(q) - P.offset) <= tol)) continue;
-    const DropAxisFrame fr(P.normal);
-    std::vector<Vec2> loop;
-    for (VertexId v : P.vertices) loop.push_back(fr.to2(scene.vertices[v]));
-    if (point_in_polygon(loop, fr.to2(q)) != PolygonSide::Inside) continue;
+    if (!(std::abs(P.normal.dot(n)) > 1 - 1e-12) || !strictly_in_polygon(scene, PolygonId(p), q, tol)) continue;
     for (PolygonId o : scene.objects[P.object].polygons)
       for (EdgeId e : scene.polygons[o].edges)
         if (scene.edges[e].polygons.size() != 2) return -1;
