@@ -2352,6 +2352,28 @@ bool repeats_an_ev_generator(const Ctx& c, const Generator& x, const std::vector
   return false;
 }
 
+// A non-emitter EV surface (v, e) and an E_eEE surface (E, e, a) with a ending at v on one mesh
+// edge: a' passes through v', so the E_eEE triple point e' x a' is v' itself, and it lies on E:
+// the Fig. 8 event (E, v) and the EV event (v, e) at one point, E, e' and every silhouette edge
+// at v concurrent. That is no triple point, and no order of the two flips is the explicit lists'
+// (a larger light's edge meeting a chair's or desk's corner just as it crosses another edge's
+// projection: the corner's notch and the piece cut off by E were lost); the crossing is refused.
+bool ev_corner_on_emitter_edge(const Ctx& c, const std::vector<Generator>& g) {
+  for (const Generator& x : g) {
+    if (x.type != SurfaceType::EeEE) continue;
+    for (const Generator& y : g) {
+      if (y.type != SurfaceType::NonEmitterEV || y.ids[2] >= 0 || y.ids[0] < 0) continue;
+      for (int r = 1; r <= 2; ++r) {
+        const int a = x.ids[3 - r];
+        if (x.ids[r] == y.ids[1] && a >= 0 &&
+            (int(c.scene.edges[a].v0) == y.ids[0] || int(c.scene.edges[a].v1) == y.ids[0]))
+          return true;
+      }
+    }
+  }
+  return false;
+}
+
 // An EEE surface {e1, e2, x} of two coplanar scene edges is the plane of e1 and e2 (the lines
 // through the point where x pierces it, eee_surfaces.h / nonemitter_ev.h), and the non-emitter EV
 // surface (v, e1) of an end v of e2 (or (v, e2), v an end of e1) is that plane too: seen from a
@@ -2562,6 +2584,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
       return repeats_an_ev_generator(c, x, all) || repeats_a_coplanar_ev_plane(c, x, all);
     });
   }
+  if (ev_corner_on_emitter_edge(c, g)) return Result::Multi;
   FaceBackprojection base = from;
   std::string prefix;
   Work w0 = Work::of(from, m);

@@ -3,6 +3,7 @@
 #pragma once
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -224,8 +225,11 @@ inline bool same_region_at(const Scene& scene, const FaceBackprojection& a, cons
   return a.emitter == b.emitter && same_visible_region(ev.instance(a, q), ev.instance(b, q), 1e-9 * size);
 }
 
-inline CrossingTally cross_every_edge(MeshedScene& m) {
-  const VerifyReport rep = verify_explicit(m);
+// Only the receivers of `polygon` (when >= 0), only the edges whose generators `pick` accepts
+// (when given).
+inline CrossingTally cross_every_edge(MeshedScene& m, PolygonId polygon = -1,
+                                      const std::function<bool(const GeneratorList&)>& pick = {}) {
+  const VerifyReport rep = verify_explicit(m, 0, polygon);
   std::set<std::tuple<int, int, int>> incomplete;
   for (const IncompleteFace& f : rep.incomplete) incomplete.insert({f.polygon, f.emitter, f.face});
   const SceneAdjacency adj(m.scene);
@@ -233,6 +237,7 @@ inline CrossingTally cross_every_edge(MeshedScene& m) {
   const ExplicitBackprojector ex(m.scene, *m.tracer);
   CrossingTally t;
   for (const ReceiverRecord& rec : m.dm.receivers()) {
+    if (polygon >= 0 && rec.polygon != polygon) continue;
     const ReceiverMesh& mesh = *rec.mesh;
     std::vector<std::optional<FaceBackprojection>> lists(mesh.num_faces());
     std::vector<Vec3> q(mesh.num_faces());
@@ -248,6 +253,7 @@ inline CrossingTally cross_every_edge(MeshedScene& m) {
       if (incomplete.count({rec.polygon, rec.emitter, fa.i}) || incomplete.count({rec.polygon, rec.emitter, fb.i}))
         return;
       const GeneratorList& gens = mesh.generators(e);
+      if (pick && !pick(gens)) return;
       for (const Generator& g : gens)
         if (g.type == SurfaceType::EmitterPlane) return;
       const FaceBackprojection &la = lists_at(fa), &lb = lists_at(fb);
