@@ -994,6 +994,124 @@ void label_visible_part(const Scene& scene, const Vec3& P, double tol, const Fra
   }
 }
 
+// Three scene edges through one scene point (within tol of each line: a T-contact, a chair's
+// leg standing on a desk's edge) project through P onto three concurrent lines. A boundary
+// piece of the visible part along the middle one, from its crossing with the first to its
+// crossing with the second, then has the length of the input's rounding: which side of the
+// point the third line passes is the rounding of the contact, and it changed when the scene was
+// scaled or moved (docs/ARCHITECTURE.md, robustness policy). Such a piece shorter than 1e-6 of
+// the emitter's size sqrt(area) is contracted to the crossing of its two neighbours, the vertex
+// the exactly concurrent lines have.
+void contract_concurrent_pieces(const Scene& scene, double tol, const Emitter& em, BpLoop& loop) {
+  auto scene_lines = [](const BpElement& e, int out[2]) {
+    if (e.type == BpElement::Type::EmitterEdgeSceneEdge) {
+      out[0] = e.b;
+      out[1] = -1;
+      return 1;
+    }
+    if (e.type == BpElement::Type::SceneEdgeSceneEdge) {
+      out[0] = e.a;
+      out[1] = e.b;
+      return 2;
+    }
+    return 0;
+  };
+  auto near_line = [&](const Vec3& x, int e) {
+    const Edge& ed = scene.edges[size_t(e)];
+    const Vec3 &a = scene.vertices[ed.v0], u = scene.vertices[ed.v1] - a;
+    return (x - a).cross(u).norm() <= tol * u.norm();
+  };
+  auto concurrent = [&](int a, int l, int b) {
+    for (const int e : {a, l, b})
+      for (const VertexId v : {scene.edges[size_t(e)].v0, scene.edges[size_t(e)].v1}) {
+        const Vec3& x = scene.vertices[v];
+        if (near_line(x, a) && near_line(x, l) && near_line(x, b)) return true;
+      }
+    return false;
+  };
+  const double max_length = 1e-6 * std::sqrt(em.area);
+  for (bool changed = true; changed && loop.vertices.size() > 3;) {
+    changed = false;
+    const size_t n = loop.vertices.size();
+    for (size_t k = 0; k < n && !changed; ++k) {
+      const size_t k1 = (k + 1) % n;
+      const BpVertex &v0 = loop.vertices[k], &v1 = loop.vertices[k1];
+      if (v0.element.type != BpElement::Type::SceneEdgeSceneEdge || (v1.position - v0.position).norm() >= max_length)
+        continue;
+      int l0[2], l1[2];
+      if (scene_lines(v1.element, l1) != 2) continue;
+      scene_lines(v0.element, l0);
+      // The piece's line l is the one both vertices name; a and b are the others.
+      for (int i = 0; i < 2 && !changed; ++i)
+        for (int j = 0; j < 2 && !changed; ++j) {
+          const int l = l0[i], a = l0[1 - i], b = l1[1 - j];
+          if (l1[j] != l || l < 0 || a < 0 || b < 0 || a == b || !concurrent(a, l, b)) continue;
+          loop.vertices[k].element = BpElement::scene_edge_scene_edge(a, b);
+          loop.vertices[k].position = 0.5 * (v0.position + v1.position);
+          loop.vertices.erase(loop.vertices.begin() + static_cast<long>(k1));
+          changed = true;
+        }
+    }
+  }
+}
+
+// A visible piece lying between two scene edges in one plane through P (on_one_projected_line,
+// the labels' rule) is not a region of the visible part: those edges project onto one line, and
+// the strip between their projections has the width of the input's rounding (collinear edges of
+// two objects, a chair's edge on a desk's, rounded apart when the scene is scaled or moved:
+// the piece is there or not by that rounding; docs/ARCHITECTURE.md, robustness policy). Such a
+// piece is dropped when it is also thin: its width 2 area / perimeter is below 1e-6 of the
+// emitter's size sqrt(area) (on builtin:2desks-2chairs these pieces are at most 1e-10 wide,
+// moved 1e4 scene sizes, and every other piece any face's interior point sees is wider than
+// 1e-5). Its irradiance is at most that width times its perimeter over two, times Eq. 1's kernel.
+void drop_degenerate_pieces(const Scene& scene, const Vec3& P, double tol, const Emitter& em,
+                            BackprojectionInstance& inst) {
+  auto lines = [](const BpLoop& l, std::vector<int>& out) {
+    for (const BpVertex& v : l.vertices) {
+      if (v.element.type == BpElement::Type::EmitterEdgeSceneEdge) out.push_back(v.element.b);
+      if (v.element.type == BpElement::Type::SceneEdgeSceneEdge) {
+        out.push_back(v.element.a);
+        out.push_back(v.element.b);
+      }
+    }
+  };
+  auto area_perimeter = [&](const BpLoop& l, const Vec3& o, double& area, double& perimeter) {
+    const size_t n = l.vertices.size();
+    Vec3 sum = Vec3::Zero();
+    for (size_t k = 0; k < n; ++k) {
+      const Vec3 a = l.vertices[k].position - o, b = l.vertices[(k + 1) % n].position - o;
+      sum += a.cross(b);
+      perimeter += (b - a).norm();
+    }
+    area += 0.5 * sum.dot(em.normal);
+  };
+  const double min_width = 1e-6 * std::sqrt(em.area);
+  std::erase_if(inst.polygons, [&](const BpPolygon& poly) {
+    if (poly.outer.vertices.empty()) return false;
+    double area = 0, perimeter = 0;
+    const Vec3 o = poly.outer.vertices[0].position;
+    area_perimeter(poly.outer, o, area, perimeter);
+    for (const BpLoop& h : poly.holes) area_perimeter(h, o, area, perimeter);
+    if (!(2 * area < min_width * perimeter)) return false;
+    std::vector<int> ls;
+    lines(poly.outer, ls);
+    for (const BpLoop& h : poly.holes) lines(h, ls);
+    std::sort(ls.begin(), ls.end());
+    ls.erase(std::unique(ls.begin(), ls.end()), ls.end());
+    for (size_t i = 0; i < ls.size(); ++i)
+      for (size_t j = i + 1; j < ls.size(); ++j)
+        if (ls[i] >= 0 && ls[j] >= 0 &&
+            on_one_projected_line(scene, P, tol, ExplicitLabel{ExplicitLabel::SceneEdge, ls[i]},
+                                  ExplicitLabel{ExplicitLabel::SceneEdge, ls[j]}))
+          return true;
+    return false;
+  });
+  for (BpPolygon& poly : inst.polygons) {
+    contract_concurrent_pieces(scene, tol, em, poly.outer);
+    for (BpLoop& h : poly.holes) contract_concurrent_pieces(scene, tol, em, h);
+  }
+}
+
 }  // namespace
 
 BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3& P, Stats* stats) const {
@@ -1065,6 +1183,7 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
     long projected_count = 0;
     if (std::optional<BackprojectionInstance> r = filtered_backprojection(ff, selected, projected_count, overlay)) {
       inst = std::move(*r);
+      drop_degenerate_pieces(scene_, P, tol_, em, inst);
       canonicalize(inst);
       st.blockers_projected = projected_count;
       st.exact_computations = overlay;
@@ -1095,6 +1214,7 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
     epts.emplace_back(q.x(), q.y());
   }
   label_visible_part(scene_, P, tol_, fr, em, e_off, epts, projected, visible_part(em, epts, projected), inst);
+  drop_degenerate_pieces(scene_, P, tol_, em, inst);
   canonicalize(inst);
   if (stats) *stats += st;
   return inst;

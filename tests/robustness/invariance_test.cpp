@@ -159,15 +159,40 @@ void expect_invariant(const Scene& base, bool complete, size_t max_probes = 60,
 
 TEST(Invariance, BoxOverTiltedPlate) { expect_invariant(box_over_tilted_plate(), true); }
 TEST(Invariance, BuiltinSimple) { expect_invariant(make_builtin_scene("simple"), true); }
-// Not every face is complete (`verify builtin:cornell --backprojection explicit` finds one whose
-// lists differ), and such a face's lists depend on where the sample points fall; face counts and
-// classes must still be invariant.
-TEST(Invariance, BuiltinCornell) { expect_invariant(make_builtin_scene("cornell"), false); }
+TEST(Invariance, BuiltinCornell) { expect_invariant(make_builtin_scene("cornell"), true); }
 TEST(Invariance, BuiltinTable) { expect_invariant(make_builtin_scene("table"), true); }
 // Not yet translated by 1e5 per axis (2.5e4 of its sizes, beyond the 1e4 the requirement names;
 // docs/BENCHMARKS.md, "Reliability"): coordinates rounded to 1.5e-11 there, ~1e-10 of the lamp
 // head's 0.15 receivers, and traces ending on their outlines stop up to 1e-8 short of it.
 TEST(Invariance, BuiltinDesk) { expect_invariant(make_builtin_scene("desk"), true, 60, {"translate 1e5 each axis"}); }
+
+// The larger builtins under a subset that covers each kind of move (the extreme scales, a
+// translation, a rotation, and the composite), to keep the suite's time: each similarity costs a
+// complete mesh with explicit lists of every face (~3 s on 2desks-2chairs).
+std::vector<std::string> all_but(const std::vector<std::string>& keep) {
+  std::vector<std::string> skip;
+  for (const Similarity& s : similarities(1))
+    if (std::find(keep.begin(), keep.end(), s.name) == keep.end()) skip.push_back(s.name);
+  return skip;
+}
+TEST(Invariance, Builtin2Desks) {
+  expect_invariant(make_builtin_scene("2desks"), true, 60,
+                   all_but({"scale 1e-6", "scale 1e6", "translate 1e4 sizes", "rotate 90 x",
+                            "rotate 90 x, 90 z, scale 1e-3, translate 1e3 sizes"}));
+}
+// Not yet under the composite move and the translation by 1e4 sizes: an E_eEE curve (the light
+// edge E1 with a chair's edges e423, e547) is missing from receiver 216 there, so a penumbra face
+// of 1.3e-6 is merged into the umbra (docs/BENCHMARKS.md, "Invariance of the larger builtins").
+TEST(Invariance, BuiltinDeskChair) {
+  expect_invariant(make_builtin_scene("desk-chair"), true, 60,
+                   all_but({"scale 1e-6", "scale 1e6", "translate (1000,-2000,500)", "rotate 90 x"}));
+}
+// Rotations only for now: scaled or translated, E_eEE curves that lie inside the umbra (both
+// sides "umbra: empty", receivers 206 and 543) appear or vanish, and moved by 1e4 sizes the
+// receiver mesh refuses an insertion (docs/BENCHMARKS.md, "Invariance of the larger builtins").
+TEST(Invariance, Builtin2Desks2Chairs) {
+  expect_invariant(make_builtin_scene("2desks-2chairs"), true, 60, all_but({"rotate 90 x", "rotate 270 z"}));
+}
 
 // Real scenes from ../shared/scenes/peer-models whose meshes are complete.
 class InvarianceShared : public ::testing::TestWithParam<const char*> {};
