@@ -426,10 +426,19 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
   auto in_live = [&](double t) {
     return std::any_of(live.begin(), live.end(), [t](const ParamInterval& v) { return t >= v.lo && t <= v.hi; });
   };
+  // Hits within 1e-9 of the scene's size of each other along the ruling are at one point
+  // (coplanar polygons of different objects, a chair's part on another's face) and rounding must
+  // not pick between them: as for the EV wedges (wedge_cast), the ruling meeting its polygon from
+  // behind wins, then the lower polygon id.
   auto receiver_at = [&](double t) -> PolygonId {
     Vec3 q, d, o;
     double far;
     if (!in_live(t) || !ruling_ok(t, q, d, o, far)) return -1;
+    const double tie = eps * std::abs(em.normal.dot(d)) / d.norm();  // 1e-9 of the scene along d, in height
+    auto preferred = [&](PolygonId a, PolygonId b) {
+      const bool ba = d.dot(scene_.polygons[a].normal) > 0, bb = d.dot(scene_.polygons[b].normal) > 0;
+      return ba != bb ? ba : a < b;
+    };
     PolygonId best = -1;
     double best_h = INFINITY;
     for (const auto& p : s.pieces) {
@@ -439,7 +448,8 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
       if (!hit_plane(q, d, poly.normal, poly.offset, x)) continue;
       const double h = height(x);
       if (h > eps && h < far - eps) return -1;  // occluded between the emitter and the edges
-      if (h > far + eps && h < best_h) best_h = h, best = p.polygon;
+      if (h > far + eps && (best < 0 || h < best_h - tie || (h <= best_h + tie && preferred(p.polygon, best))))
+        best_h = std::min(h, best_h), best = p.polygon;
     }
     return best;
   };

@@ -187,11 +187,12 @@ TEST(Invariance, BuiltinDeskChair) {
   expect_invariant(make_builtin_scene("desk-chair"), true, 60,
                    all_but({"scale 1e-6", "scale 1e6", "translate (1000,-2000,500)", "rotate 90 x"}));
 }
-// Rotations only for now: scaled or translated, E_eEE curves that lie inside the umbra (both
-// sides "umbra: empty", receivers 206 and 543) appear or vanish, and moved by 1e4 sizes the
-// receiver mesh refuses an insertion (docs/BENCHMARKS.md, "Invariance of the larger builtins").
+// Not yet moved by 1e4 sizes (the receiver mesh refuses an insertion: "edge ends lie in
+// different faces") nor under the composite (same faces and lists, but irradiance 3.8e-9 from the
+// mapped-back scene's; docs/BENCHMARKS.md, "Invariance of the larger builtins").
 TEST(Invariance, Builtin2Desks2Chairs) {
-  expect_invariant(make_builtin_scene("2desks-2chairs"), true, 60, all_but({"rotate 90 x", "rotate 270 z"}));
+  expect_invariant(make_builtin_scene("2desks-2chairs"), true, 60,
+                   all_but({"scale 1e-6", "scale 1e6", "translate (1000,-2000,500)", "rotate 90 x", "rotate 270 z"}));
 }
 
 // Real scenes from ../shared/scenes/peer-models whose meshes are complete.
