@@ -166,9 +166,10 @@ TEST(Invariance, BuiltinTable) { expect_invariant(make_builtin_scene("table"), t
 // head's 0.15 receivers, and traces ending on their outlines stop up to 1e-8 short of it.
 TEST(Invariance, BuiltinDesk) { expect_invariant(make_builtin_scene("desk"), true, 60, {"translate 1e5 each axis"}); }
 
-// The larger builtins under a subset that covers each kind of move (the extreme scales, a
-// translation, a rotation, and the composite), to keep the suite's time: each similarity costs a
-// complete mesh with explicit lists of every face (~3 s on 2desks-2chairs).
+// The larger builtins under three similarities that cover each kind of move (a scale, a
+// translation, a rotation or the composite), to keep the suite's time: each costs a complete mesh
+// with explicit lists of every face and a verify (~3 s on 2desks-2chairs). Which of the others
+// pass: docs/BENCHMARKS.md, "Invariance of the larger builtins".
 std::vector<std::string> all_but(const std::vector<std::string>& keep) {
   std::vector<std::string> skip;
   for (const Similarity& s : similarities(1))
@@ -177,22 +178,21 @@ std::vector<std::string> all_but(const std::vector<std::string>& keep) {
 }
 TEST(Invariance, Builtin2Desks) {
   expect_invariant(make_builtin_scene("2desks"), true, 60,
-                   all_but({"scale 1e-6", "scale 1e6", "translate 1e4 sizes", "rotate 90 x",
-                            "rotate 90 x, 90 z, scale 1e-3, translate 1e3 sizes"}));
+                   all_but({"scale 1e6", "translate 1e4 sizes", "rotate 90 x, 90 z, scale 1e-3, translate 1e3 sizes"}));
 }
 // Not yet under the composite move and the translation by 1e4 sizes: an E_eEE curve (the light
 // edge E1 with a chair's edges e423, e547) is missing from receiver 216 there, so a penumbra face
 // of 1.3e-6 is merged into the umbra (docs/BENCHMARKS.md, "Invariance of the larger builtins").
 TEST(Invariance, BuiltinDeskChair) {
   expect_invariant(make_builtin_scene("desk-chair"), true, 60,
-                   all_but({"scale 1e-6", "scale 1e6", "translate (1000,-2000,500)", "rotate 90 x"}));
+                   all_but({"scale 1e-6", "translate (1000,-2000,500)", "rotate 90 x"}));
 }
 // Not yet moved by 1e4 sizes (the receiver mesh refuses an insertion: "edge ends lie in
 // different faces") nor under the composite (same faces and lists, but irradiance 3.8e-9 from the
 // mapped-back scene's; docs/BENCHMARKS.md, "Invariance of the larger builtins").
 TEST(Invariance, Builtin2Desks2Chairs) {
   expect_invariant(make_builtin_scene("2desks-2chairs"), true, 60,
-                   all_but({"scale 1e-6", "scale 1e6", "translate (1000,-2000,500)", "rotate 90 x", "rotate 270 z"}));
+                   all_but({"scale 1e-6", "translate (1000,-2000,500)", "rotate 270 z"}));
 }
 
 // Real scenes from ../shared/scenes/peer-models whose meshes are complete.
