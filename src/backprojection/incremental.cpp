@@ -1468,6 +1468,16 @@ bool edge_parallel_to(const Ctx& c, int edge, int E) {
   return a.cross(b).norm() <= 1e-9;
 }
 
+// Scene edge `edge` and emitter edge E have exactly parallel directions (their cross product
+// rounds to zero: axis-aligned scenes), not only up to rounding.
+bool parallel_exactly(const Ctx& c, int edge, int E) {
+  const Emitter& em = c.scene.emitters[c.k];
+  const Edge& ed = c.scene.edges[size_t(edge)];
+  const Vec3 a = c.scene.vertices[ed.v1] - c.scene.vertices[ed.v0];
+  const Vec3 b = em.vertices[size_t(em.next(E))] - em.vertices[E];
+  return a.cross(b).squaredNorm() == 0;
+}
+
 // The generators as one parallel event, when every one of them is part of it and at least one
 // names e (an E_eEE or Fig. 7 generator; Fig. 8 pairs alone are the merge's case).
 bool parallel_group(const Ctx& c, const std::vector<Generator>& g, ParallelGroup& p) {
@@ -1559,6 +1569,27 @@ bool cross_parallel(const Ctx& c, Work& w, const ParallelGroup& p) {
     }
   if (blocked_side == 0) return false;
   if (blocked_side < 0) {  // both constraints face away from the inside: the boundary switches line
+    // Where e' ends inside E's piece at a vertex w of the group (Fig. 8 (E, w) on the same edge),
+    // the boundary that runs along e' leaves it at w' and goes back to E along the other
+    // silhouette edge f at w: X -> E|f -> f|e -> Y, X on E and Y on e' (or the mirror image).
+    // Where E becomes the inner line, that turn goes (X -> Y, Y renamed onto E); where e' does, it
+    // appears (below). Renaming alone swapped the turn's two elements, or left X -> Y with no
+    // line in common (a rotated desk's handle edge beside a light edge, an end of it at once).
+    if (p.ws.size() == 1)
+      for (EdgeId f : c.adj.vertex_edges[size_t(p.ws[0])]) {
+        if (int(f) == p.e) continue;
+        const Line Lf{false, int(f)};
+        const int ia = w.find(*element_of(LE, Lf, m)), ib = w.find(*element_of(Lf, Le, m));
+        if (ia < 0 || ib < 0) continue;
+        const int first = w.nxt[ia] == ib ? ia : w.nxt[ib] == ia ? ib : -1;
+        if (first < 0) return false;
+        const int second = w.nxt[first], X = w.prv[first], Y = w.nxt[second];
+        if (X == second || Y == first) return false;
+        w.kill(first), w.kill(second);
+        w.link(X, Y);
+        *c.rule += "Sw- ";
+        break;
+      }
     std::vector<std::pair<int, BpElement>> sub;
     for (size_t i = 0; i < w.el.size(); ++i)
       if (w.alive[i])
@@ -1575,6 +1606,27 @@ bool cross_parallel(const Ctx& c, Work& w, const ParallelGroup& p) {
         if (r < 0) return false;
         changed = r > 0;
       }
+    }
+    // The turn at w' appearing: a piece along E (X) that now ends on e' (Y) turns at w'.
+    for (size_t i = 0; i < w.el.size(); ++i) {
+      if (!w.alive[i] || w.shared(int(i), w.nxt[i])) continue;
+      const int j = w.nxt[i];
+      auto on = [&](int k, const Line& l) {
+        const auto ls = lines_of(w.el[k], m);
+        return ls[0] == l || ls[1] == l;
+      };
+      const bool from_E = on(int(i), LE) && on(j, Le), from_e = on(int(i), Le) && on(j, LE);
+      if (!from_E && !from_e) return false;
+      if (p.ws.size() != 1) return false;
+      std::vector<int> sil = corner_silhouette(c, p.ws[0], c.qt);
+      std::erase(sil, p.e);
+      if (sil.size() != 1) return false;
+      const Line Lf{false, sil[0]};
+      const BpElement a = *element_of(from_E ? LE : Le, Lf, m), b = *element_of(Lf, from_E ? Le : LE, m);
+      if (w.find(a) >= 0 || w.find(b) >= 0) return false;
+      const int ia = w.add(a), ib = w.add(b);
+      w.link(int(i), ia), w.link(ia, ib), w.link(ib, j);
+      *c.rule += "Sw+ ";
     }
     *c.rule += "S ";
     return true;
@@ -2612,6 +2664,16 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
     if (cross_parallel(c, w, pg)) {
       merge_opposite_pieces(c, w);
       if (accept(w)) return Result::Ok;
+      // The one event's splice applied, with an emitter vertex on E and an end vertex of e among
+      // its triple points, and its lists fail the check (a piece shorter than check() allows).
+      // Where e is parallel to E up to rounding only (a rotated scene), the flips one at a time
+      // below took the pair's crossing for a corner and put the edge's projection in place of
+      // the light edge's piece it runs beside (P1 then P1' or P4' then P4: a rotated desk's
+      // handle edge, its end crossing the light edge as the light's vertex reaches the edge's
+      // projection); the crossing is refused there. Where e is exactly parallel to E
+      // (axis-aligned scenes) those flips give the explicit lists on every crossing of the
+      // builtin scenes, and are kept.
+      if (!pg.vs.empty() && !pg.ws.empty() && !parallel_exactly(c, pg.e, pg.E)) return Result::Check;
     }
     names.clear();
   }

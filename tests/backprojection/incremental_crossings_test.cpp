@@ -367,10 +367,11 @@ Scene rotated_copy(const Scene& s, double cx, double cy, double angle) {
 // lines parallel" is a scale-free test, the sine of their angle on the emitter plane
 // (docs/ARCHITECTURE.md, robustness tolerances): no wrong corner triangle judged hidden (1
 // wrong P0 before, and only 1 crossing took P0| instead of 315). The wrong crossings left are
-// two emitter EV events at once on one mesh edge (P1 P1'), its lines not parallel, and the
-// crossing into the same face from a neighbour that the explicit lists see empty since a sliver
-// between two edges on one projected line (the rotation's rounding) is no region (P2' P4' Hr):
-// both give that face the same wrong lists. They may only fall.
+// the crossing into a face from a neighbour that the explicit lists see empty since a sliver
+// between two edges on one projected line (the rotation's rounding) is no region (P2' P4' Hr),
+// and, before the parallel event's refusal (HandleEdgeBesideALightEdgeOfARotatedDesk), two
+// emitter EV events at once on one mesh edge (P1 P1': a light vertex and a handle edge's end).
+// They may only fall.
 TEST(IncrementalRules, ParallelLinesOfARotatedDeskScene) {
   MeshingOptions o;
   o.threads = 1;
@@ -379,8 +380,35 @@ TEST(IncrementalRules, ParallelLinesOfARotatedDeskScene) {
   t.print("2desks rotated");
   for (auto& [kind, n] : t.by_kind)
     EXPECT_TRUE(kind.find("WRONG") == std::string::npos || kind.find("P0") == std::string::npos) << kind;
-  EXPECT_LE(t.wrong, 2);
+  EXPECT_LE(t.wrong, 1);
   EXPECT_GT(t.ok_using("P0| "), 100);
+}
+
+// builtin:desk rigidly rotated by 0.37 rad about the vertical through the origin and through the
+// light's centre: a drawer handle's edge e is parallel to a light edge E up to rounding, and one
+// mesh edge holds the light's vertex reaching e' (Fig. 7) and e's end crossing E (Fig. 8). The
+// parallel event's splice gives the explicit lists there, which check() refuses (a piece shorter
+// than it allows); the flips one at a time then took E x e for a corner (P1 then P1', or P4' then
+// P4) and put e' in place of E's piece (1 and 5 wrong crossings, accepted by the shadow rays).
+// Left: crossings from a face whose explicit lists are empty since a sliver between two edges on
+// one projected line is no region there (explicit.cpp) into one where they are not (P2' P4' Hr,
+// as in ParallelLinesOfARotatedDeskScene).
+TEST(IncrementalRules, HandleEdgeBesideALightEdgeOfARotatedDesk) {
+  for (auto [cx, cy, receiver] : {std::tuple{0.0, 0.0, 63}, std::tuple{2.4, 2.55, 63}, std::tuple{2.4, 2.55, 105}}) {
+    MeshingOptions o;
+    o.threads = 1;
+    const auto m = testing::mesh_it(rotated_copy(make_builtin_scene("desk"), cx, cy, 0.37), o);
+    const testing::CrossingTally t = testing::cross_every_edge(*m, receiver);
+    t.print("desk rotated about " + std::to_string(cx) + "," + std::to_string(cy));
+    EXPECT_GT(t.ok, 0);
+    long sliver = 0;
+    for (auto& [kind, n] : t.by_kind)
+      if (kind.find("WRONG") != std::string::npos) {
+        EXPECT_NE(kind.find("[P2' P4' Hr ]"), std::string::npos) << kind << " receiver " << receiver;
+        sliver += n;
+      }
+    EXPECT_LE(sliver, 2) << cx << "," << cy << " receiver " << receiver;
+  }
 }
 
 // The traversal of builtin:2desks-2chairs against the explicit lists: no face lost, and the
