@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "geometry/predicates.h"
+#include "mesh/conic_exact.h"
 
 namespace penumbra {
 
@@ -750,7 +751,11 @@ std::pair<double, double> branch_domain(const Curve& c) {
     const double nx = i < n ? r[i] : inf;
     const double mid = std::isinf(prev) ? (std::isinf(nx) ? 0.0 : nx - 1 - std::abs(nx))
                                         : (std::isinf(nx) ? prev + 1 + std::abs(prev) : 0.5 * (prev + nx));
-    if (q.c == 0 || q.discriminant_at(mid) >= 0) iv.push_back({prev, nx});
+    // Exactly: where the discriminant is nearly a perfect square in x (b^2 - 4ac cancelling:
+    // an ellipse close to a parabola), its rounding at a far midpoint chose the wrong
+    // intervals, and an arc's domain became (-inf, -1.9e13) (its crossings were all dropped,
+    // "edge ends lie in different faces", found by fuzz_mesh).
+    if (q.c == 0 || exact::sign_discriminant_at(q, mid) >= 0) iv.push_back({prev, nx});
     prev = nx;
   }
   if (iv.empty()) return {c.xmin(), c.xmax()};
@@ -839,10 +844,10 @@ void arc_arc(const Curve& c1, const Curve& c2, const CurveFrame& frame, std::vec
   // there) where the branches meet to the near-tangent radius (docs/ARCHITECTURE.md, mesh/
   // robustness policy) is that touching point, judged on the branches' own distance rather than
   // on R's value.
+  std::vector<double> crit;  // R's extrema
+  proots(pderiv(R, deg), deg - 1, X0, X1, crit);
+  std::sort(crit.begin(), crit.end());
   {
-    std::vector<double> crit;
-    proots(pderiv(R, deg), deg - 1, X0, X1, crit);
-    std::sort(crit.begin(), crit.end());
     const size_t roots = xs0.size();
     for (size_t k = 0; k < crit.size(); ++k) {
       const double x = crit[k], xl = k ? crit[k - 1] : X0, xr = k + 1 < crit.size() ? crit[k + 1] : X1;
@@ -859,6 +864,85 @@ void arc_arc(const Curve& c1, const Curve& c2, const CurveFrame& frame, std::vec
     while (j < xs0.size() && xs0[j] - xs0[j - 1] <= tol_x) ++j;
     xs.push_back(0.5 * (xs0[i] + xs0[j - 1]));
     i = j;
+  }
+  // The double roots of R decide the crossings only where they are well separated: from each
+  // other, from the ends of the common domain (vertical tangents) and from near-double roots
+  // (an extremum of R near zero). Where roots cluster, R's rounding moves them by more than
+  // their distance, merged roots put a witness beyond a true root, and a pair of crossings of
+  // one branch pair was lost (three nearly identical ellipses touching at their vertical
+  // tangents: two crossings 4e-14 apart in x, 2e-10 in y, found by fuzz_mesh; "edge ends lie
+  // in different faces"). There the roots are isolated exactly (exact::branch_roots: Sturm
+  // sequences over the rationals the stored coefficients are), each with the exact sign of
+  // y1 - y2 on either side.
+  bool exact_roots = false;
+  {
+    // A root's uncertainty: a bound on R's rounding there (R computed from the same products
+    // taken in absolute value, 16 units of rounding of that) over R's slope. A root closer than
+    // that to another root or to an end of a branch's domain is not decided in double, nor is
+    // an extremum of R within its rounding of zero (a pair of roots, or none).
+    const bool end_lo = std::max(d1lo, d2lo) > frame.xlo, end_hi = std::min(d1hi, d2hi) < frame.xhi;
+    const Poly dR = pderiv(R, deg);
+    Poly Rabs{};
+    {
+      auto ab = [](const Poly& p) {
+        Poly r;
+        for (int i = 0; i < 5; ++i) r[i] = std::abs(p[i]);
+        return r;
+      };
+      const Poly A1 = ab(a1), B1 = ab(b1), A2 = ab(a2), B2 = ab(b2);
+      const double C1 = std::abs(q1.c), C2 = std::abs(q2.c);
+      Poly U{}, V{}, W{};
+      for (int i = 0; i < 3; ++i) U[i] = C1 * A2[i] + C2 * A1[i];
+      for (int i = 0; i < 2; ++i) V[i] = C1 * B2[i] + C2 * B1[i];
+      const Poly W1 = pmul(B1, 1, A2, 2), W2 = pmul(B2, 1, A1, 2);
+      for (int i = 0; i < 4; ++i) W[i] = W1[i] + W2[i];
+      const Poly UU = pmul(U, 2, U, 2), VW = pmul(V, 1, W, 3);
+      for (int i = 0; i < 5; ++i) Rabs[i] = UU[i] + VW[i];
+      if (q1.c == 0 && q2.c == 0) Rabs = W;
+    }
+    auto rounding = [&](double x) {
+      return 16 * std::numeric_limits<double>::epsilon() * peval(Rabs, deg, std::abs(x));
+    };
+    // Only the roots deciding these arcs' hits matter: those near the arcs' common x-range and
+    // their neighbours, whose samples lie in [span_lo, span_hi] (a root's decision is the same
+    // for every piece of an arc: exact where it is uncertain, and the same in double where not).
+    const double m = tol_x + slack;
+    double span_lo = X0, span_hi = X1;
+    for (double x : xs0) {
+      if (x < lo - m) span_lo = x;
+      if (x > hi + m && span_hi == X1) span_hi = x;
+    }
+    std::vector<double> ux(xs0.size());
+    for (size_t i = 0; i < xs0.size(); ++i) ux[i] = rounding(xs0[i]) / std::abs(peval(dR, deg - 1, xs0[i]));
+    for (size_t i = 0; i < xs0.size() && !exact_roots; ++i) {
+      const double x = xs0[i];
+      if (x < span_lo || x > span_hi) continue;
+      const double u = ux[i];
+      exact_roots = !(u < std::numeric_limits<double>::infinity()) ||
+                    (i > 0 && xs0[i] - xs0[i - 1] <= std::max(u, ux[i - 1])) ||
+                    (i + 1 < xs0.size() && xs0[i + 1] - xs0[i] <= std::max(u, ux[i + 1])) ||
+                    (end_lo && x - X0 <= u) || (end_hi && X1 - x <= u);
+    }
+    for (double x : crit)
+      exact_roots = exact_roots || (x >= span_lo && x <= span_hi && std::abs(peval(R, deg, x)) <= rounding(x));
+  }
+  std::vector<exact::BranchRoot> ex;
+  if (exact_roots && exact::branch_roots(q1, c1.branch(), q2, c2.branch(), X0, X1, xs0, ex)) {
+    // The double candidates away from every exact root stay touching candidates (no sign
+    // change: never crossings): branches that meet within the near-tangent radius touch there
+    // whether or not they meet exactly (a circle and a concentric ellipse 1e-13 apart at their
+    // tops; dropping that touching point left the two unsplit).
+    const size_t n_exact = ex.size();
+    for (double x : xs) {
+      bool near_root = false;
+      for (size_t i = 0; i < n_exact; ++i) near_root = near_root || std::abs(ex[i].x - x) <= tol_x;
+      if (!near_root) ex.push_back({x, 0, 0});
+    }
+    std::sort(ex.begin(), ex.end(), [](const exact::BranchRoot& a, const exact::BranchRoot& b) { return a.x < b.x; });
+    xs.clear();
+    for (const exact::BranchRoot& r : ex) xs.push_back(r.x);
+  } else {
+    exact_roots = false;
   }
   // Whether the branches cross at a root is decided by the sign of y1 - y2 on either side of it:
   // every zero of y1 - y2 is a root of R, so the sign is constant between consecutive roots, and
@@ -886,8 +970,9 @@ void arc_arc(const Curve& c1, const Curve& c2, const CurveFrame& frame, std::vec
     const double left = 0.5 * ((k == 0 ? X0 : std::clamp(xs[k - 1], X0, X1)) + xc);
     const double right = 0.5 * (xc + (k + 1 == n ? X1 : std::clamp(xs[k + 1], X0, X1)));
     const bool inside = X0 < left && left < xc && xc < right && right < X1;
-    const int sl = inside ? witness(left) : 0, sr = inside ? witness(right) : 0;
-    const bool crossing = sl != 0 && sr != 0 && sl != sr;
+    const int sl = exact_roots ? ex[k].left : (inside ? witness(left) : 0);
+    const int sr = exact_roots ? ex[k].right : (inside ? witness(right) : 0);
+    bool crossing = sl != 0 && sr != 0 && sl != sr;
     // Only roots near the arcs' common x-range concern them (a root's point moves by less than
     // the tangency tolerance under polishing).
     if (xc < lo - tol_x - slack || xc > hi + tol_x + slack) continue;
@@ -896,22 +981,30 @@ void arc_arc(const Curve& c1, const Curve& c2, const CurveFrame& frame, std::vec
     // A touching root at an end of the common domain where both branches have their vertical
     // tangent at one point (to the near-tangent radius) is that point: an error of 1e-10 in the
     // root's x puts y ~1e-5 away along both (a circle and an ellipse sharing their left vertical
-    // tangent "crossed" 1.6e-5 below it, found by fuzz_mesh).
-    if (!crossing)
+    // tangent "crossed" 1.6e-5 below it, found by fuzz_mesh). So is an exact crossing there
+    // within the snap distance in x: two ellipses whose vertical tangents are 7e-22 apart cross
+    // 2.7e-13 above and below them, and kept apart, the pieces between them, an ulp wide in x,
+    // became chords that crossed (found by fuzz_mesh).
+    if (!crossing || exact_roots)
       for (const auto& [e1, e2] : {std::pair{d1lo, d2lo}, std::pair{d1hi, d2hi}}) {
         if (!std::isfinite(e1) || !std::isfinite(e2) || q1.c == 0 || q2.c == 0) continue;
-        if (!(std::abs(xc - e1) <= tol_x && std::abs(xc - e2) <= tol_x)) continue;
+        // (An exact crossing only within the snap distance in x, where the pieces to it would
+        // be chords; farther, it is kept: two circles sharing a vertical tangent to 7.6e-8 cross
+        // 3e-5 from it, 2.4e-9 away in x.)
+        const double reach = crossing ? slack : tol_x;
+        if (!(std::abs(xc - e1) <= reach && std::abs(xc - e2) <= reach)) continue;
         const Vec2 P1 = vt_point(q1, e1), P2 = vt_point(q2, e2);
-        if ((P1 - P2).norm() <= touch) X = P1, at_vt = true;
+        if ((P1 - P2).norm() <= touch) X = P1, at_vt = true, crossing = false;
       }
     if (!at_vt) {
       if (!crossing && !(std::abs(gap(xc)) <= touch)) continue;
-      X = polish(q1, &q2, X, X, X);
-      if (crossing && !(X.x() >= left && X.x() <= right && on_branch(q1, c1.branch(), X, 0.0) &&
-                        on_branch(q2, c2.branch(), X, 0.0))) {
-        // Newton left the bracket (or the branch): bisect the sign change, y from the flatter arc.
-        double a = left, b = right;
-        for (int it = 0; it < 200; ++it) {
+      if (!(exact_roots && crossing)) X = polish(q1, &q2, X, X, X);
+      if (crossing && (exact_roots || !(X.x() >= left && X.x() <= right && on_branch(q1, c1.branch(), X, 0.0) &&
+                                        on_branch(q2, c2.branch(), X, 0.0)))) {
+        // Newton left the bracket (or the branch): bisect the sign change, y from the flatter
+        // arc. An exactly isolated root is known to a few ulps already: its x is kept.
+        double a = exact_roots ? xc : left, b = exact_roots ? xc : right;
+        for (int it = 0; it < 200 && !exact_roots; ++it) {
           const double m = 0.5 * (a + b);
           if (m <= a || m >= b) break;
           (sgn(gap(m)) == sl ? a : b) = m;
