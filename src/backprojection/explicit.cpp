@@ -1055,6 +1055,13 @@ void contract_concurrent_pieces(const Scene& scene, double tol, const Emitter& e
   }
 }
 
+double distance_to_segment(const Vec3& x, const Vec3& a, const Vec3& b) {
+  const Vec3 u = b - a;
+  const double uu = u.squaredNorm();
+  const double t = uu > 0 ? std::clamp((x - a).dot(u) / uu, 0.0, 1.0) : 0.0;
+  return (x - (a + t * u)).norm();
+}
+
 // A visible piece lying between two scene edges in one plane through P (on_one_projected_line,
 // the labels' rule) is not a region of the visible part: those edges project onto one line, and
 // the strip between their projections has the width of the input's rounding (collinear edges of
@@ -1085,6 +1092,26 @@ void drop_degenerate_pieces(const Scene& scene, const Vec3& P, double tol, const
     }
     area += 0.5 * sum.dot(em.normal);
   };
+  // The pair's own lines must make the piece thin: every vertex lies in the band that a
+  // displacement of tol off the plane through P and edge a, at the pair's distance r from P,
+  // sweeps on the emitter plane (tol |x - P| / r, doubled). Collinear edges (a T-vertex, two
+  // boxes side by side) are on one projected line for every P: without the band, a real strip
+  // between one of them and a parallel edge a few tol away would go as well.
+  auto within_rounding_band = [&](const BpPolygon& poly, int a, int b) {
+    const Edge &ea = scene.edges[size_t(a)], &eb = scene.edges[size_t(b)];
+    const Vec3& A = scene.vertices[ea.v0];
+    const Vec3 n = (scene.vertices[ea.v1] - A).cross(P - A);
+    const double r = std::min(distance_to_segment(P, A, scene.vertices[ea.v1]),
+                              distance_to_segment(P, scene.vertices[eb.v0], scene.vertices[eb.v1]));
+    if (!(n.norm() > 0) || !(r > 0)) return false;
+    const Vec3 nh = n.normalized();
+    auto in_band = [&](const BpLoop& l) {
+      return std::all_of(l.vertices.begin(), l.vertices.end(), [&](const BpVertex& v) {
+        return std::abs(nh.dot(v.position - A)) <= 2 * tol * (v.position - P).norm() / r;
+      });
+    };
+    return in_band(poly.outer) && std::all_of(poly.holes.begin(), poly.holes.end(), in_band);
+  };
   const double min_width = 1e-6 * std::sqrt(em.area);
   std::erase_if(inst.polygons, [&](const BpPolygon& poly) {
     if (poly.outer.vertices.empty()) return false;
@@ -1102,7 +1129,8 @@ void drop_degenerate_pieces(const Scene& scene, const Vec3& P, double tol, const
       for (size_t j = i + 1; j < ls.size(); ++j)
         if (ls[i] >= 0 && ls[j] >= 0 &&
             on_one_projected_line(scene, P, tol, ExplicitLabel{ExplicitLabel::SceneEdge, ls[i]},
-                                  ExplicitLabel{ExplicitLabel::SceneEdge, ls[j]}))
+                                  ExplicitLabel{ExplicitLabel::SceneEdge, ls[j]}) &&
+            within_rounding_band(poly, ls[i], ls[j]))
           return true;
     return false;
   });
