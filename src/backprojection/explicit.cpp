@@ -1000,8 +1000,9 @@ void label_visible_part(const Scene& scene, const Vec3& P, double tol, const Fra
 // crossing with the second, then has the length of the input's rounding: which side of the
 // point the third line passes is the rounding of the contact, and it changed when the scene was
 // scaled or moved (docs/ARCHITECTURE.md, robustness policy). Such a piece shorter than 1e-6 of
-// the emitter's size sqrt(area) is contracted to the crossing of its two neighbours, the vertex
-// the exactly concurrent lines have.
+// the emitter's size sqrt(area) is contracted to one vertex named by its two neighbours' lines,
+// the vertex the exactly concurrent lines have, placed at the piece's midpoint (within the
+// piece's length of their crossing).
 void contract_concurrent_pieces(const Scene& scene, double tol, const Emitter& em, BpLoop& loop) {
   auto scene_lines = [](const BpElement& e, int out[2]) {
     if (e.type == BpElement::Type::EmitterEdgeSceneEdge) {
