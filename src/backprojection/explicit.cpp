@@ -648,10 +648,26 @@ LabelledLoop label_loop(const Polygon2& poly, const std::vector<Source>& sources
   // are collinear too: the exact sign of their projections' kink is the rounding of the input
   // (a planar receiver's corner is on the line or not depending on the scene's scale, so the
   // lists changed under scaling: docs/ARCHITECTURE.md, robustness policy).
-  for (bool changed = true; changed && L.pts.size() > 3;) {
+  //
+  // A spike or sliver along one line: the boundary arrives along line A, runs less than thr
+  // along another line X and leaves along B, where A and B are one line (one source, or two
+  // scene edges in one plane through P: same_line). Two lines cross once, so X's piece has no
+  // length in the scene as the robustness policy reads it (coplanar within the skip tolerance);
+  // what it has, and the sliver between A and B it closes (a desk turned by a few degrees: its
+  // top's front and the drawer fronts and handle backs in one plane to ~1e-16, all on a drawer
+  // front's horizon), is the rounding of the input, decided point by point, which no mesh edge
+  // can follow. The piece and its two vertices go and the loop runs on along A; a loop left
+  // with fewer than three vertices was such a sliver alone, and is dropped.
+  auto one_line = [&](const Label& a, const Label& b) { return a == b || same_line(a, b); };
+  auto tiny = [&](size_t a, size_t b) {
+    const double dx = CGAL::to_double(L.pts[b].x()) - CGAL::to_double(L.pts[a].x());
+    const double dy = CGAL::to_double(L.pts[b].y()) - CGAL::to_double(L.pts[a].y());
+    return std::hypot(dx, dy) <= thr;
+  };
+  for (bool changed = true; changed && L.pts.size() >= 3;) {
     changed = false;
     const size_t m = L.pts.size();
-    for (size_t k = 0; k < m; ++k) {
+    for (size_t k = 0; k < m && m > 3; ++k) {
       const size_t kp = (k + m - 1) % m, kn = (k + 1) % m;
       const Label &lin = L.end[kp], &lout = L.start[k];
       if (lin.kind == Label::EmitterEdge && lout.kind == Label::EmitterEdge && lin.id != lout.id) continue;
@@ -660,6 +676,26 @@ LabelledLoop label_loop(const Polygon2& poly, const std::vector<Source>& sources
       L.pts.erase(L.pts.begin() + static_cast<long>(k));
       L.start.erase(L.start.begin() + static_cast<long>(k));
       L.end.erase(L.end.begin() + static_cast<long>(k));
+      changed = true;
+      break;
+    }
+    if (changed) continue;
+    for (size_t k = 0; k < m; ++k) {
+      // Edge k runs from vertex k to kn; the edges before and after it arrive along L.end[kp]
+      // and leave along L.start[kn].
+      const size_t kp = (k + m - 1) % m, kn = (k + 1) % m;
+      const Label &a = L.end[kp], &b = L.start[kn];
+      if (!one_line(a, b) || one_line(a, L.start[k]) || one_line(a, L.end[k]) || !tiny(k, kn)) continue;
+      if (m <= 4) {  // a sliver alone
+        L.pts.clear(), L.start.clear(), L.end.clear();
+        return L;
+      }
+      L.end[kp] = L.end[kn];
+      for (const size_t r : {std::max(k, kn), std::min(k, kn)}) {
+        L.pts.erase(L.pts.begin() + static_cast<long>(r));
+        L.start.erase(L.start.begin() + static_cast<long>(r));
+        L.end.erase(L.end.begin() + static_cast<long>(r));
+      }
       changed = true;
       break;
     }
@@ -965,7 +1001,7 @@ void label_visible_part(const Scene& scene, const Vec3& P, double tol, const Fra
   };
   auto make_loop = [&](const Polygon2& poly) {
     const LabelledLoop L = label_loop(poly, sources, thr, same_line);
-    BpLoop loop;
+    BpLoop loop;  // empty for a sliver along one line (label_loop)
     const size_t n = L.pts.size();
     for (size_t k = 0; k < n; ++k) {
       const Label& lin = L.end[(k + n - 1) % n];
@@ -989,7 +1025,9 @@ void label_visible_part(const Scene& scene, const Vec3& P, double tol, const Fra
   for (const PolygonWH2& pwh : result) {
     BpPolygon bp;
     bp.outer = make_loop(pwh.outer_boundary());
-    for (auto h = pwh.holes_begin(); h != pwh.holes_end(); ++h) bp.holes.push_back(make_loop(*h));
+    if (bp.outer.vertices.empty()) continue;
+    for (auto h = pwh.holes_begin(); h != pwh.holes_end(); ++h)
+      if (BpLoop hole = make_loop(*h); !hole.vertices.empty()) bp.holes.push_back(std::move(hole));
     inst.polygons.push_back(std::move(bp));
   }
 }

@@ -34,14 +34,19 @@
 //     lie on B's boundary, outside E, and never appear. When several sources are collinear
 //     (P on an event surface), the label is chosen by priority: emitter edge, then the smallest
 //     scene EdgeId, then the smallest trace. Vertices between two collinear result edges are
-//     removed (they are not crossings of two lines) unless they are emitter vertices. Each
+//     removed (they are not crossings of two lines) unless they are emitter vertices, and so is
+//     a spike or sliver along one line: a piece shorter than 1e-9 of the frame between two edges
+//     on one line (the same source, or two scene edges in one plane through P) — the rounding of
+//     coplanar input, a turned desk's fronts in one plane to ~1e-16 —, with its two vertices (a
+//     loop that is only such a sliver is dropped). Each
 //     remaining vertex is the crossing of its two incident lines, which gives its bp-element:
 //     two emitter edges -> type 1, emitter edge and scene line -> type 2, two scene lines -> 3.
 // Exactness: given the double inputs, every predicate (clip sides, orientations, the Boolean
 // operations' arrangement, the label matching) is decided exactly, so degenerate configurations
 // (projected edges through emitter vertices, collinear or touching blockers, P on a shadow
 // boundary) get the same topology as exact geometry would. The only tolerances are the two skip
-// rules of step 1 and the final conversion of vertex positions to double.
+// rules of step 1, step 4's lines in one plane through P (which read coplanar input as the
+// robustness policy does) and the final conversion of vertex positions to double.
 //
 // Steps 2–4 are first tried by the filtered path (explicit_filtered.h: double arithmetic with
 // rigorous error bounds, an overlay instead of CGAL's Booleans), which gives up, leaving the

@@ -276,6 +276,9 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
   const Ed P[3] = {exact(fr.P[0]), exact(fr.P[1]), exact(fr.P[2])};
   const Ed dP = n[0] * (P[0] - exact(e0[0])) + n[1] * (P[1] - exact(e0[1])) + n[2] * (P[2] - exact(e0[2]));
   if (certain(dP) < 0) throw Undecided{};  // the caller has checked d_P > 0 exactly
+  // The exact path's distance threshold in the frame (explicit.cpp, label_visible_part).
+  const double thr = 1e-9 * std::max({std::abs(fr.bu0), std::abs(fr.bu1), std::abs(fr.bv0), std::abs(fr.bv1),
+                                      fr.bu1 - fr.bu0, fr.bv1 - fr.bv0});
 
   Overlay ov{scene, fr.P, {}, {}};
   // The emitter, as polygon 0.
@@ -768,6 +771,15 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
         L.arriving.push_back(L.pieces[(k + n - 1) % n]);
       }
     if (corners.size() < 3) throw Undecided{};
+    // A piece shorter than the exact path's thr between two edges on one line: the spike or
+    // sliver the exact path's label_loop removes (the rounding of coplanar input). Left to it.
+    for (size_t k = 0; k < corners.size(); ++k) {
+      const size_t k1 = (k + 1) % corners.size();
+      const ExplicitLabel &a = pieces[L.arriving[k]].label, &b = pieces[corners[k1]].label;
+      if (!(a == b) && !on_one_projected_line(fr.scene, fr.P, fr.tol, a, b)) continue;
+      const Pt &p0 = ov.pts[pieces[corners[k]].from], &p1 = ov.pts[pieces[corners[k1]].from];
+      if (std::hypot(p1.x.v - p0.x.v, p1.y.v - p0.y.v) <= 2 * thr) throw Undecided{};
+    }
     L.pieces = corners;
     const Pt& o = ov.pts[pieces[corners[0]].from];
     for (size_t k = 1; k + 1 < corners.size(); ++k)

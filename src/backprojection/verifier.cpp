@@ -175,6 +175,7 @@ nlohmann::json VerifyReport::to_json() const {
                       {"complete_fraction", faces_checked ? double(faces_complete) / double(faces_checked) : 1.0},
                       {"worst_relative_error", worst_relative_error},
                       {"tolerance", tolerance},
+                      {"rounding_floor_points", rounding_floor_points},
                       {"pass", pass()},
                       {"incomplete", faces(incomplete)},
                       {"inaccurate", faces(inaccurate)}};
@@ -208,6 +209,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
     std::string got_signature, want_signature;
     double rel = 0;
     bool wrong = false;
+    bool on_floor = false;  // judged on the rounding floor (|E| below it)
   };
   auto check = [&](const ReceiverRecord& rec, const FaceBackprojection* bp, const Vec3& P, BpScratch& scratch) {
     const Emitter& em = scene.emitters[rec.emitter];
@@ -231,8 +233,9 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
     // absolute scale; elsewhere it is far below the tolerance (docs/ARCHITECTURE.md, Verifier).
     // The larger of the two instances' scales: lists whose region is degenerate at P (the same
     // region as an empty explicit instance) still evaluate to a rounding residue.
-    c.rel =
-        irradiance_error(e_got, e_want, kEq1RoundingFloor * em.radiance.maxCoeff() * std::max(rounding, got_rounding));
+    const double floor = eq1_rounding_floor(opt.tolerance) * em.radiance.maxCoeff() * std::max(rounding, got_rounding);
+    c.rel = irradiance_error(e_got, e_want, floor);
+    c.on_floor = floor > std::abs(e_want.mean());
     c.got_signature = c.got.signature(), c.want_signature = c.want.signature();
     c.wrong = !bp || (c.got_signature != c.want_signature && !same_visible_region(c.got, c.want, eps));
     return c;
@@ -259,6 +262,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
         const Vec3 P = m.frame().to_3d(q);
         const PointCheck c = check(rec, bp, P, scratch);
         ++R.grid_points;
+        R.rounding_floor_points += c.on_floor;
         R.grid_worst_relative_error = std::max(R.grid_worst_relative_error, c.rel);
         GridWrongFace& g = wrong[size_t(r.face.i)];
         ++g.points;
@@ -316,6 +320,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
         ++R.points;
         ++bad.points;
         const PointCheck c = check(rec, bp, P, scratch);
+        R.rounding_floor_points += c.on_floor;
         R.worst_relative_error = std::max(R.worst_relative_error, c.rel);
         if (c.rel > bad.worst_relative_error) {
           bad.worst_relative_error = c.rel;
@@ -365,6 +370,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
     out.faces_checked += r.faces_checked, out.faces_complete += r.faces_complete, out.points += r.points;
     out.faces_without_backprojection += r.faces_without_backprojection;
     out.locate_disagreements += r.locate_disagreements;
+    out.rounding_floor_points += r.rounding_floor_points;
     out.worst_relative_error = std::max(out.worst_relative_error, r.worst_relative_error);
     for (auto& f : r.incomplete) out.incomplete.push_back(std::move(f));
     for (auto& f : r.inaccurate) out.inaccurate.push_back(std::move(f));

@@ -92,6 +92,9 @@ struct VerifyReport {
   // evaluation, not of the mesh. pass() fails on them through worst_relative_error.
   std::vector<IncompleteFace> inaccurate;
   double tolerance = 1e-6;
+  // Points (face samples and grid points) judged on Eq. 1's rounding floor: there the tolerance
+  // times |E| is below kEq1RoundingUnits rounding scales, finer than double Eq. 1 resolves.
+  long rounding_floor_points = 0;
   bool pass() const {
     return faces_complete == faces_checked && worst_relative_error <= tolerance && grid_wrong_points == 0 &&
            grid_worst_relative_error <= tolerance;
@@ -105,17 +108,26 @@ struct VerifyReport {
 // themselves, then every loop of one equal to a loop of the other point by point within eps.
 bool same_visible_region(const BackprojectionInstance& a, const BackprojectionInstance& b, double eps);
 
-// The floor of the relative irradiance error, in units of the rounding scale of Eq. 1
-// (geometry/irradiance.h; the larger of the explicit instance's and the lists' instance's at P)
-// times the radiance: below it, errors are judged on it (absolute). At the default tolerance
-// 1e-6 a difference of 16 times the scale passes there, which covers both double evaluations
-// (the explicit instance's and the face lists', whose vertices are computed differently):
-// measured, their difference stays below 1 of the scale on every builtin scene up to
-// 2desks-2chairs, the peer models and random solids, but for 5.5 at one 2desks-2chairs point
-// (F = 0.07, where the check is relative anyway: the explicit instance's vertices, lifted from
-// the exact arrangement, are that far off the 50-digit ones; docs/BENCHMARKS.md, "The
-// verifier's floor from Eq. 1's rounding").
-constexpr double kEq1RoundingFloor = 16 / 1e-6;
+// How far apart two double evaluations of Eq. 1 at one point may be, in units of its rounding
+// scale (geometry/irradiance.h; the larger of the explicit instance's and the lists' instance's
+// at P), and still be the same number as far as double can tell: 16 covers both evaluations (the
+// explicit instance's and the face lists', whose vertices are computed differently): measured,
+// their difference stays below 1 of the scale on every builtin scene up to 2desks-2chairs, the
+// peer models and random solids, but for 5.5 at one 2desks-2chairs point (F = 0.07, where the
+// check is relative anyway: the explicit instance's vertices, lifted from the exact arrangement,
+// are that far off the 50-digit ones; docs/BENCHMARKS.md, "The verifier's floor from Eq. 1's
+// rounding").
+constexpr double kEq1RoundingUnits = 16;
+
+// The floor of the relative irradiance error at `tolerance`, in units of that rounding scale
+// times the radiance: below it, errors are judged on it (absolute). It is kEq1RoundingUnits /
+// tolerance, so that at the floor a difference of kEq1RoundingUnits scales passes whatever the
+// tolerance: a tolerance finer than what double Eq. 1 resolves at a point (tolerance |E| below
+// kEq1RoundingUnits scales) judges that point on the rounding, not on the tolerance, and the
+// report counts such points (VerifyReport::rounding_floor_points) instead of failing exact lists.
+constexpr double eq1_rounding_floor(double tolerance) { return kEq1RoundingUnits / tolerance; }
+// The floor at the default tolerance 1e-6.
+constexpr double kEq1RoundingFloor = eq1_rounding_floor(1e-6);
 
 // The irradiance error at one point as the verifier judges it: |got - want| (worst channel)
 // relative to max(|want| (channel mean), floor). NaN anywhere gives +inf, so it cannot pass.

@@ -77,6 +77,11 @@ void add_verify_command(CommandLine& cli) {
     if (r.grid > 0)
       std::printf("  grid %dx%d per receiver: %ld points, %ld wrong in %zu faces, worst relative error %.3g\n", r.grid,
                   r.grid, r.grid_points, r.grid_wrong_points, r.grid_wrong.size(), r.grid_worst_relative_error);
+    if (r.rounding_floor_points)
+      std::printf(
+          "  %ld points on Eq. 1's rounding floor (there the tolerance x |E| is below %g rounding scales, finer than "
+          "double Eq. 1 resolves: judged on %g scales)\n",
+          r.rounding_floor_points, kEq1RoundingUnits, kEq1RoundingUnits);
     if (r.locate_disagreements)
       std::printf("  warning: point location disagreed with the face boundaries at %ld random points (not used)\n",
                   r.locate_disagreements);
