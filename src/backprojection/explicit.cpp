@@ -705,13 +705,9 @@ LabelledLoop label_loop(const Polygon2& poly, const std::vector<Source>& sources
 
 }  // namespace
 
-ExplicitBackprojector::ExplicitBackprojector(const Scene& scene, const RayTracer& tracer)
-    : scene_(scene), tracer_(tracer), tol_(1e-9 * std::max(scene.bounds().extent(), 1e-300)) {
-  // Closed, consistently oriented, connected objects: every edge of the object's polygons is
-  // shared by exactly two of them, traversed in opposite directions. Orientation from the sign
-  // of the volume.
+std::vector<int> closed_object_orientations(const Scene& scene) {
   const int no = static_cast<int>(scene.objects.size());
-  object_orientation_.assign(no, 0);
+  std::vector<int> orientation(size_t(no), 0);
   for (ObjectId o = 0; o < no; ++o) {
     const auto& polys = scene.objects[o].polygons;
     if (polys.size() < 4) continue;
@@ -763,8 +759,17 @@ ExplicitBackprojector::ExplicitBackprojector(const Scene& scene, const RayTracer
       }
       if (reached != polys.size()) closed = false;
     }
-    if (closed && volume != 0) object_orientation_[o] = volume > 0 ? 1 : -1;
+    if (closed && volume != 0) orientation[size_t(o)] = volume > 0 ? 1 : -1;
   }
+  return orientation;
+}
+
+ExplicitBackprojector::ExplicitBackprojector(const Scene& scene, const RayTracer& tracer)
+    : scene_(scene),
+      tracer_(tracer),
+      tol_(1e-9 * std::max(scene.bounds().extent(), 1e-300)),
+      object_orientation_(closed_object_orientations(scene)) {
+  const int no = static_cast<int>(scene.objects.size());
   for (const Emitter& em : scene.emitters) {
     EmitterData d;
     const DropAxisFrame ax(em.normal);

@@ -63,6 +63,14 @@
 
 namespace penumbra {
 
+// Per object, computed once per scene: +1 when it is closed with its polygons facing outward, -1
+// closed facing inward, 0 otherwise. Closed means one connected surface (through shared edges)
+// of at least four polygons, every edge of which is shared by exactly two of its polygons
+// traversing it in opposite directions (so one orientation holds for all of it), with a
+// non-zero signed volume, whose sign gives the orientation. The explicit backprojection projects
+// only the back faces of a closed object wholly in front of the emitter (step 1).
+std::vector<int> closed_object_orientations(const Scene& scene);
+
 class ExplicitBackprojector {
  public:
   struct Stats {
@@ -113,7 +121,7 @@ class ExplicitBackprojector {
   const Scene& scene_;
   const RayTracer& tracer_;
   double tol_;                           // 1e-9 of the scene size
-  std::vector<int> object_orientation_;  // per object: +1 closed outward, -1 closed inward, 0 open
+  std::vector<int> object_orientation_;  // closed_object_orientations(scene_)
   std::vector<EmitterData> emitters_;
   bool filtered_path_ = true;
 };

@@ -4,6 +4,7 @@
 // it — and the verifier's floor of Eq. 1's rounding does not depend on the tolerance asked.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "backprojection/verifier.h"
@@ -100,6 +101,40 @@ TEST(ExplicitLabels, RotatedDeskCompleteWithExplicitLists) {
   EXPECT_TRUE(r.pass()) << r.worst_relative_error;
   std::printf("[ report   ] desk rotated 0.37 rad, explicit lists: %ld / %ld complete, worst %.3g\n", r.faces_complete,
               r.faces_checked, r.worst_relative_error);
+}
+
+// The one per-object "closed" property: a closed box faces outward (+1), the same box with every
+// polygon's vertex order reversed inward (-1), the floor and the box without its top are open (0).
+TEST(ClosedObjects, OrientationOfBoxesAndOpenSurfaces) {
+  const Scene box = testing::floating_box_scene();
+  auto of = [](const Scene& s, const std::string& name) {
+    const std::vector<int> o = closed_object_orientations(s);
+    for (size_t k = 0; k < s.objects.size(); ++k)
+      if (s.objects[k].name == name) return o[k];
+    return 99;
+  };
+  EXPECT_EQ(of(box, "box"), 1);
+  EXPECT_EQ(of(box, "floor"), 0);
+  size_t src = 0;
+  for (size_t k = 0; k < box.objects.size(); ++k)
+    if (box.objects[k].name == "box") src = k;
+  // The box rebuilt: reversed (all faces, each loop backwards), or open (no top).
+  auto rebuilt = [&](bool reversed, bool open) {
+    SceneBuilder b = testing::floor_and_square_light("test:rebuilt-box");
+    const ObjectId o = b.add_object("box", RGB::Constant(0.5), false);
+    for (PolygonId p : box.objects[src].polygons) {
+      const Polygon& poly = box.polygons[p];
+      if (open && poly.normal.z() > 0.5) continue;
+      std::vector<Vec3> v;
+      for (VertexId id : poly.vertices) v.push_back(box.vertices[id]);
+      if (reversed) std::reverse(v.begin(), v.end());
+      b.add_polygon(o, v, "side");
+    }
+    return b.build();
+  };
+  EXPECT_EQ(of(rebuilt(false, false), "box"), 1);
+  EXPECT_EQ(of(rebuilt(true, false), "box"), -1);
+  EXPECT_EQ(of(rebuilt(false, true), "box"), 0);
 }
 
 }  // namespace

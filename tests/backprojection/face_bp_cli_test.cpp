@@ -29,19 +29,22 @@ TEST(VerifyCli, ExitCodesAndReport) {
   EXPECT_EQ(r.exit_code, 2);
 }
 
-// A tolerance below double Eq. 1's rounding: every face complete, the run fails, and the complete
-// faces over the tolerance are listed apart (stdout and "inaccurate" in the JSON).
-TEST(VerifyCli, CompleteFacesOverTheTolerance) {
+// A tolerance below double Eq. 1's rounding: every face complete and the run passes. Where the
+// tolerance asks more than double Eq. 1 resolves, points are judged on its rounding floor and
+// counted (stdout and "rounding_floor_points" in the JSON), not failed: the floor tied to the
+// default tolerance failed exact lists there.
+TEST(VerifyCli, ToleranceBelowTheRoundingIsReported) {
   const std::string d = temp_dir("verify-tol");
   const RunResult r = run_penumbra(
       "verify builtin:simple --points-per-face 2 --threads 1 --tolerance 1e-16 --json " + d + "/v.json", d);
-  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
-  EXPECT_NE(r.out.find("complete, relative error"), std::string::npos) << r.out;
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("on Eq. 1's rounding floor"), std::string::npos) << r.out;
   const auto j = nlohmann::json::parse(slurp(d + "/v.json"));
   EXPECT_EQ(j["faces_checked"], j["faces_complete"]);
   EXPECT_TRUE(j["incomplete"].empty());
-  ASSERT_FALSE(j["inaccurate"].empty());
-  EXPECT_GT(j["inaccurate"][0]["worst_relative_error"].get<double>(), 1e-16);
+  EXPECT_TRUE(j["inaccurate"].empty());
+  EXPECT_GT(j["rounding_floor_points"].get<long>(), 0);
+  EXPECT_LE(j["worst_relative_error"].get<double>(), 1e-16);
 }
 
 TEST(MeshCli, BackprojectionStatsAndLists) {

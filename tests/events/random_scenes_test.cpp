@@ -298,26 +298,20 @@ TEST(RandomSolidsRegressions, GrazingReceiverIrradianceIsRounding) {
   }
 }
 
-// A complete face whose irradiance error exceeds the tolerance is listed apart, not counted
-// incomplete (its backprojection is the explicit one at every point): at a tolerance of 1e-13,
-// below double Eq. 1's rounding, the faces of seed 12 are all complete and some inaccurate.
-TEST(RandomSolidsRegressions, CompleteFacesOverTheToleranceAreListed) {
+// A tolerance of 1e-13, below what double Eq. 1 resolves at seed 12's grazing points: the faces
+// are all complete and, judged there on Eq. 1's rounding floor (counted), none is listed as
+// inaccurate and the run passes (the floor tied to the default tolerance failed these exact lists).
+// Complete faces over the tolerance are still listed apart: Verifier.FailsOnNanIrradiance.
+TEST(RandomSolidsRegressions, ToleranceBelowTheRoundingPassesExactLists) {
   auto m = mesh_all(random_solids_scene(12, 6));
   const MeshBackprojections bps = compute_backprojections(m->dm, *m->tracer, BpMethod::Explicit, 1, nullptr);
   VerifyOptions vo;
   vo.points_per_face = 4, vo.threads = 1, vo.tolerance = 1e-13;
   const VerifyReport r = verify_backprojections(m->dm, bps, *m->tracer, vo);
   EXPECT_EQ(r.faces_complete, r.faces_checked);
-  EXPECT_FALSE(r.pass());
-  ASSERT_FALSE(r.inaccurate.empty());
-  double worst = 0;
-  for (const IncompleteFace& f : r.inaccurate) {
-    EXPECT_EQ(f.bad_points, 0);
-    EXPECT_GT(f.worst_relative_error, vo.tolerance);
-    EXPECT_EQ(f.likely_missing, kInaccurateLabel);
-    worst = std::max(worst, f.worst_relative_error);
-  }
-  EXPECT_EQ(worst, r.worst_relative_error);
+  EXPECT_TRUE(r.inaccurate.empty()) << r.inaccurate.size() << " faces, worst " << r.worst_relative_error;
+  EXPECT_TRUE(r.pass());
+  EXPECT_GT(r.rounding_floor_points, 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RandomSolids, ::testing::Range(1, 21));
