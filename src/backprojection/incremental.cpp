@@ -252,6 +252,50 @@ IncrementalUpdater::IncrementalUpdater(const Scene& scene, const SceneAdjacency&
   }
   // The meshing's T-contacts, with its tolerance (events/discontinuity_mesh.cpp).
   resting_ = edges_under_vertices(scene, adj, VoxelGrid(scene), contact_tol_);
+  // Collinear chains: at each vertex, two edges of one object leaving it in opposite directions
+  // along one line, each between polygons of the same planes, are one line (union-find).
+  const int ne = int(scene.edges.size());
+  std::vector<int> up(static_cast<size_t>(ne));
+  for (int e = 0; e < ne; ++e) up[size_t(e)] = e;
+  auto root = [&](int e) {
+    while (up[size_t(e)] != e) e = up[size_t(e)] = up[size_t(up[size_t(e)])];
+    return e;
+  };
+  auto same_planes = [&](const Edge& a, const Edge& b) {
+    if (a.polygons.size() != b.polygons.size()) return false;
+    for (PolygonId p : a.polygons) {
+      bool found = false;
+      for (PolygonId q : b.polygons) {
+        const Polygon &P = scene.polygons[p], &Q = scene.polygons[q];
+        found = found || (P.normal.dot(Q.normal) > 1 - 1e-12 && std::abs(P.offset - Q.offset) <= tol_);
+      }
+      if (!found) return false;
+    }
+    return true;
+  };
+  for (size_t v = 0; v < adj.vertex_edges.size(); ++v) {
+    const auto& at = adj.vertex_edges[v];
+    for (size_t i = 0; i < at.size(); ++i)
+      for (size_t j = i + 1; j < at.size(); ++j) {
+        const Edge &a = scene.edges[at[i]], &b = scene.edges[at[j]];
+        if (a.object != b.object || !same_planes(a, b)) continue;
+        const Vec3& x = scene.vertices[v];
+        const Vec3 da = scene.vertices[int(a.v0) == int(v) ? a.v1 : a.v0] - x;
+        const Vec3 db = scene.vertices[int(b.v0) == int(v) ? b.v1 : b.v0] - x;
+        if (!(da.dot(db) < 0) || !(da.cross(db).norm() <= 1e-9 * da.norm() * db.norm())) continue;
+        up[size_t(root(at[i]))] = root(at[j]);
+      }
+  }
+  chain_.assign(size_t(ne), -1);
+  chain_members_.assign(size_t(ne), {});
+  std::vector<int> smallest(size_t(ne), -1);
+  for (int e = 0; e < ne; ++e)
+    if (smallest[size_t(root(e))] < 0) smallest[size_t(root(e))] = e;
+  for (int e = 0; e < ne; ++e) chain_members_[size_t(smallest[size_t(root(e))])].push_back(e);
+  for (int e = 0; e < ne; ++e) {
+    const int s = smallest[size_t(root(e))];
+    if (chain_members_[size_t(s)].size() > 1) chain_[size_t(e)] = s;
+  }
 }
 
 namespace {
@@ -297,6 +341,8 @@ struct Ctx {
   // (parallel_strips_agree).
   std::vector<Strip>* strips;
   const std::vector<std::vector<EdgeId>>* resting;  // per vertex, the edges of other objects it rests on
+  const std::vector<int>* chain;                    // per edge, its collinear chain (-1 alone)
+  const std::vector<std::vector<int>>* chain_members;
   // The receiver polygon holding qt when it is a face of a closed solid whose plane cuts the
   // emitter (-1 otherwise): then the crossing of two lines parallel on the emitter plane is the
   // pair of their crossings with the horizon (expand_horizon_strips).
@@ -308,6 +354,33 @@ struct Ctx {
 std::span<const EdgeId> resting_on(const Ctx& c, int v) {
   if (v < 0 || v >= int(c.resting->size())) return {};
   return (*c.resting)[size_t(v)];
+}
+
+// Scene lines a and b are two edges of one collinear chain: one line on the emitter plane.
+bool same_chain(const Ctx& c, const Line& a, const Line& b) {
+  if (a.emitter || b.emitter || a.id < 0 || b.id < 0 || a.id == b.id) return false;
+  const int ca = (*c.chain)[size_t(a.id)];
+  return ca >= 0 && ca == (*c.chain)[size_t(b.id)];
+}
+
+bool one_line(const Ctx& c, const Line& a, const Line& b) { return a == b || same_chain(c, a, b); }
+
+// Which of element i's two lines (0, 1) it shares with element j, counting the edges of a
+// collinear chain as one line; -1 unless exactly one.
+int piece_component(const Ctx& c, const Work& w, int i, int j) {
+  const auto li = lines_of(w.el[size_t(i)], *w.em), lj = lines_of(w.el[size_t(j)], *w.em);
+  int k = -1, n = 0;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b)
+      if (one_line(c, li[size_t(a)], lj[size_t(b)])) k = a, ++n;
+  return n == 1 ? k : -1;
+}
+
+// Element `el` with its line k replaced by L.
+std::optional<BpElement> with_line(const BpElement& el, int k, const Line& L, const Emitter& m) {
+  auto ls = lines_of(el, m);
+  ls[size_t(k)] = L;
+  return element_of(ls[0], ls[1], m);
 }
 
 // Direction of line L on the emitter plane seen from q (for ordering points along it).
@@ -765,6 +838,114 @@ Vec3 triangle_witness(const Emitter& em, const Vec3& a, const Vec3& b, const Vec
   return total > 0 ? Vec3(sum / total) : centroid;
 }
 
+// The part of polygon `pid` inside the cone from the new point over the convex loop `pts` (on
+// the emitter plane, CCW about its normal: the planes through q and each loop edge, the loop
+// inside) and in front of the emitter's plane, projected through q onto it: the part of the loop
+// it hides. (Clipped in space, a polygon reaching behind q or beyond the emitter keeps only what
+// it hides.)
+std::vector<Vec3> hidden_part(const Ctx& c, PolygonId pid, const std::vector<Vec3>& pts) {
+  const Emitter& em = c.scene.emitters[c.k];
+  const double e_off = em.normal.dot(em.vertices[0]);
+  const double q_side = em.normal.dot(c.qt) - e_off;  // q lies on the emitter's front (> 0)
+  const size_t n = pts.size();
+  std::vector<Vec3> part;
+  for (VertexId v : c.scene.polygons[pid].vertices) part.push_back(c.scene.vertices[v]);
+  for (size_t i = 0; i < n && !part.empty(); ++i)
+    clip_to_halfspace(part, (pts[(i + 1) % n] - c.qt).cross(pts[i] - c.qt) * (q_side > 0 ? 1.0 : -1.0), c.qt);
+  if (!part.empty()) clip_to_halfspace(part, em.normal * (q_side > 0 ? 1.0 : -1.0), em.vertices[0]);
+  std::vector<Vec3> proj;
+  for (const Vec3& x : part) {
+    const Vec3 d = x - c.qt;
+    const double dn = em.normal.dot(d);
+    if (std::abs(dn) > 0) proj.push_back(c.qt + ((e_off - em.normal.dot(c.qt)) / dn) * d);  // the apex q adds nothing
+  }
+  return proj;
+}
+
+// Area of a polygon on the emitter plane about its normal n (a fan from its first vertex).
+double signed_area(const std::vector<Vec3>& p, const Vec3& n) {
+  double a = 0;
+  for (size_t j = 1; j + 1 < p.size(); ++j) a += n.dot((p[j] - p[0]).cross(p[j + 1] - p[0]));
+  return 0.5 * a;
+}
+
+// The emitter is one convex loop.
+bool convex_emitter(const Emitter& em) {
+  if (em.loops() != 1) return false;
+  const int ne = int(em.vertices.size());
+  for (int i = 0; i < ne; ++i) {
+    const Vec3 &p = em.vertices[size_t(em.prev(i))], &v = em.vertices[size_t(i)], &q = em.vertices[size_t(em.next(i))];
+    if (!(em.normal.dot((v - p).cross(q - v)) > 0)) return false;
+  }
+  return true;
+}
+
+// `poly` (on the emitter plane) clipped to a convex emitter.
+void clip_to_emitter(std::vector<Vec3>& poly, const Emitter& em) {
+  const int ne = int(em.vertices.size());
+  for (int i = 0; i < ne && !poly.empty(); ++i)
+    clip_to_inner_side(poly, em.normal, em.vertices[size_t(i)],
+                       em.vertices[size_t(em.next(i))] - em.vertices[size_t(i)]);
+}
+
+// The convex polygon `t` (on the emitter plane, CCW about its normal, inside the emitter) is
+// hidden from the new point: the projections of the scene's convex polygons (those in the cone
+// over it, but the receiver's plane) cover it, up to 1e-9 of its area. Decided by subtracting
+// each projection from it (convex pieces, each cut along the projection's edges); false where a
+// polygon there is not convex.
+bool region_covered(const Ctx& c, const std::vector<Vec3>& t) {
+  if (!c.tracer) return false;
+  const Vec3& en = c.scene.emitters[c.k].normal;
+  const double total = signed_area(t, en);
+  if (t.size() < 3 || total == 0) return true;  // nothing of it on the emitter
+  if (!(total > 0)) return false;
+  std::vector<PolygonId> cand;
+  c.tracer->polygons_in_pyramid(c.qt, t, cand);
+  const std::vector<Vec3>& tri = t;
+  std::vector<std::vector<Vec3>> pieces = {t}, next;
+  for (PolygonId pid : cand) {
+    const Polygon& p = c.scene.polygons[pid];
+    if (std::abs(p.normal.dot(c.qt) - p.offset) <= c.tol) continue;  // the receiver's plane
+    const size_t nv = p.vertices.size();
+    for (size_t i = 0; i < nv; ++i) {
+      const Vec3 &x = c.scene.vertices[p.vertices[(i + nv - 1) % nv]], &y = c.scene.vertices[p.vertices[i]],
+                 &z = c.scene.vertices[p.vertices[(i + 1) % nv]];
+      if (p.normal.dot((y - x).cross(z - y)) < 0) return false;
+    }
+    std::vector<Vec3> h = hidden_part(c, pid, tri);
+    const double ha = signed_area(h, en);
+    if (!(std::abs(ha) > 1e-12 * total)) continue;
+    if (ha < 0) std::reverse(h.begin(), h.end());
+    next.clear();
+    for (std::vector<Vec3> r : pieces) {
+      for (size_t k = 0; k < h.size() && !r.empty(); ++k) {
+        const Vec3 &o = h[k], d = h[(k + 1) % h.size()] - o;
+        if (!(d.norm() > 0)) continue;
+        std::vector<Vec3> out = r;
+        clip_to_inner_side(out, en, o, -d);  // right of the edge: outside the projection
+        if (signed_area(out, en) > 1e-12 * total) next.push_back(std::move(out));
+        clip_to_inner_side(r, en, o, d);
+      }
+    }
+    pieces.swap(next);
+    if (pieces.empty()) return true;
+  }
+  double left = 0;
+  for (const auto& r : pieces) left += signed_area(r, en);
+  return left <= 1e-9 * total;
+}
+
+// The corner triangle a, b, cc (on the emitter plane), clipped to a convex emitter, is hidden
+// from the new point (region_covered).
+bool triangle_covered(const Ctx& c, const Vec3& a, const Vec3& b, const Vec3& cc) {
+  const Emitter& em = c.scene.emitters[c.k];
+  if (!convex_emitter(em)) return false;
+  std::vector<Vec3> t =
+      em.normal.dot((b - a).cross(cc - a)) > 0 ? std::vector<Vec3>{a, b, cc} : std::vector<Vec3>{a, cc, b};
+  clip_to_emitter(t, em);
+  return region_covered(c, t);
+}
+
 // L3 parallel to Lp (one of L1, L2) on the emitter plane from the new point: at the event the
 // two coincide, and the strip between them, on one side of the other line, flips visibility
 // along its whole length, up to lines the event does not name. No splice places it; the lists
@@ -1048,7 +1229,13 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
       // piece crossing it (the triangle straddling a corner of the region, cut there by a line
       // the event does not name) means part of it is in the region, so it is not all hidden.
       if (boundary_crosses_triangle(c, w, p13, p12, p23)) return false;
-      if (parallel_line_splits_triangle(c, t, p13, p12, p23)) return false;
+      if (parallel_line_splits_triangle(c, t, p13, p12, p23)) {
+        // The witness decides one part of the triangle only; the lists stay where the scene's
+        // polygons cover all of it ("P0x").
+        if (!triangle_covered(c, p13, p12, p23)) return false;
+        *c.rule += "P0x ";
+        return true;
+      }
       *c.rule += "P0 ";
       return true;
     }
@@ -1978,6 +2165,19 @@ bool normalize_horizon(const Ctx& c, Work& w) {
   return changed;
 }
 
+// Scene vertex v projected through the new point onto the emitter's plane (false where the ray
+// from the point through v does not reach that plane).
+bool project_vertex(const Ctx& c, VertexId v, Vec3& out) {
+  const Emitter& em = c.scene.emitters[c.k];
+  const Vec3 d = c.scene.vertices[v] - c.qt;
+  const double dn = em.normal.dot(d);
+  if (!(dn != 0)) return false;
+  const double s = (em.offset - em.normal.dot(c.qt)) / dn;
+  if (!(s > 0) || !std::isfinite(s)) return false;
+  out = c.qt + s * d;
+  return true;
+}
+
 // A boundary piece along the horizon keeps a name that holds it. Seen from the plane every
 // in-plane edge gives the same line, but a name carried over from another face may be an edge
 // whose projection no longer holds the piece, and its line may run across the face: on it the
@@ -1992,7 +2192,6 @@ bool normalize_horizon(const Ctx& c, Work& w) {
 // even where theirs holds them.
 bool name_horizon_pieces(const Ctx& c, Work& w, int fresh = -1) {
   if (!c.receiver_normal) return false;
-  const Emitter& em = c.scene.emitters[c.k];
   const Emitter& m = *w.em;
   const Vec3& n = *c.receiver_normal;
   // In-plane edges of polygons seen from the plane, with their rank: 0 a polygon seen from
@@ -2016,15 +2215,7 @@ bool name_horizon_pieces(const Ctx& c, Work& w, int fresh = -1) {
     }
     return *sources;
   };
-  auto project = [&](VertexId v, Vec3& out) {
-    const Vec3 d = c.scene.vertices[v] - c.qt;
-    const double dn = em.normal.dot(d);
-    if (!(dn != 0)) return false;
-    const double s = (em.offset - em.normal.dot(c.qt)) / dn;
-    if (!(s > 0) || !std::isfinite(s)) return false;
-    out = c.qt + s * d;
-    return true;
-  };
+  auto project = [&](VertexId v, Vec3& out) { return project_vertex(c, v, out); };
   // The projection of in-plane edge e covers the piece from p (parameter 0) to p + d (1).
   auto covers = [&](int e, const Vec3& p, const Vec3& d) {
     Vec3 a, b;
@@ -2313,7 +2504,6 @@ bool expand_horizon_strips(const Ctx& c, Work& w, const std::vector<std::pair<Bp
 bool new_loops_seen(const Ctx& c, const FaceBackprojection& old, const FaceBackprojection& r) {
   if (!c.tracer) return true;
   const Emitter& em = c.scene.emitters[c.k];
-  const double e_off = em.normal.dot(em.vertices[0]);
   for (int k = 0; k < r.loops(); ++k) {
     const int b = r.loop_begin(k), e = r.loop_end[k];
     bool fresh = true;
@@ -2339,7 +2529,6 @@ bool new_loops_seen(const Ctx& c, const FaceBackprojection& old, const FaceBackp
     }
     std::vector<PolygonId> cand;
     c.tracer->polygons_in_pyramid(c.qt, pts, cand);
-    const double q_side = em.normal.dot(c.qt) - e_off;  // q lies on the emitter's front (> 0)
     double size = 0;
     for (const Vec3& x : pts) size = std::max(size, (x - pts[0]).norm());
     for (PolygonId pid : cand) {
@@ -2349,22 +2538,7 @@ bool new_loops_seen(const Ctx& c, const FaceBackprojection& old, const FaceBackp
         if (!L.emitter && L.id >= 0)
           for (PolygonId q : c.scene.edges[L.id].polygons) own = own || q == pid;
       if (own) continue;
-      // The part of the polygon inside the cone from q over the convex loop (CCW about the
-      // emitter normal: the planes through q and each loop edge, the loop inside) and in front of
-      // the emitter's plane, projected through q onto it: the part of the loop it hides. (Clipped
-      // in space, a polygon reaching behind q or beyond the emitter keeps only what it hides.)
-      std::vector<Vec3> part;
-      for (VertexId v : p.vertices) part.push_back(c.scene.vertices[v]);
-      for (size_t i = 0; i < n && !part.empty(); ++i)
-        clip_to_halfspace(part, (pts[(i + 1) % n] - c.qt).cross(pts[i] - c.qt) * (q_side > 0 ? 1.0 : -1.0), c.qt);
-      if (!part.empty()) clip_to_halfspace(part, em.normal * (q_side > 0 ? 1.0 : -1.0), em.vertices[0]);
-      std::vector<Vec3> proj;
-      for (const Vec3& x : part) {
-        const Vec3 d = x - c.qt;
-        const double dn = em.normal.dot(d);
-        if (std::abs(dn) > 0)
-          proj.push_back(c.qt + ((e_off - em.normal.dot(c.qt)) / dn) * d);  // the apex q adds nothing
-      }
+      const std::vector<Vec3> proj = hidden_part(c, pid, pts);
       double area = 0;
       for (size_t j = 1; j + 1 < proj.size(); ++j)
         area += em.normal.dot((proj[j] - proj[0]).cross(proj[j + 1] - proj[0]));
@@ -2461,6 +2635,157 @@ bool behind_closed_receiver(const Ctx& c, const Vec3& x) {
   return true;
 }
 
+// ---- Collinear chains: one line named by several edges ----
+// A subdivided face's side is a chain of collinear edges joined at straight vertices; from every
+// point they project onto one line. The explicit computation names each end of a boundary piece
+// along it by the chain's edge whose projection holds that end and runs on along the piece (the
+// smallest such: explicit.cpp, label_loop), so the two ends of one piece may name two edges
+// that share no id (a chair seat's side split at its middle: E3|e536 -> E2|e542). Before the
+// splices every such piece takes one name (join_collinear_names): the chain's edge a generator
+// names (the line the event moves), else its first end's; after them each end is named as the
+// explicit computation names it (name_collinear_ends). Positions depend on the line alone.
+
+// The scene edges the generators name as lines, then the edges at their scene vertices (the
+// corner there is named by the chain's edge ending at the vertex).
+std::vector<int> generator_lines(const Ctx& c, const std::vector<Generator>& g) {
+  std::vector<int> out;
+  for (const Generator& x : g) switch (x.type) {
+      case SurfaceType::EmitterVertexEdge:
+      case SurfaceType::NonEmitterEV:
+        out.push_back(x.ids[1]);
+        break;
+      case SurfaceType::EeEE:
+        out.push_back(x.ids[1]), out.push_back(x.ids[2]);
+        break;
+      case SurfaceType::EEE:
+        out.push_back(x.ids[0]), out.push_back(x.ids[1]), out.push_back(x.ids[2]);
+        break;
+      default:
+        break;
+    }
+  for (const Generator& x : g) {
+    const int v = x.type == SurfaceType::EmitterEdgeVertex ? x.ids[1]
+                  : x.type == SurfaceType::NonEmitterEV    ? x.ids[0]
+                                                           : -1;
+    if (v >= 0 && v < int(c.adj.vertex_edges.size()))
+      for (EdgeId e : c.adj.vertex_edges[size_t(v)]) out.push_back(e);
+  }
+  return out;
+}
+
+bool join_collinear_names(const Ctx& c, Work& w, const std::vector<int>& named) {
+  const Emitter& m = *w.em;
+  bool changed = false;
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i]) continue;
+    const int j = w.nxt[i];
+    if (j == int(i)) continue;
+    const int ki = piece_component(c, w, int(i), j), kj = piece_component(c, w, j, int(i));
+    if (ki < 0 || kj < 0 || piece_component(c, w, int(i), w.prv[i]) == ki || piece_component(c, w, j, w.nxt[j]) == kj)
+      continue;
+    const Line a = lines_of(w.el[i], m)[size_t(ki)], b = lines_of(w.el[size_t(j)], m)[size_t(kj)];
+    if (a.emitter || a.id < 0 || (*c.chain)[size_t(a.id)] < 0) continue;
+    int n = -1;
+    for (int e : named)
+      if (one_line(c, a, Line{false, e})) {
+        n = e;
+        break;
+      }
+    if (n < 0) n = a.id;
+    if (a.id == n && b.id == n) continue;
+    const auto ni = with_line(w.el[i], ki, Line{false, n}, m), nj = with_line(w.el[size_t(j)], kj, Line{false, n}, m);
+    if (!ni || !nj) continue;
+    const int fi = w.find(*ni), fj = w.find(*nj);
+    if ((fi >= 0 && fi != int(i)) || (fj >= 0 && fj != j)) continue;
+    w.el[i] = *ni, w.el[size_t(j)] = *nj;
+    changed = true;
+  }
+  return changed;
+}
+
+void name_collinear_ends(const Ctx& c, Work& w) {
+  const Emitter& em = c.scene.emitters[c.k];
+  double size = 0;
+  for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
+  auto project = [&](VertexId v, Vec3& out) { return project_vertex(c, v, out); };
+  std::vector<std::pair<int, BpElement>> sub;
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i]) continue;
+    const auto ls = lines_of(w.el[i], em);
+    auto nl = ls;
+    const int kp = piece_component(c, w, int(i), w.prv[i]), kn = piece_component(c, w, int(i), w.nxt[i]);
+    if (kp < 0 || kn < 0 || kp == kn) continue;
+    for (const auto& [k, nb] : {std::pair{kp, w.prv[i]}, std::pair{kn, w.nxt[i]}}) {
+      const Line& L = ls[size_t(k)];
+      if (L.emitter || L.id < 0 || (*c.chain)[size_t(L.id)] < 0) continue;
+      const Vec3 d = line_direction(c, L, c.qt);
+      if (!(d.norm() > 0)) continue;
+      const Vec3 u = d.normalized();
+      const double ti = u.dot(pos_new(c, w.el[i])), tn = u.dot(pos_new(c, w.el[size_t(nb)]));
+      const double eps = 1e-9 * (size + std::abs(ti));
+      for (int e : (*c.chain_members)[size_t((*c.chain)[size_t(L.id)])]) {
+        Vec3 a, b;
+        const Edge& ed = c.scene.edges[size_t(e)];
+        if (!project(ed.v0, a) || !project(ed.v1, b)) continue;
+        const double lo = std::min(u.dot(a), u.dot(b)), hi = std::max(u.dot(a), u.dot(b));
+        if (lo <= ti + eps && ti - eps <= hi && (tn > ti ? hi > ti + eps : lo < ti - eps)) {
+          nl[size_t(k)] = Line{false, e};
+          break;
+        }
+      }
+    }
+    if (nl == ls) continue;
+    if (const auto e = element_of(nl[0], nl[1], em)) sub.push_back({int(i), *e});
+  }
+  for (const auto& [i, e] : sub) w.el[size_t(i)] = e;
+}
+
+// Scene vertex v is a straight vertex of a collinear chain from both points: its silhouette
+// edges there are two edges of one chain, and it rests on nothing. Its projection is no corner
+// of any outline, so a line sweeping over it changes the region nowhere, only which of the two
+// edges names the pieces there (name_collinear_ends): the lists stay ("C").
+bool straight_vertex(const Ctx& c, int v) {
+  if (v < 0 || !resting_on(c, v).empty()) return false;
+  for (const Vec3* q : {&c.qf, &c.qt}) {
+    const std::vector<int> sil = silhouette_at(c, v, *q);
+    if (sil.size() != 2 || !same_chain(c, Line{false, sil[0]}, Line{false, sil[1]})) return false;
+  }
+  *c.rule += "C ";
+  return true;
+}
+
+// The plane of two coplanar scene edges e1, e2 (an EEE generator {e1, e2, x}, x piercing it)
+// crossed from empty lists. Seen from the plane e1' and e2' coincide; off it, the region between
+// them is where a point of the emitter plane lies on different sides of the planes through q and
+// each edge (both oriented by the edges' plane), two convex sectors. Only that region changes,
+// so from nothing seen the new region lies in it; where the scene's polygons cover both sectors
+// (region_covered) the lists stay empty ("Pe"). Else no rule: the strip's opening is not derived.
+bool coplanar_plane_from_empty(const Ctx& c, const Work& w, const Generator& g) {
+  for (size_t i = 0; i < w.el.size(); ++i)
+    if (w.alive[i]) return false;
+  const Emitter& em = c.scene.emitters[c.k];
+  if (!convex_emitter(em)) return false;
+  const Edge &p = c.scene.edges[size_t(g.ids[0])], &q = c.scene.edges[size_t(g.ids[1])];
+  const Vec3 &a = c.scene.vertices[p.v0], &b = c.scene.vertices[p.v1];
+  Vec3 np = (b - a).cross(c.scene.vertices[q.v0] - a);
+  if (!(np.norm() > 0)) np = (b - a).cross(c.scene.vertices[q.v1] - a);
+  if (!(np.norm() > 0)) return false;
+  auto plane_normal = [&](const Edge& e) {  // of the plane through q and e, oriented by np
+    const Vec3 n = (c.scene.vertices[e.v0] - c.qt).cross(c.scene.vertices[e.v1] - c.qt);
+    return n.dot(np) < 0 ? Vec3(-n) : n;
+  };
+  const Vec3 n1 = plane_normal(p), n2 = plane_normal(q);
+  if (!(n1.norm() > 0) || !(n2.norm() > 0)) return false;
+  for (const double s : {1.0, -1.0}) {
+    std::vector<Vec3> sector(em.vertices.begin(), em.vertices.end());
+    clip_to_halfspace(sector, s * n1, c.qt);
+    if (!sector.empty()) clip_to_halfspace(sector, -s * n2, c.qt);
+    if (!region_covered(c, sector)) return false;
+  }
+  *c.rule += "Pe ";
+  return true;
+}
+
 bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
   const Emitter& m = *w.em;
   switch (g.type) {
@@ -2476,6 +2801,7 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
       // and its elements' positions, are the same on both sides: the lists stay.
       if (vertex_on_receiver_horizon(c, g.ids[1])) return horizon_vertex_event(c, w, g.ids[1], Line{true, g.ids[0]});
       if (behind_closed_receiver(c, c.scene.vertices[size_t(g.ids[1])])) return true;
+      if (straight_vertex(c, g.ids[1])) return true;
       const Line L3{true, g.ids[0]};
       Line L1, L2;
       return vertex_corner(c, w, g.ids[1], L3, L1, L2) && flip(c, w, L1, L2, L3);
@@ -2490,6 +2816,7 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
         return horizon_vertex_event(c, w, g.ids[0], L3);
       }
       if (behind_closed_receiver(c, c.scene.vertices[size_t(g.ids[0])])) return true;
+      if (straight_vertex(c, g.ids[0])) return true;
       Line L1, L2;
       return vertex_corner(c, w, g.ids[0], L3, L1, L2) && flip(c, w, L1, L2, L3);
     }
@@ -2498,7 +2825,7 @@ bool apply_generator(const Ctx& c, Work& w, const Generator& g) {
     case SurfaceType::EEE: {  // Fig. 9(c): no line is distinguished; try each as the sweeper
       // Two coplanar lines (the plane of a parallel pair): no triangle collapses, the strip between
       // them opens or closes at once; no splice here (the lists come from the explicit computation).
-      if (coplanar_pair_plane(c, g)) return false;
+      if (coplanar_pair_plane(c, g)) return coplanar_plane_from_empty(c, w, g);
       for (int r = 0; r < 3; ++r) {
         Work t = w;
         if (flip(c, t, Line{false, g.ids[(r + 1) % 3]}, Line{false, g.ids[(r + 2) % 3]}, Line{false, g.ids[r]})) {
@@ -2535,9 +2862,14 @@ std::string IncrementalUpdater::check(const FaceBackprojection& bp, const Vec3& 
     for (int i = b; i < e; ++i) {
       const int j = i + 1 < e ? i + 1 : b;
       const auto a = lines_of(bp.elements[i], m), c = lines_of(bp.elements[j], m);
+      // (Two edges of one collinear chain are one line: name_collinear_ends.)
+      auto one = [&](const Line& x, const Line& y) {
+        return x == y || (!x.emitter && !y.emitter && x.id >= 0 && y.id >= 0 && chain_[size_t(x.id)] >= 0 &&
+                          chain_[size_t(x.id)] == chain_[size_t(y.id)]);
+      };
       int n = 0;
       for (const Line& x : a)
-        for (const Line& y : c) n += x == y;
+        for (const Line& y : c) n += one(x, y);
       if (n != 1) return "consecutive elements share no line";
       bool defined = true;
       eval_.position(bp.emitter, bp.elements[i], q, &defined);
@@ -2628,8 +2960,8 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   std::string names;
   std::vector<PolygonId> absent;
   std::vector<Strip> strips;
-  const Ctx c{scene_, adj_,         eval_,  from.emitter, q_from,  q_to,    receiver_normal,
-              tol_,   contact_tol_, &names, tracer_,      &absent, &strips, &resting_};
+  const Ctx c{scene_,       adj_,   eval_,   from.emitter, q_from,  q_to,      receiver_normal, tol_,
+              contact_tol_, &names, tracer_, &absent,      &strips, &resting_, &chain_,         &chain_members_};
   {
     const std::vector<Generator> all = g;
     std::erase_if(g, [&](const Generator& x) {
@@ -2641,17 +2973,19 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
   std::string prefix;
   Work w0 = Work::of(from, m);
   const bool on_horizon = normalize_horizon(c, w0), at_contact = normalize_resting(c, w0);
-  if (on_horizon || at_contact) {
+  const bool collinear = join_collinear_names(c, w0, generator_lines(c, g));
+  if (on_horizon || at_contact || collinear) {
     base = FaceBackprojection();
     base.emitter = from.emitter;
     if (!w0.extract(base)) return Result::Check;
-    prefix = std::string(on_horizon ? "Hn " : "") + (at_contact ? "Tn " : "");
+    prefix = std::string(on_horizon ? "Hn " : "") + (at_contact ? "Tn " : "") + (collinear ? "Cn " : "");
   }
   // A scene edge parallel to an emitter edge: all the edge's triple points at once.
   // (Where its splices do not apply, the triple points are tried one at a time below.)
   // The lists of `w` become the answer when they check at q_to (the splice rules below).
   auto accept = [&](Work& w) {
     name_horizon_pieces(c, w);
+    name_collinear_ends(c, w);
     FaceBackprojection r;
     r.emitter = from.emitter;
     if (!w.extract(r) || !check(r, q_to).empty()) return false;
@@ -2749,6 +3083,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
       if (horizon && !expand_horizon_strips(cx, w, horizon_names)) continue;
       merge_opposite_pieces(cx, w);
       name_horizon_pieces(cx, w);
+      name_collinear_ends(cx, w);
       FaceBackprojection r;
       r.emitter = from.emitter;
       if (!w.extract(r)) continue;

@@ -128,6 +128,12 @@ class IncrementalUpdater {
   // Per scene vertex, the edges of other objects whose interior holds it (T-contacts,
   // events/contacts.h): seen from any point, v' lies on their projections.
   std::vector<std::vector<EdgeId>> resting_;
+  // Per scene edge, the smallest edge of its collinear chain (-1 alone): edges of one object
+  // joined end to end at straight vertices, between polygons of the same planes (a subdivided
+  // face's side). They are one line on the emitter plane from every point. Per chain's smallest
+  // edge, its edges.
+  std::vector<int> chain_;
+  std::vector<std::vector<int>> chain_members_;
 };
 
 }  // namespace penumbra

@@ -60,14 +60,15 @@ void expect_rules_agree(testing::MeshedScene& m, const char* name, std::initiali
 // light edges and to each other. A splice that needs the crossing of two such lines (at
 // infinity) takes the pair of their crossings with the horizon instead ("|H": P1, P2', P4, P4'
 // at a handle's corner, a light corner or a handle edge sweeping over another's end; P5', a
-// handle's corner entering a light edge's piece that runs to the horizon). Every crossing agrees
-// with the explicit lists on both sides, the traversal loses no face, and the fallbacks fall from
-// 15 to 4 (1 before the handles' depth edges ending on the drawer fronts' plane were horizon
-// events, events/receiver_horizon.cpp: no rule derives their 3 crossings yet).
+// handle's corner entering a light edge's piece that runs to the horizon). Behind the drawer
+// fronts, EEE crossings from empty lists stay empty where the scene's polygons cover all that
+// could appear: a corner triangle a parallel line crosses ("P0x"), the strip between two coplanar
+// edges ("Pe"). Every crossing agrees with the explicit lists on both sides, the traversal loses
+// no face, and the fallbacks fall from 15 to 4 with the horizon pairs, to 1 with "P0x" and "Pe".
 TEST(IncrementalFallbacks, DrawerFrontsOfOneDesk) {
   const auto m = testing::mesh_it(one_desk_under_the_light());
   // 15 fallbacks without the horizon pairs
-  expect_rules_agree(*m, "one desk", {"P1 |H ", "P2' |H ", "P4 |H ", "P4' |H ", "P5' |H "}, 4);
+  expect_rules_agree(*m, "one desk", {"P1 |H ", "P2' |H ", "P4 |H ", "P4' |H ", "P5' |H ", "Pe ", "P0x "}, 1);
 }
 
 // The back face of a drawer front is a face of a closed solid whose plane cuts the light, so its
@@ -92,6 +93,28 @@ TEST(IncrementalFallbacks, FootprintsOfOpenBlocks) {
   expect_rules_agree(*m, "cornell", {"D0 "}, 3);  // 6 without the open footprints
 }
 
+// builtin:desk-chair's chair seat, back bar and back (builtin_parts.cpp add_chair) alone on a
+// floor under that scene's light. The seat's and back's sides are subdivided, so each is a chain of collinear edges
+// joined at straight vertices, and the explicit lists name the two ends of one boundary piece along it by different
+// edges of the chain: the pieces take one name before the splices ("Cn") and each end the explicit name after; a line
+// sweeping over a straight vertex changes no region ("C"). Every crossing agrees with the explicit lists on both sides,
+// the traversal loses no face, and the fallbacks fall from 4 to 3 (D0 lines out of the back bar's footprint, a face
+// seen edge-on).
+TEST(IncrementalFallbacks, CollinearEdgesOfAChair) {
+  SceneBuilder b("test:chair");
+  const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
+  b.add_polygon(floor, {{0, 0, 0}, {5, 0, 0}, {5, 4, 0}, {0, 4, 0}}, "floor");
+  builtin::Parts p{b};
+  p.xf = Eigen::Translation3d(2.5, 2.15, 0) * Eigen::AngleAxisd(-12 * M_PI / 180, Vec3::UnitZ());
+  const RGB fabric(0.2, 0.25, 0.45), grey(0.4, 0.4, 0.42);
+  p.sheared(p.object("chair-seat", fabric), -0.23, 0.23, -0.22, 0.24, 0.42, 0.48, 0, 0, 0.02, 2, 2, 1);
+  p.sheared(p.object("chair-back-bar", grey), -0.03, 0.03, -0.19, -0.16, 0.48, 0.58, 0, -0.06);
+  p.sheared(p.object("chair-back", fabric), -0.2, 0.2, -0.27, -0.20, 0.58, 1.0, 0, -0.08, 0, 2, 1, 2);
+  builtin::add_ceiling_light(b, "light", 1.9, 2.9, 2.3, 2.8, 2.79, RGB::Constant(15.0));
+  const auto m = testing::mesh_it(b.build());
+  expect_rules_agree(*m, "chair", {"Cn ", "C "}, 3);
+}
+
 // A chimney on the floor, open at its top as well as its bottom: its bottom edges form a cycle in
 // the floor's plane, but light comes down the shaft, so that cycle is no closed footprint; the
 // D0 rule must not give empty lists inside it.
@@ -107,9 +130,9 @@ Scene chimney(double x0, double x1, double h) {
 
 TEST(IncrementalFallbacks, NoFootprintInsideAnOpenChimney) {
   const auto narrow = testing::mesh_it(chimney(0.45, 0.55, 1.5));
-  expect_rules_agree(*narrow, "narrow chimney", {}, 33);  // no rule derives the shaft yet
+  expect_rules_agree(*narrow, "narrow chimney", {}, 17);  // no rule derives the shaft yet
   const auto wide = testing::mesh_it(chimney(0.3, 0.7, 1.0));
-  expect_rules_agree(*wide, "wide chimney", {}, 19);
+  expect_rules_agree(*wide, "wide chimney", {}, 7);
 }
 
 }  // namespace
