@@ -47,7 +47,13 @@ list(FILTER FUZZ_MESH_SOURCES EXCLUDE REGEX ".*/src/mesh/svg\\.cpp$")
 add_library(penumbra_fuzz_mesh_lib STATIC ${FUZZ_MESH_SOURCES})
 target_include_directories(penumbra_fuzz_mesh_lib PUBLIC ${ROOT}/src)
 target_link_libraries(penumbra_fuzz_mesh_lib PUBLIC Eigen3::Eigen CGAL::CGAL)
-target_compile_options(penumbra_fuzz_mesh_lib PUBLIC -frounding-math ${SAN} -fsanitize=fuzzer-no-link)
+# Its coverage has no comparison tracing (trace-cmp: a call before every integer comparison, a
+# quarter of the run time, for guidance aimed at parsers' magic values; the mesh's input bytes
+# are indices and fractions) and leaves out library functions (coverage_ignorelist.txt). From
+# the same seeds the same number of executions then reach more of the full instrumentation's
+# coverage in half the time (docs/BENCHMARKS.md, "Reliability", tenth session).
+target_compile_options(penumbra_fuzz_mesh_lib PUBLIC -frounding-math ${SAN} -fsanitize=fuzzer-no-link
+  -fno-sanitize-coverage=trace-cmp -fsanitize-coverage-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/coverage_ignorelist.txt)
 target_link_options(penumbra_fuzz_mesh_lib PUBLIC ${SAN})
 
 foreach(t fuzz_obj fuzz_json fuzz_mesh)

@@ -65,8 +65,15 @@ run() {
   echo "fuzz.sh: $name for ${seconds}s ($(ls "$seeds" | wc -l) seeds, $(ls "$corpus" | wc -l) in corpus)" >&2
   local log="$B/logs/$name.log" rc=0
   mkdir -p "$B/logs"
-  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    "$B/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=16384 \
+  # fuzz_mesh reads at most 3 + 48 x 18 = 867 bytes (fuzz/fuzz_mesh.cpp: 48 curves of at most
+  # 18 bytes): mutations of a longer input's tail would be executions that test nothing new.
+  local max_len=16384
+  [ "$t" != fuzz_mesh ] || max_len=1024
+  # Two frames of each allocation's stack (ASan's default is 30): recording them on every
+  # malloc was a sixth of fuzz_mesh's time. Reports are unchanged; replaying an artifact
+  # (build-fuzz/TARGET FILE) shows the full allocation and free stacks.
+  ASAN_OPTIONS=detect_leaks=1:malloc_context_size=2 UBSAN_OPTIONS=print_stacktrace=1 \
+    "$B/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len="$max_len" \
     -print_final_stats=1 -artifact_prefix="$B/artifacts/$name-" "$@" "$corpus" "$seeds" 2>"$log" || rc=$?
   if [ $rc -ne 0 ]; then
     tail -n 60 "$log" >&2
