@@ -1037,6 +1037,21 @@ void label_visible_part(const Scene& scene, const Vec3& P, double tol, const Fra
   }
 }
 
+// The scene lines a bp-element names (its scene edges), into out; returns how many (0..2).
+int scene_lines(const BpElement& e, int out[2]) {
+  if (e.type == BpElement::Type::EmitterEdgeSceneEdge) {
+    out[0] = e.b;
+    out[1] = -1;
+    return 1;
+  }
+  if (e.type == BpElement::Type::SceneEdgeSceneEdge) {
+    out[0] = e.a;
+    out[1] = e.b;
+    return 2;
+  }
+  return 0;
+}
+
 // Three scene edges through one scene point (within tol of each line: a T-contact, a chair's
 // leg standing on a desk's edge) project through P onto three concurrent lines. A boundary
 // piece of the visible part along the middle one, from its crossing with the first to its
@@ -1047,19 +1062,6 @@ void label_visible_part(const Scene& scene, const Vec3& P, double tol, const Fra
 // the vertex the exactly concurrent lines have, placed at the piece's midpoint (within the
 // piece's length of their crossing).
 void contract_concurrent_pieces(const Scene& scene, double tol, const Emitter& em, BpLoop& loop) {
-  auto scene_lines = [](const BpElement& e, int out[2]) {
-    if (e.type == BpElement::Type::EmitterEdgeSceneEdge) {
-      out[0] = e.b;
-      out[1] = -1;
-      return 1;
-    }
-    if (e.type == BpElement::Type::SceneEdgeSceneEdge) {
-      out[0] = e.a;
-      out[1] = e.b;
-      return 2;
-    }
-    return 0;
-  };
   auto near_line = [&](const Vec3& x, int e) {
     const Edge& ed = scene.edges[size_t(e)];
     const Vec3 &a = scene.vertices[ed.v0], u = scene.vertices[ed.v1] - a;
@@ -1119,11 +1121,9 @@ void drop_degenerate_pieces(const Scene& scene, const Vec3& P, double tol, const
                             BackprojectionInstance& inst) {
   auto lines = [](const BpLoop& l, std::vector<int>& out) {
     for (const BpVertex& v : l.vertices) {
-      if (v.element.type == BpElement::Type::EmitterEdgeSceneEdge) out.push_back(v.element.b);
-      if (v.element.type == BpElement::Type::SceneEdgeSceneEdge) {
-        out.push_back(v.element.a);
-        out.push_back(v.element.b);
-      }
+      int ls[2];
+      const int k = scene_lines(v.element, ls);
+      out.insert(out.end(), ls, ls + k);
     }
   };
   auto area_perimeter = [&](const BpLoop& l, const Vec3& o, double& area, double& perimeter) {
