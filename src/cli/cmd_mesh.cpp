@@ -23,7 +23,7 @@ namespace penumbra::cli {
 
 void add_mesh_command(CommandLine& cli) {
   auto* sub = cli.app().add_subcommand(
-      "mesh", "compute the discontinuity mesh of every receiver (D0, emitter EV and non-emitter EV events)");
+      "mesh", "compute the complete discontinuity mesh of every receiver (D0, EV, E_eEE and EEE events) and its backprojections");
   struct Opts {
     std::string spec, events = "all", stats, svg, out, bp = "incremental";
     bool no_grid = false;

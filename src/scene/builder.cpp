@@ -463,7 +463,7 @@ void SceneBuilder::weld_polygons(double tol) {
   Scene& s = scene_;
   size_t refs = 0;
   for (const RawPolygon& r : raw_) refs += r.vertices.size();
-  Welder welder{tol, 2 * tol, s.vertices, {}, {}, {}};
+  Welder welder{tol, 2 * tol, s.vertices, {}, {}, {}, {}};
   welder.head.reserve(refs / 2);
   welder.exact.reserve(refs / 2);
   s.vertices.reserve(refs);
@@ -834,7 +834,7 @@ std::vector<std::pair<ObjectId, ObjectId>> objects_inside_solids(const Scene& s,
 std::vector<MergedFace> merge_coplanar_faces(const std::vector<std::vector<Vec3>>& faces, double weld) {
   const int n = static_cast<int>(faces.size());
   std::vector<Vec3> pts;
-  Welder welder{weld, 2 * weld, pts, {}, {}, {}};
+  Welder welder{weld, 2 * weld, pts, {}, {}, {}, {}};
   std::vector<std::vector<VertexId>> ids(n);
   std::vector<Vec3> normal(n);
   for (int f = 0; f < n; ++f) {

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <system_error>
+#include <vector>
 
 #include "test_paths.h"
 
@@ -17,8 +19,29 @@ struct RunResult {
   std::string out, err;
 };
 
+// The scratch directories a test process made, removed when it exits (ctest runs thousands of
+// processes: left behind, they fill /tmp). PENUMBRA_KEEP_TEST_FILES=1 keeps them for a look.
+class ScratchDirs {
+ public:
+  ~ScratchDirs() {
+    const char* keep = std::getenv("PENUMBRA_KEEP_TEST_FILES");
+    if (keep && *keep && std::string(keep) != "0") return;
+    std::error_code ec;
+    for (const auto& d : dirs_) std::filesystem::remove_all(d, ec);
+  }
+  void add(const std::filesystem::path& d) { dirs_.push_back(d); }
+
+ private:
+  std::vector<std::filesystem::path> dirs_;
+};
+inline ScratchDirs& scratch_dirs() {
+  static ScratchDirs dirs;
+  return dirs;
+}
+
 inline std::string temp_dir(const std::string& name) {
   const auto d = std::filesystem::temp_directory_path() / ("penumbra-test-" + name + "-" + std::to_string(::getpid()));
+  if (!std::filesystem::exists(d)) scratch_dirs().add(d);
   std::filesystem::create_directories(d);
   return d.string();
 }

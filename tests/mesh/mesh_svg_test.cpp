@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <fstream>
 
 #include "io/output_file.h"
@@ -48,4 +49,5 @@ TEST(MeshSvg, EdgesColouredByGeneratorFacesByClass) {
   std::ifstream f(path);
   const std::string back((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   EXPECT_EQ(back, svg);
+  std::remove(path.c_str());
 }

@@ -17,6 +17,7 @@
 #include "render/mesh_estimator.h"
 #include "scene/builtin.h"
 #include "scene/error.h"
+#include "cli/test_support.h"
 
 namespace penumbra {
 namespace {
@@ -50,8 +51,7 @@ std::string scene_json(const Vec3& d) {
 }
 
 std::string write_scene(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / ("penumbra-animate-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+  const std::filesystem::path dir = testing::temp_dir("animate");
   const std::string path = (dir / name).string();
   std::ofstream(path) << text;
   return path;
