@@ -349,4 +349,45 @@ int sign_discriminant_at(const Conic& q, double x) {
   return sgn(Bq * Bq - 4 * Q(q.c) * Cq);
 }
 
+int vertical_tangents(const Conic& q, double* r) {
+  if (q.c == 0) return 0;
+  // D(x) = A x^2 + B x + C with A = b^2 - 4ca, B = 2be - 4cd, C = e^2 - 4cf.
+  const double u = std::numeric_limits<double>::epsilon();
+  const double A = q.b * q.b - 4 * q.c * q.a, B = 2 * q.b * q.e - 4 * q.c * q.d, C = q.e * q.e - 4 * q.c * q.f;
+  const double eA = 4 * u * (q.b * q.b + std::abs(4 * q.c * q.a)), eB = 4 * u * (std::abs(2 * q.b * q.e) + std::abs(4 * q.c * q.d)),
+               eC = 4 * u * (q.e * q.e + std::abs(4 * q.c * q.f));
+  const double disc = B * B - 4 * A * C;
+  const double edisc = 4 * u * (B * B + std::abs(4 * A * C)) + 2 * std::abs(B) * eB + eB * eB +
+                       4 * (std::abs(A) * eC + std::abs(C) * eA + eA * eC);
+  double a = A, b = B, c = C, dd = disc;
+  int n;
+  if (std::abs(A) > eA && std::abs(disc) > edisc) {
+    n = disc > 0 ? 2 : 0;
+  } else {
+    const Q qa(q.a), qb(q.b), qc(q.c), qd(q.d), qe(q.e), qf(q.f);
+    const Q xA = qb * qb - 4 * qc * qa, xB = 2 * qb * qe - 4 * qc * qd, xC = qe * qe - 4 * qc * qf;
+    const Q xd = xB * xB - 4 * xA * xC;
+    a = xA.get_d();
+    b = xB.get_d();
+    c = xC.get_d();
+    dd = xd.get_d();
+    if (is_zero(xA)) {
+      if (is_zero(xB)) return 0;
+      r[0] = Q(-xC / xB).get_d();
+      return 1;
+    }
+    n = sgn(xd) > 0 ? 2 : (sgn(xd) == 0 ? 1 : 0);
+    if (n == 1) {
+      r[0] = r[1] = Q(-xB / (2 * xA)).get_d();
+      return 2;
+    }
+  }
+  if (n == 0) return 0;
+  const double qq = -0.5 * (b + (b >= 0 ? 1.0 : -1.0) * std::sqrt(std::max(dd, 0.0)));
+  r[0] = qq / a;
+  r[1] = qq != 0 ? c / qq : r[0];
+  if (r[1] < r[0]) std::swap(r[0], r[1]);
+  return 2;
+}
+
 }  // namespace penumbra::exact

@@ -40,6 +40,14 @@ bool branch_roots(const Conic& q1, int br1, const Conic& q2, int br2, double x0,
 // The sign of q's discriminant in y at x, (b x + e)^2 - 4 c (a x^2 + d x + f): whether q has
 // points at x. Filtered: the double value where it exceeds its rounding bound, else exact.
 int sign_discriminant_at(const Conic& q, double x);
+// The x of q's vertical tangents: the real roots of its discriminant in y, a quadratic in x
+// (none when c = 0), in increasing order (a double root twice); returns how many. Filtered: the
+// double roots where the quadratic's discriminant exceeds its rounding bound, else that
+// discriminant's exact sign decides how many, and the roots come from its exact value. Two
+// vertical tangents 5e-10 apart (a conic nearly linear in y, c ~ 1e-17: an EEE trace) were none
+// in double, the branch ran on across the gap between them, and y jumping from -1e12 to +1e12
+// there looked like a crossing (rotated builtin:2desks: "edge ends lie in different faces").
+int vertical_tangents(const Conic& q, double* roots);
 
 }  // namespace exact
 }  // namespace penumbra

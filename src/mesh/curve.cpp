@@ -731,17 +731,9 @@ std::pair<double, double> branch_domain(const Curve& c) {
   if (q.c == 0) {
     if (q.b != 0) r[n++] = -q.e / q.b;
   } else {
-    const double A = q.b * q.b - 4 * q.c * q.a, B = 2 * q.b * q.e - 4 * q.c * q.d, C = q.e * q.e - 4 * q.c * q.f;
-    const double disc = B * B - 4 * A * C;
-    if (A == 0) {
-      if (B != 0) r[n++] = -C / B;
-    } else if (disc >= 0) {
-      const double qq = -0.5 * (B + (B >= 0 ? 1.0 : -1.0) * std::sqrt(disc));
-      r[n++] = qq / A;
-      if (qq != 0) r[n++] = C / qq;
-    }
+    n = exact::vertical_tangents(q, r.data());
   }
-  std::sort(r.begin(), r.begin() + n);
+  if (n == 2 && r[1] < r[0]) std::swap(r[0], r[1]);
   // The root intervals partition the line; the branch is defined on alternate ones. Take the
   // interval containing the arc's middle or, when rounding puts that just outside (a piece a
   // few ulps wide at a vertical tangent), the one nearest to it where the branch is defined.

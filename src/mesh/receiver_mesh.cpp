@@ -938,6 +938,27 @@ std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c)
   auto in_box = [](const Box2& b, const Vec2& p) {
     return p.x() >= b.lo.x() && p.x() <= b.hi.x() && p.y() >= b.lo.y() && p.y() <= b.hi.y();
   };
+  // An arc is not routed through a vertex near it that an edge separates from it (the edge
+  // passes between the vertex and the arc's nearest point, within the snap distance of both): the
+  // piece to the snapped vertex would have to cross that edge inside the jog from the conic to
+  // the vertex, where no crossing of the conic lies. (A T-junction 3.3e-10 along one of two
+  // segments that leave a vertex 0.02 rad apart lay 7.5e-12 beyond the other; an arc ending at
+  // that vertex from below both, snapped through the T-junction, ran from below the lower
+  // segment to above it uncrossed: builtin:2desks-2chairs moved by 1e4 of its sizes, "edge ends
+  // lie in different faces".) Segments are routed instead, and their pieces' crossings found.
+  std::vector<CurveHit> jog_hits;
+  auto separated = [&](int v, double u) {
+    const Vec2 P = c.point_at(u);
+    if (P == verts_[v].p) return false;
+    const Curve jog = Curve::segment(P, verts_[v].p);
+    for (int e : cand) {
+      if (hes_[2 * e].origin == v || hes_[2 * e + 1].origin == v) continue;
+      jog_hits.clear();
+      intersect(jog, edges_[e].curve, CurveFrame::of(box_), jog_hits);
+      if (!jog_hits.empty()) return true;
+    }
+    return false;
+  };
   const int vst = ++stamp_;
   for (int e : cand)
     for (int h : {2 * e, 2 * e + 1}) {
@@ -946,7 +967,11 @@ std::vector<ReceiverMesh::CurveEvent> ReceiverMesh::events_along(const Curve& c)
       vert_stamp_[v] = vst;
       if (!in_box(cbox, verts_[v].p)) continue;
       double u;
-      if (c.distance(verts_[v].p, &u) <= eps_) ev.push_back({u, v, -1, verts_[v].p, 0});
+      if (!(c.distance(verts_[v].p, &u) <= eps_)) continue;
+      if (c.is_arc() && (verts_[v].p - c.source()).norm() > eps_ && (verts_[v].p - c.target()).norm() > eps_ &&
+          separated(v, u))
+        continue;
+      ev.push_back({u, v, -1, verts_[v].p, 0});
     }
   auto near_vertex_event = [&](const Vec2& p) {
     for (const CurveEvent& x : ev)

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "geometry/predicates.h"
+#include "mesh/conic_exact.h"
 #include "mesh/receiver_mesh.h"
 
 using namespace penumbra;
@@ -399,6 +400,128 @@ TEST(ArcCrossing, WalkDirectionCrossingAnArcNearItsVerticalTangent) {
                            -0.06003688687748146, 1},
                      {-9.4992252267560655, 30.011854383258349}, {-9.4990844593163963, 30.000001518575086}, 1),
       });
+}
+
+// builtin:2desks rotated 0.37 rad about the vertical: E_eEE traces of edges that were parallel
+// before the rotation, conics nearly linear in y (a, c ~ 1e-16: rounding of the rotation). The
+// new arc's conic has two vertical tangents 5e-10 apart near x = 0.8126, where y runs off to
+// -1e12 and back from +1e12; in double the discriminant of its discriminant cancelled and the
+// branch had no vertical tangent, so it "ran on" across the gap and the sign of y1 - y2 changed
+// there — taken for a crossing with the other arc, at a point on neither ("edge ends lie in
+// different faces"). The insertion sequence is the meshing's, shrunk to the curves that failed.
+const Conic kRot037New{0x1.cdae365e14532p-52, 0x1p+0, -0x1.71582b7e76a8ep-55, -0x1.f4ae9e7355b19p-2,
+                       -0x1.a0113f0e8d349p-1, 0x1.96833f29daefdp-2};
+const Conic kRot037Old{-0x1.ccec23c846bc6p-54, -0x1p+0, 0x1.ccec23c846bc6p-54, 0x1.e90c5bce90c5fp-2,
+                       0x1.9a00e871658b1p-1, -0x1.86b113d04931p-2};
+
+// Oracle: the sign of the discriminant in y, exactly, on both sides of and between the roots.
+TEST(ArcCrossing, VerticalTangentsOfAConicNearlyLinearInY) {
+  double r[2];
+  ASSERT_EQ(exact::vertical_tangents(kRot037New, r), 2);
+  EXPECT_LT(r[0], r[1]);
+  EXPECT_LT(r[1] - r[0], 1e-9);
+  EXPECT_NEAR(r[0], 0.8126315789, 1e-9);
+  EXPECT_EQ(exact::sign_discriminant_at(kRot037New, r[0] - 1e-12), 1);
+  EXPECT_EQ(exact::sign_discriminant_at(kRot037New, 0.5 * (r[0] + r[1])), -1);
+  EXPECT_EQ(exact::sign_discriminant_at(kRot037New, r[1] + 1e-12), 1);
+  // The same in double where the roots are well separated (a unit circle's at x = -1, 1).
+  ASSERT_EQ(exact::vertical_tangents(Conic{1, 0, 1, 0, 0, -1}, r), 2);
+  EXPECT_DOUBLE_EQ(r[0], -1);
+  EXPECT_DOUBLE_EQ(r[1], 1);
+  EXPECT_EQ(exact::vertical_tangents(Conic{0, 1, 0, 0, 0, -1}, r), 0);  // c = 0: no vertical tangent
+}
+
+// Oracle: the exact sign of y1 - y2 (exact::compare_branch_y) at 256 points of the arcs' common
+// x-range is one sign, so the arcs do not cross.
+TEST(ArcCrossing, NoCrossingAcrossTheGapBetweenTwoCloseVerticalTangents) {
+  const Curve a = Curve::arc(kRot037New, {0x1.a533b455c0f2ap-1, 0x1.0c291c91944eep-1},
+                             {0x1.a1d0316e6c69ep-1, 0x1.2ebf7187ca92cp-1}, 1);
+  const Curve b = Curve::arc(kRot037Old, {0x1.9f2615b0cdcfap-1, 0x1.22e9ffd605697p-1},
+                             {0x1.a533b455c0f2p-1, 0x1.09d6a31d9f3c4p-1}, -1);
+  const double lo = std::max(a.xmin(), b.xmin()), hi = std::min(a.xmax(), b.xmax());
+  ASSERT_LT(lo, hi);
+  int first = 0;
+  for (int i = 1; i < 256; ++i) {
+    int s = 0;
+    ASSERT_TRUE(exact::compare_branch_y(kRot037New, 1, kRot037Old, -1, lo + (hi - lo) * i / 256.0, &s));
+    if (first == 0) first = s;
+    ASSERT_EQ(s, first) << "the arcs cross: this case no longer tests what it should";
+  }
+  Box2 box;
+  box.extend({0, 0});
+  box.extend({0x1.6666666666668p+0, 0x1.6666666666666p-1});
+  std::vector<CurveHit> hits;
+  intersect(a, b, CurveFrame::of(box), hits);
+  EXPECT_TRUE(hits.empty()) << "hit at (" << hits[0].p.transpose() << ")";
+  hits.clear();
+  intersect(b, a, CurveFrame::of(box), hits);
+  EXPECT_TRUE(hits.empty());
+}
+
+TEST(ArcCrossing, RotatedDesksInsertionSequence) {
+  expect_valid_mesh(
+      {{0x0p+0, 0x0p+0}, {0x1.6666666666667p+0, 0x0p+0}, {0x1.6666666666668p+0, 0x1.6666666666666p-1},
+       {0x1p-52, 0x1.6666666666667p-1}},
+      {
+          Curve::segment({0x1.9f2615b0cdcfp-1, 0x1.22e9ffd605692p-1}, {0x1.a9b3496bc1cdcp-1, 0x1.2ebf7187ca92ap-1}),
+          Curve::segment({0x1.a9b3496bc1ceap-1, 0x1.2ebf7187ca936p-1}, {0x1.17b8c3e549761p+0, 0x1.2ebf7187ca92ep-1}),
+          Curve::arc(Conic{-0x1.7d63649080189p-52, -0x1p+0, -0x1.311c507399ad4p-51, 0x1.d577337b2f43bp-2,
+                           0x1.db8c3e54975fdp-1, -0x1.bb2357446d75p-2},
+                     {0x1.c0d68ed53bf8ep-1, 0x1.2ebf7187ca931p-1}, {0x1.a533b455c0f2p-1, 0x1.0c291c91944e9p-1}, 1),
+          Curve::arc(Conic{0x1.0344d420a7c9fp-52, 0x1p+0, -0x1.ccec23c846bc5p-54, -0x1.e2febd299da3p-2,
+                           -0x1.9a00e871658b1p-1, 0x1.825559e8e1d03p-2},
+                     {0x1.a533b455c0f28p-1, 0x1.f743d5880c24cp-2}, {0x1.9f2615b0cdcfap-1, 0x1.078e53740ad76p-1}, 1),
+          Curve::arc(kRot037Old, {0x1.9f2615b0cdcfap-1, 0x1.22e9ffd605697p-1},
+                     {0x1.a533b455c0f2p-1, 0x1.09d6a31d9f3c4p-1}, -1),
+          Curve::arc(kRot037New, {0x1.a533b455c0f2ap-1, 0x1.0c291c91944eep-1},
+                     {0x1.a1d0316e6c69ep-1, 0x1.2ebf7187ca92cp-1}, 1),
+      });
+}
+
+// builtin:2desks-2chairs moved by 1e4 of its sizes: two segments leave vertex Q 0.02 rad apart
+// (an EV trace and an E-V trace of one chair edge), a T-junction 3.3e-10 along the upper one
+// lies 7.5e-12 above the lower one, and an arc coming from below both ends at Q, passing within
+// the snap distance (1e-10) of the T-junction. Routed through the T-junction, its piece ran from
+// below the lower segment to above it uncrossed ("edge ends lie in different faces"). Oracle
+// besides the mesh's invariants: the thin wedge between the segments is the triangle of their
+// ends (its area in closed form), and the receiver holds three faces: the wedge, the sliver
+// between the arc, the lower segment and the outline, and the rest.
+TEST(ArcCrossing, ArcNotRoutedThroughAVertexBeyondAnEdge) {
+  const std::vector<Vec2> outline{{0x0p+0, 0x0p+0}, {0x1.20e8804484abfp-4, 0x0p+0},
+                                  {0x1.20e8804484abfp-4, 0x1.1eb851eb8p-4}, {0x0p+0, 0x1.1eb851eb8p-4}};
+  const Vec2 q{0x1.c4bf8a8202be1p-5, 0x1.eb851eb9p-5};
+  const std::vector<Curve> curves{
+      Curve::segment({0x1.20e88043df4d6p-4, 0x1.4aa6f1f2p-5}, q),
+      Curve::segment(q, {0x1.20e8804484abfp-4, 0x1.566516fcp-5}),
+      Curve::arc(Conic{0x1.4f01f44efdep-3, -0x1.fa85f6f57c583p-1, -0x1p+0, 0x1.b34704c2f06bap-3, 0x1.4a62706bf832p-2,
+                       -0x1.9513923fa4a1ep-6},
+                 {0x1.c4bf8a9fbc11bp-5, 0x1.eb851e97p-5}, {0x1.20e87ff65523ap-4, 0x1.5b1d15cfp-5}, 1),
+      Curve::arc(Conic{-0x1.78e5e106fb6bdp-4, 0x1.e0fe57b779ceep-1, 0x1.8da87da82b087p-2, -0x1p+0,
+                       -0x1.97418b8d718c4p-1, 0x1.9485a477baf82p-4},
+                 {0x1.20e88047ad675p-4, 0x1.3e91fa03p-5}, {0x1.c4bf8a86adb9bp-5, 0x1.eb851eb3p-5}, -1),
+  };
+  expect_valid_mesh(outline, curves);
+  ReceiverMesh m(outline);
+  for (size_t i = 0; i < curves.size(); ++i) {
+    Generator g;
+    g.surface = int(i);
+    m.insert(curves[i], g, m.last_hint());
+  }
+  ASSERT_EQ(m.bounded_faces().size(), 3u);
+  // The wedge: Q and the two segments' ends on the outline (the lower one starts 1e-10 inside
+  // it and is moved onto it, a T-junction).
+  const double xo = 0x1.20e8804484abfp-4;
+  const Vec2 lo_end{xo, 0x1.4aa6f1f2p-5}, hi_end{xo, 0x1.566516fcp-5};
+  const double wedge = 0.5 * std::abs(cross2(lo_end - q, hi_end - q));
+  const LocateResult in_wedge = m.locate(q + 0.5 * ((lo_end - q) + (hi_end - q)) * 0.999);
+  ASSERT_EQ(in_wedge.kind, LocateResult::Kind::Face);
+  EXPECT_NEAR(m.area(in_wedge.face), wedge, 1e-9 * wedge);
+  // Just below the lower segment near the outline (above the arc) and well below the arc.
+  const LocateResult sliver = m.locate({xo - 1e-4, 0x1.4aa6f1f2p-5 - 1e-5}), rest = m.locate({0.01, 0.01});
+  ASSERT_EQ(sliver.kind, LocateResult::Kind::Face);
+  ASSERT_EQ(rest.kind, LocateResult::Kind::Face);
+  EXPECT_NE(sliver.face, rest.face);
+  EXPECT_NE(sliver.face, in_wedge.face);
 }
 
 }  // namespace
