@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "geometry/predicates.h"
 
@@ -76,16 +77,33 @@ struct ProjectedPolygon {
   bool inside(const Vec3& x) const { return point_in_polygon(poly, Vec2(x[i0], x[i1])) == PolygonSide::Inside; }
 };
 
+// The quadric of the same three edges taken relative to `centre` (their centre), and that centre:
+// a point constructed relative to it (a polygon edge's midpoint, its crossing with the quadric)
+// is not rounded at the scene's own coordinates, which 1e4 sizes from the world's origin put it
+// ~1e-12 of the scene off the quadric — and a ruling at a grazing angle to the polygon then met
+// it 3e-9 of the receiver inside its outline, a curve ending short of the edge it ends on. The
+// differences of points within a factor 2 of each other are exact (Sterbenz).
+struct CentredQuadric {
+  Vec3 centre = Vec3::Zero();
+  std::optional<EeeQuadric> q;
+  CentredQuadric(const EeeQuadric& Q, const Vec3& c) : centre(c) {
+    const auto& e = Q.edges();
+    q = EeeQuadric::of({e[0].a - c, e[0].b - c}, {e[1].a - c, e[1].b - c}, {e[2].a - c, e[2].b - c});
+    if (!q) q = Q, centre = Vec3::Zero();  // the centred edges rounded to a degenerate triple
+  }
+};
+
 // The t where the rulings cross the boundary of the polygon `pts`: where a boundary edge meets
 // the quadric (a quadratic along the edge: Q is of degree 2), mapped to the first-edge parameter.
 // `at` is the caller's buffer for Q and its magnitude at the vertices (each shared by two edges).
-void boundary_breaks(const EeeQuadric& q, const std::vector<Vec3>& pts, double lo, double hi, std::vector<double>& out,
-                     std::vector<std::array<double, 2>>& at) {
+void boundary_breaks(const CentredQuadric& cq, const std::vector<Vec3>& pts, double lo, double hi,
+                     std::vector<double>& out, std::vector<std::array<double, 2>>& at) {
+  const EeeQuadric& q = *cq.q;
   at.clear();
-  for (const Vec3& p : pts) at.push_back(q.eval_with_magnitude(p));
+  for (const Vec3& p : pts) at.push_back(q.eval_with_magnitude(p - cq.centre));
   for (size_t i = 0; i < pts.size(); ++i) {
     const size_t j = (i + 1) % pts.size();
-    const Vec3 a = pts[i], b = pts[j];
+    const Vec3 a = pts[i] - cq.centre, b = pts[j] - cq.centre;
     const auto h = q.eval_with_magnitude(0.5 * (a + b));
     const double f0 = at[i][0], fh = h[0], f1 = at[j][0];
     const double mag = at[i][1] + h[1] + at[j][1];
@@ -133,12 +151,19 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     if (nd < 0) d = -d;
     return true;
   };
-  auto hit_plane = [&](const Vec3& q, const Vec3& d, const Vec3& n, double off, Vec3& x) {
-    const double den = n.dot(d);
+  // Where ruling t (direction d) meets polygon pid's plane, from the ruling's point and the
+  // polygon's first vertex relative to the edges' centre: the point at the scene's coordinates,
+  // and the polygon's offset n.v, carry their rounding (~1e-12 of the scene 1e4 sizes from the
+  // origin), which a ruling at a grazing angle to the plane multiplies by 1/sin.
+  auto hit_polygon = [&](double t, const Vec3& d, PolygonId pid, Vec3& x) {
+    const Polygon& p = scene_.polygons[pid];
+    const double den = p.normal.dot(d);
     if (std::abs(den) <= 1e-14 * d.norm()) return false;
-    x = q + ((off - n.dot(q)) / den) * d;
+    const Vec3 ql = R.p1 + t * R.d1, vl = scene_.vertices[p.vertices[0]] - R.origin;
+    x = R.origin + (ql + (p.normal.dot(vl - ql) / den) * d);
     return true;
   };
+  const CentredQuadric centred(Q, R.origin);
   // The outer loop (the emitter's own vertices when it has no holes: no copy), then the holes.
   const std::vector<Vec3> outer_copy = em.hole_begin.empty() ? std::vector<Vec3>() : em.outer();
   const std::vector<Vec3>& em_pts = em.hole_begin.empty() ? em.vertices : outer_copy;
@@ -193,8 +218,8 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
         roots_in(nd[0], nd[1], nd[2], tlo, thi, fixed_breaks);
       }
   if (!S.emitter_edge()) {
-    boundary_breaks(Q, em_pts, tlo, thi, fixed_breaks, s.at);
-    for (const auto& h : em_holes) boundary_breaks(Q, h, tlo, thi, fixed_breaks, s.at);
+    boundary_breaks(centred, em_pts, tlo, thi, fixed_breaks, s.at);
+    for (const auto& h : em_holes) boundary_breaks(centred, h, tlo, thi, fixed_breaks, s.at);
   }
   std::sort(fixed_breaks.begin(), fixed_breaks.end());
   // Where the rulings are events at all (`live`: the elementary intervals of the fixed breaks
@@ -388,7 +413,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     if (!front) continue;
     projected.assign(pts, p.normal);
     s.local.assign({tlo, thi});
-    boundary_breaks(Q, pts, tlo, thi, s.local, s.at);
+    boundary_breaks(centred, pts, tlo, thi, s.local, s.at);
     const auto nd = R.dot(p.normal);
     roots_in(nd[0], nd[1], nd[2], tlo, thi, s.local);
     std::sort(s.local.begin(), s.local.end());
@@ -396,7 +421,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
       const double a = s.local[i], b = s.local[i + 1];
       if (!(b > a)) continue;
       Vec3 q, d, x;
-      if (!ruling_at(0.5 * (a + b), q, d) || !hit_plane(q, d, p.normal, p.offset, x)) continue;
+      if (!ruling_at(0.5 * (a + b), q, d) || !hit_polygon(0.5 * (a + b), d, pid, x)) continue;
       if (!projected.inside(x)) continue;
       if (!s.pieces.empty() && s.pieces.back().polygon == pid && s.pieces.back().t1 == a)
         s.pieces.back().t1 = b;
@@ -416,8 +441,7 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
 
   auto hit_point = [&](PolygonId pid, double t, Vec3& x) {
     Vec3 q, d;
-    const Polygon& p = scene_.polygons[pid];
-    return ruling_at(t, q, d) && hit_plane(q, d, p.normal, p.offset, x);
+    return ruling_at(t, q, d) && hit_polygon(t, d, pid, x);
   };
   // The receiver of ruling t: the first polygon hit beyond the farthest edge, or -1 (occluded,
   // outside the emitter, not grazing an edge, or nothing beyond).
@@ -443,9 +467,8 @@ void EeeCaster::cast(const EeeSurface& S, EeeScratch& s, EeeCastCounters& counte
     double best_h = INFINITY;
     for (const auto& p : s.pieces) {
       if (p.t0 > t || p.t1 < t) continue;
-      const Polygon& poly = scene_.polygons[p.polygon];
       Vec3 x;
-      if (!hit_plane(q, d, poly.normal, poly.offset, x)) continue;
+      if (!hit_polygon(t, d, p.polygon, x)) continue;
       const double h = height(x);
       if (h > eps && h < far - eps) return -1;  // occluded between the emitter and the edges
       if (h > far + eps && (best < 0 || h < best_h - tie || (h <= best_h + tie && preferred(p.polygon, best))))
