@@ -1246,6 +1246,27 @@ bool flip_none_present(const Ctx& c, Work& w, const Triple& t) {
   return true;
 }
 
+bool horizon_line(const Ctx& c, const Line& l);
+
+// Seen from the receiver's plane every scene edge in it projects onto one line, the horizon: a
+// generator naming one in-plane edge names the horizon, which the lists may call by another
+// in-plane edge (the name the explicit computation or an earlier crossing gave it). The lists'
+// one name for it, when they name it once and not as L.
+Line horizon_as_named(const Ctx& c, const Work& w, const Line& L) {
+  if (!horizon_line(c, L)) return L;
+  std::optional<Line> named;
+  for (size_t i = 0; i < w.el.size(); ++i) {
+    if (!w.alive[i]) continue;
+    for (const Line& l : lines_of(w.el[i], *w.em)) {
+      if (l == L) return L;
+      if (!horizon_line(c, l)) continue;
+      if (named && !(*named == l)) return L;  // two names: which one is meant is not known
+      named = l;
+    }
+  }
+  return named ? *named : L;
+}
+
 // One triple-point flip: L3 sweeps over the corner L1 x L2. Returns false when no splice applies.
 bool flip(const Ctx& c, Work& w, const Line& L1, const Line& L2, const Line& L3) {
   const Emitter& m = *w.em;
@@ -1253,6 +1274,20 @@ bool flip(const Ctx& c, Work& w, const Line& L1, const Line& L2, const Line& L3)
   if (!e12 || !e13 || !e23) return false;
   Triple t{L1, L2, L3, *e12, *e13, *e23, -1, -1, -1, Vec3::Zero()};
   t.i12 = w.find(t.e12), t.i13 = w.find(t.e13), t.i23 = w.find(t.e23);
+  if (t.i12 < 0 && t.i13 < 0 && t.i23 < 0) {
+    // None of the three elements under the generator's names, where the lists name the horizon
+    // by another in-plane edge: the triple point is the same under the lists' name, which the
+    // splice must use to find its elements (a chair part's side face: E_eEE (E, e991, x) where
+    // the lists name the horizon e986; P0 kept the lists and lost the corner E|x -> e991|x).
+    const Line N1 = horizon_as_named(c, w, L1), N2 = horizon_as_named(c, w, L2), N3 = horizon_as_named(c, w, L3);
+    if (!(N1 == L1 && N2 == L2 && N3 == L3)) {
+      const auto n12 = element_of(N1, N2, m), n13 = element_of(N1, N3, m), n23 = element_of(N2, N3, m);
+      if (n12 && n13 && n23 && (w.find(*n12) >= 0 || w.find(*n13) >= 0 || w.find(*n23) >= 0)) {
+        *c.rule += "Hg ";
+        return flip(c, w, N1, N2, N3);
+      }
+    }
+  }
   t.d3 = line_direction(c, L3, c.qt);
   if (t.i12 >= 0) return flip_at_corner(c, w, t);
   if (t.i13 >= 0 && t.i23 >= 0) return flip_two_crossings(c, w, t);

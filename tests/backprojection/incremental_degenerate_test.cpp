@@ -46,5 +46,30 @@ TEST(IncrementalDegenerate, LightEdgeThroughACornerCrossingAnEdge) {
   }
 }
 
+// builtin:2desks-2chairs-src2, the chair hub's side face (receiver 488), whose plane cuts the
+// larger light: seen from it every edge in that plane projects onto one line, the horizon, which
+// an earlier crossing named e986 and the E_eEE surface (E, e991, x) names e991. The flip found
+// none of its elements under that name, took the triple point for hidden (P0) and kept the
+// lists: 3 faces lost the corner E|x -> e991|x (relative error 4.7e-4). The triple's line now
+// takes the lists' one name for the horizon. Oracle: the explicit lists (the verifier) at every
+// face of the receiver, and every crossing of it from the explicit lists of either side.
+TEST(IncrementalDegenerate, HorizonNamedByAnotherInPlaneEdge) {
+  const auto m = mesh_builtin("2desks-2chairs-src2");
+  const PolygonId hub = 488;
+  ASSERT_GT(int(m->scene.polygons.size()), hub);
+  const MeshBackprojections inc = compute_backprojections(m->dm, *m->tracer, BpMethod::Incremental, 1, nullptr);
+  VerifyOptions o;
+  o.threads = 1;
+  o.polygon = hub;
+  const VerifyReport r = verify_backprojections(m->dm, inc, *m->tracer, o);
+  EXPECT_GT(r.faces_checked, 0);
+  EXPECT_TRUE(r.incomplete.empty()) << r.incomplete.size() << " faces incomplete, e.g. receiver "
+                                    << r.incomplete[0].polygon << " face " << r.incomplete[0].face << ": "
+                                    << r.incomplete[0].stored << " against " << r.incomplete[0].expected;
+  const testing::CrossingTally t = testing::cross_every_edge(*m, hub);
+  t.print("2desks-2chairs-src2 receiver 488");
+  EXPECT_EQ(t.wrong, 0);
+}
+
 }  // namespace
 }  // namespace penumbra
