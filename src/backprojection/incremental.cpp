@@ -1274,15 +1274,17 @@ bool flip(const Ctx& c, Work& w, const Line& L1, const Line& L2, const Line& L3)
   if (!e12 || !e13 || !e23) return false;
   Triple t{L1, L2, L3, *e12, *e13, *e23, -1, -1, -1, Vec3::Zero()};
   t.i12 = w.find(t.e12), t.i13 = w.find(t.e13), t.i23 = w.find(t.e23);
-  if (t.i12 < 0 && t.i13 < 0 && t.i23 < 0) {
-    // None of the three elements under the generator's names, where the lists name the horizon
-    // by another in-plane edge: the triple point is the same under the lists' name, which the
-    // splice must use to find its elements (a chair part's side face: E_eEE (E, e991, x) where
-    // the lists name the horizon e986; P0 kept the lists and lost the corner E|x -> e991|x).
+  {
+    // Fewer of the three elements under the generator's names than under the lists' one name
+    // for the receiver's horizon (another in-plane edge): the triple point is the same under
+    // either name, and the splice must find its elements (a chair part's side face: E_eEE
+    // (E, e991, x) where the lists name the horizon e986; P0 kept the lists and lost the corner
+    // E|x -> e991|x).
     const Line N1 = horizon_as_named(c, w, L1), N2 = horizon_as_named(c, w, L2), N3 = horizon_as_named(c, w, L3);
     if (!(N1 == L1 && N2 == L2 && N3 == L3)) {
       const auto n12 = element_of(N1, N2, m), n13 = element_of(N1, N3, m), n23 = element_of(N2, N3, m);
-      if (n12 && n13 && n23 && (w.find(*n12) >= 0 || w.find(*n13) >= 0 || w.find(*n23) >= 0)) {
+      const int before = (t.i12 >= 0) + (t.i13 >= 0) + (t.i23 >= 0);
+      if (n12 && n13 && n23 && (w.find(*n12) >= 0) + (w.find(*n13) >= 0) + (w.find(*n23) >= 0) > before) {
         *c.rule += "Hg ";
         return flip(c, w, N1, N2, N3);
       }
@@ -2049,6 +2051,56 @@ bool parallel_switch(const Ctx& c, Work& w, const Line& L, int e) {
   const Line Le{false, e};
   int switched = 0;
   bool step = false;
+  // The step withdrawing (the reverse of "Sl+" below): the boundary runs along e' to the
+  // projection v' of an end vertex v of e, back along v's other silhouette edge f to L', and on
+  // along L' (X -> x|e -> e|f -> f|L -> Y, or the mirror image); e' has crossed L' into L's
+  // hidden side, so the corner at v' is hidden and L' bounds the region from x on: X -> x|L -> Y
+  // (a drawer front's top edge over the desk's, beside its side edge). Kept only where L's
+  // blocker hides all of e' and L's projection spans the new piece.
+  for (size_t k = 0; k < w.el.size(); ++k) {
+    if (!w.alive[k] || int(k) >= w.old_count || w.el[k].type != BpElement::Type::SceneEdgeSceneEdge) continue;
+    const auto kl = lines_of(w.el[k], *w.em);
+    const int s = kl[0] == Le ? 0 : kl[1] == Le ? 1 : -1;
+    if (s < 0) continue;
+    const int f = kl[1 - s].id;
+    const Edge &ee = c.scene.edges[size_t(e)], &fe = c.scene.edges[size_t(f)];
+    if (f == L.id || !(fe.v0 == ee.v0 || fe.v0 == ee.v1 || fe.v1 == ee.v0 || fe.v1 == ee.v1)) continue;
+    const Line Lf{false, f};
+    for (int dir = 0; dir < 2; ++dir) {
+      // dir 0: P -> k -> F -> J with P on e' (its other line x), F = f|L; dir 1: the mirror
+      // J -> F -> k -> P.
+      const int F = dir ? w.prv[k] : w.nxt[k], P = dir ? w.nxt[k] : w.prv[k];
+      if (F < 0 || P < 0 || F == P || !(w.el[F] == *element_of(Lf, L, em))) continue;
+      const int J = dir ? w.prv[F] : w.nxt[F];
+      const auto pe = dir ? w.shared(k, P) : w.shared(P, k), fl = dir ? w.shared(J, F) : w.shared(F, J);
+      if (J == P || J == k || !pe || !(*pe == Le) || !fl || !(*fl == L)) continue;
+      const auto x = dir ? w.out_line(P) : w.in_line(P);
+      if (!x || *x == L || *x == Le) continue;
+      const auto renamed = element_of(*x, L, em);
+      if (!renamed || w.find(*renamed) >= 0) continue;
+      // The new piece of L', from x|L to J (in boundary order), and e' beyond it: on L's hidden
+      // side, both ends.
+      const Vec3 pn = pos_new(c, *renamed), pj = pos_new(c, w.el[J]);
+      const Vec3 a0 = dir ? pj : pn, a1 = dir ? pn : pj, d = a1 - a0;
+      if (!(d.norm() > 1e-9 * size)) continue;
+      const Edge& le = c.scene.edges[L.id];
+      Vec3 b0, b1, l0, l1;
+      if (!project(ee.v0, b0) || !project(ee.v1, b1) || !project(le.v0, l0) || !project(le.v1, l1)) continue;
+      const Vec3 left = em.normal.cross(d).normalized();
+      if (!(left.dot(b0 - a0) < -1e-9 * size && left.dot(b1 - a0) < -1e-9 * size)) continue;
+      if (!(visible_side(c, L, c.qt, b0) < 0 && visible_side(c, L, c.qt, b1) < 0)) continue;
+      const double t0 = d.dot(l0 - a0) / d.squaredNorm(), t1 = d.dot(l1 - a0) / d.squaredNorm();
+      if (!(std::min(t0, t1) <= 1e-6 && std::max(t0, t1) >= 1 - 1e-6)) continue;
+      w.el[size_t(P)] = *renamed;
+      w.kill(int(k)), w.kill(F);
+      if (dir)
+        w.link(J, P);
+      else
+        w.link(P, J);
+      *c.rule += "Sl- ";
+      return true;
+    }
+  }
   for (size_t i = 0; i < w.el.size(); ++i) {
     if (!w.alive[i] || int(i) >= w.old_count) continue;
     const auto A = w.out_line(int(i));
