@@ -567,7 +567,12 @@ std::vector<Wedge> eeee_parallel_wedges(const Scene& scene, const VoxelGrid* gri
     auto t_on_E = [&](const Vec3& y, const Vec3& q) {
       const Vec3 r = q - y, n = w.normal;
       const double den = de.cross(r).dot(n);
-      return den == 0 ? std::numeric_limits<double>::quiet_NaN() : (y - ea).cross(r).dot(n) / den;
+      // y on e's line (x crosses e's line outside e, two coplanar edges of the furniture): no line
+      // through y but e's own meets e, so there is no wedge. The sine of r's angle with E is 0
+      // exactly only on axis-aligned input; rotated, its rounding (1e-17) put t at 1e16 and made a
+      // wedge over all of E (2desks rotated 0.5 rad: EeEE (E2, e602, e376) and six more).
+      return std::abs(den) <= 1e-9 * de.norm() * r.norm() ? std::numeric_limits<double>::quiet_NaN()
+                                                          : (y - ea).cross(r).dot(n) / den;
     };
     for (EdgeId x : L.edges) {
       if (x == e || !shadow[x]) continue;
