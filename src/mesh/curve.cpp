@@ -1022,6 +1022,29 @@ void arc_arc(const Curve& c1, const Curve& c2, const CurveFrame& frame, std::vec
 
 }  // namespace
 
+int Curve::compare_y_at_x(double x, double y0) const {
+  auto sgn = [](double v) { return (v > 0) - (v < 0); };
+  const double y = y_at_x(x);
+  if (is_segment() || x == s_.x() || x == t_.x()) return sgn(y - y0);
+  if (std::abs(y - y0) > y_rounding(q_, branch_, x)) return sgn(y - y0);
+  int s = 0;
+  return exact::compare_branch_y(q_, branch_, x, y0, &s) ? s : sgn(y - y0);
+}
+
+int Curve::compare_y_at_x(const Curve& a, const Curve& b, double x) {
+  auto sgn = [](double v) { return (v > 0) - (v < 0); };
+  const double ya = a.y_at_x(x), yb = b.y_at_x(x);
+  const bool end_a = x == a.s_.x() || x == a.t_.x(), end_b = x == b.s_.x() || x == b.t_.x();
+  if (a.is_segment() || b.is_segment() || end_a || end_b) {
+    if (a.is_arc() && !end_a) return a.compare_y_at_x(x, yb);
+    if (b.is_arc() && !end_b) return -b.compare_y_at_x(x, ya);
+    return sgn(ya - yb);
+  }
+  if (std::abs(ya - yb) > y_rounding(a.q_, a.branch_, x) + y_rounding(b.q_, b.branch_, x)) return sgn(ya - yb);
+  int s = 0;
+  return exact::compare_branch_y(a.q_, a.branch_, b.q_, b.branch_, x, &s) ? s : sgn(ya - yb);
+}
+
 CurveFrame CurveFrame::of(const Box2& box) {
   CurveFrame f;
   f.xlo = box.lo.x();

@@ -54,6 +54,13 @@ class Curve {
   Vec2 midpoint() const { return point_at(0.5); }
   // y on the curve at x (x-monotone curves; for a vertical segment, its lower y).
   double y_at_x(double x) const;
+  // The sign of y_at_x(x) - y0 (x within the x-range): for an arc, the double y where it lies
+  // farther from y0 than its rounding, else exactly (exact::compare_branch_y on the stored
+  // coefficients); at an end's x the stored end point (a vertex, possibly snapped).
+  int compare_y_at_x(double x, double y0) const;
+  // The sign of y_a - y_b of two arcs at an x inside both x-ranges, filtered the same way; 0
+  // where they meet there (or either branch has no point at x).
+  static int compare_y_at_x(const Curve& a, const Curve& b, double x);
   // Unit tangent of travel leaving the source (at_source) or leaving the target backwards.
   Vec2 tangent_out(bool at_source) const;
   // Signed curvature (+ = turning left) of that same travel direction.

@@ -66,6 +66,13 @@ int side_of_near_tangent(const Vec2& v, const Curve& a, const Curve& b) {
   const double da = a.target().x() - v.x(), db = b.target().x() - v.x();
   if (!(da > 0 && db > 0) && !(da < 0 && db < 0)) return 0;
   const double x = v.x() + 0.5 * (std::abs(da) < std::abs(db) ? da : db);
+  // Two arcs: the sign of y_b - y_a there, exactly where the doubles cannot certify it (two
+  // conics' y at one x differ by a few ulps near their touching point). An arc and a segment:
+  // the segment's y at x is itself rounded, so differences within 1e-12 stay undecided.
+  if (a.is_arc() && b.is_arc()) {
+    const int s = Curve::compare_y_at_x(b, a, x);
+    return s == 0 ? 0 : ((s > 0) == (da > 0) ? 1 : -1);
+  }
   const double ya = a.y_at_x(x), yb = b.y_at_x(x);
   if (!(std::abs(ya - yb) > 1e-12 * (std::abs(ya) + std::abs(yb) + std::abs(x - v.x())))) return 0;
   return (yb > ya) == (da > 0) ? 1 : -1;
@@ -409,7 +416,7 @@ int ReceiverMesh::winding(int h_start, const Vec2& p) const {
         const Vec2& r = c.source().x() < c.target().x() ? c.target() : c.source();
         above = orient2d(l, r, p) < 0;
       } else {
-        above = c.y_at_x(p.x()) > p.y();
+        above = c.compare_y_at_x(p.x(), p.y()) > 0;
       }
       if (above) {
         const bool fwd = (h & 1) == 0;
@@ -692,7 +699,7 @@ int ReceiverMesh::ray_shoot_face(const Vec2& p) const {
         const Vec2& r = c.source().x() < c.target().x() ? c.target() : c.source();
         above = orient2d(l, r, p) < 0;
       } else {
-        above = c.y_at_x(p.x()) > p.y();
+        above = c.compare_y_at_x(p.x(), p.y()) > 0;
       }
       if (!above) continue;
       const double y = c.y_at_x(p.x());

@@ -6,6 +6,7 @@
 // face areas tiling the receiver, interior points locating back).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "geometry/predicates.h"
@@ -522,6 +523,29 @@ TEST(ArcCrossing, ArcNotRoutedThroughAVertexBeyondAnEdge) {
   ASSERT_EQ(rest.kind, LocateResult::Kind::Face);
   EXPECT_NE(sliver.face, rest.face);
   EXPECT_NE(sliver.face, in_wedge.face);
+}
+
+// Whether an arc passes above a point is exact when the point lies within the y rounding of the
+// arc (ray shooting, winding numbers, angular order of arcs). Oracle: the unit circle's upper
+// branch at x = 0.5 is sqrt(0.75), irrational; the correctly rounded sqrt and the sign of
+// fma(r, r, -0.75) tell on which side of it r and its neighbouring doubles lie.
+TEST(ArcCrossing, ArcAbovePointDecidedExactlyWithinRounding) {
+  const Conic circle{1, 0, 1, 0, 0, -1};
+  const Curve upper = Curve::arc(circle, {-0.8, 0.6}, {0.8, 0.6}, 1);
+  const double r = std::sqrt(0.75), err = std::fma(r, r, -0.75);
+  ASSERT_NE(err, 0.0);
+  const double below = err > 0 ? std::nextafter(r, 0.0) : r, above = err > 0 ? r : std::nextafter(r, 1.0);
+  EXPECT_EQ(upper.compare_y_at_x(0.5, below), 1);
+  EXPECT_EQ(upper.compare_y_at_x(0.5, above), -1);
+  EXPECT_EQ(upper.compare_y_at_x(0.5, 0.5), 1);
+  EXPECT_EQ(upper.compare_y_at_x(0.5, 0.9), -1);
+  // Two arcs at one x: the circle against the concentric one x^2 + y^2 = 1 + 2^-51 (f rounded
+  // from -(1 + 2^-52)^2), 5e-16 above it at x = 0.5: within the two y's rounding bound.
+  const double k = 1 + 0x1p-52;
+  const Curve outer = Curve::arc(Conic{1, 0, 1, 0, 0, -k * k}, {-0.8, 0.6}, {0.8, 0.6}, 1);
+  EXPECT_EQ(Curve::compare_y_at_x(upper, outer, 0.5), -1);
+  EXPECT_EQ(Curve::compare_y_at_x(outer, upper, 0.5), 1);
+  EXPECT_EQ(Curve::compare_y_at_x(upper, upper, 0.5), 0);
 }
 
 }  // namespace
