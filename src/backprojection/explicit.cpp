@@ -333,10 +333,10 @@ struct Frame {
   explicit Frame(const Vec3& normal) : axes(normal) {}
 };
 
-HPoint to_homogeneous(const Frame& fr, const Vec3& x) {
-  const Q w = fr.n[0] * (fr.P[0] - Q(x[0])) + fr.n[1] * (fr.P[1] - Q(x[1])) + fr.n[2] * (fr.P[2] - Q(x[2]));
+HPoint to_homogeneous(const Frame& fr, const Q (&x)[3]) {
+  const Q w = fr.n[0] * (fr.P[0] - x[0]) + fr.n[1] * (fr.P[1] - x[1]) + fr.n[2] * (fr.P[2] - x[2]);
   const int i = fr.axes.i, j = fr.axes.j;
-  return {fr.P[i] * w + (Q(x[i]) - fr.P[i]) * fr.dP, fr.P[j] * w + (Q(x[j]) - fr.P[j]) * fr.dP, w};
+  return {fr.P[i] * w + (x[i] - fr.P[i]) * fr.dP, fr.P[j] * w + (x[j] - fr.P[j]) * fr.dP, w};
 }
 
 // Filter of project_blocker's clips: true when every vertex is certainly inside all five
@@ -827,6 +827,8 @@ struct BlockerRules {
   double e_off;                              // emitter plane offset (normal . vertex 0)
   double dP;                                 // height of P above the emitter plane, in double
   double tol;                                // 1e-9 of the scene size
+  const std::vector<Vec3>& planes;           // planes_through(P) (explicit_filtered.h)
+  const Vec3& P;
 };
 
 // A blocker's exact projection through P and the labels of its edges.
@@ -887,7 +889,17 @@ std::vector<Projected> project_blockers(const Frame& fr, const BlockerRules& br,
       const int i = fr.axes.i, j = fr.axes.j;
       cache.emplace_back(v, HPoint{Q(x[i]) * fr.dP, Q(x[j]) * fr.dP, fr.dP});
     } else {
-      cache.emplace_back(v, to_homogeneous(fr, x));
+      Q X[3] = {Q(x[0]), Q(x[1]), Q(x[2])};
+      // A vertex within tol of a plane through P goes onto it, exactly (explicit_filtered.h,
+      // planes_through): the edges in that plane then project onto one line.
+      if (const int pl = plane_of_vertex(br.planes, br.P, br.tol, x); pl >= 0) {
+        const Vec3& m = br.planes[size_t(pl)];
+        const Q M[3] = {Q(m[0]), Q(m[1]), Q(m[2])};
+        const Q t = (M[0] * (X[0] - fr.P[0]) + M[1] * (X[1] - fr.P[1]) + M[2] * (X[2] - fr.P[2])) /
+                    (M[0] * M[0] + M[1] * M[1] + M[2] * M[2]);
+        for (int c = 0; c < 3; ++c) X[c] -= t * M[c];
+      }
+      cache.emplace_back(v, to_homogeneous(fr, X));
     }
     return cache.back().second;
   };
@@ -1233,7 +1245,9 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
   tracer_.polygons_in_pyramid(P, em.outer(), candidates, &qs);
   st.blockers_tested = qs.polygons_found;
   st.nodes_visited = qs.nodes_visited;
-  const BlockerRules rules{scene_, em, ed.v2, ed.convex, ed.back_faces_only, object_orientation_, e_off, dPd, tol_};
+  const std::vector<Vec3> planes = planes_through(scene_, P, tol_, candidates);
+  const BlockerRules rules{scene_, em,  ed.v2, ed.convex, ed.back_faces_only, object_orientation_, e_off, dPd, tol_,
+                           planes, P};
   const std::vector<PolygonId> selected =
       select_blockers(rules, fr.axes, fr.bu0, fr.bu1, fr.bv0, fr.bv1, P, candidates);
 
@@ -1250,7 +1264,7 @@ BackprojectionInstance ExplicitBackprojector::compute(EmitterId eid, const Vec3&
         reach = std::max(reach, (x - P).norm());
       }
     reach = reach * (1 + 1e-6) + 1e3 * tol_;
-    const FilteredFrame ff{scene_, em, eid, fr.axes, P, e_off, tol_, fr.bu0, fr.bu1, fr.bv0, fr.bv1, reach};
+    const FilteredFrame ff{scene_, em, eid, fr.axes, P, e_off, tol_, fr.bu0, fr.bu1, fr.bv0, fr.bv1, reach, planes};
     bool overlay = false;
     long projected_count = 0;
     if (std::optional<BackprojectionInstance> r = filtered_backprojection(ff, selected, projected_count, overlay)) {

@@ -24,6 +24,27 @@ bool on_one_projected_line(const Scene& scene, const Vec3& P, double tol, const 
   return std::abs(n.dot((c_far ? D : C) - A)) <= tol * len && std::abs(n.dot(P - A)) <= tol * len;
 }
 
+std::vector<Vec3> planes_through(const Scene& scene, const Vec3& P, double tol,
+                                 const std::vector<PolygonId>& candidates) {
+  std::vector<PolygonId> on;
+  for (PolygonId p : candidates)
+    if (std::abs(scene.polygons[p].normal.dot(P) - scene.polygons[p].offset) <= tol) on.push_back(p);
+  std::sort(on.begin(), on.end());
+  std::vector<Vec3> planes;
+  for (PolygonId p : on) {
+    const Vec3& n = scene.polygons[p].normal;
+    if (std::none_of(planes.begin(), planes.end(), [&](const Vec3& m) { return m.cross(n).norm() <= 1e-9; }))
+      planes.push_back(n);
+  }
+  return planes;
+}
+
+int plane_of_vertex(const std::vector<Vec3>& planes, const Vec3& P, double tol, const Vec3& x) {
+  for (size_t k = 0; k < planes.size(); ++k)
+    if (std::abs(planes[k].dot(x - P)) <= tol) return int(k);
+  return -1;
+}
+
 BpElement element_of(const Emitter& em, const ExplicitLabel& lin, const ExplicitLabel& lout) {
   auto line = [](const ExplicitLabel& l) {
     switch (l.kind) {
@@ -314,7 +335,15 @@ BackprojectionInstance run(const FilteredFrame& fr, const std::vector<PolygonId>
         q.V = exact(x[j]) * dP;
         q.W = dP;
       } else {
-        const Ed X[3] = {exact(x[0]), exact(x[1]), exact(x[2])};
+        Ed X[3] = {exact(x[0]), exact(x[1]), exact(x[2])};
+        if (const int pl = plane_of_vertex(fr.planes, fr.P, fr.tol, x); pl >= 0) {
+          // Put on the plane through P (explicit.h step 2), as the exact path does.
+          const Vec3& m = fr.planes[size_t(pl)];
+          const Ed M[3] = {exact(m[0]), exact(m[1]), exact(m[2])};
+          const Ed t = (M[0] * (X[0] - P[0]) + M[1] * (X[1] - P[1]) + M[2] * (X[2] - P[2])) /
+                       (M[0] * M[0] + M[1] * M[1] + M[2] * M[2]);
+          for (int c = 0; c < 3; ++c) X[c] = X[c] - t * M[c];
+        }
         const Ed w = n[0] * (P[0] - X[0]) + n[1] * (P[1] - X[1]) + n[2] * (P[2] - X[2]);
         q.U = P[i] * w + (X[i] - P[i]) * dP;
         q.V = P[j] * w + (X[j] - P[j]) * dP;

@@ -83,6 +83,20 @@ void emit_clipped(const std::vector<P>& pts, const SG& sg, const std::vector<Exp
 bool on_one_projected_line(const Scene& scene, const Vec3& P, double tol, const ExplicitLabel& a,
                            const ExplicitLabel& b);
 
+// The planes through P that scene vertices are put on before projecting (explicit.h step 2): one
+// per polygon plane P lies on within tol (the receiver, and faces coplanar with it), polygons
+// whose normals agree within 1e-9 counted once, under the normal of the smallest PolygonId
+// (so the choice does not depend on which of them the rounding puts nearer P). Each plane is
+// taken exactly through P. Edges lying in such a plane project onto its one trace line: put
+// there exactly, their projections are collinear for the Booleans, and the visible part and its
+// names are those the coplanar geometry has (not the 1e-16 strips and kinks the rounding of a
+// turned scene leaves between them, which changed from point to point of a face).
+std::vector<Vec3> planes_through(const Scene& scene, const Vec3& P, double tol, const std::vector<PolygonId>& candidates);
+
+// The plane (index into `planes`) that scene vertex x is put on: the first within tol of x, -1
+// for none. Both paths decide it with this one double computation.
+int plane_of_vertex(const std::vector<Vec3>& planes, const Vec3& P, double tol, const Vec3& x);
+
 // What the filtered path needs of the exact path's set-up (explicit.cpp): the emitter in its
 // frame, box B, the plane offset and skip tolerance of step 1.
 struct FilteredFrame {
@@ -95,6 +109,7 @@ struct FilteredFrame {
   double tol;                 // 1e-9 of the scene size
   double bu0, bu1, bv0, bv1;  // box B, strictly containing the emitter
   double cone_reach;          // >= the largest distance from P to a corner of B
+  const std::vector<Vec3>& planes;  // planes_through(P): vertices within tol are put on them
 };
 
 // The visible part of the (hole-free) emitter from P when every sign is decided by its filter,

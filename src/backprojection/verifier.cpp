@@ -176,6 +176,8 @@ nlohmann::json VerifyReport::to_json() const {
                       {"worst_relative_error", worst_relative_error},
                       {"tolerance", tolerance},
                       {"rounding_floor_points", rounding_floor_points},
+                      {"renamed_points", renamed_points},
+                      {"renamed_faces", renamed_faces},
                       {"pass", pass()},
                       {"incomplete", faces(incomplete)},
                       {"inaccurate", faces(inaccurate)}};
@@ -210,6 +212,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
     double rel = 0;
     bool wrong = false;
     bool on_floor = false;  // judged on the rounding floor (|E| below it)
+    bool renamed = false;   // other names, the same region
   };
   auto check = [&](const ReceiverRecord& rec, const FaceBackprojection* bp, const Vec3& P, BpScratch& scratch) {
     const Emitter& em = scene.emitters[rec.emitter];
@@ -237,7 +240,9 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
     c.rel = irradiance_error(e_got, e_want, floor);
     c.on_floor = floor > std::abs(e_want.mean());
     c.got_signature = c.got.signature(), c.want_signature = c.want.signature();
-    c.wrong = !bp || (c.got_signature != c.want_signature && !same_visible_region(c.got, c.want, eps));
+    const bool renamed = bp && c.got_signature != c.want_signature;
+    c.wrong = !bp || (renamed && !same_visible_region(c.got, c.want, eps));
+    c.renamed = renamed && !c.wrong;
     return c;
   };
   // The N x N grid over the receiver's outline box: cell centres strictly inside a bounded face.
@@ -315,12 +320,15 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
       } worst{};               // where the irradiance differs most
       std::string first_want;  // the explicit signature at the first point
       bool uniform = true;     // ... and the same at every point
+      bool renamed = false;    // some point's instance differs from the lists by names only
       for (const Vec2& q2 : pts) {
         const Vec3 P = m.frame().to_3d(q2);
         ++R.points;
         ++bad.points;
         const PointCheck c = check(rec, bp, P, scratch);
         R.rounding_floor_points += c.on_floor;
+        R.renamed_points += c.renamed;
+        renamed = renamed || c.renamed;
         R.worst_relative_error = std::max(R.worst_relative_error, c.rel);
         if (c.rel > bad.worst_relative_error) {
           bad.worst_relative_error = c.rel;
@@ -339,6 +347,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
       // no event is missing there; its lists themselves are wrong.
       if (bp && bad.bad_points > 0 && uniform && bad.points > 1) bad.likely_missing = kWrongListsLabel;
       if (!bp) ++R.faces_without_backprojection;
+      R.renamed_faces += renamed;
       if (bad.bad_points == 0) {
         ++R.faces_complete;
         // Complete (its backprojection is the explicit one at every point) but its lists' Eq. 1
@@ -371,6 +380,7 @@ VerifyReport verify_backprojections(const DiscontinuityMesh& dm, const MeshBackp
     out.faces_without_backprojection += r.faces_without_backprojection;
     out.locate_disagreements += r.locate_disagreements;
     out.rounding_floor_points += r.rounding_floor_points;
+    out.renamed_points += r.renamed_points, out.renamed_faces += r.renamed_faces;
     out.worst_relative_error = std::max(out.worst_relative_error, r.worst_relative_error);
     for (auto& f : r.incomplete) out.incomplete.push_back(std::move(f));
     for (auto& f : r.inaccurate) out.inaccurate.push_back(std::move(f));

@@ -95,6 +95,11 @@ struct VerifyReport {
   // Points (face samples and grid points) judged on Eq. 1's rounding floor: there the tolerance
   // times |E| is below kEq1RoundingUnits rounding scales, finer than double Eq. 1 resolves.
   long rounding_floor_points = 0;
+  // Face samples whose instance bounds the same region as the face's lists but names some line
+  // or vertex otherwise (coincident lines named differently; a name-only difference, which (a)
+  // lets pass), and the faces holding them. With explicit lists it measures whether the oracle's
+  // names are the same at every point of a face.
+  long renamed_points = 0, renamed_faces = 0;
   bool pass() const {
     return faces_complete == faces_checked && worst_relative_error <= tolerance && grid_wrong_points == 0 &&
            grid_worst_relative_error <= tolerance;
