@@ -19,7 +19,14 @@
 //     Hodgman with exact signs) by W <= d_P (the part in front of Π) and by the cone from P over a
 //     box B strictly containing E; inside that cone W > 0, so the projection is a bounded simple
 //     polygon. All of this is in CGAL's Exact_predicates_exact_constructions_kernel: inputs are
-//     the doubles of the scene, every constructed number is an exact rational.
+//     the doubles of the scene, every constructed number is an exact rational. Before
+//     projecting, a blocker vertex within 1e-9 of the scene size of a polygon plane through P
+//     (the receiver, faces coplanar with it; explicit_filtered.h, planes_through) is moved onto
+//     that plane taken exactly through P, so the edges lying in it project onto one line
+//     exactly, as the coplanar geometry does (a turned desk's drawer front, its neighbours'
+//     edges and the handles' backs are coplanar only to ~1e-16, and their projections' order
+//     across that line, which named it and opened or closed a handle's shadow onto it, changed
+//     from point to point of a face).
 //  3. Booleans: faces of one object whose projections share an edge (same EdgeId, identical
 //     exact endpoints, traversed oppositely, so on opposite sides) are first spliced into one
 //     loop; as 1-chains the loop is the sum of the faces' boundaries, so when it is simple the
@@ -45,8 +52,9 @@
 // operations' arrangement, the label matching) is decided exactly, so degenerate configurations
 // (projected edges through emitter vertices, collinear or touching blockers, P on a shadow
 // boundary) get the same topology as exact geometry would. The only tolerances are the two skip
-// rules of step 1, step 4's lines in one plane through P (which read coplanar input as the
-// robustness policy does) and the final conversion of vertex positions to double.
+// rules of step 1, step 2's vertices put on a plane through P and step 4's lines in one plane
+// through P (which read coplanar input as the robustness policy does) and the final conversion
+// of vertex positions to double.
 //
 // Steps 2–4 are first tried by the filtered path (explicit_filtered.h: double arithmetic with
 // rigorous error bounds, an overlay instead of CGAL's Booleans), which gives up, leaving the
