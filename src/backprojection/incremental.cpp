@@ -316,6 +316,7 @@ bool IncrementalUpdater::in_resting_polygon(PolygonId p, const Vec3& q) const {
   return strictly_in_polygon(scene_, p, q, tol_);
 }
 
+
 namespace {
 
 struct Strip {
@@ -1410,33 +1411,91 @@ bool cross_face_plane(const Ctx& c, Work& w, PolygonId face) {
       if (F.edges[k] == L->id) return k;
     return -1;
   };
-  // F' at the new point, and the walk direction that keeps F' on the right.
-  std::vector<Vec3> fp(n);
+  // F' at the new point, and the walk direction that keeps F' on the right. Only the part of F
+  // in front of the new point's level (the plane through it parallel to the emitter's) is seen
+  // toward the emitter: F is clipped there (an object resting on the receiver, F a side face
+  // standing on it, its bottom edge a D0 line; a chair's leg sloping down past the point). An
+  // edge running to that level projects to a ray along x - q (x its point at the level), taken
+  // as a segment to a point 1e6 emitter sizes along it; the clipped part, between two such
+  // points, is at infinity: no line crosses it and no walk follows it. The corners of F' are
+  // cp (cv: F's vertex index, -1 at infinity), ce[k] the index in F of the edge from corner k to
+  // corner k + 1 (-1 at infinity).
+  const double h = em.offset - em.normal.dot(c.qt);
+  if (!(std::abs(h) > c.tol)) return false;
+  double size = 0;
+  for (const Vec3& v : em.vertices) size = std::max(size, (v - em.vertices[0]).norm());
+  std::vector<double> den(static_cast<size_t>(n));
+  std::vector<char> front(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) {
-    const Vec3 v = c.scene.vertices[F.vertices[i]];
-    const double den = em.normal.dot(v - c.qt);
-    const double s = (em.offset - em.normal.dot(c.qt)) / den;
-    if (!(s > 0) || !std::isfinite(s)) return false;
-    fp[i] = c.qt + s * (v - c.qt);
+    den[size_t(i)] = em.normal.dot(c.scene.vertices[F.vertices[i]] - c.qt);
+    front[size_t(i)] = std::abs(den[size_t(i)]) > c.tol && den[size_t(i)] * h > 0;
   }
+  auto project = [&](int i) {
+    const Vec3 v = c.scene.vertices[F.vertices[i]];
+    return Vec3(c.qt + (h / den[size_t(i)]) * (v - c.qt));
+  };
+  // The far end of the ray from front vertex i's projection along the edge to vertex j.
+  auto far_end = [&](int i, int j) -> std::optional<Vec3> {
+    const Vec3 a = c.scene.vertices[F.vertices[i]], b = c.scene.vertices[F.vertices[j]];
+    const double t = std::abs(den[size_t(j)]) <= c.tol ? 1.0 : den[size_t(i)] / (den[size_t(i)] - den[size_t(j)]);
+    Vec3 d = a + t * (b - a) - c.qt;
+    d -= em.normal * em.normal.dot(d);
+    if (!(d.norm() > 0)) return std::nullopt;
+    return project(i) + (1e6 * size / d.norm()) * d;
+  };
+  std::vector<Vec3> fp;
+  std::vector<int> cv, ce;
+  bool any_far = false;
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n;
+    if (!front[size_t(i)] && !front[size_t(j)]) continue;
+    Vec3 ps, pe;
+    int vs = i, ve = j;
+    if (front[size_t(i)] && front[size_t(j)]) {
+      ps = project(i), pe = project(j);
+    } else if (front[size_t(i)]) {
+      const auto f = far_end(i, j);
+      if (!f) return false;
+      ps = project(i), pe = *f, ve = -1;
+    } else {
+      const auto f = far_end(j, i);
+      if (!f) return false;
+      ps = *f, pe = project(j), vs = -1;
+    }
+    any_far = any_far || vs < 0 || ve < 0;
+    if (fp.empty() || vs < 0 || cv.back() != vs) fp.push_back(ps), cv.push_back(vs), ce.push_back(-1);
+    ce.back() = i;
+    fp.push_back(pe), cv.push_back(ve), ce.push_back(-1);
+  }
+  if (fp.size() < 3) return false;
+  if (cv.back() >= 0 && cv.back() == cv.front()) fp.pop_back(), cv.pop_back(), ce.pop_back();
+  const int nc = int(fp.size());
+  for (int i = 0; i < nc; ++i)
+    if (!fp[i].allFinite()) return false;
   double area = 0;
-  for (int i = 0; i < n; ++i) area += fp[i].cross(fp[(i + 1) % n]).dot(em.normal);
+  for (int i = 0; i < nc; ++i) area += fp[i].cross(fp[(i + 1) % nc]).dot(em.normal);
   if (!(area != 0)) return false;
   const int dir = area > 0 ? -1 : 1;
-  // Walking edge k in direction dir: from vertex a(k) to vertex b(k).
-  auto from_vertex = [&](int k) { return dir > 0 ? k : (k + 1) % n; };
-  auto to_vertex = [&](int k) { return dir > 0 ? (k + 1) % n : k; };
-  auto next_edge = [&](int k) { return (k + dir + n) % n; };
+  // Walking clipped edge k in direction dir: from corner a(k) to corner b(k).
+  auto from_vertex = [&](int k) { return dir > 0 ? k : (k + 1) % nc; };
+  auto to_vertex = [&](int k) { return dir > 0 ? (k + 1) % nc : k; };
+  auto next_edge = [&](int k) { return (k + dir + nc) % nc; };
+  // The corner of F' at an end of L's edge (-1: none; -2: the end lies behind the level).
   auto incident_vertex = [&](const Line& L) {
     if (L.emitter || L.id < 0) return -1;
     const Edge& e = c.scene.edges[L.id];
     for (int i = 0; i < n; ++i)
-      if (F.vertices[i] == e.v0 || F.vertices[i] == e.v1) return i;
+      if (F.vertices[i] == e.v0 || F.vertices[i] == e.v1) {
+        for (int k = 0; k < nc; ++k)
+          if (cv[k] == i) return k;
+        return -2;
+      }
     return -1;
   };
-  // Walk parameter in [0, 1] along edge k of the crossing of line L with it, or nullopt.
+  // Walk parameter in [0, 1] along clipped edge k of the crossing of line L with it, or nullopt.
   auto crossing = [&](const Line& L, int k) -> std::optional<double> {
-    const auto el = element_of(L, Line{false, F.edges[k]}, m);
+    if (ce[k] < 0) return std::nullopt;
+    const auto el = element_of(L, Line{false, F.edges[ce[k]]}, m);
     if (!el) return std::nullopt;
     bool ok = true;
     const Vec3 x = c.eval.position(c.k, *el, c.qt, &ok);
@@ -1446,7 +1505,10 @@ bool cross_face_plane(const Ctx& c, Work& w, PolygonId face) {
     if (!(u >= -1e-9 && u <= 1 + 1e-9)) return std::nullopt;
     return u;
   };
-  auto vertex_element = [&](int k, int k2) { return BpElement::scene_edge_scene_edge(F.edges[k], F.edges[k2]); };
+  // The corner between clipped edges k and k2 (a vertex of F, both edges F's).
+  auto vertex_element = [&](int k, int k2) {
+    return BpElement::scene_edge_scene_edge(F.edges[ce[k]], F.edges[ce[k2]]);
+  };
 
   // The runs along F's edges, read before any change.
   struct Run {
@@ -1499,32 +1561,36 @@ bool cross_face_plane(const Ctx& c, Work& w, PolygonId face) {
     int k = -1;
     double u = 0;
     const int vx = incident_vertex(r.x);
+    if (vx == -2) return false;
     if (vx >= 0) {
-      k = dir > 0 ? vx : (vx + n - 1) % n;
+      k = dir > 0 ? vx : (vx + nc - 1) % nc;
     } else {
       const Vec3 px = pos_new(c, w.el[r.X]);
       double best = 0;
-      for (int e = 0; e < n; ++e) {
+      for (int e = 0; e < nc; ++e) {
         const auto t = crossing(r.x, e);
         if (!t) continue;
-        const double dist = (pos_new(c, *element_of(r.x, Line{false, F.edges[e]}, m)) - px).norm();
+        const double dist = (pos_new(c, *element_of(r.x, Line{false, F.edges[ce[e]]}, m)) - px).norm();
         if (k < 0 || dist < best) k = e, u = *t, best = dist;
       }
       if (k < 0) return false;
     }
-    chain.push_back(*element_of(r.x, Line{false, F.edges[k]}, m));
+    if (ce[k] < 0) return false;
+    chain.push_back(*element_of(r.x, Line{false, F.edges[ce[k]]}, m));
     // Walk until y.
     const int vy = incident_vertex(r.y);
+    if (vy == -2) return false;
     for (int steps = 0;; ++steps) {
-      if (steps > n) return false;
+      if (steps > nc) return false;
       if (vy >= 0 ? to_vertex(k) == vy : [&] {
             const auto t = crossing(r.y, k);
             return t && *t > u;
           }()) {
-        chain.push_back(*element_of(Line{false, F.edges[k]}, r.y, m));
+        chain.push_back(*element_of(Line{false, F.edges[ce[k]]}, r.y, m));
         break;
       }
       const int k2 = next_edge(k);
+      if (ce[k2] < 0) return false;
       chain.push_back(vertex_element(k, k2));
       k = k2, u = 0;
     }
@@ -1537,6 +1603,7 @@ bool cross_face_plane(const Ctx& c, Work& w, PolygonId face) {
     }
     w.link(prev, r.Y);
   }
+  if (any_far && !whole_loops.empty()) return false;
   for (int s : whole_loops) {
     for (int j = s;;) {
       w.kill(j);
@@ -1544,7 +1611,7 @@ bool cross_face_plane(const Ctx& c, Work& w, PolygonId face) {
       if (j == s) break;
     }
     int first = -1, prev = -1;
-    for (int i = 0, k = 0; i < n; ++i, k = next_edge(k)) {
+    for (int i = 0, k = 0; i < nc; ++i, k = next_edge(k)) {
       const int a = w.add(vertex_element(k, next_edge(k)));
       if (prev >= 0) w.link(prev, a);
       if (first < 0) first = a;
@@ -3005,6 +3072,16 @@ std::string IncrementalUpdater::check(const FaceBackprojection& bp, const Vec3& 
   return "";
 }
 
+// The footprint test of the D0 rule (a closed cycle of an open object's bottom edges, or a polygon
+// of the object lying in the receiver's plane).
+bool IncrementalUpdater::in_footprint(const Generator& d0, const Vec3& q) const {
+  if (d0.type != SurfaceType::D0Contact || d0.ids[0] < 0) return false;
+  if (in_open_footprint(scene_, adj_, d0.ids[0], q, tol_)) return true;
+  for (PolygonId p : scene_.edges[size_t(d0.ids[0])].polygons)
+    if (in_resting_polygon(p, q)) return true;
+  return false;
+}
+
 IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& from, const GeneratorList& gens,
                                                      const Vec3& q_from, const Vec3& q_to, FaceBackprojection& out,
                                                      std::string* rule, const Vec3* receiver_normal) const {
@@ -3021,9 +3098,7 @@ IncrementalUpdater::Result IncrementalUpdater::cross(const FaceBackprojection& f
       // light in). Out of it, or along a touching edge, the lists are not derived from the
       // other side.
       if (x.ids[0] >= 0) {
-        bool inside = in_open_footprint(scene_, adj_, x.ids[0], q_to, tol_);
-        for (PolygonId p : scene_.edges[x.ids[0]].polygons) inside = inside || in_resting_polygon(p, q_to);
-        if (inside) {
+        if (in_footprint(x, q_to)) {
           out = empty_lists(from.emitter);
           if (rule) *rule = "D0 ";
           return Result::Ok;
@@ -3391,6 +3466,13 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
         if (g.type == SurfaceType::EmitterPlane) return false;
       return true;
     };
+    // f lies in the footprint of an object resting on the receiver along one of its D0 lines.
+    auto in_a_footprint = [&](int f) {
+      for (HalfedgeHandle h : m.boundary_halfedges(FaceHandle(f)))
+        for (const Generator& x : m.generators(m.edge(h)))
+          if (updater.in_footprint(x, q[f])) return true;
+      return false;
+    };
     auto push_neighbours = [&](int f) {
       for (HalfedgeHandle h : m.boundary_halfedges(FaceHandle(f))) {
         const int g = m.neighbour(h).i;
@@ -3443,9 +3525,12 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
       }
       // Every face reachable by updates is done; compute one more explicitly, preferring a
       // face next to a known one (a fallback) over a fresh start (one per receiver, or per
-      // part of it beyond the emitter plane's trace).
+      // part of it beyond the emitter plane's trace). A fresh start is taken outside the
+      // footprints of objects resting on the receiver where there is such a face: from a
+      // footprint's empty lists no update derives the faces beyond its D0 lines, while from
+      // outside the D0 rule derives the footprint.
       int pick = -1;
-      bool adjacent = false;
+      bool adjacent = false, pick_in_footprint = false;
       for (int f = 1; f < n && !adjacent; ++f) {
         if (done[f]) continue;
         bool nb = false;
@@ -3453,10 +3538,12 @@ MeshBackprojections backproject_faces(DiscontinuityMesh& dm, const RayTracer& tr
           const int g = m.neighbour(h).i;
           if (g > 0 && done[g] && crossable(h)) nb = true;
         }
-        if (nb)
+        if (nb) {
           pick = f, adjacent = true;
-        else if (pick < 0)
-          pick = f;
+        } else if (pick < 0 || pick_in_footprint) {
+          const bool in = in_a_footprint(f);
+          if (pick < 0 || !in) pick = f, pick_in_footprint = in;
+        }
       }
       if (pick < 0) break;
       explicit_face(pick);

@@ -112,6 +112,10 @@ class IncrementalUpdater {
   // off its place or a piece unclaimed, which these rays see. With `old` (the lists the crossing
   // started from), an edge too short for any ray to probe fails unless `old` has it too. True
   // without a tracer.
+  // q lies in the footprint, on the receiver, of the object resting there along the D0 contact
+  // line `d0` (the polygon of the object in the receiver's plane, or the cycle of an open object's
+  // bottom edges there): the object hides the whole emitter from q, so its lists are empty.
+  bool in_footprint(const Generator& d0, const Vec3& q) const;
   bool boundary_seen(const FaceBackprojection& bp, const Vec3& q, const Vec3& origin, BpScratch& scratch,
                      const FaceBackprojection* old = nullptr) const;
 

@@ -84,13 +84,28 @@ TEST(IncrementalFallbacks, EventsBehindADrawerBack) {
 // builtin:cornell's blocks are as published, five faces open at the bottom: no polygon closes
 // their footprints on the floor, so a D0 line into one was not derived. The footprint is the
 // cycle of the block's bottom edges (boundary edges in the floor's plane); inside it the lists
-// are empty ("D0"). Every crossing agrees with the explicit lists on both sides, and the
-// fallbacks fall from 6 to 3.
+// are empty ("D0"). The traces of the blocks' side planes beyond the footprints are crossed with
+// the sides clipped at the floor's level ("F"). Every crossing agrees with the explicit lists on
+// both sides, and the fallbacks fall from 6 to 3 with the footprints, to 1 with the clipping.
 TEST(IncrementalFallbacks, FootprintsOfOpenBlocks) {
   MeshingOptions o;
   o.threads = 1;
   const auto m = testing::mesh_it(make_builtin_scene("cornell"), o);
-  expect_rules_agree(*m, "cornell", {"D0 "}, 3);  // 6 without the open footprints
+  expect_rules_agree(*m, "cornell", {"D0 ", "F "}, 1);  // 6 without the open footprints, 3 without F's clipping
+}
+
+// A closed box resting on the floor, half under the square light: the planes of the box's sides
+// cut the light, and their traces on the floor run on from the footprint's edges (face-fill
+// fans, NonEmitterEV(-1, e, F)); crossing one, F is seen edge-on and its two chains swap
+// (cross_face_plane). F's bottom vertices lie at the floor's level, so they project to infinity
+// (F' is a half-strip, clipped there). Every crossing agrees with the explicit lists on both
+// sides, and the traversal needs no explicit fallback.
+TEST(IncrementalFallbacks, SidesOfABoxOnTheFloorSeenEdgeOn) {
+  SceneBuilder b = testing::floor_and_square_light("test:box-on-floor");
+  builtin::Parts p{b};
+  p.box(p.object("box", RGB::Constant(0.5)), Vec3(0.2, 0.35, 0.0), Vec3(0.7, 0.8, 0.5));
+  const auto m = testing::mesh_it(b.build());
+  expect_rules_agree(*m, "box on the floor", {"F "}, 0);
 }
 
 // builtin:desk-chair's chair seat, back bar and back (builtin_parts.cpp add_chair) alone on a
@@ -98,8 +113,8 @@ TEST(IncrementalFallbacks, FootprintsOfOpenBlocks) {
 // joined at straight vertices, and the explicit lists name the two ends of one boundary piece along it by different
 // edges of the chain: the pieces take one name before the splices ("Cn") and each end the explicit name after; a line
 // sweeping over a straight vertex changes no region ("C"). Every crossing agrees with the explicit lists on both sides,
-// the traversal loses no face, and the fallbacks fall from 4 to 3 (D0 lines out of the back bar's footprint, a face
-// seen edge-on).
+// the traversal loses no face, and the fallbacks fall from 4 to 3, to 1 with the start taken outside the back bar's
+// footprint and faces seen edge-on clipped at the point's level.
 TEST(IncrementalFallbacks, CollinearEdgesOfAChair) {
   SceneBuilder b("test:chair");
   const ObjectId floor = b.add_object("floor", RGB::Constant(0.8), false);
@@ -112,7 +127,7 @@ TEST(IncrementalFallbacks, CollinearEdgesOfAChair) {
   p.sheared(p.object("chair-back", fabric), -0.2, 0.2, -0.27, -0.20, 0.58, 1.0, 0, -0.08, 0, 2, 1, 2);
   builtin::add_ceiling_light(b, "light", 1.9, 2.9, 2.3, 2.8, 2.79, RGB::Constant(15.0));
   const auto m = testing::mesh_it(b.build());
-  expect_rules_agree(*m, "chair", {"Cn ", "C "}, 3);
+  expect_rules_agree(*m, "chair", {"Cn ", "C "}, 1);
 }
 
 // A chimney on the floor, open at its top as well as its bottom: its bottom edges form a cycle in
@@ -130,9 +145,9 @@ Scene chimney(double x0, double x1, double h) {
 
 TEST(IncrementalFallbacks, NoFootprintInsideAnOpenChimney) {
   const auto narrow = testing::mesh_it(chimney(0.45, 0.55, 1.5));
-  expect_rules_agree(*narrow, "narrow chimney", {}, 17);  // no rule derives the shaft yet
+  expect_rules_agree(*narrow, "narrow chimney", {}, 5);  // no rule derives the shaft yet (17 before)
   const auto wide = testing::mesh_it(chimney(0.3, 0.7, 1.0));
-  expect_rules_agree(*wide, "wide chimney", {}, 7);
+  expect_rules_agree(*wide, "wide chimney", {}, 5);  // 7 before
 }
 
 }  // namespace
